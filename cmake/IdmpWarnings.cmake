@@ -1,0 +1,17 @@
+# Project-wide warning and sanitizer flags, applied per target with idmp_target_flags().
+function(idmp_target_flags tgt)
+  target_compile_options(${tgt} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+  if(IDMP_WERROR)
+    target_compile_options(${tgt} PRIVATE -Werror)
+  endif()
+endfunction()
+
+if(IDMP_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(IDMP_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT IDMP_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "IDMP_SANITIZE must be '', 'address' or 'thread', got '${IDMP_SANITIZE}'")
+endif()

@@ -1,0 +1,13 @@
+# The `idmp` command line: a thin client of libidmp (and libplan for `idmp plan`).
+file(GLOB IDMP_CLI_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(IDMP_CLI_SRC)
+  add_executable(idmp_cli ${IDMP_CLI_SRC})
+  set_target_properties(idmp_cli PROPERTIES OUTPUT_NAME idmp RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  target_link_libraries(idmp_cli PRIVATE idmp nlohmann_json::nlohmann_json)
+  if(TARGET idmp_plan)
+    target_link_libraries(idmp_cli PRIVATE idmp_plan)
+    target_compile_definitions(idmp_cli PRIVATE IDMP_HAVE_PLAN=1)
+  endif()
+  idmp_target_flags(idmp_cli)
+  install(TARGETS idmp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

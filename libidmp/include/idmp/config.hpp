@@ -1,0 +1,52 @@
+#pragma once
+// Configuration of the GP distance field. Every default is defined here, once; --resolution and the
+// bindings derive from these constants rather than repeating them.
+#include <string>
+
+namespace idmp {
+
+enum class KernelType { SquaredExponential, Matern32 };
+
+const char* to_string(KernelType k);
+/// Parses "se" / "squared_exponential" / "matern32"; throws InvalidInput on anything else.
+KernelType kernel_from_string(const std::string& s);
+
+/// Ratios to the training resolution used by FieldConfig::at_resolution(). Measured on the analytic
+/// test scenes (tests/test_field_accuracy.cpp): l ~ 1x spacing keeps the curvature bias of the SE
+/// reverting function small while the kernel sum is still ripple-free.
+struct FieldRatios {
+  static constexpr double length_scale = 1.0;
+  static constexpr double leaf_size = 6.0;
+  static constexpr double margin = 3.0;  // in length scales
+  static constexpr double min_spacing = 0.5;
+};
+
+struct FieldConfig {
+  static constexpr double kDefaultResolution_m = 0.02;
+
+  KernelType kernel = KernelType::SquaredExponential;
+  /// Nominal training-point spacing (the mapper downsamples frames to it); lengths below scale with it.
+  double resolution_m = kDefaultResolution_m;
+  /// Thinning voxel: points sharing one voxel of this edge train as one (guards against duplicates).
+  double min_spacing_m = FieldRatios::min_spacing * kDefaultResolution_m;
+  double length_scale_m = FieldRatios::length_scale * kDefaultResolution_m;
+  /// GP observation noise variance s^2 (relative to the kernel amplitude 1). 1e-4 (the reference value)
+  /// lets alphas oscillate once l exceeds the point spacing; 1e-2 keeps them smooth and biases d at
+  /// the surface by only ~0.1 l.
+  double noise_var = 1e-2;
+  /// Edge of one local-GP leaf (cube).
+  double leaf_size_m = FieldRatios::leaf_size * kDefaultResolution_m;
+  /// Neighbour points within this distance of a leaf's box join its training set.
+  double margin_m = FieldRatios::margin * FieldRatios::length_scale * kDefaultResolution_m;
+  /// Kernel terms below this fraction of the largest are dropped in queries (sets the search radius).
+  double truncation_tol = 1e-7;
+
+  /// This config with resolution_m = res and every length that defaults to a multiple of the
+  /// resolution scaled by res / resolution_m (explicitly changed values are scaled the same way).
+  FieldConfig at_resolution(double res) const;
+
+  /// Throws InvalidInput naming the first bad field (non-positive, non-finite, inconsistent).
+  void validate() const;
+};
+
+}  // namespace idmp

@@ -1,0 +1,67 @@
+#pragma once
+// The updatable GP distance field: training points in, fitted immutable snapshots out.
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "idmp/config.hpp"
+#include "idmp/field_snapshot.hpp"
+#include "idmp/point_store.hpp"
+
+namespace idmp {
+
+/// Statistics of one refit().
+struct RefitStats {
+  std::size_t dirty_leaves = 0;   ///< leaves whose own points changed
+  std::size_t fitted_leaves = 0;  ///< dirty leaves plus neighbours whose margin changed
+  std::size_t train_points = 0;   ///< thinned training points in the whole field
+  double fit_ms = 0.0;
+  double index_ms = 0.0;
+};
+
+/// Continuous GP Euclidean distance field built from per-leaf local GPs.
+///
+/// Usage: insert / remove / move training points, then refit() to retrain only the leaves whose
+/// training sets changed (in parallel with oneTBB) and publish a new immutable FieldSnapshot.
+/// Queries always read the last published snapshot.
+///
+/// Thread safety: mutation (insert, remove, move, refit) must come from one thread at a time.
+/// snapshot() and query() may be called from any number of threads, also while another thread
+/// mutates or refits: they read the last published snapshot, which is swapped atomically.
+class DistanceField {
+ public:
+  explicit DistanceField(const FieldConfig& cfg = {});
+
+  /// Inserts points (columns). Throws InvalidInput naming the first non-finite column, inserting none.
+  std::vector<PointId> insert(const PointsRef& points_W);
+  /// Throws InvalidInput naming the first id that is not live, removing none.
+  void remove(std::span<const PointId> ids);
+  /// Moves ids[i] to new_points_W.col(i). All-or-nothing like insert/remove.
+  void move(std::span<const PointId> ids, const PointsRef& new_points_W);
+
+  /// Refits the dirty leaves and publishes a new snapshot.
+  RefitStats refit();
+
+  /// The last published snapshot (never null; empty before the first refit()).
+  std::shared_ptr<const FieldSnapshot> snapshot() const;
+  /// Queries the last published snapshot (see FieldSnapshot::query).
+  void query(const PointsRef& points_W, const QueryOutputs& out) const { snapshot()->query(points_W, out); }
+
+  const PointStore& points() const { return store_; }
+  const FieldConfig& config() const { return cfg_; }
+
+ private:
+  std::shared_ptr<const LeafModel> fit_leaf(const CellKey& key) const;
+  void thin_leaf(const CellKey& key);
+
+  FieldConfig cfg_;
+  KernelParams kp_;
+  PointStore store_;
+  int margin_leaves_ = 1;
+  // Thinned training points (one per voxel) of each leaf, in the world frame.
+  std::unordered_map<CellKey, std::vector<Eigen::Vector3d>, CellKeyHash> thinned_;
+  std::unordered_map<CellKey, std::shared_ptr<const LeafModel>, CellKeyHash> models_;
+  std::shared_ptr<const FieldSnapshot> snapshot_;
+};
+
+}  // namespace idmp

@@ -1,0 +1,67 @@
+#pragma once
+// The mutable set of training points, bucketed into octree leaves on a regular (hashed) grid.
+#include <Eigen/Core>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "idmp/types.hpp"
+
+namespace idmp {
+
+/// Training points with stable ids, bucketed by leaf. Leaves are cubes of edge
+/// leaf_cells * voxel_m, aligned so that every voxel of edge voxel_m lies in exactly one leaf.
+///
+/// Thread safety: none for mutation; concurrent const access is safe. Tracks which leaves changed
+/// (gained, lost or moved points) since the last take_dirty().
+class PointStore {
+ public:
+  PointStore(double voxel_m, int leaf_cells);
+
+  PointId insert(const Eigen::Vector3d& p_W);
+  /// Throws InvalidInput if id is not a live point.
+  void remove(PointId id);
+  void move(PointId id, const Eigen::Vector3d& p_W);
+
+  bool alive(PointId id) const { return id < slots_.size() && slots_[id].alive; }
+  const Eigen::Vector3d& position(PointId id) const { return slots_[id].p_W; }
+  std::size_t size() const { return live_; }
+
+  double voxel_m() const { return voxel_m_; }
+  double leaf_size_m() const { return voxel_m_ * leaf_cells_; }
+  CellKey voxel_of(const Eigen::Vector3d& p_W) const;
+  CellKey leaf_of(const Eigen::Vector3d& p_W) const;
+  CellKey leaf_of_voxel(const CellKey& v) const;
+  Eigen::Vector3d leaf_center(const CellKey& leaf) const;
+  Eigen::Vector3d voxel_center(const CellKey& v) const;
+
+  using LeafMap = std::unordered_map<CellKey, std::vector<PointId>, CellKeyHash>;
+  const LeafMap& leaves() const { return leaves_; }
+  /// Ids in a leaf (empty span if the leaf holds none).
+  std::span<const PointId> leaf_points(const CellKey& leaf) const;
+
+  /// Leaves changed since the last call (including leaves that became empty), then clears the set.
+  std::vector<CellKey> take_dirty();
+  /// All live ids, ascending.
+  std::vector<PointId> ids() const;
+
+ private:
+  struct Slot {
+    Eigen::Vector3d p_W;
+    CellKey leaf;
+    std::uint32_t index = 0;  // position in leaves_[leaf]
+    bool alive = false;
+  };
+  void attach(PointId id);
+  void detach(PointId id);
+
+  double voxel_m_;
+  int leaf_cells_;
+  std::vector<Slot> slots_;
+  std::vector<PointId> free_;
+  std::size_t live_ = 0;
+  LeafMap leaves_;
+  std::unordered_set<CellKey, CellKeyHash> dirty_;
+};
+
+}  // namespace idmp

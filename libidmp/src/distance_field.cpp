@@ -1,0 +1,159 @@
+#include "idmp/distance_field.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <unordered_set>
+
+namespace idmp {
+namespace {
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::lround(c.leaf_size_m / c.min_spacing_m))); }
+}  // namespace
+
+DistanceField::DistanceField(const FieldConfig& cfg) : cfg_(cfg), store_((cfg.validate(), cfg.min_spacing_m), leaf_cells(cfg)) {
+  kp_ = {cfg_.kernel, cfg_.length_scale_m, cfg_.noise_var};
+  margin_leaves_ = std::max(1, static_cast<int>(std::ceil(cfg_.margin_m / store_.leaf_size_m())));
+  std::atomic_store(&snapshot_, std::make_shared<const FieldSnapshot>(cfg_, std::vector<std::shared_ptr<const LeafModel>>{}));
+}
+
+std::vector<PointId> DistanceField::insert(const PointsRef& points_W) {
+  require_finite(points_W, "insert points_W");
+  std::vector<PointId> ids(static_cast<std::size_t>(points_W.cols()));
+  for (Eigen::Index i = 0; i < points_W.cols(); ++i) ids[i] = store_.insert(points_W.col(i));
+  return ids;
+}
+
+void DistanceField::remove(std::span<const PointId> ids) {
+  std::unordered_set<PointId> seen;
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (!store_.alive(ids[i]) || !seen.insert(ids[i]).second)
+      throw InvalidInput("remove: ids[" + std::to_string(i) + "] = " + std::to_string(ids[i]) +
+                         " is not a live point (or repeated)");
+  for (PointId id : ids) store_.remove(id);
+}
+
+void DistanceField::move(std::span<const PointId> ids, const PointsRef& new_points_W) {
+  if (static_cast<Eigen::Index>(ids.size()) != new_points_W.cols())
+    throw InvalidInput("move: " + std::to_string(ids.size()) + " ids but " + std::to_string(new_points_W.cols()) + " points");
+  require_finite(new_points_W, "move new_points_W");
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (!store_.alive(ids[i]))
+      throw InvalidInput("move: ids[" + std::to_string(i) + "] = " + std::to_string(ids[i]) + " is not a live point");
+  for (std::size_t i = 0; i < ids.size(); ++i) store_.move(ids[i], new_points_W.col(static_cast<Eigen::Index>(i)));
+}
+
+// One training point per voxel: the one nearest the voxel centre (ties broken by coordinates), so the
+// choice depends only on the positions present, never on insertion order or ids.
+void DistanceField::thin_leaf(const CellKey& key) {
+  const auto ids = store_.leaf_points(key);
+  if (ids.empty()) {
+    thinned_.erase(key);
+    return;
+  }
+  std::unordered_map<CellKey, Eigen::Vector3d, CellKeyHash> best;
+  best.reserve(ids.size());
+  for (PointId id : ids) {
+    const Eigen::Vector3d& p = store_.position(id);
+    const CellKey v = store_.voxel_of(p);
+    auto [it, fresh] = best.try_emplace(v, p);
+    if (fresh) continue;
+    const Eigen::Vector3d c = store_.voxel_center(v);
+    const double dn = (p - c).squaredNorm(), db = (it->second - c).squaredNorm();
+    if (dn < db || (dn == db && std::lexicographical_compare(p.data(), p.data() + 3, it->second.data(), it->second.data() + 3)))
+      it->second = p;
+  }
+  std::vector<std::pair<CellKey, Eigen::Vector3d>> sorted(best.begin(), best.end());
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  auto& out = thinned_[key];
+  out.clear();
+  for (const auto& kv : sorted) out.push_back(kv.second);
+}
+
+std::shared_ptr<const LeafModel> DistanceField::fit_leaf(const CellKey& key) const {
+  auto it = thinned_.find(key);
+  if (it == thinned_.end()) return nullptr;
+  const auto& own = it->second;
+  auto m = std::make_shared<LeafModel>();
+  m->key = key;
+  m->origin_W = store_.leaf_center(key);
+  const double half = 0.5 * store_.leaf_size_m();
+  const Eigen::Vector3d lo = m->origin_W.array() - half - cfg_.margin_m;
+  const Eigen::Vector3d hi = m->origin_W.array() + half + cfg_.margin_m;
+  std::vector<Eigen::Vector3d> train(own.begin(), own.end());
+  const int r = margin_leaves_;
+  for (int dz = -r; dz <= r; ++dz)
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        if (!dx && !dy && !dz) continue;
+        auto nb = thinned_.find({key.x + dx, key.y + dy, key.z + dz});
+        if (nb == thinned_.end()) continue;
+        for (const auto& p : nb->second)
+          if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) train.push_back(p);
+      }
+  Eigen::Matrix3Xd train_L(3, static_cast<Eigen::Index>(train.size()));
+  for (std::size_t i = 0; i < train.size(); ++i) train_L.col(static_cast<Eigen::Index>(i)) = train[i] - m->origin_W;
+  m->gp.fit(train_L, kp_);
+  const std::size_t n = own.size();
+  m->x.resize(n), m->y.resize(n), m->z.resize(n), m->alpha.resize(n);
+  m->box_min_W = own[0];
+  m->box_max_W = own[0];
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d q = own[i] - m->origin_W;
+    m->x[i] = static_cast<float>(q.x());
+    m->y[i] = static_cast<float>(q.y());
+    m->z[i] = static_cast<float>(q.z());
+    m->alpha[i] = static_cast<float>(m->gp.alpha()[static_cast<Eigen::Index>(i)]);
+    m->box_min_W = m->box_min_W.cwiseMin(own[i]);
+    m->box_max_W = m->box_max_W.cwiseMax(own[i]);
+  }
+  return m;
+}
+
+RefitStats DistanceField::refit() {
+  RefitStats st;
+  auto t0 = std::chrono::steady_clock::now();
+  const std::vector<CellKey> dirty = store_.take_dirty();
+  st.dirty_leaves = dirty.size();
+  for (const auto& k : dirty) thin_leaf(k);
+  // Neighbours within the margin see the changed points in their training sets: refit them too.
+  std::unordered_set<CellKey, CellKeyHash> fit_set;
+  const int r = margin_leaves_;
+  for (const auto& k : dirty)
+    for (int dz = -r; dz <= r; ++dz)
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const CellKey nk{k.x + dx, k.y + dy, k.z + dz};
+          if (thinned_.count(nk) || models_.count(nk)) fit_set.insert(nk);
+        }
+  std::vector<CellKey> keys(fit_set.begin(), fit_set.end());
+  std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
+  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) { fitted[i] = fit_leaf(keys[i]); });
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);
+    else models_.erase(keys[i]);
+  }
+  st.fitted_leaves = keys.size();
+  st.fit_ms = ms_since(t0);
+  t0 = std::chrono::steady_clock::now();
+  std::vector<std::shared_ptr<const LeafModel>> all;
+  all.reserve(models_.size());
+  for (const auto& kv : models_) all.push_back(kv.second);
+  // Deterministic leaf order keeps the BVH, and so every query, independent of hash-map history.
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a->key < b->key; });
+  auto snap = std::make_shared<const FieldSnapshot>(cfg_, std::move(all));
+  st.train_points = snap->num_training_points();
+  std::atomic_store(&snapshot_, std::shared_ptr<const FieldSnapshot>(std::move(snap)));
+  st.index_ms = ms_since(t0);
+  return st;
+}
+
+std::shared_ptr<const FieldSnapshot> DistanceField::snapshot() const { return std::atomic_load(&snapshot_); }
+
+}  // namespace idmp

@@ -1,0 +1,121 @@
+#include "idmp/point_store.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace idmp {
+namespace {
+std::int32_t floor_div(std::int32_t a, std::int32_t b) {
+  std::int32_t q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return q;
+}
+std::int32_t cell(double v, double size) {
+  const double c = std::floor(v / size);
+  // Clamp so absurd coordinates never overflow; such points are rejected upstream anyway.
+  return static_cast<std::int32_t>(std::clamp(c, -1.0e9, 1.0e9));
+}
+}  // namespace
+
+PointStore::PointStore(double voxel_m, int leaf_cells) : voxel_m_(voxel_m), leaf_cells_(std::max(1, leaf_cells)) {
+  if (!(voxel_m > 0.0) || !std::isfinite(voxel_m)) throw InvalidInput("PointStore: voxel_m must be positive");
+}
+
+CellKey PointStore::voxel_of(const Eigen::Vector3d& p) const {
+  return {cell(p.x(), voxel_m_), cell(p.y(), voxel_m_), cell(p.z(), voxel_m_)};
+}
+CellKey PointStore::leaf_of_voxel(const CellKey& v) const {
+  return {floor_div(v.x, leaf_cells_), floor_div(v.y, leaf_cells_), floor_div(v.z, leaf_cells_)};
+}
+CellKey PointStore::leaf_of(const Eigen::Vector3d& p) const { return leaf_of_voxel(voxel_of(p)); }
+Eigen::Vector3d PointStore::leaf_center(const CellKey& k) const {
+  const double s = leaf_size_m();
+  return {(k.x + 0.5) * s, (k.y + 0.5) * s, (k.z + 0.5) * s};
+}
+Eigen::Vector3d PointStore::voxel_center(const CellKey& k) const {
+  return {(k.x + 0.5) * voxel_m_, (k.y + 0.5) * voxel_m_, (k.z + 0.5) * voxel_m_};
+}
+
+PointId PointStore::insert(const Eigen::Vector3d& p_W) {
+  if (!p_W.allFinite()) throw InvalidInput("PointStore::insert: point is not finite");
+  PointId id;
+  if (!free_.empty()) {
+    id = free_.back();
+    free_.pop_back();
+  } else {
+    id = static_cast<PointId>(slots_.size());
+    slots_.emplace_back();
+  }
+  slots_[id].p_W = p_W;
+  slots_[id].alive = true;
+  attach(id);
+  ++live_;
+  return id;
+}
+
+void PointStore::remove(PointId id) {
+  if (!alive(id)) throw InvalidInput("PointStore::remove: id " + std::to_string(id) + " is not a live point");
+  detach(id);
+  slots_[id].alive = false;
+  free_.push_back(id);
+  --live_;
+}
+
+void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
+  if (!alive(id)) throw InvalidInput("PointStore::move: id " + std::to_string(id) + " is not a live point");
+  if (!p_W.allFinite()) throw InvalidInput("PointStore::move: new position of id " + std::to_string(id) + " is not finite");
+  const CellKey leaf = leaf_of(p_W);
+  if (leaf == slots_[id].leaf) {
+    slots_[id].p_W = p_W;
+    dirty_.insert(leaf);
+    return;
+  }
+  detach(id);
+  slots_[id].p_W = p_W;
+  attach(id);
+}
+
+void PointStore::attach(PointId id) {
+  Slot& s = slots_[id];
+  s.leaf = leaf_of(s.p_W);
+  auto& bucket = leaves_[s.leaf];
+  s.index = static_cast<std::uint32_t>(bucket.size());
+  bucket.push_back(id);
+  dirty_.insert(s.leaf);
+}
+
+void PointStore::detach(PointId id) {
+  Slot& s = slots_[id];
+  auto it = leaves_.find(s.leaf);
+  auto& bucket = it->second;
+  const PointId last = bucket.back();
+  bucket[s.index] = last;
+  slots_[last].index = s.index;
+  bucket.pop_back();
+  dirty_.insert(s.leaf);
+  if (bucket.empty()) leaves_.erase(it);
+}
+
+std::span<const PointId> PointStore::leaf_points(const CellKey& leaf) const {
+  auto it = leaves_.find(leaf);
+  if (it == leaves_.end()) return {};
+  return it->second;
+}
+
+std::vector<CellKey> PointStore::take_dirty() {
+  std::vector<CellKey> out(dirty_.begin(), dirty_.end());
+  dirty_.clear();
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<PointId> PointStore::ids() const {
+  std::vector<PointId> out;
+  out.reserve(live_);
+  for (PointId i = 0; i < slots_.size(); ++i)
+    if (slots_[i].alive) out.push_back(i);
+  return out;
+}
+
+}  // namespace idmp

@@ -1,0 +1,8 @@
+cmake_minimum_required(VERSION 3.22)
+project(idmp_consumer LANGUAGES CXX)
+find_package(idmp REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE idmp::idmp)
+if(IDMP_EXPECT_PLAN)
+  target_link_libraries(consumer PRIVATE idmp::plan)
+endif()
