@@ -47,6 +47,20 @@ struct FieldConfig {
 
   /// Throws InvalidInput naming the first bad field (non-positive, non-finite, inconsistent).
   void validate() const;
+
+  /// Visits every tunable field as f(name, member&). JSON, the CLI and the bindings all use this list,
+  /// so a new field is added here once. (kernel is visited as a KernelType&.)
+  template <class F>
+  void for_each_field(F&& f) {
+    f("kernel", kernel);
+    f("resolution_m", resolution_m);
+    f("min_spacing_m", min_spacing_m);
+    f("length_scale_m", length_scale_m);
+    f("noise_var", noise_var);
+    f("leaf_size_m", leaf_size_m);
+    f("margin_m", margin_m);
+    f("truncation_tol", truncation_tol);
+  }
 };
 
 }  // namespace idmp
