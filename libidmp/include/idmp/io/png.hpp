@@ -1,0 +1,29 @@
+#pragma once
+// PNG codec for depth images (16-bit single channel) and RGB previews (8-bit). libpng underneath.
+// All functions are free functions with no shared state: safe to call concurrently on different files.
+#include <idmp/camera.hpp>
+#include <idmp/types.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace idmp {
+
+/// Reads a 16-bit single-channel PNG. Pixel value 0 or `invalid_value` -> 0 m (no return), any other
+/// value v -> v / depth_scale metres (depth_scale = PNG units per metre, e.g. 1000 for mm).
+/// Throws InvalidInput with a one-line message naming the file if it is unreadable, not a 16-bit
+/// grayscale PNG, truncated or corrupt, or if depth_scale is not a positive finite number.
+DepthImage read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value = 0);
+
+/// Writes depth in metres as a 16-bit grayscale PNG with value round(d * depth_scale). Invalid depths
+/// (0, negative, NaN, inf, or a value that does not fit in 1..65535) are written as 0.
+/// The file is written to a temporary sibling and renamed, so readers never see a partial file.
+/// Throws InvalidInput on a bad image (size mismatch), bad scale, or an unwritable path.
+void write_depth_png(const std::string& path, const DepthImage& img, double depth_scale);
+
+/// Writes an 8-bit RGB PNG; rgb holds width * height * 3 bytes, row-major, r g b per pixel.
+/// Atomic like write_depth_png. Throws InvalidInput on a size mismatch or an unwritable path.
+void write_rgb_png(const std::string& path, int width, int height, const std::vector<std::uint8_t>& rgb);
+
+}  // namespace idmp
