@@ -17,7 +17,7 @@ KernelType kernel_from_string(const std::string& s);
 struct FieldRatios {
   static constexpr double length_scale = 1.0;
   static constexpr double leaf_size = 6.0;
-  static constexpr double margin = 3.0;  // in length scales
+  static constexpr double margin = 1.5;  // in length scales
   static constexpr double min_spacing = 0.5;
 };
 
@@ -31,9 +31,9 @@ struct FieldConfig {
   double min_spacing_m = FieldRatios::min_spacing * kDefaultResolution_m;
   double length_scale_m = FieldRatios::length_scale * kDefaultResolution_m;
   /// GP observation noise variance s^2 (relative to the kernel amplitude 1). 1e-4 (the reference value)
-  /// lets alphas oscillate once l exceeds the point spacing; 1e-2 keeps them smooth and biases d at
+  /// lets alphas oscillate once l exceeds the point spacing; 3e-2 keeps them smooth and biases d at
   /// the surface by only ~0.1 l.
-  double noise_var = 1e-2;
+  double noise_var = 3e-2;
   /// Edge of one local-GP leaf (cube).
   double leaf_size_m = FieldRatios::leaf_size * kDefaultResolution_m;
   /// Neighbour points within this distance of a leaf's box join its training set.

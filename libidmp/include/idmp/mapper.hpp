@@ -1,0 +1,89 @@
+#pragma once
+// The IDMP update: Frustum Field from the current frame(s), fusion, visibility-checked dynamic removal,
+// insertion, refit, and publication of an immutable snapshot.
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "idmp/camera.hpp"
+#include "idmp/config.hpp"
+#include "idmp/distance_field.hpp"
+
+namespace idmp {
+
+enum class CullMethod { Octree, Embree };
+
+/// Mapper parameters. Lengths default to multiples of the field resolution (see at_resolution()).
+struct MapperRatios {
+  static constexpr double eta_fuse = 0.5;        // fusion band, in resolutions
+  static constexpr double eta_dyn = 1.5;         // removal threshold on the Frustum Field distance
+  static constexpr double visibility_margin = 1.5;  // measured depth must lie this far behind the point
+  static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
+};
+
+struct MapperConfig {
+  FieldConfig field{};
+  double eta_fuse_m = MapperRatios::eta_fuse * FieldConfig::kDefaultResolution_m;
+  double eta_dyn_m = MapperRatios::eta_dyn * FieldConfig::kDefaultResolution_m;
+  double visibility_margin_m = MapperRatios::visibility_margin * FieldConfig::kDefaultResolution_m;
+  double insert_overlap_m = MapperRatios::insert_overlap * FieldConfig::kDefaultResolution_m;
+  /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling.
+  int pixel_stride = 1;
+  CullMethod cull = CullMethod::Octree;
+
+  MapperConfig at_resolution(double res) const;
+  void validate() const;
+
+  /// Visits every mapper field, then the field config's fields prefixed "field." is NOT done:
+  /// the field config is visited separately (see FieldConfig::for_each_field).
+  template <class F>
+  void for_each_field(F&& f) {
+    f("eta_fuse_m", eta_fuse_m);
+    f("eta_dyn_m", eta_dyn_m);
+    f("visibility_margin_m", visibility_margin_m);
+    f("insert_overlap_m", insert_overlap_m);
+    f("pixel_stride", pixel_stride);
+    f("cull", cull);
+  }
+};
+
+const char* to_string(CullMethod c);
+CullMethod cull_from_string(const std::string& s);
+
+/// What one update did, with the time of each stage in milliseconds.
+struct UpdateStats {
+  std::size_t points_in = 0;  ///< downsampled points of the frame(s)
+  std::size_t fused = 0, removed = 0, inserted = 0;
+  std::size_t train_points = 0;  ///< training points of the map after the update
+  double ms_points = 0, ms_frustum_field = 0, ms_cull = 0, ms_query = 0, ms_rules = 0, ms_refit = 0, ms_total = 0;
+};
+
+/// Incremental IDMP mapper over one or several depth cameras.
+///
+/// Thread safety: update() (and load-style mutation) must be called from one thread at a time.
+/// snapshot() may be called from any thread at any time, also during update(): it returns the last
+/// complete map, published atomically at the end of each update. A snapshot never changes after
+/// publication, so a planner holding it sees one consistent map however many updates follow.
+class Mapper {
+ public:
+  explicit Mapper(const MapperConfig& cfg = {});
+
+  /// Integrates one multi-camera update (frame i of every camera). Throws InvalidInput naming the
+  /// culprit (camera index and problem) before changing anything if a frame is unusable.
+  UpdateStats update(std::span<const DepthFrame> frames);
+
+  /// Seeds or restores the map from training points (e.g. a loaded map file), then refits.
+  void reset_points(const PointsRef& points_W);
+
+  std::shared_ptr<const FieldSnapshot> snapshot() const { return field_.snapshot(); }
+  const DistanceField& field() const { return field_; }
+  const MapperConfig& config() const { return cfg_; }
+  /// All training points (one column each), in id order.
+  Eigen::Matrix3Xd training_points() const;
+
+ private:
+  MapperConfig cfg_;
+  DistanceField field_;
+};
+
+}  // namespace idmp
