@@ -16,8 +16,8 @@ enum class CullMethod { Octree, Embree };
 /// Mapper parameters. Lengths default to multiples of the field resolution (see at_resolution()).
 struct MapperRatios {
   static constexpr double eta_fuse = 0.5;        // fusion band, in resolutions
-  static constexpr double eta_dyn = 1.5;         // removal threshold on the Frustum Field distance
-  static constexpr double visibility_margin = 1.5;  // measured depth must lie this far behind the point
+  static constexpr double eta_dyn = 1.0;         // removal threshold on the Frustum Field distance
+  static constexpr double visibility_margin = 1.0;  // measured depth must lie this far behind the point
   static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
 };
 
@@ -27,15 +27,19 @@ struct MapperConfig {
   double eta_dyn_m = MapperRatios::eta_dyn * FieldConfig::kDefaultResolution_m;
   double visibility_margin_m = MapperRatios::visibility_margin * FieldConfig::kDefaultResolution_m;
   double insert_overlap_m = MapperRatios::insert_overlap * FieldConfig::kDefaultResolution_m;
-  /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling.
-  int pixel_stride = 1;
+  /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
+  /// about two pixels per voxel at 3 m, since a voxel keeps only the centroid anyway).
+  int pixel_stride = 0;
+  /// Fusion moves a point by d / (1 + n) after n earlier fusions (a running mean of the observed
+  /// surfaces), with n capped here so the map keeps following slow changes.
+  int fuse_max_observations = 10;
   CullMethod cull = CullMethod::Octree;
 
   MapperConfig at_resolution(double res) const;
   void validate() const;
 
-  /// Visits every mapper field, then the field config's fields prefixed "field." is NOT done:
-  /// the field config is visited separately (see FieldConfig::for_each_field).
+  /// Visits the mapper's own fields; the nested FieldConfig is visited separately through
+  /// field.for_each_field().
   template <class F>
   void for_each_field(F&& f) {
     f("eta_fuse_m", eta_fuse_m);
@@ -43,6 +47,7 @@ struct MapperConfig {
     f("visibility_margin_m", visibility_margin_m);
     f("insert_overlap_m", insert_overlap_m);
     f("pixel_stride", pixel_stride);
+    f("fuse_max_observations", fuse_max_observations);
     f("cull", cull);
   }
 };
@@ -64,9 +69,16 @@ struct UpdateStats {
 /// snapshot() may be called from any thread at any time, also during update(): it returns the last
 /// complete map, published atomically at the end of each update. A snapshot never changes after
 /// publication, so a planner holding it sees one consistent map however many updates follow.
+namespace detail {
+class EmbreeLeafCuller;
+}
+
 class Mapper {
  public:
   explicit Mapper(const MapperConfig& cfg = {});
+  ~Mapper();
+  Mapper(const Mapper&) = delete;
+  Mapper& operator=(const Mapper&) = delete;
 
   /// Integrates one multi-camera update (frame i of every camera). Throws InvalidInput naming the
   /// culprit (camera index and problem) before changing anything if a frame is unusable.
@@ -84,6 +96,8 @@ class Mapper {
  private:
   MapperConfig cfg_;
   DistanceField field_;
+  std::vector<std::uint8_t> observations_;  // per PointId: fusions so far (capped)
+  std::unique_ptr<detail::EmbreeLeafCuller> embree_;
 };
 
 }  // namespace idmp

@@ -1,0 +1,116 @@
+#include "leaf_cull.hpp"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace idmp::detail {
+namespace {
+constexpr int kSuper = 8;
+
+std::int32_t fdiv(std::int32_t a, std::int32_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+void leaf_box(const PointStore& s, const CellKey& k, Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
+  const double L = s.leaf_size_m();
+  *lo = Eigen::Vector3d(k.x * L, k.y * L, k.z * L);
+  *hi = *lo + Eigen::Vector3d::Constant(L);
+}
+
+bool any_intersects(const std::vector<Frustum>& fr, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  for (const auto& f : fr)
+    if (f.intersects_box(lo, hi)) return true;
+  return false;
+}
+}  // namespace
+
+std::vector<CellKey> cull_leaves_octree(const PointStore& store, const std::vector<Frustum>& frustums) {
+  std::unordered_map<CellKey, std::vector<CellKey>, CellKeyHash> groups;
+  for (const auto& kv : store.leaves())
+    groups[{fdiv(kv.first.x, kSuper), fdiv(kv.first.y, kSuper), fdiv(kv.first.z, kSuper)}].push_back(kv.first);
+  std::vector<CellKey> out;
+  const double S = store.leaf_size_m() * kSuper;
+  for (const auto& g : groups) {
+    const Eigen::Vector3d lo(g.first.x * S, g.first.y * S, g.first.z * S);
+    if (!any_intersects(frustums, lo, lo + Eigen::Vector3d::Constant(S))) continue;
+    for (const auto& k : g.second) {
+      Eigen::Vector3d a, b;
+      leaf_box(store, k, &a, &b);
+      if (any_intersects(frustums, a, b)) out.push_back(k);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+namespace {
+struct EmbreeCullCtx {
+  const std::vector<CellKey>* keys;
+  const PointStore* store;
+  const Frustum* frustum;
+  std::vector<char>* hit;
+};
+
+void boxes_bounds(const RTCBoundsFunctionArguments* args) {
+  const auto* ctx = static_cast<const EmbreeCullCtx*>(args->geometryUserPtr);
+  Eigen::Vector3d lo, hi;
+  leaf_box(*ctx->store, (*ctx->keys)[args->primID], &lo, &hi);
+  RTCBounds* b = args->bounds_o;
+  b->lower_x = static_cast<float>(lo.x()), b->lower_y = static_cast<float>(lo.y()), b->lower_z = static_cast<float>(lo.z());
+  b->upper_x = static_cast<float>(hi.x()), b->upper_y = static_cast<float>(hi.y()), b->upper_z = static_cast<float>(hi.z());
+}
+
+bool boxes_point_query(RTCPointQueryFunctionArguments* args) {
+  auto* ctx = static_cast<EmbreeCullCtx*>(args->userPtr);
+  Eigen::Vector3d lo, hi;
+  leaf_box(*ctx->store, (*ctx->keys)[args->primID], &lo, &hi);
+  if (ctx->frustum->intersects_box(lo, hi)) (*ctx->hit)[args->primID] = 1;
+  return false;  // the query radius never shrinks: collect all
+}
+}  // namespace
+
+EmbreeLeafCuller::EmbreeLeafCuller() : device_(rtcNewDevice("threads=1")) {
+  if (!device_) throw std::runtime_error("Embree device creation failed");
+}
+EmbreeLeafCuller::~EmbreeLeafCuller() { rtcReleaseDevice(static_cast<RTCDevice>(device_)); }
+
+std::vector<CellKey> EmbreeLeafCuller::cull(const PointStore& store, const std::vector<Frustum>& frustums) {
+  std::vector<CellKey> keys;
+  keys.reserve(store.leaves().size());
+  for (const auto& kv : store.leaves()) keys.push_back(kv.first);
+  if (keys.empty()) return {};
+  RTCDevice dev = static_cast<RTCDevice>(device_);
+  RTCScene scene = rtcNewScene(dev);
+  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);
+  std::vector<char> hit(keys.size(), 0);
+  EmbreeCullCtx ctx{&keys, &store, nullptr, &hit};
+  rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(keys.size()));
+  rtcSetGeometryUserData(geom, &ctx);
+  rtcSetGeometryBoundsFunction(geom, boxes_bounds, nullptr);
+  rtcSetGeometryPointQueryFunction(geom, boxes_point_query);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(scene);
+  for (const auto& f : frustums) {
+    ctx.frustum = &f;
+    RTCPointQuery q;
+    q.x = static_cast<float>(f.bound_center().x());
+    q.y = static_cast<float>(f.bound_center().y());
+    q.z = static_cast<float>(f.bound_center().z());
+    q.radius = static_cast<float>(f.bound_radius());
+    q.time = 0.f;
+    RTCPointQueryContext qctx;
+    rtcInitPointQueryContext(&qctx);
+    rtcPointQuery(scene, &q, &qctx, nullptr, &ctx);
+  }
+  rtcReleaseScene(scene);
+  std::vector<CellKey> out;
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    if (hit[i]) out.push_back(keys[i]);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace idmp::detail

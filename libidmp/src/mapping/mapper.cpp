@@ -1,0 +1,186 @@
+#include "idmp/mapper.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+
+#include "backproject.hpp"
+#include "frustum.hpp"
+#include "leaf_cull.hpp"
+
+namespace idmp {
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point& t0) {
+  const auto t1 = Clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  t0 = t1;
+  return ms;
+}
+enum class Action : std::uint8_t { Keep, Fuse, Remove };
+}  // namespace
+
+Mapper::Mapper(const MapperConfig& cfg) : cfg_((cfg.validate(), cfg)), field_(cfg.field) {}
+Mapper::~Mapper() = default;
+
+Eigen::Matrix3Xd Mapper::training_points() const {
+  const auto ids = field_.points().ids();
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(ids.size()));
+  for (std::size_t i = 0; i < ids.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = field_.points().position(ids[i]);
+  return out;
+}
+
+void Mapper::reset_points(const PointsRef& points_W) {
+  require_finite(points_W, "reset_points points_W");
+  field_.remove(field_.points().ids());
+  field_.insert(points_W);
+  observations_.assign(observations_.size(), 0);
+  field_.refit();
+}
+
+UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
+  for (std::size_t c = 0; c < frames.size(); ++c)
+    validate_frame(frames[c], ("camera " + std::to_string(c)).c_str());
+  UpdateStats st;
+  const auto t_start = Clock::now();
+  auto t0 = t_start;
+  const double res = cfg_.field.resolution_m;
+
+  // 1. Current points, downsampled to the training resolution.
+  const Eigen::Matrix3Xd P = detail::backproject_downsample(frames, res, cfg_.pixel_stride);
+  st.points_in = static_cast<std::size_t>(P.cols());
+  st.ms_points = ms_since(t0);
+
+  // 2. Frustum Field from the current points only.
+  DistanceField frustum_field(cfg_.field);
+  frustum_field.insert(P);
+  frustum_field.refit();
+  st.ms_frustum_field = ms_since(t0);
+
+  // 3. Map points inside any frustum: leaf culling, then per point.
+  const double far_pad = cfg_.visibility_margin_m;
+  std::vector<detail::Frustum> frustums;
+  for (const auto& f : frames) frustums.emplace_back(f, far_pad);
+  std::vector<CellKey> leaves;
+  if (cfg_.cull == CullMethod::Embree) {
+    if (!embree_) embree_ = std::make_unique<detail::EmbreeLeafCuller>();
+    leaves = embree_->cull(field_.points(), frustums);
+  } else {
+    leaves = detail::cull_leaves_octree(field_.points(), frustums);
+  }
+  const PointStore& store = field_.points();
+  std::vector<PointId> cand;
+  for (const auto& k : leaves)
+    for (PointId id : store.leaf_points(k)) cand.push_back(id);
+  std::vector<char> inside(cand.size(), 0);
+  tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t i) {
+    for (const auto& f : frames)
+      if (detail::in_view(f, store.position(cand[i]), far_pad)) inside[i] = 1;
+  });
+  std::vector<PointId> ids;
+  for (std::size_t i = 0; i < cand.size(); ++i)
+    if (inside[i]) ids.push_back(cand[i]);
+  Eigen::Matrix3Xd X(3, static_cast<Eigen::Index>(ids.size()));
+  for (std::size_t i = 0; i < ids.size(); ++i) X.col(static_cast<Eigen::Index>(i)) = store.position(ids[i]);
+  st.ms_cull = ms_since(t0);
+
+  // 4. One batch query of the Frustum Field at those map points.
+  std::vector<double> d(ids.size()), g(3 * ids.size());
+  frustum_field.query(X, {d, g, {}});
+  st.ms_query = ms_since(t0);
+
+  // 5. Fusion, visibility-checked removal, insertion.
+  PointId max_id = 0;
+  for (PointId id : ids) max_id = std::max(max_id, id);
+  if (observations_.size() <= max_id) observations_.resize(2 * static_cast<std::size_t>(max_id) + 16, 0);
+  std::vector<Action> act(ids.size(), Action::Keep);
+  tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
+    if (d[i] <= cfg_.eta_fuse_m) {
+      act[i] = Action::Fuse;
+    } else if (d[i] > cfg_.eta_dyn_m) {
+      // Removal needs positive evidence: some camera looked through the point's position.
+      for (const auto& f : frames)
+        if (detail::classify_point(f, X.col(static_cast<Eigen::Index>(i)), cfg_.visibility_margin_m) ==
+            detail::Visibility::Behind) {
+          act[i] = Action::Remove;
+          break;
+        }
+    }
+  });
+  std::vector<PointId> removed, moved;
+  std::vector<Eigen::Vector3d> moved_to;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (act[i] == Action::Remove) {
+      removed.push_back(ids[i]);
+    } else if (act[i] == Action::Fuse) {
+      std::uint8_t& n = observations_[ids[i]];
+      const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
+      const Eigen::Vector3d step = d[i] / (1.0 + n) * grad;
+      n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg_.fuse_max_observations));
+      if (step.norm() > 1e-3 * res) {
+        moved.push_back(ids[i]);
+        moved_to.push_back(X.col(static_cast<Eigen::Index>(i)) - step);
+      }
+    }
+  }
+  st.fused = moved.size();
+  st.removed = removed.size();
+  Eigen::Matrix3Xd M(3, static_cast<Eigen::Index>(moved.size()));
+  for (std::size_t i = 0; i < moved.size(); ++i) M.col(static_cast<Eigen::Index>(i)) = moved_to[i];
+  field_.move(moved, M);
+  field_.remove(removed);
+
+  // Insertion: a new point is redundant if a kept map point (after fusion) lies within insert_overlap.
+  std::unordered_map<CellKey, std::vector<Eigen::Vector3d>, CellKeyHash> near;
+  const double ov = std::max(cfg_.insert_overlap_m, 1e-9);
+  auto vkey = [ov](const Eigen::Vector3d& p) {
+    return CellKey{static_cast<std::int32_t>(std::floor(p.x() / ov)), static_cast<std::int32_t>(std::floor(p.y() / ov)),
+                   static_cast<std::int32_t>(std::floor(p.z() / ov))};
+  };
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (act[i] != Action::Remove) {
+      const Eigen::Vector3d& p = store.position(ids[i]);
+      near[vkey(p)].push_back(p);
+    }
+  std::vector<char> fresh(static_cast<std::size_t>(P.cols()), 1);
+  tbb::parallel_for(Eigen::Index(0), P.cols(), [&](Eigen::Index j) {
+    const Eigen::Vector3d p = P.col(j);
+    const CellKey k = vkey(p);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = near.find({k.x + dx, k.y + dy, k.z + dz});
+          if (it == near.end()) continue;
+          for (const auto& q : it->second)
+            if ((q - p).squaredNorm() < ov * ov) {
+              fresh[static_cast<std::size_t>(j)] = 0;
+              return;
+            }
+        }
+  });
+  std::vector<Eigen::Index> ins;
+  for (Eigen::Index j = 0; j < P.cols(); ++j)
+    if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
+  Eigen::Matrix3Xd I(3, static_cast<Eigen::Index>(ins.size()));
+  for (std::size_t i = 0; i < ins.size(); ++i) I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]);
+  for (PointId id : field_.insert(I)) {
+    if (id >= observations_.size()) observations_.resize(2 * id + 16, 0);
+    observations_[id] = 0;
+  }
+  st.inserted = ins.size();
+  st.ms_rules = ms_since(t0);
+
+  // 6. Refit the dirty leaves; this also publishes the new snapshot atomically.
+  const RefitStats rs = field_.refit();
+  st.train_points = field_.points().size();
+  st.ms_refit = ms_since(t0);
+  st.ms_total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  (void)rs;
+  return st;
+}
+
+}  // namespace idmp

@@ -1,0 +1,41 @@
+#include <cmath>
+#include <string>
+
+#include "idmp/mapper.hpp"
+#include "idmp/types.hpp"
+
+namespace idmp {
+
+const char* to_string(CullMethod c) { return c == CullMethod::Octree ? "octree" : "embree"; }
+
+CullMethod cull_from_string(const std::string& s) {
+  if (s == "octree") return CullMethod::Octree;
+  if (s == "embree") return CullMethod::Embree;
+  throw InvalidInput("cull: unknown method '" + s + "' (expected octree or embree)");
+}
+
+MapperConfig MapperConfig::at_resolution(double res) const {
+  MapperConfig c = *this;
+  const double s = res / field.resolution_m;
+  c.field = field.at_resolution(res);
+  c.eta_fuse_m *= s;
+  c.eta_dyn_m *= s;
+  c.visibility_margin_m *= s;
+  c.insert_overlap_m *= s;
+  return c;
+}
+
+void MapperConfig::validate() const {
+  field.validate();
+  auto nonneg = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) throw InvalidInput(std::string("config: ") + name + " must be >= 0 and finite");
+  };
+  nonneg(eta_fuse_m, "eta_fuse_m");
+  nonneg(eta_dyn_m, "eta_dyn_m");
+  nonneg(visibility_margin_m, "visibility_margin_m");
+  nonneg(insert_overlap_m, "insert_overlap_m");
+  if (pixel_stride < 0 || pixel_stride > 64) throw InvalidInput("config: pixel_stride must be in [0, 64] (0 = auto)");
+  if (fuse_max_observations < 1) throw InvalidInput("config: fuse_max_observations must be >= 1");
+}
+
+}  // namespace idmp
