@@ -1,0 +1,38 @@
+#pragma once
+// Versioned binary map file: the config and the training points, enough to rebuild the exact field
+// (refit is deterministic, so Mapper::reset_points(points_W) answers queries as the saved mapper did).
+//
+// Layout, all integers and doubles little-endian:
+//   offset 0   8 bytes   magic "IDMPMAP\0"
+//          8   u32       format version (kMapFileVersion)
+//         12   u32       reserved, 0
+//         16   u64       config JSON length L (bytes)
+//         24   L bytes   config JSON (config_to_json, one line)
+//     24 + L   u64       number of points N
+//     32 + L   24 N      points as x y z doubles (world frame, metres), point after point
+//  32 + L + 24N  u64     FNV-1a 64-bit hash of every preceding byte
+//
+// Free functions without shared state: safe to call concurrently on different files.
+#include <idmp/mapper.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace idmp {
+
+inline constexpr std::uint32_t kMapFileVersion = 1;
+
+/// Writes the map atomically (temporary sibling + rename). Throws InvalidInput naming the path if it
+/// cannot be written or a point is not finite.
+void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W);
+
+struct LoadedMap {
+  MapperConfig config;
+  Eigen::Matrix3Xd points_W;
+};
+
+/// Reads a map file. Throws InvalidInput with one line naming the file for a missing, truncated,
+/// corrupted (checksum), wrong-magic or wrong-version file, or an invalid embedded config.
+LoadedMap load_map(const std::string& path);
+
+}  // namespace idmp

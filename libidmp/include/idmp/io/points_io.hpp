@@ -1,0 +1,41 @@
+#pragma once
+// Point files of interfaces.md section 2: query CSV in, answer CSV out, and PLY for training points.
+// Free functions without shared state: safe to call concurrently on different files. Writers are
+// atomic (temporary sibling + rename), so a harness never reads a half-written answer file.
+#include <idmp/types.hpp>
+
+#include <span>
+#include <string>
+
+namespace idmp {
+
+/// Reads a query CSV: header line `x,y,z`, then one `x,y,z` point per line (metres, world frame).
+/// Blank lines are skipped; spaces around values are allowed. Throws InvalidInput naming file, line and
+/// field on a bad header, a missing or extra value, or a non-finite number.
+Eigen::Matrix3Xd read_query_csv(const std::string& path);
+
+/// Writes a query CSV (header `x,y,z`); used by tests and tools that generate query sets.
+void write_query_csv(const std::string& path, const PointsRef& points_W);
+
+/// Writes an answer CSV: header `x,y,z,distance,gx,gy,gz,variance`, one row per point in order.
+/// distance/variance hold N values, gradient 3N (x,y,z per point). Numbers are written in the shortest
+/// form that reads back exactly; an infinite distance (empty map) is written as `inf`.
+/// Throws InvalidInput on a size mismatch or an unwritable path.
+void write_answer_csv(const std::string& path, const PointsRef& points_W, std::span<const double> distance,
+                      std::span<const double> gradient, std::span<const double> variance);
+
+/// One parsed answer file (for tests and tools).
+struct AnswerTable {
+  Eigen::Matrix3Xd points_W;
+  std::vector<double> distance, gradient, variance;  ///< N, 3N, N
+};
+AnswerTable read_answer_csv(const std::string& path);
+
+/// Writes points as a binary little-endian PLY with float x, y, z vertex properties.
+void write_points_ply(const std::string& path, const PointsRef& points_W);
+
+/// Reads the vertices of a PLY holding float or double x, y, z (binary little-endian or ascii); other
+/// vertex properties are skipped. Throws InvalidInput naming the file on anything else or truncation.
+Eigen::Matrix3Xd read_points_ply(const std::string& path);
+
+}  // namespace idmp

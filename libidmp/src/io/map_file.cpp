@@ -1,0 +1,103 @@
+// Map file save/load (format in idmp/io/map_file.hpp). The whole file is hashed so a flipped bit
+// anywhere is reported instead of silently producing a different map.
+#include <idmp/io/config_json.hpp>
+#include <idmp/io/map_file.hpp>
+
+#include <bit>
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "atomic_write.hpp"
+
+namespace idmp {
+
+static_assert(std::endian::native == std::endian::little, "map_file: big-endian hosts need byte swapping");
+
+namespace {
+
+constexpr char kMagic[8] = {'I', 'D', 'M', 'P', 'M', 'A', 'P', '\0'};
+constexpr std::size_t kHeaderBytes = 24;  // magic + version + reserved + config length
+
+std::uint64_t fnv1a64(const unsigned char* p, std::size_t n) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+template <class T>
+void put(std::vector<unsigned char>& buf, const T& v) {
+  const auto* p = reinterpret_cast<const unsigned char*>(&v);
+  buf.insert(buf.end(), p, p + sizeof(T));
+}
+
+template <class T>
+T get(const std::vector<unsigned char>& buf, std::size_t at) {
+  T v;
+  std::memcpy(&v, buf.data() + at, sizeof(T));
+  return v;
+}
+
+}  // namespace
+
+void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W) {
+  require_finite(points_W, "save_map: points_W");
+  const std::string json = config_to_json(cfg, -1);
+  std::vector<unsigned char> buf;
+  buf.reserve(kHeaderBytes + json.size() + 16 + 24 * static_cast<std::size_t>(points_W.cols()));
+  buf.insert(buf.end(), kMagic, kMagic + 8);
+  put(buf, kMapFileVersion);
+  put(buf, std::uint32_t{0});
+  put(buf, static_cast<std::uint64_t>(json.size()));
+  buf.insert(buf.end(), json.begin(), json.end());
+  put(buf, static_cast<std::uint64_t>(points_W.cols()));
+  const auto* pts = reinterpret_cast<const unsigned char*>(points_W.data());  // column-major = x y z per point
+  buf.insert(buf.end(), pts, pts + 24 * static_cast<std::size_t>(points_W.cols()));
+  put(buf, fnv1a64(buf.data(), buf.size()));
+
+  const std::string tmp = io_detail::temp_sibling(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InvalidInput("cannot write map file '" + path + "'");
+    out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
+    out.close();
+    if (!out) {
+      io_detail::discard_temp(tmp);
+      throw InvalidInput("cannot write map file '" + path + "' (disk full?)");
+    }
+  }
+  io_detail::commit_temp(tmp, path);
+}
+
+LoadedMap load_map(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInput(path + ": cannot open map file");
+  const std::vector<unsigned char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto bad = [&](const std::string& what) { return InvalidInput(path + ": " + what); };
+  if (buf.size() < 8 || std::memcmp(buf.data(), kMagic, 8) != 0) throw bad("not an idmp map file (bad magic)");
+  if (buf.size() < kHeaderBytes) throw bad("truncated map file (header)");
+  const auto version = get<std::uint32_t>(buf, 8);
+  if (version != kMapFileVersion)
+    throw bad("unsupported map file version " + std::to_string(version) + " (this build reads " +
+              std::to_string(kMapFileVersion) + ")");
+  const auto json_len = get<std::uint64_t>(buf, 16);
+  // Sizes are checked against the file length before use, so a corrupted length cannot over-read.
+  if (json_len > buf.size() || kHeaderBytes + json_len + 8 > buf.size()) throw bad("truncated map file (config)");
+  const std::size_t n_at = kHeaderBytes + json_len;
+  const auto n = get<std::uint64_t>(buf, n_at);
+  const std::size_t remaining = buf.size() - n_at - 8;
+  if (n > remaining / 24 || 24 * n + 8 > remaining) throw bad("truncated map file (points)");
+  const std::size_t end = n_at + 8 + 24 * n;
+  if (end + 8 != buf.size()) throw bad("trailing bytes after the map (corrupted)");
+  if (get<std::uint64_t>(buf, end) != fnv1a64(buf.data(), end)) throw bad("checksum mismatch (corrupted map file)");
+
+  LoadedMap m;
+  const std::string json(reinterpret_cast<const char*>(buf.data() + kHeaderBytes), json_len);
+  m.config = config_from_json(json, path + " (embedded config)");
+  m.points_W.resize(3, static_cast<Eigen::Index>(n));
+  if (n > 0) std::memcpy(m.points_W.data(), buf.data() + n_at + 8, 24 * n);
+  require_finite(m.points_W, (path + ": points").c_str());
+  return m;
+}
+
+}  // namespace idmp

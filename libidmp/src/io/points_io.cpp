@@ -1,0 +1,151 @@
+// CSV and PLY point files. CSV numbers use std::to_chars' shortest round-trip form so a harness
+// comparing answers across runs sees exactly the doubles the field produced.
+#include <idmp/io/points_io.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "atomic_write.hpp"
+#include "sequence_reader_detail.hpp"
+
+namespace idmp {
+
+using io_detail::fail;
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream ss(line);
+  while (std::getline(ss, cell, ',')) out.push_back(trim(cell));
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+double parse_cell(const std::string& tok, const std::string& file, int line, const std::string& field,
+                  bool allow_inf) {
+  if (allow_inf && (tok == "inf" || tok == "+inf")) return std::numeric_limits<double>::infinity();
+  return io_detail::parse_number(tok, file, line, field);
+}
+
+// Reads a CSV with an exact header; every row must have header.size() numbers.
+std::vector<std::vector<double>> read_csv(const std::string& path, const std::vector<std::string>& header,
+                                          bool allow_inf) {
+  std::ifstream in(path);
+  if (!in) fail(path, 0, "", "cannot open");
+  std::string line;
+  std::string expected;
+  for (const auto& h : header) expected += (expected.empty() ? "" : ",") + h;
+  if (!std::getline(in, line) || split_csv(line) != header)
+    fail(path, 1, "", "expected header '" + expected + "', got '" + trim(line) + "'");
+  std::vector<std::vector<double>> rows;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (trim(line).empty()) continue;
+    const auto cells = split_csv(line);
+    if (cells.size() < header.size()) fail(path, n, header[cells.size()], "missing");
+    if (cells.size() > header.size()) fail(path, n, "", "extra value '" + cells[header.size()] + "'");
+    std::vector<double> r(header.size());
+    for (std::size_t i = 0; i < header.size(); ++i) r[i] = parse_cell(cells[i], path, n, header[i], allow_inf && i == 3);
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+void append_number(std::string& out, double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = io_detail::temp_sibling(path);
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  if (!out) throw InvalidInput("cannot write '" + path + "'");
+  out.write(text.data(), static_cast<std::streamsize>(text.size()));
+  out.close();
+  if (!out) {
+    io_detail::discard_temp(tmp);
+    throw InvalidInput("cannot write '" + path + "' (disk full?)");
+  }
+  io_detail::commit_temp(tmp, path);
+}
+
+}  // namespace
+
+Eigen::Matrix3Xd read_query_csv(const std::string& path) {
+  const auto rows = read_csv(path, {"x", "y", "z"}, false);
+  Eigen::Matrix3Xd P(3, static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) P.col(static_cast<Eigen::Index>(i)) << rows[i][0], rows[i][1], rows[i][2];
+  return P;
+}
+
+void write_query_csv(const std::string& path, const PointsRef& points_W) {
+  std::string s = "x,y,z\n";
+  for (Eigen::Index i = 0; i < points_W.cols(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      append_number(s, points_W(k, i));
+      s += k < 2 ? ',' : '\n';
+    }
+  }
+  write_text_atomic(path, s);
+}
+
+void write_answer_csv(const std::string& path, const PointsRef& P, std::span<const double> d,
+                      std::span<const double> g, std::span<const double> var) {
+  const auto n = static_cast<std::size_t>(P.cols());
+  if (d.size() != n || g.size() != 3 * n || var.size() != n)
+    throw InvalidInput("write_answer_csv '" + path + "': need N distances, 3N gradients and N variances for N = " +
+                       std::to_string(n) + " points");
+  std::string s = "x,y,z,distance,gx,gy,gz,variance\n";
+  s.reserve(s.size() + n * 120);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double row[8] = {P(0, static_cast<Eigen::Index>(i)), P(1, static_cast<Eigen::Index>(i)),
+                           P(2, static_cast<Eigen::Index>(i)), d[i], g[3 * i], g[3 * i + 1], g[3 * i + 2], var[i]};
+    for (int k = 0; k < 8; ++k) {
+      append_number(s, row[k]);
+      s += k < 7 ? ',' : '\n';
+    }
+  }
+  write_text_atomic(path, s);
+}
+
+AnswerTable read_answer_csv(const std::string& path) {
+  const auto rows = read_csv(path, {"x", "y", "z", "distance", "gx", "gy", "gz", "variance"}, true);
+  AnswerTable t;
+  t.points_W.resize(3, static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    t.points_W.col(static_cast<Eigen::Index>(i)) << r[0], r[1], r[2];
+    t.distance.push_back(r[3]);
+    t.gradient.insert(t.gradient.end(), {r[4], r[5], r[6]});
+    t.variance.push_back(r[7]);
+  }
+  return t;
+}
+
+void write_points_ply(const std::string& path, const PointsRef& P) {
+  std::string s = "ply\nformat binary_little_endian 1.0\ncomment libidmp training points (world frame, metres)\n"
+                  "element vertex " + std::to_string(P.cols()) +
+                  "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  const std::size_t head = s.size();
+  s.resize(head + 12 * static_cast<std::size_t>(P.cols()));
+  for (Eigen::Index i = 0; i < P.cols(); ++i) {
+    const float v[3] = {static_cast<float>(P(0, i)), static_cast<float>(P(1, i)), static_cast<float>(P(2, i))};
+    std::memcpy(s.data() + head + 12 * static_cast<std::size_t>(i), v, 12);  // host is little-endian (map_file.cpp)
+  }
+  write_text_atomic(path, s);
+}
+
+}  // namespace idmp

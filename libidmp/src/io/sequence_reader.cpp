@@ -1,0 +1,97 @@
+// SequenceReader: layout detection and lazy per-update frame loading.
+#include <idmp/io/png.hpp>
+#include <idmp/io/sequence_reader.hpp>
+
+#include "sequence_reader_detail.hpp"
+
+namespace idmp {
+
+using io_detail::fail;
+using io_detail::is_dir;
+using io_detail::is_file;
+using io_detail::join;
+
+const char* to_string(SequenceFormat f) {
+  switch (f) {
+    case SequenceFormat::Auto: return "auto";
+    case SequenceFormat::Idmp: return "idmp";
+    case SequenceFormat::SevenScenes: return "7scenes";
+    case SequenceFormat::Replica: return "replica";
+    case SequenceFormat::Tum: return "tum";
+  }
+  return "?";
+}
+
+SequenceFormat sequence_format_from_string(const std::string& s) {
+  for (SequenceFormat f : {SequenceFormat::Auto, SequenceFormat::Idmp, SequenceFormat::SevenScenes,
+                           SequenceFormat::Replica, SequenceFormat::Tum})
+    if (s == to_string(f)) return f;
+  throw InvalidInput("--format: unknown sequence format '" + s + "' (expected auto|idmp|7scenes|replica|tum)");
+}
+
+namespace {
+
+// Detection looks only at marker files each layout must have, in an order where no two can be confused.
+SequenceFormat detect(const std::string& dir) {
+  if (is_file(join(dir, "poses.txt")) || is_dir(join(dir, "cam0"))) return SequenceFormat::Idmp;
+  if (is_file(join(dir, "camera-intrinsics.txt")) && !is_file(join(dir, "depth.txt"))) return SequenceFormat::SevenScenes;
+  if (is_file(join(dir, "traj.txt")) && is_file(join(dir, "cam_params.json"))) return SequenceFormat::Replica;
+  if (is_file(join(dir, "depth.txt")) && is_file(join(dir, "groundtruth.txt"))) return SequenceFormat::Tum;
+  fail(dir, 0, "",
+       "unknown sequence layout (looked for poses.txt or cam0/ [idmp], camera-intrinsics.txt [7scenes], "
+       "traj.txt + cam_params.json [replica], depth.txt + groundtruth.txt [tum])");
+}
+
+}  // namespace
+
+std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir, const std::string& format) {
+  if (!is_dir(dir)) fail(dir, 0, "", "not a directory");
+  SequenceFormat f = sequence_format_from_string(format);
+  if (f == SequenceFormat::Auto) f = detect(dir);
+  std::vector<CameraTrack> cams;
+  switch (f) {
+    case SequenceFormat::Idmp: cams = io_detail::build_idmp(dir); break;
+    case SequenceFormat::SevenScenes: cams = io_detail::build_7scenes(dir); break;
+    case SequenceFormat::Replica: cams = io_detail::build_replica(dir); break;
+    case SequenceFormat::Tum: cams = io_detail::build_tum(dir); break;
+    case SequenceFormat::Auto: break;
+  }
+  return std::make_unique<SequenceReader>(dir, f, std::move(cams));
+}
+
+SequenceReader::SequenceReader(std::string dir, SequenceFormat format, std::vector<CameraTrack> cameras)
+    : dir_(std::move(dir)), format_(format), cameras_(std::move(cameras)) {
+  if (cameras_.empty()) fail(dir_, 0, "", "no cameras");
+  const CameraTrack& c0 = cameras_.front();
+  for (const CameraTrack& c : cameras_) {
+    if (c.T_W_C.size() != c.depth_paths.size() || c.timestamps_s.size() != c.depth_paths.size())
+      fail(dir_, 0, "", "camera " + c.name + ": poses, timestamps and depth files differ in number");
+    if (c.depth_paths.size() != c0.depth_paths.size())
+      fail(dir_, 0, "",
+           "camera " + c.name + " has " + std::to_string(c.depth_paths.size()) + " frames but " + c0.name + " has " +
+               std::to_string(c0.depth_paths.size()));
+  }
+  if (c0.depth_paths.empty()) fail(dir_, 0, "", "sequence has no frames");
+}
+
+std::vector<DepthFrame> SequenceReader::frame(std::size_t i) const {
+  if (i >= num_frames())
+    throw InvalidInput(dir_ + ": frame " + std::to_string(i) + " out of range (sequence has " +
+                       std::to_string(num_frames()) + ")");
+  std::vector<DepthFrame> out(cameras_.size());
+  for (std::size_t c = 0; c < cameras_.size(); ++c) {
+    const CameraTrack& cam = cameras_[c];
+    DepthFrame& f = out[c];
+    f.intrinsics = cam.intrinsics;
+    f.T_W_C = cam.T_W_C[i];
+    f.depth = read_depth_png(cam.depth_paths[i], cam.depth_scale, cam.invalid_value);
+    if (f.depth.width != cam.intrinsics.width || f.depth.height != cam.intrinsics.height)
+      fail(cam.depth_paths[i], 0, "",
+           "depth image is " + std::to_string(f.depth.width) + "x" + std::to_string(f.depth.height) + " but " +
+               cam.intrinsics_file + " says " + std::to_string(cam.intrinsics.width) + "x" +
+               std::to_string(cam.intrinsics.height));
+  }
+  return out;
+}
+
+}  // namespace idmp

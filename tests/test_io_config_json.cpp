@@ -1,0 +1,115 @@
+// Config JSON: round trip through every visited key, unknown keys and wrong types, --resolution rules.
+#include <gtest/gtest.h>
+#include <idmp/io/config_json.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <unistd.h>
+
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const idmp::InvalidInput& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+}  // namespace
+
+TEST(IoConfigJson, DefaultsListEveryVisitedKey) {
+  const auto j = nlohmann::json::parse(idmp::config_to_json(idmp::MapperConfig{}));
+  idmp::MapperConfig c;
+  std::size_t n_mapper = 0, n_field = 0;
+  c.for_each_field([&](const char* name, auto&) {
+    ++n_mapper;
+    EXPECT_TRUE(j.contains(name)) << name;
+  });
+  c.field.for_each_field([&](const char* name, auto&) {
+    ++n_field;
+    EXPECT_TRUE(j["field"].contains(name)) << name;
+  });
+  EXPECT_EQ(j.size(), n_mapper + 1);
+  EXPECT_EQ(j["field"].size(), n_field);
+  EXPECT_EQ(j["field"]["kernel"], "se");
+  EXPECT_EQ(j["cull"], "octree");
+  EXPECT_DOUBLE_EQ(j["field"]["resolution_m"].get<double>(), idmp::FieldConfig::kDefaultResolution_m);
+}
+
+TEST(IoConfigJson, RoundTripKeepsEveryValue) {
+  idmp::MapperConfig c;
+  c.field.kernel = idmp::KernelType::Matern32;
+  c.field.length_scale_m = 0.0314159;
+  c.eta_dyn_m = 0.077;
+  c.pixel_stride = 3;
+  c.cull = idmp::CullMethod::Embree;
+  const idmp::MapperConfig back = idmp::config_from_json(idmp::config_to_json(c), "mem");
+  EXPECT_EQ(idmp::config_to_json(back), idmp::config_to_json(c));
+  EXPECT_EQ(back.field.kernel, idmp::KernelType::Matern32);
+  EXPECT_EQ(back.field.length_scale_m, 0.0314159);  // shortest round-trip printing: exact
+  EXPECT_EQ(back.cull, idmp::CullMethod::Embree);
+  EXPECT_EQ(back.pixel_stride, 3);
+}
+
+TEST(IoConfigJson, PartialFileKeepsOtherDefaults) {
+  const auto c = idmp::config_from_json(R"({"field": {"noise_var": 0.05}, "pixel_stride": 2})", "cfg.json");
+  EXPECT_EQ(c.field.noise_var, 0.05);
+  EXPECT_EQ(c.pixel_stride, 2);
+  EXPECT_EQ(c.field.leaf_size_m, idmp::FieldConfig{}.leaf_size_m);
+  EXPECT_EQ(c.eta_fuse_m, idmp::MapperConfig{}.eta_fuse_m);
+}
+
+TEST(IoConfigJson, ErrorsNameTheKey) {
+  EXPECT_EQ(error_of([] { idmp::config_from_json(R"({"field": {"lenght_scale_m": 1}})", "my.json"); })
+                .rfind("my.json: key 'field.lenght_scale_m': unknown key", 0),
+            0u);
+  EXPECT_EQ(error_of([] { idmp::config_from_json(R"({"eta_fuse": 1})", "my.json"); }).rfind("my.json: key 'eta_fuse': unknown key", 0),
+            0u);
+  EXPECT_EQ(error_of([] { idmp::config_from_json(R"({"eta_dyn_m": "big"})", "my.json"); }),
+            "my.json: key 'eta_dyn_m': expected a number, got \"big\"");
+  EXPECT_EQ(error_of([] { idmp::config_from_json(R"({"pixel_stride": 1.5})", "my.json"); }),
+            "my.json: key 'pixel_stride': expected an integer, got 1.5");
+  EXPECT_NE(error_of([] { idmp::config_from_json(R"({"field": {"kernel": "gauss"}})", "my.json"); })
+                .find("my.json: key 'field.kernel': "),
+            std::string::npos);
+  EXPECT_NE(error_of([] { idmp::config_from_json(R"({"cull": 3})", "my.json"); }).find("key 'cull': expected a string"),
+            std::string::npos);
+  EXPECT_EQ(error_of([] { idmp::config_from_json(R"({"field": 3})", "my.json"); }), "my.json: key 'field': expected an object, got 3");
+  EXPECT_EQ(error_of([] { idmp::config_from_json("{\n\"a\": ,\n}", "my.json"); }), "my.json:2: invalid JSON");
+  EXPECT_EQ(error_of([] { idmp::config_from_json("[1]", "my.json"); }), "my.json: expected a JSON object {...}");
+  // Values are validated too.
+  EXPECT_NE(error_of([] { idmp::config_from_json(R"({"field": {"noise_var": -1}})", "my.json"); }).find("my.json: config: noise_var"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { idmp::config_from_file("/nonexistent/cfg.json"); }).find("/nonexistent/cfg.json"), std::string::npos);
+}
+
+TEST(IoConfigJson, ResolutionMovesDerivedKeysAndKeepsExplicitOnes) {
+  const double M = 0.05;
+  const idmp::MapperConfig expected = idmp::MapperConfig{}.at_resolution(M);
+  // No file: exactly at_resolution of the defaults.
+  const auto a = idmp::resolve_config(std::nullopt, M);
+  EXPECT_EQ(idmp::config_to_json(a), idmp::config_to_json(expected));
+  EXPECT_DOUBLE_EQ(a.field.length_scale_m, idmp::FieldConfig{}.length_scale_m * M / idmp::FieldConfig::kDefaultResolution_m);
+
+  // A file that pins leaf_size_m and names another resolution: the leaf size is kept, the flag wins
+  // for the resolution, everything the file omits is derived from M.
+  const auto path = std::filesystem::temp_directory_path() / ("idmp_cfg_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(path) << R"({"field": {"leaf_size_m": 0.5, "resolution_m": 0.01}, "eta_dyn_m": 0.2})";
+  const auto b = idmp::resolve_config(path.string(), M);
+  EXPECT_EQ(b.field.resolution_m, M);
+  EXPECT_EQ(b.field.leaf_size_m, 0.5);
+  EXPECT_EQ(b.eta_dyn_m, 0.2);
+  EXPECT_EQ(b.field.length_scale_m, expected.field.length_scale_m);
+  EXPECT_EQ(b.field.margin_m, expected.field.margin_m);
+  EXPECT_EQ(b.eta_fuse_m, expected.eta_fuse_m);
+  // Without --resolution the file applies to the plain defaults.
+  const auto c = idmp::resolve_config(path.string(), std::nullopt);
+  EXPECT_EQ(c.field.resolution_m, 0.01);
+  EXPECT_EQ(c.field.length_scale_m, idmp::FieldConfig{}.length_scale_m);
+  std::filesystem::remove(path);
+  EXPECT_NE(error_of([] { idmp::resolve_config(std::nullopt, -1.0); }).find("--resolution"), std::string::npos);
+}

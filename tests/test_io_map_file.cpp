@@ -1,0 +1,95 @@
+// Map file: exact round trip, and every kind of damage gives a one-line error naming the file.
+#include <gtest/gtest.h>
+#include <idmp/io/config_json.hpp>
+#include <idmp/io/map_file.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct MapFixture : ::testing::Test {
+  fs::path dir;
+  std::string path;
+  Eigen::Matrix3Xd points;
+  idmp::MapperConfig cfg;
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("idmp_test_map_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    path = (dir / "m.idmpmap").string();
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-3, 3);
+    points.resize(3, 500);
+    for (Eigen::Index i = 0; i < points.cols(); ++i) points.col(i) << u(rng), u(rng), u(rng);
+    cfg.field.kernel = idmp::KernelType::Matern32;
+    cfg.eta_dyn_m = 0.0123;
+  }
+  void TearDown() override { fs::remove_all(dir); }
+
+  std::vector<char> bytes() const {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  }
+  void put(const std::vector<char>& b) const { std::ofstream(path, std::ios::binary).write(b.data(), static_cast<long>(b.size())); }
+  std::string load_error() const {
+    try {
+      idmp::load_map(path);
+    } catch (const idmp::InvalidInput& e) {
+      return e.what();
+    }
+    return "<no error>";
+  }
+};
+
+}  // namespace
+
+TEST_F(MapFixture, RoundTripIsExact) {
+  idmp::save_map(path, cfg, points);
+  const auto m = idmp::load_map(path);
+  EXPECT_EQ(m.points_W, points);
+  EXPECT_EQ(idmp::config_to_json(m.config), idmp::config_to_json(cfg));
+  // No temporary file left behind.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+  // Empty map too.
+  idmp::save_map(path, cfg, Eigen::Matrix3Xd(3, 0));
+  EXPECT_EQ(idmp::load_map(path).points_W.cols(), 0);
+}
+
+TEST_F(MapFixture, CorruptedTruncatedAndWrongVersion) {
+  idmp::save_map(path, cfg, points);
+  const auto good = bytes();
+  auto b = good;
+  b[b.size() / 2] ^= 0x10;  // one flipped bit inside the points
+  put(b);
+  EXPECT_EQ(load_error(), path + ": checksum mismatch (corrupted map file)");
+  for (std::size_t cut : {std::size_t{4}, std::size_t{20}, std::size_t{60}, good.size() / 2, good.size() - 1}) {
+    put({good.begin(), good.begin() + static_cast<long>(cut)});
+    const std::string e = load_error();
+    EXPECT_EQ(e.rfind(path + ": ", 0), 0u) << e;
+    EXPECT_TRUE(e.find("truncated") != std::string::npos || e.find("magic") != std::string::npos) << e;
+  }
+  b = good;
+  b[8] = 2;  // version field
+  put(b);
+  EXPECT_EQ(load_error(), path + ": unsupported map file version 2 (this build reads 1)");
+  b = good;
+  b[0] = 'X';
+  put(b);
+  EXPECT_EQ(load_error(), path + ": not an idmp map file (bad magic)");
+  b = good;
+  b.push_back(0);
+  put(b);
+  EXPECT_NE(load_error().find("trailing bytes"), std::string::npos);
+  fs::remove(path);
+  EXPECT_EQ(load_error(), path + ": cannot open map file");
+}
+
+TEST_F(MapFixture, RejectsBadInputOnSave) {
+  points(1, 3) = std::nan("");
+  EXPECT_THROW(idmp::save_map(path, cfg, points), idmp::InvalidInput);
+  EXPECT_THROW(idmp::save_map("/nonexistent_dir_idmp/m.map", cfg, Eigen::Matrix3Xd(3, 0)), idmp::InvalidInput);
+}

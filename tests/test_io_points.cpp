@@ -1,0 +1,120 @@
+// Query/answer CSV and PLY round trips plus malformed CSV lines.
+#include <gtest/gtest.h>
+#include <idmp/io/points_io.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct PointsFixture : ::testing::Test {
+  fs::path dir;
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("idmp_test_points_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string file(const std::string& n) const { return (dir / n).string(); }
+  static Eigen::Matrix3Xd random_points(int n) {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<double> u(-10, 10);
+    Eigen::Matrix3Xd P(3, n);
+    for (int i = 0; i < n; ++i) P.col(i) << u(rng), u(rng), u(rng);
+    return P;
+  }
+  static std::string error_of(const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const idmp::InvalidInput& e) {
+      return e.what();
+    }
+    return "<no error>";
+  }
+};
+
+}  // namespace
+
+TEST_F(PointsFixture, QueryCsvRoundTripIsExact) {
+  const auto P = random_points(100);
+  idmp::write_query_csv(file("q.csv"), P);
+  EXPECT_EQ(idmp::read_query_csv(file("q.csv")), P);
+}
+
+TEST_F(PointsFixture, QueryCsvAcceptsSpacesCrlfAndBlankLines) {
+  std::ofstream(file("q.csv")) << "x, y, z\r\n1, 2 ,3\r\n\n-4.5,+5e-1,6\n";
+  const auto P = idmp::read_query_csv(file("q.csv"));
+  ASSERT_EQ(P.cols(), 2);
+  EXPECT_EQ(P(1, 1), 0.5);
+}
+
+TEST_F(PointsFixture, QueryCsvErrorsNameLineAndField) {
+  const std::string q = file("q.csv");
+  std::ofstream(q) << "x,y,z\n1,2,3\n1,abc,3\n";
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":3: field y: not a number 'abc'");
+  std::ofstream(q) << "x,y,z\n1,2\n";
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":2: field z: missing");
+  std::ofstream(q) << "x,y,z\n1,2,3,4\n";
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":2: extra value '4'");
+  std::ofstream(q) << "x,y,z\n1,nan,3\n";
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":2: field y: not finite 'nan'");
+  std::ofstream(q) << "a,b,c\n1,2,3\n";
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":1: expected header 'x,y,z', got 'a,b,c'");
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(file("none.csv")); }), file("none.csv") + ": cannot open");
+}
+
+TEST_F(PointsFixture, AnswerCsvHeaderInfAndRoundTrip) {
+  const auto P = random_points(5);
+  std::vector<double> d = {0.1, 1.0 / 3.0, std::numeric_limits<double>::infinity(), 4, 5};
+  std::vector<double> g(15, 0.0), v = {1, 0.5, 1, 0.25, 1e-9};
+  g[0] = 1.0 / 7.0;
+  idmp::write_answer_csv(file("a.csv"), P, d, g, v);
+  std::ifstream in(file("a.csv"));
+  std::string header, row;
+  std::getline(in, header);
+  EXPECT_EQ(header, "x,y,z,distance,gx,gy,gz,variance");
+  std::getline(in, row);
+  std::getline(in, row);
+  std::getline(in, row);
+  EXPECT_NE(row.find(",inf,0,0,0,1"), std::string::npos) << row;
+  const auto t = idmp::read_answer_csv(file("a.csv"));
+  EXPECT_EQ(t.points_W, P);
+  EXPECT_EQ(t.distance, d);
+  EXPECT_EQ(t.gradient, g);
+  EXPECT_EQ(t.variance, v);
+  EXPECT_THROW(idmp::write_answer_csv(file("b.csv"), P, d, {}, v), idmp::InvalidInput);
+}
+
+TEST_F(PointsFixture, PlyRoundTripAndErrors) {
+  const auto P = random_points(1000);
+  idmp::write_points_ply(file("p.ply"), P);
+  const auto Q = idmp::read_points_ply(file("p.ply"));
+  ASSERT_EQ(Q.cols(), P.cols());
+  EXPECT_EQ(Q, P.cast<float>().cast<double>());
+  std::ifstream head(file("p.ply"));
+  std::string l1, l2;
+  std::getline(head, l1);
+  std::getline(head, l2);
+  EXPECT_EQ(l1 + "|" + l2, "ply|format binary_little_endian 1.0");
+  fs::resize_file(file("p.ply"), fs::file_size(file("p.ply")) - 6);
+  EXPECT_NE(error_of([&] { idmp::read_points_ply(file("p.ply")); }).find("truncated: vertex 999 of 1000"), std::string::npos);
+  std::ofstream(file("a.ply")) << "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+                                  "property double z\nproperty uchar red\nend_header\n1 2 3 255\n4 5 6 0\n";
+  const auto A = idmp::read_points_ply(file("a.ply"));
+  ASSERT_EQ(A.cols(), 2);
+  EXPECT_EQ(A(2, 1), 6.0);
+  std::ofstream(file("n.ply")) << "ply\nformat binary_big_endian 1.0\nend_header\n";
+  EXPECT_NE(error_of([&] { idmp::read_points_ply(file("n.ply")); }).find("field format: unsupported"), std::string::npos);
+}
+
+TEST_F(PointsFixture, SharedReplicaMeshVerticesIfPresent) {
+  const std::string mesh = std::string(IDMP_SHARED_DATA_DIR) + "/replica-office0/office0_mesh.ply";
+  if (!fs::exists(mesh)) GTEST_SKIP() << "no shared data";
+  const auto V = idmp::read_points_ply(mesh);
+  EXPECT_GT(V.cols(), 1000);
+  EXPECT_TRUE(V.allFinite());
+}
