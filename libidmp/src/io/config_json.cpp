@@ -11,7 +11,7 @@ namespace idmp {
 
 namespace {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 template <class T>
 json to_json_value(const T& v) {

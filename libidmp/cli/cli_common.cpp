@@ -1,0 +1,33 @@
+// Helpers shared by the idmp subcommands.
+#include <idmp/mapper.hpp>
+
+#include <chrono>
+
+#include "commands.hpp"
+
+namespace idmp::cli {
+
+std::unique_ptr<tbb::global_control> limit_threads(std::optional<long> n) {
+  if (!n) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<std::size_t>(*n));
+}
+
+std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map) {
+  Mapper mapper(map.config);
+  mapper.reset_points(map.points_W);
+  return mapper.snapshot();  // immutable and self-contained: outlives the mapper
+}
+
+double answer_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& Q, std::vector<double>& d,
+                      std::vector<double>& g, std::vector<double>& v) {
+  const auto n = static_cast<std::size_t>(Q.cols());
+  d.assign(n, 0.0);
+  g.assign(3 * n, 0.0);
+  v.assign(n, 0.0);
+  const auto t0 = std::chrono::steady_clock::now();
+  field.query(Q, {d, g, v});
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace idmp::cli

@@ -1,0 +1,29 @@
+// `idmp query MAPFILE --queries Q.csv --out ANSWERS.csv [--threads N]`: answers for a saved map.
+#include <idmp/io/map_file.hpp>
+#include <idmp/io/points_io.hpp>
+
+#include <iostream>
+
+#include "cli_args.hpp"
+#include "commands.hpp"
+
+int run_query_command(const std::vector<std::string>& args) {
+  using namespace idmp::cli;
+  const ParsedArgs a(args, "idmp query", {{"queries"}, {"out"}, {"threads"}}, {"MAPFILE"});
+  if (a.help()) {
+    std::cout << "usage: idmp query MAPFILE --queries Q.csv --out ANSWERS.csv [--threads N]\n";
+    return 0;
+  }
+  const std::string queries = a.require("queries"), out = a.require("out");
+  const auto threads = limit_threads(a.get_int("threads", 1, 4096));
+  // Read the small inputs first so a typo fails before the (slower) map rebuild.
+  const Eigen::Matrix3Xd Q = idmp::read_query_csv(queries);
+  const auto field = snapshot_from_map(idmp::load_map(a.positional(0)));
+  std::vector<double> d, g, v;
+  const double us = answer_queries(*field, Q, d, g, v);
+  idmp::write_answer_csv(out, Q, d, g, v);
+  std::cerr << "idmp query: " << Q.cols() << " points in " << us / 1000.0 << " ms ("
+            << (Q.cols() ? us / static_cast<double>(Q.cols()) : 0.0) << " us/point), map of "
+            << field->num_training_points() << " training points\n";
+  return 0;
+}

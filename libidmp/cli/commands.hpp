@@ -1,0 +1,59 @@
+#pragma once
+// The `idmp` subcommands (interfaces.md section 3). Each takes the arguments after its name and
+// returns the process exit code; errors are thrown as idmp::InvalidInput (one line naming the
+// culprit), which main() prints on stderr with a non-zero exit.
+//
+// run / query / config / slice live in cmd_<name>.cpp next to this file. simulate (cmd_simulate.cpp)
+// and plan (cmd_plan.cpp, built with IDMP_HAVE_PLAN) belong to other components; main.cpp carries weak
+// fallbacks so the executable links before they exist.
+#include <idmp/field_snapshot.hpp>
+#include <idmp/io/map_file.hpp>
+#include <oneapi/tbb/global_control.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+// Global namespace on purpose: the spelling every component's cmd_<name>.cpp defines.
+int run_run_command(const std::vector<std::string>& args);
+int run_query_command(const std::vector<std::string>& args);
+int run_config_command(const std::vector<std::string>& args);
+int run_slice_command(const std::vector<std::string>& args);
+int run_simulate_command(const std::vector<std::string>& args);
+int run_plan_command(const std::vector<std::string>& args);
+
+namespace idmp::cli {
+
+/// Version printed by --version and written to summary.json (kept equal to project(VERSION) in CMake).
+inline constexpr const char* kVersion = "0.1.0";
+
+/// `--threads N`: bounds all TBB work of the command while the returned object lives (null = no bound).
+/// Scoped here in the CLI on purpose: the library never sets process-wide thread limits itself.
+std::unique_ptr<tbb::global_control> limit_threads(std::optional<long> n);
+
+/// Rebuilds a saved map's field exactly as the mapper had it (Mapper::reset_points + refit).
+std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map);
+
+/// Distance, gradient and variance at every query point; returns the wall time in microseconds.
+double answer_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& queries_W, std::vector<double>& distance,
+                      std::vector<double>& gradient, std::vector<double>& variance);
+
+/// A plane through the map for a slice image: axis-aligned, at `offset_m` along `axis` (0 x, 1 y, 2 z).
+struct SliceSpec {
+  int axis = 2;
+  double offset_m = 0.0;
+  std::optional<std::vector<double>> extent_m;  ///< umin,umax,vmin,vmax in the plane's (u, v) axes
+  std::optional<double> res_m;                  ///< pixel edge; default: longest side ~800 px
+};
+
+/// Parses "z=0.5" / "x=-1" / "y=2" (the --slice form of `idmp run`); throws naming `what`.
+SliceSpec parse_slice_spec(const std::string& s, const std::string& what);
+
+/// Renders the distance on the plane as a heat map with iso-lines every 10 cm and gradient arrows
+/// (projected onto the plane), and writes it as an RGB PNG. The default extent is the training points'
+/// box projected onto the plane plus a border. Returns the image size as "WxH".
+std::string render_slice(const FieldSnapshot& field, const Eigen::Matrix3Xd& points_W, const SliceSpec& spec,
+                         const std::string& png_path);
+
+}  // namespace idmp::cli

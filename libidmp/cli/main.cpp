@@ -1,0 +1,97 @@
+// `idmp` entry point: dispatches to the subcommands and turns every failure into one stderr line and a
+// non-zero exit code (2 = bad argument or input, 1 = anything else), never a crash.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+
+// Fallbacks for commands owned by other components. A strong definition in cmd_simulate.cpp /
+// cmd_plan.cpp replaces these at link time, so nothing here needs editing when they land.
+__attribute__((weak)) int run_simulate_command(const std::vector<std::string>&) {
+  std::cerr << "idmp simulate: not built into this executable (cmd_simulate.cpp missing)\n";
+  return 2;
+}
+__attribute__((weak)) int run_plan_command(const std::vector<std::string>&) {
+#ifdef IDMP_HAVE_PLAN
+  std::cerr << "idmp plan: not built into this executable (cmd_plan.cpp missing)\n";
+#else
+  std::cerr << "idmp plan: not built (configure with IDMP_BUILD_PLAN=ON and OMPL/FCL installed)\n";
+#endif
+  return 2;
+}
+
+namespace {
+
+const char* kUsage =
+    "usage: idmp <command> [options]\n"
+    "\n"
+    "  run SEQ --out DIR [--format auto|idmp|7scenes|replica|tum] [--config FILE.json]\n"
+    "          [--queries Q.csv] [--query-frames all|last|N,M,...] [--frames A:B] [--threads N]\n"
+    "          [--resolution M] [--save-map FILE] [--save-points FILE.ply] [--slice z=H|x=X|y=Y ...]\n"
+    "        map a depth sequence; writes frames.csv, queries/frame_NNNNNN.csv, summary.json\n"
+    "  query MAPFILE --queries Q.csv --out ANSWERS.csv [--threads N]\n"
+    "        answer distance, gradient and variance at the query points of a saved map\n"
+    "  slice MAPFILE --out F.png (--z H | --axis x|y|z --offset M) [--extent umin,umax,vmin,vmax]\n"
+    "          [--res M] [--threads N]\n"
+    "        heat map of the distance on a plane, with gradient arrows\n"
+    "  config [--config FILE.json] [--resolution M]\n"
+    "        print every configuration key with its (effective) value as JSON\n"
+    "  simulate SCENARIO --out SEQ      render a sequence with the built-in simulator\n"
+    "  plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect ...\n"
+    "  help | --help, --version\n";
+
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
+  if (cmd == "run") return run_run_command(rest);
+  if (cmd == "query") return run_query_command(rest);
+  if (cmd == "config") return run_config_command(rest);
+  if (cmd == "slice") return run_slice_command(rest);
+  if (cmd == "simulate") return run_simulate_command(rest);
+  if (cmd == "plan") return run_plan_command(rest);
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (cmd == "--version" || cmd == "version") {
+    std::cout << "idmp " << idmp::cli::kVersion << "\n";
+    return 0;
+  }
+  std::cerr << "idmp: unknown command '" << one_line(cmd) << "' (commands: run, query, slice, config, simulate, plan, help)\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "idmp: missing command (run, query, slice, config, simulate, plan; see 'idmp help')\n";
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  const std::vector<std::string> rest(argv + 2, argv + argc);
+  try {
+    return dispatch(cmd, rest);
+  } catch (const std::invalid_argument& e) {  // idmp::InvalidInput and the parsers' own errors
+    const std::string msg = one_line(e.what());
+    std::cerr << (msg.rfind("idmp ", 0) == 0 ? "" : "idmp " + one_line(cmd) + ": ") << msg << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "idmp " << one_line(cmd) << ": out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "idmp " << one_line(cmd) << ": " << one_line(e.what()) << "\n";
+    return 1;
+  } catch (...) {
+    std::cerr << "idmp " << one_line(cmd) << ": unknown error\n";
+    return 1;
+  }
+}

@@ -1,0 +1,42 @@
+#pragma once
+// Timing statistics, summary.json and the progress display of `idmp run`. Main-thread only.
+#include <idmp/field_snapshot.hpp>
+#include <idmp/mapper.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace idmp::cli {
+
+struct RunReport {
+  std::vector<double> update_ms, load_ms;
+  UpdateStats stage_sum;  ///< per-stage milliseconds summed over frames (counts unused)
+  double query_us = 0.0;  ///< wall time of the timed batch queries
+  std::size_t query_points = 0;
+  std::string query_source = "queries";  ///< or "bbox_sample" when no --queries was given
+
+  void add(const UpdateStats& st, double wall_ms);
+  /// Without --queries, query_us_per_point is measured on 10000 seeded uniform points in the map's box
+  /// (grown by 0.5 m), so summary.json always reports a query cost.
+  void measure_sample_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& points_W);
+  /// Writes summary.json atomically: the timing keys plus everything in `extra` (config, version, ...).
+  void write_summary(const std::string& path, Eigen::Index train_points, const nlohmann::ordered_json& extra) const;
+};
+
+/// A one-line progress bar with frames/s and ETA when stderr is a terminal; otherwise a plain log line
+/// every ~5% of the frames, so CI logs stay short.
+class Progress {
+ public:
+  Progress(std::size_t total, bool quiet);
+  void tick(std::size_t train_points);
+  void finish();
+
+ private:
+  std::size_t total_, done_ = 0;
+  bool tty_, quiet_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace idmp::cli

@@ -1,0 +1,167 @@
+// End-to-end test of the `idmp` executable on a tiny generated sequence: output files and headers of
+// interfaces.md section 3, map save -> query reproducing the run's answers, and one-line errors.
+#include <gtest/gtest.h>
+#include <idmp/io/map_file.hpp>
+#include <idmp/io/png.hpp>
+#include <idmp/io/points_io.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBinary = IDMP_TEST_BINARY_DIR "/bin/idmp";
+
+struct CliFixture : ::testing::Test {
+  fs::path dir;
+  void SetUp() override {
+    ASSERT_TRUE(fs::exists(kBinary)) << "build the idmp executable first: " << kBinary;
+    dir = fs::temp_directory_path() / ("idmp_test_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir / "seq" / "depth");
+    write_sequence((dir / "seq").string(), 4);
+    std::ofstream(dir / "q.csv") << "x,y,z\n0,0,1\n0.1,-0.1,1.5\n0,0,2.2\n";
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string p(const std::string& s) const { return (dir / s).string(); }
+
+  // A camera 2 m in front of a wall (optical z forward), sliding 5 cm along x per frame.
+  static void write_sequence(const std::string& seq, int n) {
+    std::ofstream(seq + "/intrinsics.json")
+        << R"({"width": 40, "height": 30, "intrinsic_matrix": [30, 0, 0, 0, 30, 0, 19.5, 14.5, 1]})";
+    std::ofstream poses(seq + "/poses.txt");
+    for (int i = 0; i < n; ++i) {
+      poses << 0.1 * i << " " << 0.05 * i << " 0 0 0 0 0 1\n";
+      idmp::DepthImage img{40, 30, std::vector<float>(1200, 2.0f)};
+      idmp::write_depth_png(seq + "/depth/00000" + std::to_string(i) + ".png", img, 1000.0);
+    }
+  }
+
+  struct Result {
+    int rc;
+    std::string out, err;
+  };
+  Result run(const std::string& args) const {
+    const std::string o = p("stdout.txt"), e = p("stderr.txt");
+    const int status = std::system((kBinary + " " + args + " >" + o + " 2>" + e).c_str());
+    auto slurp = [](const std::string& f) {
+      std::ifstream in(f);
+      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    };
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(o), slurp(e)};
+  }
+  static std::string first_line(const std::string& f) {
+    std::ifstream in(f);
+    std::string l;
+    std::getline(in, l);
+    return l;
+  }
+};
+
+}  // namespace
+
+TEST_F(CliFixture, RunWritesTheContractFiles) {
+  const auto r = run("run " + p("seq") + " --out " + p("out") + " --queries " + p("q.csv") +
+                     " --query-frames 1,3 --save-map " + p("out/m.map") + " --save-points " + p("out/p.ply") +
+                     " --threads 1 --slice z=1.5");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;  // stdout stays clean for scripting
+  EXPECT_EQ(first_line(p("out/frames.csv")), "frame,points_in,train_points,fused,removed,inserted,update_ms");
+  std::ifstream frames(p("out/frames.csv"));
+  int rows = -1;
+  for (std::string l; std::getline(frames, l);) ++rows;
+  EXPECT_EQ(rows, 4);
+  EXPECT_FALSE(fs::exists(p("out/queries/frame_000000.csv")));
+  EXPECT_EQ(first_line(p("out/queries/frame_000001.csv")), "x,y,z,distance,gx,gy,gz,variance");
+  const auto answers = idmp::read_answer_csv(p("out/queries/frame_000003.csv"));
+  ASSERT_EQ(answers.distance.size(), 3u);
+  EXPECT_NEAR(answers.distance[0], 1.0, 0.05);  // the wall is at z = 2
+  EXPECT_TRUE(fs::exists(p("out/slice_z_1.5.png")));
+
+  std::ifstream sj(p("out/summary.json"));
+  const auto s = nlohmann::json::parse(sj);
+  for (const char* k : {"frames", "update_ms_mean", "update_ms_median", "update_ms_p95", "query_us_per_point",
+                        "train_points", "threads", "version", "config"})
+    EXPECT_TRUE(s.contains(k)) << k;
+  EXPECT_EQ(s["frames"], 4);
+  EXPECT_EQ(s["threads"], 1);
+  EXPECT_TRUE(s["config"].contains("field"));
+
+  const auto map = idmp::load_map(p("out/m.map"));
+  EXPECT_EQ(static_cast<long>(s["train_points"]), map.points_W.cols());
+  EXPECT_EQ(idmp::read_points_ply(p("out/p.ply")).cols(), map.points_W.cols());
+  // The saved map answers exactly as the mapper did after the last frame.
+  const auto q = run("query " + p("out/m.map") + " --queries " + p("q.csv") + " --out " + p("a.csv"));
+  ASSERT_EQ(q.rc, 0) << q.err;
+  const auto again = idmp::read_answer_csv(p("a.csv"));
+  EXPECT_EQ(again.distance, answers.distance);
+  EXPECT_EQ(again.gradient, answers.gradient);
+  EXPECT_EQ(again.variance, answers.variance);
+
+  const auto sl = run("slice " + p("out/m.map") + " --out " + p("s.png") + " --axis y --offset 0 --res 0.02");
+  EXPECT_EQ(sl.rc, 0) << sl.err;
+  EXPECT_TRUE(fs::exists(p("s.png")));
+}
+
+TEST_F(CliFixture, FramesRangeAndResolution) {
+  const auto r = run("run " + p("seq") + " --out " + p("o2") + " --frames 1:3 --resolution 0.05 --quiet");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  std::ifstream sj(p("o2/summary.json"));
+  const auto s = nlohmann::json::parse(sj);
+  EXPECT_EQ(s["frames"], 2);
+  EXPECT_DOUBLE_EQ(s["config"]["field"]["resolution_m"].get<double>(), 0.05);
+  EXPECT_EQ(s["query_source"], "bbox_sample");
+  std::ifstream f(p("o2/frames.csv"));
+  std::string l;
+  std::getline(f, l);
+  std::getline(f, l);
+  EXPECT_EQ(l.rfind("1,", 0), 0u) << l;  // frame numbers index the sequence
+}
+
+TEST_F(CliFixture, ConfigPrintsValidJsonOnly) {
+  const auto r = run("config");
+  ASSERT_EQ(r.rc, 0);
+  EXPECT_TRUE(r.err.empty());
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["field"].contains("length_scale_m"));
+  const auto v = run("--version");
+  EXPECT_EQ(v.rc, 0);
+  EXPECT_EQ(v.out.rfind("idmp ", 0), 0u);
+}
+
+TEST_F(CliFixture, BadArgumentsGiveOneLineAndNonZeroExit) {
+  std::ofstream(p("bad.csv")) << "x,y,z\n1,2,oops\n";
+  std::ofstream(p("bad.json")) << R"({"field": {"resolution": 0.1}})";
+  const std::string seq = p("seq");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "missing command"},
+      {"frobnicate", "unknown command"},
+      {"run " + seq, "--out is required"},
+      {"run " + p("nope") + " --out " + p("x"), "nope"},
+      {"run " + seq + " --out " + p("x") + " --frames 3:2", "--frames"},
+      {"run " + seq + " --out " + p("x") + " --frames 0:99", "--frames"},
+      {"run " + seq + " --out " + p("x") + " --threads two", "--threads"},
+      {"run " + seq + " --out " + p("x") + " --bogus", "--bogus"},
+      {"run " + seq + " --out " + p("x") + " --queries " + p("bad.csv"), "bad.csv:2: field z"},
+      {"run " + seq + " --out " + p("x") + " --config " + p("bad.json"), "field.resolution"},
+      {"run " + seq + " --out " + p("x") + " --query-frames 1", "--query-frames needs --queries"},
+      {"run " + seq + " --out " + p("x") + " --format kitti", "kitti"},
+      {"run " + seq + " --out " + p("x") + " --slice w=1", "--slice"},
+      {"query " + p("missing.map") + " --queries " + p("q.csv") + " --out " + p("a.csv"), "missing.map"},
+      {"query " + p("q.csv") + " --queries " + p("q.csv") + " --out " + p("a.csv"), "bad magic"},
+      {"slice " + p("missing.map") + " --out " + p("s.png"), "--axis is required"},
+      {"config --resolution -2", "--resolution"},
+  };
+  for (const auto& [args, culprit] : cases) {
+    const auto r = run(args);
+    EXPECT_NE(r.rc, 0) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << " -> " << r.err;
+    EXPECT_NE(r.err.find(culprit), std::string::npos) << args << " -> " << r.err;
+  }
+}
