@@ -11,6 +11,7 @@
 
 #include "embree_shapes.hpp"
 #include "geometry.hpp"
+#include "mesh_index.hpp"
 #include "sim_noise.hpp"
 
 namespace idmp::sim {
@@ -23,6 +24,7 @@ struct Simulator::Impl {
   RTCScene top = nullptr;
   std::vector<RTCScene> object_scenes;
   std::vector<RTCGeometry> instances;  // owned by `top`, kept to update transforms
+  std::vector<std::unique_ptr<detail::MeshIndex>> mesh_index;  // per object, null for primitives
   std::mutex render_mutex;
   int committed_frame = -1;  // frame whose transforms `top` holds
 
@@ -56,6 +58,8 @@ Simulator::Simulator(Scenario scenario) : impl_(std::make_unique<Impl>()) {
   rtcSetSceneBuildQuality(m.top, RTC_BUILD_QUALITY_LOW);  // few instances, rebuilt every frame
   for (std::size_t i = 0; i < m.sc.objects.size(); ++i) {
     m.object_scenes.push_back(detail::build_object_scene(m.device, m.sc.objects[i].shape));
+    const auto* mesh = std::get_if<TriangleMesh>(&m.sc.objects[i].shape);
+    m.mesh_index.push_back(mesh ? std::make_unique<detail::MeshIndex>(*mesh) : nullptr);
     RTCGeometry inst = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_INSTANCE);
     rtcSetGeometryInstancedScene(inst, m.object_scenes.back());
     rtcAttachGeometryByID(m.top, inst, static_cast<unsigned>(i));
@@ -164,8 +168,8 @@ bool mesh_query_cb(RTCPointQueryFunctionArguments* args) {
   mq->best = dist;
   mq->closest_O = p;
   mq->normal_O = (b - a).cross(c - a).normalized();
-  // Shrinking the radius prunes the BVH; round up so float rounding never hides an equal-distance face.
-  args->query->radius = std::nextafter(static_cast<float>(dist), std::numeric_limits<float>::infinity());
+  // Shrinking the radius prunes the BVH; padded so float rounding never hides an equal-distance face.
+  args->query->radius = static_cast<float>(dist * (1 + 1e-6) + 1e-7);
   return true;
 }
 
@@ -200,11 +204,24 @@ void Simulator::ground_truth(int frame, const PointsRef& queries_W, std::span<do
         const Shape& s = m.sc.objects[k].shape;
         if (const auto* mesh = std::get_if<TriangleMesh>(&s)) {
           MeshQuery mq{mesh, q_O, best, Vector3d::Zero(), Vector3d::Zero()};
+          Vector3d seed;
+          int seed_face = -1;
+          const double bound = m.mesh_index[k]->upper_bound(q_O, seed, seed_face);
+          if (bound < mq.best) {
+            mq.best = bound;
+            mq.closest_O = seed;
+            const auto& V = mesh->vertices;
+            const auto& F = mesh->faces;
+            mq.normal_O = (V.col(F(1, seed_face)) - V.col(F(0, seed_face))).cast<double>()
+                              .cross((V.col(F(2, seed_face)) - V.col(F(0, seed_face))).cast<double>()).normalized();
+          }
           RTCPointQuery pq;
           pq.x = static_cast<float>(q_O.x()), pq.y = static_cast<float>(q_O.y()), pq.z = static_cast<float>(q_O.z());
           pq.time = 0.0f;
-          pq.radius = std::isfinite(best) ? std::nextafter(static_cast<float>(best), std::numeric_limits<float>::infinity())
-                                          : std::numeric_limits<float>::infinity();
+          // The seed is an upper bound, so one query inside it finds anything nearer. The float radius
+          // is padded by a relative 1e-6 so rounding of the float BVH never hides the true closest face.
+          pq.radius = std::isfinite(mq.best) ? static_cast<float>(mq.best * (1 + 1e-6) + 1e-7)
+                                             : std::numeric_limits<float>::infinity();
           RTCPointQueryContext ctx;
           rtcInitPointQueryContext(&ctx);
           rtcPointQuery(m.object_scenes[k], &pq, &ctx, mesh_query_cb, &mq);
