@@ -18,7 +18,7 @@ namespace {
 
 const std::string kBinary = IDMP_TEST_BINARY_DIR "/bin/idmp";
 
-struct CliFixture : ::testing::Test {
+struct Cli : ::testing::Test {
   fs::path dir;
   void SetUp() override {
     ASSERT_TRUE(fs::exists(kBinary)) << "build the idmp executable first: " << kBinary;
@@ -66,7 +66,7 @@ struct CliFixture : ::testing::Test {
 
 }  // namespace
 
-TEST_F(CliFixture, RunWritesTheContractFiles) {
+TEST_F(Cli, RunWritesTheContractFiles) {
   const auto r = run("run " + p("seq") + " --out " + p("out") + " --queries " + p("q.csv") +
                      " --query-frames 1,3 --save-map " + p("out/m.map") + " --save-points " + p("out/p.ply") +
                      " --threads 1 --slice z=1.5");
@@ -109,7 +109,7 @@ TEST_F(CliFixture, RunWritesTheContractFiles) {
   EXPECT_TRUE(fs::exists(p("s.png")));
 }
 
-TEST_F(CliFixture, FramesRangeAndResolution) {
+TEST_F(Cli, FramesRangeAndResolution) {
   const auto r = run("run " + p("seq") + " --out " + p("o2") + " --frames 1:3 --resolution 0.05 --quiet");
   ASSERT_EQ(r.rc, 0) << r.err;
   std::ifstream sj(p("o2/summary.json"));
@@ -124,7 +124,7 @@ TEST_F(CliFixture, FramesRangeAndResolution) {
   EXPECT_EQ(l.rfind("1,", 0), 0u) << l;  // frame numbers index the sequence
 }
 
-TEST_F(CliFixture, ConfigPrintsValidJsonOnly) {
+TEST_F(Cli, ConfigPrintsValidJsonOnly) {
   const auto r = run("config");
   ASSERT_EQ(r.rc, 0);
   EXPECT_TRUE(r.err.empty());
@@ -135,7 +135,7 @@ TEST_F(CliFixture, ConfigPrintsValidJsonOnly) {
   EXPECT_EQ(v.out.rfind("idmp ", 0), 0u);
 }
 
-TEST_F(CliFixture, BadArgumentsGiveOneLineAndNonZeroExit) {
+TEST_F(Cli, BadArgumentsGiveOneLineAndNonZeroExit) {
   std::ofstream(p("bad.csv")) << "x,y,z\n1,2,oops\n";
   std::ofstream(p("bad.json")) << R"({"field": {"resolution": 0.1}})";
   const std::string seq = p("seq");

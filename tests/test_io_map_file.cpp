@@ -12,7 +12,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct MapFixture : ::testing::Test {
+struct IoMapFile : ::testing::Test {
   fs::path dir;
   std::string path;
   Eigen::Matrix3Xd points;
@@ -47,7 +47,7 @@ struct MapFixture : ::testing::Test {
 
 }  // namespace
 
-TEST_F(MapFixture, RoundTripIsExact) {
+TEST_F(IoMapFile, RoundTripIsExact) {
   idmp::save_map(path, cfg, points);
   const auto m = idmp::load_map(path);
   EXPECT_EQ(m.points_W, points);
@@ -59,7 +59,7 @@ TEST_F(MapFixture, RoundTripIsExact) {
   EXPECT_EQ(idmp::load_map(path).points_W.cols(), 0);
 }
 
-TEST_F(MapFixture, CorruptedTruncatedAndWrongVersion) {
+TEST_F(IoMapFile, CorruptedTruncatedAndWrongVersion) {
   idmp::save_map(path, cfg, points);
   const auto good = bytes();
   auto b = good;
@@ -88,8 +88,38 @@ TEST_F(MapFixture, CorruptedTruncatedAndWrongVersion) {
   EXPECT_EQ(load_error(), path + ": cannot open map file");
 }
 
-TEST_F(MapFixture, RejectsBadInputOnSave) {
+TEST_F(IoMapFile, RejectsBadInputOnSave) {
   points(1, 3) = std::nan("");
   EXPECT_THROW(idmp::save_map(path, cfg, points), idmp::InvalidInput);
   EXPECT_THROW(idmp::save_map("/nonexistent_dir_idmp/m.map", cfg, Eigen::Matrix3Xd(3, 0)), idmp::InvalidInput);
+}
+
+TEST_F(IoMapFile, RestoredMapperAnswersIdentically) {
+  // A camera 1.5 m in front of a wall, two frames: map, save, load, reset_points, compare answers.
+  idmp::Mapper mapper(cfg);
+  for (int i = 0; i < 2; ++i) {
+    idmp::DepthFrame f;
+    f.intrinsics.width = 40;
+    f.intrinsics.height = 30;
+    f.intrinsics.fx = f.intrinsics.fy = 30;
+    f.intrinsics.cx = 19.5;
+    f.intrinsics.cy = 14.5;
+    f.depth = {40, 30, std::vector<float>(1200, 1.5f)};
+    f.T_W_C.translation() = Eigen::Vector3d(0.03 * i, 0, 0);
+    mapper.update(std::span<const idmp::DepthFrame>(&f, 1));
+  }
+  idmp::save_map(path, mapper.config(), mapper.training_points());
+  const auto loaded = idmp::load_map(path);
+  idmp::Mapper restored(loaded.config);
+  restored.reset_points(loaded.points_W);
+  Eigen::Matrix3Xd Q(3, 50);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) Q.col(i) << u(rng), u(rng), 1.5 + u(rng);
+  std::vector<double> d1(50), g1(150), v1(50), d2(50), g2(150), v2(50);
+  mapper.snapshot()->query(Q, {d1, g1, v1});
+  restored.snapshot()->query(Q, {d2, g2, v2});
+  EXPECT_EQ(d1, d2);
+  EXPECT_EQ(g1, g2);
+  EXPECT_EQ(v1, v2);
 }

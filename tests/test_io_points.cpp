@@ -12,7 +12,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct PointsFixture : ::testing::Test {
+struct IoPoints : ::testing::Test {
   fs::path dir;
   void SetUp() override {
     dir = fs::temp_directory_path() / ("idmp_test_points_" + std::to_string(::getpid()));
@@ -39,20 +39,20 @@ struct PointsFixture : ::testing::Test {
 
 }  // namespace
 
-TEST_F(PointsFixture, QueryCsvRoundTripIsExact) {
+TEST_F(IoPoints, QueryCsvRoundTripIsExact) {
   const auto P = random_points(100);
   idmp::write_query_csv(file("q.csv"), P);
   EXPECT_EQ(idmp::read_query_csv(file("q.csv")), P);
 }
 
-TEST_F(PointsFixture, QueryCsvAcceptsSpacesCrlfAndBlankLines) {
+TEST_F(IoPoints, QueryCsvAcceptsSpacesCrlfAndBlankLines) {
   std::ofstream(file("q.csv")) << "x, y, z\r\n1, 2 ,3\r\n\n-4.5,+5e-1,6\n";
   const auto P = idmp::read_query_csv(file("q.csv"));
   ASSERT_EQ(P.cols(), 2);
   EXPECT_EQ(P(1, 1), 0.5);
 }
 
-TEST_F(PointsFixture, QueryCsvErrorsNameLineAndField) {
+TEST_F(IoPoints, QueryCsvErrorsNameLineAndField) {
   const std::string q = file("q.csv");
   std::ofstream(q) << "x,y,z\n1,2,3\n1,abc,3\n";
   EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":3: field y: not a number 'abc'");
@@ -67,7 +67,7 @@ TEST_F(PointsFixture, QueryCsvErrorsNameLineAndField) {
   EXPECT_EQ(error_of([&] { idmp::read_query_csv(file("none.csv")); }), file("none.csv") + ": cannot open");
 }
 
-TEST_F(PointsFixture, AnswerCsvHeaderInfAndRoundTrip) {
+TEST_F(IoPoints, AnswerCsvHeaderInfAndRoundTrip) {
   const auto P = random_points(5);
   std::vector<double> d = {0.1, 1.0 / 3.0, std::numeric_limits<double>::infinity(), 4, 5};
   std::vector<double> g(15, 0.0), v = {1, 0.5, 1, 0.25, 1e-9};
@@ -89,7 +89,7 @@ TEST_F(PointsFixture, AnswerCsvHeaderInfAndRoundTrip) {
   EXPECT_THROW(idmp::write_answer_csv(file("b.csv"), P, d, {}, v), idmp::InvalidInput);
 }
 
-TEST_F(PointsFixture, PlyRoundTripAndErrors) {
+TEST_F(IoPoints, PlyRoundTripAndErrors) {
   const auto P = random_points(1000);
   idmp::write_points_ply(file("p.ply"), P);
   const auto Q = idmp::read_points_ply(file("p.ply"));
@@ -111,7 +111,7 @@ TEST_F(PointsFixture, PlyRoundTripAndErrors) {
   EXPECT_NE(error_of([&] { idmp::read_points_ply(file("n.ply")); }).find("field format: unsupported"), std::string::npos);
 }
 
-TEST_F(PointsFixture, SharedReplicaMeshVerticesIfPresent) {
+TEST_F(IoPoints, SharedReplicaMeshVerticesIfPresent) {
   const std::string mesh = std::string(IDMP_SHARED_DATA_DIR) + "/replica-office0/office0_mesh.ply";
   if (!fs::exists(mesh)) GTEST_SKIP() << "no shared data";
   const auto V = idmp::read_points_ply(mesh);
