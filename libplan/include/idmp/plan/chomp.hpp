@@ -1,0 +1,83 @@
+#pragma once
+// CHOMP (Zucker et al. 2013) on the GP distance field: covariant functional-gradient descent of a
+// joint-space trajectory under smoothness and sphere-clearance obstacle costs.
+#include <memory>
+#include <vector>
+
+#include "idmp/field_snapshot.hpp"
+#include "idmp/plan/collision.hpp"
+#include "idmp/plan/robot_model.hpp"
+#include "idmp/plan/sphere_field.hpp"
+
+namespace idmp::plan {
+
+/// CHOMP parameters. Defaults follow MoveIt's CHOMP where it has the parameter (eps, learning rate,
+/// smoothness weight, ridge factor, joint update limit, iterations after collision-free) and the IDMP
+/// paper's 110 waypoints. Time is normalised: the trajectory lasts 1 unit, so weights do not depend
+/// on the number of waypoints.
+struct ChompConfig {
+  int num_waypoints = 110;            ///< N, including the fixed start and goal
+  int max_iterations = 200;
+  int max_iterations_after_collision_free = 5;
+  double learning_rate = 0.01;        ///< 1/eta of the covariant update
+  double smoothness_weight = 0.1;     ///< lambda
+  double obstacle_weight = 1.0;
+  double ridge_factor = 0.0;          ///< added to the diagonal of A (regularises A^-1)
+  double epsilon_m = 0.2;             ///< obstacle cost band: c(d) = 0 beyond eps clearance
+  double joint_update_limit_rad = 0.1;  ///< largest change of any joint at any waypoint per iteration
+  /// Iterate at least until every sphere at every waypoint has this field clearance (GP distances are
+  /// not a lower bound; the margin absorbs their error). Success itself only needs clearance > 0.
+  double target_clearance_m = 0.03;
+  double check_step_m = 0.01;         ///< sphere displacement between interpolated success checks
+  int joint_limit_projection_iterations = 10;
+
+  void validate() const;  ///< throws InvalidInput naming the first bad field
+};
+
+/// Outcome of plan() / replan().
+struct ChompResult {
+  bool success = false;          ///< clearance > 0 at all interpolated states, no self/static collision
+  int iterations = 0;            ///< iterations of this call
+  double min_clearance_m = 0;    ///< field clearance over the interpolated trajectory
+  bool self_collision = false;
+  double obstacle_cost = 0, smoothness_cost = 0;
+};
+
+/// CHOMP planner holding its current trajectory for warm-started replanning.
+///
+/// Thread safety: not thread-safe (one thread per planner; it reuses internal buffers). The snapshots
+/// it reads are immutable, so another thread may update the map meanwhile.
+/// Lifetime: copies the robot model; shares the optional collision checker.
+class ChompPlanner {
+ public:
+  explicit ChompPlanner(RobotModel robot, ChompConfig cfg = {}, std::shared_ptr<const CollisionChecker> checker = {});
+
+  /// Straight-line initial guess from start to goal, then optimisation. Throws InvalidInput on bad q.
+  ChompResult plan(const FieldSnapshot& field, const Eigen::VectorXd& start_rad, const Eigen::VectorXd& goal_rad);
+  /// Continues from the current trajectory on a new map (warm start); max_iterations < 0: the config's.
+  ChompResult replan(const FieldSnapshot& field, int max_iterations = -1);
+  /// Moves the start along the current trajectory by `waypoints` (the executed part) and resamples the
+  /// rest to N waypoints, so the next replan() optimises only what is still ahead.
+  void advance(double waypoints);
+
+  /// Current trajectory, one waypoint per row (N x dof).
+  const Eigen::MatrixXd& trajectory() const { return xi_; }
+  std::vector<Eigen::VectorXd> waypoints() const;
+  const RobotModel& robot() const { return robot_; }
+  const ChompConfig& config() const { return cfg_; }
+
+ private:
+  double iterate(const FieldSnapshot& field, double& smooth_cost);
+  void project_joint_limits();
+  ChompResult check(const FieldSnapshot& field);
+
+  RobotModel robot_;
+  ChompConfig cfg_;
+  std::shared_ptr<const CollisionChecker> checker_;
+  Eigen::MatrixXd xi_;    // N x dof
+  Eigen::MatrixXd Ainv_;  // (N-2) x (N-2), normalised so that its largest entry is 1
+  SphereBatch batch_;
+  std::vector<Eigen::VectorXd> q_buf_;
+};
+
+}  // namespace idmp::plan

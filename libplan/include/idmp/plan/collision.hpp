@@ -1,0 +1,48 @@
+#pragma once
+// Exact geometric checks with FCL: self-collision between link capsules and collision of the robot's
+// spheres with known static obstacles (e.g. the table the arm stands on).
+#include <fcl/geometry/collision_geometry.h>
+
+#include <memory>
+#include <vector>
+
+#include "idmp/plan/robot_model.hpp"
+
+namespace idmp::plan {
+
+/// A known obstacle: any FCL geometry (fcl::Boxd, fcl::Sphered, meshes, ...) at pose T_W_O.
+struct StaticObstacle {
+  std::shared_ptr<fcl::CollisionGeometryd> geometry;
+  Eigen::Isometry3d T_W_O = Eigen::Isometry3d::Identity();
+};
+
+/// Distance (m) between two capsules, negative or zero when they touch (FCL).
+double capsule_distance(const LinkCapsule& a, const Eigen::Isometry3d& T_W_La, const LinkCapsule& b,
+                        const Eigen::Isometry3d& T_W_Lb);
+
+/// Self-collision and static-obstacle checks of one robot.
+///
+/// Thread safety: immutable after construction; all const members may run concurrently (each call
+/// builds its own FCL objects around the shared, read-only geometries).
+/// Lifetime: copies the robot model; shares the obstacle geometries.
+class CollisionChecker {
+ public:
+  explicit CollisionChecker(RobotModel robot, std::vector<StaticObstacle> obstacles = {});
+
+  /// True if any enabled capsule pair (RobotModel::self_collision_pairs) touches.
+  bool self_collision(const Kinematics& k) const;
+  /// Smallest distance from any sphere surface to any static obstacle (m, <= 0 in contact;
+  /// +inf without obstacles). centers_W: one column per sphere.
+  double static_clearance(const Eigen::Matrix3Xd& centers_W) const;
+  /// Self-collision or static contact (clearance <= margin_m) at q.
+  bool in_collision(const Eigen::VectorXd& q_rad, double margin_m = 0.0) const;
+
+  const RobotModel& robot() const { return robot_; }
+  const std::vector<StaticObstacle>& obstacles() const { return obstacles_; }
+
+ private:
+  RobotModel robot_;
+  std::vector<StaticObstacle> obstacles_;
+};
+
+}  // namespace idmp::plan

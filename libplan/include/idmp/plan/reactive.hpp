@@ -1,0 +1,60 @@
+#pragma once
+// Reactive field controller (method.md section 4): every collision sphere is a control point whose
+// desired velocity blends "away from the obstacle" and "toward its goal position"; damped least
+// squares through the stacked sphere Jacobians turns that into joint velocities.
+#include "idmp/field_snapshot.hpp"
+#include "idmp/plan/robot_model.hpp"
+#include "idmp/plan/sphere_field.hpp"
+
+namespace idmp::plan {
+
+/// Reactive controller parameters. w(d) = 1 at clearance <= full_repulsion_distance_m, falls linearly
+/// to 0 at influence_distance_m and stays 0 beyond (clamped: never attracts toward an obstacle).
+struct ReactiveConfig {
+  double safety_distance_m = 0.05;          ///< clearance the controller is designed to keep
+  double full_repulsion_distance_m = 0.10;  ///< w = 1 here and closer (defends safety_distance_m)
+  double influence_distance_m = 0.30;       ///< w = 0 here and beyond
+  double max_point_speed_m_s = 0.5;         ///< speed of a control point with a unit desired direction
+  double goal_blend_m = 0.05;               ///< attraction fades linearly inside this distance (no chatter)
+  double damping = 0.05;                    ///< DLS lambda (m/s per rad/s)
+  double repulsion_weight = 20.0;           ///< extra DLS row weight per unit w: avoidance beats the goal
+  double goal_tolerance_rad = 0.01;         ///< reached when every joint is this close to the goal
+  double dt_s = 0.02;                       ///< control period used by step()
+
+  void validate() const;  ///< throws InvalidInput naming the first bad field
+};
+
+/// Stateless apart from the goal; one instance per robot.
+///
+/// Thread safety: const members (velocity, step, reached) may run concurrently; set_goal must not
+/// overlap them. Lifetime: copies the robot model; snapshots are passed per call.
+class ReactiveController {
+ public:
+  explicit ReactiveController(RobotModel robot, ReactiveConfig cfg = {});
+
+  /// Throws InvalidInput for a wrong-sized / non-finite goal or one outside the joint limits.
+  void set_goal(const Eigen::VectorXd& goal_rad);
+
+  /// Joint velocities (rad/s) at q, within the joint velocity limits. min_clearance_m (optional):
+  /// smallest field clearance of any sphere at q.
+  Eigen::VectorXd velocity(const FieldSnapshot& field, const Eigen::VectorXd& q_rad,
+                           double* min_clearance_m = nullptr) const;
+  /// q + dt_s * velocity, clamped to the joint limits.
+  Eigen::VectorXd step(const FieldSnapshot& field, const Eigen::VectorXd& q_rad, double* min_clearance_m = nullptr) const;
+  bool reached(const Eigen::VectorXd& q_rad) const;
+
+  /// The weight w(d) of the obstacle term at clearance d.
+  double weight(double clearance_m) const;
+
+  const RobotModel& robot() const { return robot_; }
+  const ReactiveConfig& config() const { return cfg_; }
+  const Eigen::VectorXd& goal() const { return goal_rad_; }
+
+ private:
+  RobotModel robot_;
+  ReactiveConfig cfg_;
+  Eigen::VectorXd goal_rad_;
+  Eigen::Matrix3Xd goal_centers_W_;
+};
+
+}  // namespace idmp::plan

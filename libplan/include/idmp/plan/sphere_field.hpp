@@ -1,0 +1,37 @@
+#pragma once
+// Robot spheres against the distance field: one batch query for many configurations at once.
+#include <memory>
+#include <vector>
+
+#include "idmp/field_snapshot.hpp"
+#include "idmp/plan/robot_model.hpp"
+
+namespace idmp::plan {
+
+/// Sphere centres, field distances and (optionally) gradients of K configurations x S spheres.
+/// Sphere s of configuration k is column/index k * S + s.
+///
+/// Thread safety: a plain buffer; reuse one per thread to avoid reallocation.
+struct SphereBatch {
+  std::vector<Kinematics> kinematics;  ///< per configuration
+  Eigen::Matrix3Xd centers_W;          ///< 3 x (K S)
+  std::vector<double> distance_m;      ///< field distance at each centre
+  std::vector<double> gradient_W;      ///< 3 K S, empty unless asked for
+  std::vector<double> clearance_m;     ///< distance - radius
+  int num_configs = 0, num_spheres = 0;
+
+  double min_clearance() const;
+  /// Minimum clearance of configuration k.
+  double min_clearance(int k) const;
+};
+
+/// Forward kinematics of every configuration, then ONE field query for all their sphere centres.
+void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const std::vector<Eigen::VectorXd>& q_rad,
+                      bool with_gradient, SphereBatch& out);
+
+/// States along the polyline through waypoints (inclusive) such that no sphere centre moves more than
+/// step_m between consecutive states (by RobotModel::sphere_speed_bound_m_per_rad).
+std::vector<Eigen::VectorXd> densify(const RobotModel& robot, const std::vector<Eigen::VectorXd>& waypoints_rad,
+                                     double step_m);
+
+}  // namespace idmp::plan

@@ -1,0 +1,196 @@
+// CHOMP: covariant functional-gradient trajectory optimisation over sphere clearances in the field.
+#include "idmp/plan/chomp.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <limits>
+
+#include "idmp/types.hpp"
+
+namespace idmp::plan {
+namespace {
+// Obstacle cost of a clearance d (method.md section 4) and its derivative dc/dd.
+double obstacle_cost(double d, double eps, double& dc) {
+  if (d < 0) {
+    dc = -1.0;
+    return -d + 0.5 * eps;
+  }
+  if (d <= eps) {
+    dc = (d - eps) / eps;
+    return (d - eps) * (d - eps) / (2 * eps);
+  }
+  dc = 0.0;
+  return 0.0;
+}
+}  // namespace
+
+void ChompConfig::validate() const {
+  auto bad = [](const char* f) { throw InvalidInput(std::string("ChompConfig.") + f + " is out of range"); };
+  if (num_waypoints < 3) bad("num_waypoints");
+  if (max_iterations < 0) bad("max_iterations");
+  if (!(learning_rate > 0)) bad("learning_rate");
+  if (!(smoothness_weight >= 0)) bad("smoothness_weight");
+  if (!(obstacle_weight >= 0)) bad("obstacle_weight");
+  if (!(ridge_factor >= 0)) bad("ridge_factor");
+  if (!(epsilon_m > 0)) bad("epsilon_m");
+  if (!(joint_update_limit_rad > 0)) bad("joint_update_limit_rad");
+  if (!(check_step_m > 0)) bad("check_step_m");
+}
+
+ChompPlanner::ChompPlanner(RobotModel robot, ChompConfig cfg, std::shared_ptr<const CollisionChecker> checker)
+    : robot_(std::move(robot)), cfg_(cfg), checker_(std::move(checker)) {
+  cfg_.validate();
+  // A = K^T K for first differences with fixed ends (tridiagonal 2, -1). Its inverse spreads a
+  // waypoint's gradient smoothly over its neighbours: the covariant (smoothness-metric) step.
+  const int n = cfg_.num_waypoints - 2;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i) {
+    A(i, i) = 2.0 + cfg_.ridge_factor;
+    if (i > 0) A(i, i - 1) = A(i - 1, i) = -1.0;
+  }
+  Ainv_ = A.ldlt().solve(Eigen::MatrixXd::Identity(n, n));
+  // Normalising makes the learning rate independent of N (A^-1 grows like N^2 in the middle).
+  Ainv_ /= Ainv_.maxCoeff();
+}
+
+std::vector<Eigen::VectorXd> ChompPlanner::waypoints() const {
+  std::vector<Eigen::VectorXd> w(static_cast<std::size_t>(xi_.rows()));
+  for (Eigen::Index i = 0; i < xi_.rows(); ++i) w[static_cast<std::size_t>(i)] = xi_.row(i).transpose();
+  return w;
+}
+
+ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd& start_rad,
+                               const Eigen::VectorXd& goal_rad) {
+  robot_.check_config(start_rad, "start");
+  robot_.check_config(goal_rad, "goal");
+  if (!robot_.within_limits(start_rad)) throw InvalidInput("start is outside the joint limits");
+  if (!robot_.within_limits(goal_rad)) throw InvalidInput("goal is outside the joint limits");
+  const int N = cfg_.num_waypoints;
+  xi_.resize(N, robot_.dof());
+  for (int i = 0; i < N; ++i) {
+    const double t = static_cast<double>(i) / (N - 1);
+    xi_.row(i) = ((1 - t) * start_rad + t * goal_rad).transpose();
+  }
+  return replan(field);
+}
+
+ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations) {
+  if (xi_.rows() == 0) throw InvalidInput("replan() called before plan()");
+  const int max_it = max_iterations < 0 ? cfg_.max_iterations : max_iterations;
+  int iterations = 0, free_iterations = 0;
+  double smooth = 0, obs = 0;
+  for (; iterations < max_it; ++iterations) {
+    obs = iterate(field, smooth);  // evaluates the current trajectory, then updates it
+    if (batch_.min_clearance() >= cfg_.target_clearance_m && ++free_iterations > cfg_.max_iterations_after_collision_free)
+      break;
+  }
+  ChompResult r = check(field);
+  r.iterations = iterations;
+  r.obstacle_cost = obs;
+  r.smoothness_cost = smooth;
+  return r;
+}
+
+double ChompPlanner::iterate(const FieldSnapshot& field, double& smooth_cost) {
+  const int N = static_cast<int>(xi_.rows()), D = robot_.dof(), S = robot_.num_spheres();
+  q_buf_.resize(static_cast<std::size_t>(N));
+  for (int i = 0; i < N; ++i) q_buf_[static_cast<std::size_t>(i)] = xi_.row(i).transpose();
+  evaluate_spheres(robot_, field, q_buf_, true, batch_);  // the one field query of this iteration
+
+  const double dt = 1.0 / (N - 1);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N - 2, D);
+  Eigen::Matrix3Xd J(3, D);
+  double obs_cost = 0;
+  for (int i = 1; i < N - 1; ++i) {
+    for (int s = 0; s < S; ++s) {
+      const int idx = i * S + s;
+      double dc = 0;
+      const double c = obstacle_cost(batch_.clearance_m[static_cast<std::size_t>(idx)], cfg_.epsilon_m, dc);
+      if (c == 0.0) continue;
+      const Eigen::Vector3d x = batch_.centers_W.col(idx), xp = batch_.centers_W.col(idx - S),
+                            xn = batch_.centers_W.col(idx + S);
+      const Eigen::Vector3d grad_c = dc * Eigen::Map<const Eigen::Vector3d>(&batch_.gradient_W[3 * static_cast<std::size_t>(idx)]);
+      const Eigen::Vector3d vel = (xn - xp) / (2 * dt), acc = (xn - 2 * x + xp) / (dt * dt);
+      const double speed = vel.norm();
+      Eigen::Vector3d f = grad_c;  // a sphere at rest still has to be pushed out
+      if (speed > 1e-9) {
+        // Functional gradient of the speed-weighted cost: only the component of grad c normal to the
+        // motion counts, and the curvature term keeps the cost from shortcutting through obstacles.
+        const Eigen::Vector3d u = vel / speed;
+        const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - u * u.transpose();
+        const Eigen::Vector3d kappa = P * acc / (speed * speed);
+        f = speed * (P * grad_c - c * kappa);
+      }
+      robot_.sphere_jacobian(batch_.kinematics[static_cast<std::size_t>(i)], s, x, J);
+      G.row(i - 1) += cfg_.obstacle_weight * (J.transpose() * f).transpose();
+      obs_cost += c * std::max(speed, 1e-9) * dt;
+    }
+  }
+  smooth_cost = 0;
+  for (int i = 1; i < N; ++i) smooth_cost += 0.5 * (xi_.row(i) - xi_.row(i - 1)).squaredNorm() / dt;
+  for (int i = 1; i < N - 1; ++i)
+    G.row(i - 1) += cfg_.smoothness_weight * (2 * xi_.row(i) - xi_.row(i - 1) - xi_.row(i + 1)) / (dt * dt);
+
+  Eigen::MatrixXd delta = -cfg_.learning_rate * (Ainv_ * G);
+  const double biggest = delta.cwiseAbs().maxCoeff();
+  if (biggest > cfg_.joint_update_limit_rad) delta *= cfg_.joint_update_limit_rad / biggest;
+  xi_.middleRows(1, N - 2) += delta;
+  project_joint_limits();
+  return obs_cost;
+}
+
+void ChompPlanner::project_joint_limits() {
+  // Smooth projection: pull the worst violating waypoint back with an A^-1-shaped correction, so the
+  // neighbours move with it and the trajectory stays smooth; a final clamp catches any remainder.
+  const int n = static_cast<int>(xi_.rows()) - 2;
+  for (int j = 0; j < robot_.dof(); ++j) {
+    const double lo = robot_.joints()[static_cast<std::size_t>(j)].lower_rad;
+    const double hi = robot_.joints()[static_cast<std::size_t>(j)].upper_rad;
+    for (int it = 0; it < cfg_.joint_limit_projection_iterations; ++it) {
+      double worst = 0;
+      int at = -1;
+      for (int i = 0; i < n; ++i) {
+        const double x = xi_(i + 1, j), v = x < lo ? lo - x : (x > hi ? hi - x : 0.0);
+        if (std::abs(v) > std::abs(worst)) worst = v, at = i;
+      }
+      if (at < 0) break;
+      xi_.col(j).segment(1, n) += (worst / Ainv_(at, at)) * Ainv_.col(at);
+    }
+    xi_.col(j) = xi_.col(j).cwiseMax(lo).cwiseMin(hi);
+  }
+}
+
+void ChompPlanner::advance(double waypoints) {
+  const int N = static_cast<int>(xi_.rows());
+  const double s0 = std::clamp(waypoints, 0.0, static_cast<double>(N - 1));
+  Eigen::MatrixXd out(N, xi_.cols());
+  for (int k = 0; k < N; ++k) {
+    const double s = s0 + (N - 1 - s0) * k / (N - 1);
+    const int i = std::min(static_cast<int>(s), N - 2);
+    const double t = s - i;
+    out.row(k) = (1 - t) * xi_.row(i) + t * xi_.row(i + 1);
+  }
+  xi_ = out;
+}
+
+ChompResult ChompPlanner::check(const FieldSnapshot& field) {
+  ChompResult r;
+  const std::vector<Eigen::VectorXd> dense = densify(robot_, waypoints(), cfg_.check_step_m);
+  SphereBatch b;
+  evaluate_spheres(robot_, field, dense, false, b);
+  r.min_clearance_m = b.min_clearance();
+  bool static_ok = true;
+  if (checker_) {
+    Eigen::Matrix3Xd c(3, robot_.num_spheres());
+    for (std::size_t k = 0; k < dense.size() && !r.self_collision; ++k) {
+      r.self_collision = checker_->self_collision(b.kinematics[k]);
+      if (!checker_->obstacles().empty()) static_ok = static_ok && checker_->static_clearance(b.centers_W.middleCols(
+                                                                       static_cast<Eigen::Index>(k) * robot_.num_spheres(),
+                                                                       robot_.num_spheres())) > 0;
+    }
+  }
+  r.success = r.min_clearance_m > 0 && !r.self_collision && static_ok;
+  return r;
+}
+
+}  // namespace idmp::plan

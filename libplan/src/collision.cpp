@@ -1,0 +1,91 @@
+// FCL-backed self-collision (capsules) and static-obstacle distance (spheres).
+#include "idmp/plan/collision.hpp"
+
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <limits>
+
+#include "idmp/types.hpp"
+
+namespace idmp::plan {
+namespace {
+// FCL capsules are centred on their frame and aligned with z: build that frame from the segment.
+fcl::Transform3d capsule_pose(const LinkCapsule& c, const Eigen::Isometry3d& T_W_L, double& length) {
+  const Eigen::Vector3d p0 = T_W_L * c.p0_L, p1 = T_W_L * c.p1_L;
+  const Eigen::Vector3d axis = p1 - p0;
+  length = axis.norm();
+  fcl::Transform3d T = fcl::Transform3d::Identity();
+  T.translation() = 0.5 * (p0 + p1);
+  if (length > 1e-12)
+    T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis / length).toRotationMatrix();
+  return T;
+}
+
+double signed_distance(const fcl::CollisionGeometryd* a, const fcl::Transform3d& Ta, const fcl::CollisionGeometryd* b,
+                       const fcl::Transform3d& Tb) {
+  fcl::DistanceRequestd req;
+  req.enable_signed_distance = false;  // FCL 0.7 signed GJK can loop forever on capsules
+  req.enable_nearest_points = false;
+  fcl::DistanceResultd res;
+  const double d = fcl::distance(a, Ta, b, Tb, req, res);
+  if (d > 0) return d;
+  // Contact: FCL's sign convention for penetration differs between shape pairs; the boolean test is
+  // reliable, and callers only need "touching" (<= 0).
+  fcl::CollisionRequestd creq;
+  fcl::CollisionResultd cres;
+  fcl::collide(a, Ta, b, Tb, creq, cres);
+  return cres.isCollision() ? std::min(d, 0.0) : std::max(d, 0.0);
+}
+}  // namespace
+
+double capsule_distance(const LinkCapsule& a, const Eigen::Isometry3d& T_W_La, const LinkCapsule& b,
+                        const Eigen::Isometry3d& T_W_Lb) {
+  double la = 0, lb = 0;
+  const fcl::Transform3d Ta = capsule_pose(a, T_W_La, la), Tb = capsule_pose(b, T_W_Lb, lb);
+  const fcl::Capsuled ca(a.radius_m, la), cb(b.radius_m, lb);
+  return signed_distance(&ca, Ta, &cb, Tb);
+}
+
+CollisionChecker::CollisionChecker(RobotModel robot, std::vector<StaticObstacle> obstacles)
+    : robot_(std::move(robot)), obstacles_(std::move(obstacles)) {
+  for (const StaticObstacle& o : obstacles_)
+    if (!o.geometry) throw InvalidInput("static obstacle without geometry");
+  for (StaticObstacle& o : obstacles_) o.geometry->computeLocalAABB();
+}
+
+bool CollisionChecker::self_collision(const Kinematics& k) const {
+  const auto& caps = robot_.capsules();
+  for (const auto& [a, b] : robot_.self_collision_pairs()) {
+    const LinkCapsule &ca = caps[static_cast<std::size_t>(a)], &cb = caps[static_cast<std::size_t>(b)];
+    if (capsule_distance(ca, k.T_W_L[static_cast<std::size_t>(ca.link)], cb,
+                         k.T_W_L[static_cast<std::size_t>(cb.link)]) <= 0)
+      return true;
+  }
+  return false;
+}
+
+double CollisionChecker::static_clearance(const Eigen::Matrix3Xd& centers_W) const {
+  double best = std::numeric_limits<double>::infinity();
+  const auto& spheres = robot_.spheres();
+  for (Eigen::Index s = 0; s < centers_W.cols(); ++s) {
+    const fcl::Sphered ball(spheres[static_cast<std::size_t>(s)].radius_m);
+    fcl::Transform3d T = fcl::Transform3d::Identity();
+    T.translation() = centers_W.col(s);
+    for (const StaticObstacle& o : obstacles_) best = std::min(best, signed_distance(&ball, T, o.geometry.get(), o.T_W_O));
+  }
+  return best;
+}
+
+bool CollisionChecker::in_collision(const Eigen::VectorXd& q_rad, double margin_m) const {
+  const Kinematics k = robot_.forward(q_rad);
+  if (self_collision(k)) return true;
+  if (obstacles_.empty()) return false;
+  Eigen::Matrix3Xd c(3, robot_.num_spheres());
+  robot_.sphere_centers(k, c);
+  return static_clearance(c) <= margin_m;
+}
+
+}  // namespace idmp::plan

@@ -1,0 +1,85 @@
+// Reactive field controller: blended repulsion/attraction per control point, weighted DLS to joints.
+#include "idmp/plan/reactive.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "idmp/types.hpp"
+
+namespace idmp::plan {
+
+void ReactiveConfig::validate() const {
+  auto bad = [](const char* f) { throw InvalidInput(std::string("ReactiveConfig.") + f + " is out of range"); };
+  if (!(safety_distance_m >= 0)) bad("safety_distance_m");
+  if (!(full_repulsion_distance_m >= safety_distance_m)) bad("full_repulsion_distance_m");
+  if (!(influence_distance_m > full_repulsion_distance_m)) bad("influence_distance_m");
+  if (!(max_point_speed_m_s > 0)) bad("max_point_speed_m_s");
+  if (!(goal_blend_m > 0)) bad("goal_blend_m");
+  if (!(damping > 0)) bad("damping");
+  if (!(repulsion_weight >= 0)) bad("repulsion_weight");
+  if (!(goal_tolerance_rad > 0)) bad("goal_tolerance_rad");
+  if (!(dt_s > 0)) bad("dt_s");
+}
+
+ReactiveController::ReactiveController(RobotModel robot, ReactiveConfig cfg) : robot_(std::move(robot)), cfg_(cfg) {
+  cfg_.validate();
+}
+
+void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad) {
+  robot_.check_config(goal_rad, "goal");
+  if (!robot_.within_limits(goal_rad)) throw InvalidInput("goal is outside the joint limits");
+  goal_rad_ = goal_rad;
+  goal_centers_W_ = robot_.sphere_centers(goal_rad);
+}
+
+double ReactiveController::weight(double d) const {
+  const double w = (cfg_.influence_distance_m - d) / (cfg_.influence_distance_m - cfg_.full_repulsion_distance_m);
+  return std::clamp(w, 0.0, 1.0);  // unclamped, a linear w goes negative far away and attracts
+}
+
+Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const Eigen::VectorXd& q_rad,
+                                             double* min_clearance_m) const {
+  if (goal_rad_.size() == 0) throw InvalidInput("ReactiveController: set_goal() was not called");
+  robot_.check_config(q_rad);
+  const int S = robot_.num_spheres(), D = robot_.dof();
+  SphereBatch b;
+  evaluate_spheres(robot_, field, {q_rad}, true, b);
+  if (min_clearance_m) *min_clearance_m = b.min_clearance();
+
+  // Weighted damped least squares: (J^T W J + lambda^2 I) qdot = J^T W v.
+  Eigen::MatrixXd H = cfg_.damping * cfg_.damping * Eigen::MatrixXd::Identity(D, D);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(D);
+  Eigen::Matrix3Xd J(3, D);
+  for (int s = 0; s < S; ++s) {
+    const Eigen::Vector3d x = b.centers_W.col(s);
+    const Eigen::Vector3d g = Eigen::Map<const Eigen::Vector3d>(&b.gradient_W[3 * static_cast<std::size_t>(s)]);
+    const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)]) : 0.0;
+    const Eigen::Vector3d to_goal = goal_centers_W_.col(s) - x;
+    const Eigen::Vector3d attract = to_goal / std::max(to_goal.norm(), cfg_.goal_blend_m);
+    const Eigen::Vector3d away = w > 0 ? Eigen::Vector3d(g / g.norm()) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d v = cfg_.max_point_speed_m_s * (w * away + (1 - w) * attract);
+    robot_.sphere_jacobian(b.kinematics[0], s, x, J);
+    const double row_w = 1.0 + cfg_.repulsion_weight * w;
+    H.noalias() += row_w * J.transpose() * J;
+    rhs.noalias() += row_w * J.transpose() * v;
+  }
+  Eigen::VectorXd qdot = H.ldlt().solve(rhs);
+  // Uniform scaling keeps the direction of the joint motion while respecting every velocity limit.
+  double scale = 1.0;
+  for (int j = 0; j < D; ++j)
+    scale = std::min(scale, robot_.joints()[static_cast<std::size_t>(j)].max_velocity_rad_s / std::max(std::abs(qdot[j]), 1e-12));
+  return qdot * scale;
+}
+
+Eigen::VectorXd ReactiveController::step(const FieldSnapshot& field, const Eigen::VectorXd& q_rad,
+                                         double* min_clearance_m) const {
+  const Eigen::VectorXd q = q_rad + cfg_.dt_s * velocity(field, q_rad, min_clearance_m);
+  return q.cwiseMax(robot_.lower_rad()).cwiseMin(robot_.upper_rad());
+}
+
+bool ReactiveController::reached(const Eigen::VectorXd& q_rad) const {
+  return goal_rad_.size() == q_rad.size() && (q_rad - goal_rad_).cwiseAbs().maxCoeff() <= cfg_.goal_tolerance_rad;
+}
+
+}  // namespace idmp::plan
