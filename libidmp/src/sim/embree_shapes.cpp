@@ -1,6 +1,6 @@
-// Embree geometries of the simulator's shapes. Primitives are user geometries so spheres and
-// capsules are exact rather than tessellated; their callbacks intersect in the object frame (the
-// instance transform has already been applied to the ray by Embree).
+// Embree geometries of the simulator's shapes. Spheres and capsules are user geometries so they are
+// exact rather than tessellated (boxes and planes are exact as triangles); their callbacks intersect
+// in the object frame (Embree has already applied the instance transform to the ray).
 #include "embree_shapes.hpp"
 
 #include <stdexcept>
@@ -94,6 +94,30 @@ RTCGeometry mesh_geometry(RTCDevice device, const TriangleMesh& m) {
   return g;
 }
 
+// Flat shapes are exact as triangles, and Embree's triangle kernels are much faster than callbacks.
+TriangleMesh flat_mesh(const Shape& s) {
+  TriangleMesh m;
+  if (const auto* p = std::get_if<PlaneShape>(&s)) {
+    const float x = static_cast<float>(p->half_x_m), y = static_cast<float>(p->half_y_m);
+    m.vertices.resize(3, 4);
+    m.vertices << -x, x, x, -x, -y, -y, y, y, 0, 0, 0, 0;
+    m.faces.resize(3, 2);
+    m.faces << 0, 0, 1, 2, 2, 3;
+    return m;
+  }
+  const Eigen::Vector3f h = std::get<BoxShape>(s).half_extents_m.cast<float>();
+  m.vertices.resize(3, 8);
+  for (int i = 0; i < 8; ++i)  // corner i: bit 0 -> x, bit 1 -> y, bit 2 -> z
+    m.vertices.col(i) = Eigen::Vector3f(i & 1 ? h.x() : -h.x(), i & 2 ? h.y() : -h.y(), i & 4 ? h.z() : -h.z());
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  m.faces.resize(3, 12);
+  for (int q = 0; q < 6; ++q) {
+    m.faces.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
+    m.faces.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
+  }
+  return m;
+}
+
 }  // namespace
 
 void check_embree(RTCDevice device, const char* what) {
@@ -107,6 +131,8 @@ RTCScene build_object_scene(RTCDevice device, const Shape& shape) {
   RTCGeometry g;
   if (const auto* m = std::get_if<TriangleMesh>(&shape)) {
     g = mesh_geometry(device, *m);
+  } else if (std::holds_alternative<BoxShape>(shape) || std::holds_alternative<PlaneShape>(shape)) {
+    g = mesh_geometry(device, flat_mesh(shape));  // Embree copies the buffers: a temporary is fine
   } else {
     g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserPrimitiveCount(g, 1);

@@ -131,7 +131,12 @@ class Parser {
       if (!j.contains("path") || !j["path"].is_string()) fail(where, "mesh needs a string 'path'");
       std::filesystem::path p = j["path"].get<std::string>();
       if (p.is_relative() && !base_.empty()) p = std::filesystem::path(base_) / p;
-      TriangleMesh m = load_mesh(p.string());
+      TriangleMesh m;
+      try {
+        m = load_mesh(p.string());
+      } catch (const InvalidInput& e) {
+        fail(where + ".path", e.what());
+      }
       m.vertices *= static_cast<float>(num_or(j, "scale", where, 1.0));
       return m;
     }
