@@ -4,7 +4,7 @@
 
 namespace idmp {
 
-void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params) {
+void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::VectorXd* rhs) {
   params_ = params;
   train_ = train_L;
   const Eigen::Index n = train_.cols();
@@ -17,7 +17,7 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params) {
       K(j, i) = v;
     }
   }
-  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(n);
+  const Eigen::VectorXd ones = rhs ? *rhs : Eigen::VectorXd::Ones(n);
   jitter_ = 0.0;
   double extra = 0.0;
   for (int attempt = 0; attempt < 8; ++attempt) {
@@ -36,7 +36,7 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params) {
   }
   // Last resort (not reached for finite inputs in practice): each point explains its row sum.
   jitter_ = -1.0;
-  alpha_ = K.rowwise().sum().cwiseInverse();
+  alpha_ = ones.cwiseQuotient(K.rowwise().sum());
   chol_L_ = (K.diagonal().array() + params.noise_var).sqrt().matrix().asDiagonal();
 }
 

@@ -17,7 +17,7 @@ KernelType kernel_from_string(const std::string& s);
 struct FieldRatios {
   static constexpr double length_scale = 1.0;
   static constexpr double leaf_size = 6.0;
-  static constexpr double margin = 1.5;  // in length scales
+  static constexpr double margin = 2.0;  // in length scales
   static constexpr double min_spacing = 0.5;
 };
 

@@ -18,7 +18,9 @@ class LocalGP {
   LocalGP() = default;
 
   /// train_L: training points, one per column, in any fixed frame (the caller's leaf frame).
-  void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params);
+  /// Solves (K + s^2 I) alpha = rhs; rhs defaults to all ones (the occupancy targets). A leaf passes
+  /// 1 - K_om alpha_m to account for the fixed contributions of its neighbours' points.
+  void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::VectorXd* rhs = nullptr);
 
   const Eigen::VectorXd& alpha() const { return alpha_; }
   const Eigen::Matrix3Xd& training_points() const { return train_; }
