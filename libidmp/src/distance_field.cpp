@@ -1,5 +1,7 @@
 #include "idmp/distance_field.hpp"
 
+#include "leaf_fit.hpp"
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -20,8 +22,9 @@ int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::
 
 DistanceField::DistanceField(const FieldConfig& cfg) : cfg_(cfg), store_((cfg.validate(), cfg.min_spacing_m), leaf_cells(cfg)) {
   kp_ = {cfg_.kernel, cfg_.length_scale_m, cfg_.noise_var};
-  const double reach = std::sqrt(2.0 * std::log(1e4)) * cfg_.length_scale_m;
-  margin_leaves_ = std::max(1, static_cast<int>(std::ceil((cfg_.margin_m + reach) / store_.leaf_size_m())));
+  // Row sums reach kernel values down to 1e-4 (SE: 4.3 l; Matern decays slower: 7.3 l).
+  reach_m_ = (cfg_.kernel == KernelType::SquaredExponential ? std::sqrt(2.0 * std::log(1e4)) : 7.3) * cfg_.length_scale_m;
+  margin_leaves_ = std::max(1, static_cast<int>(std::ceil((cfg_.margin_m + reach_m_) / store_.leaf_size_m())));
   std::atomic_store(&snapshot_, std::make_shared<const FieldSnapshot>(cfg_, std::vector<std::shared_ptr<const LeafModel>>{}));
 }
 
@@ -73,73 +76,9 @@ void DistanceField::thin_leaf(const CellKey& key) {
   }
   std::vector<std::pair<CellKey, Eigen::Vector3d>> sorted(best.begin(), best.end());
   std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  auto& out = thinned_[key];
+  auto& out = thinned_[key].points_W;
   out.clear();
   for (const auto& kv : sorted) out.push_back(kv.second);
-}
-
-// A leaf solves only for its own points. Neighbour points within the margin enter with fixed
-// alphas alpha_m = 1 / (row sum of K + s^2), the purely local estimate that is exact on flat, evenly
-// sampled patches: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m. Fixing the margin instead of solving
-// for it removes the free edge of a truncated training set, whose inflated, oscillating alphas
-// otherwise leak into the own points; and the solve stays as small as the leaf.
-std::shared_ptr<const LeafModel> DistanceField::fit_leaf(const CellKey& key) const {
-  auto it = thinned_.find(key);
-  if (it == thinned_.end()) return nullptr;
-  const auto& own = it->second;
-  auto m = std::make_shared<LeafModel>();
-  m->key = key;
-  m->origin_W = store_.leaf_center(key);
-  const double half = 0.5 * store_.leaf_size_m();
-  const double l = cfg_.length_scale_m;
-  const double reach = std::sqrt(2.0 * std::log(1e4)) * l;  // kernel below 1e-4 beyond
-  auto box_d2 = [&](const Eigen::Vector3d& p) {
-    return ((p - m->origin_W).cwiseAbs().array() - half).cwiseMax(0.0).matrix().squaredNorm();
-  };
-  std::vector<Eigen::Vector3d> margin, halo;
-  const int r = margin_leaves_;
-  const double m2 = cfg_.margin_m * cfg_.margin_m, h2 = (cfg_.margin_m + reach) * (cfg_.margin_m + reach);
-  for (int dz = -r; dz <= r; ++dz)
-    for (int dy = -r; dy <= r; ++dy)
-      for (int dx = -r; dx <= r; ++dx) {
-        if (!dx && !dy && !dz) continue;
-        auto nb = thinned_.find({key.x + dx, key.y + dy, key.z + dz});
-        if (nb == thinned_.end()) continue;
-        for (const auto& p : nb->second) {
-          const double d2 = box_d2(p);
-          if (d2 <= m2) margin.push_back(p);
-          else if (d2 <= h2) halo.push_back(p);
-        }
-      }
-  const auto no = static_cast<Eigen::Index>(own.size()), nm = static_cast<Eigen::Index>(margin.size());
-  Eigen::VectorXd alpha_m(nm);
-  for (Eigen::Index j = 0; j < nm; ++j) {
-    double rs = kp_.noise_var;
-    const std::array<const std::vector<Eigen::Vector3d>*, 3> sets = {&own, &margin, &halo};
-    for (const auto* set : sets)
-      for (const auto& q : *set) rs += kernel_value(kp_, (q - margin[j]).squaredNorm());
-    alpha_m[j] = 1.0 / rs;
-  }
-  Eigen::VectorXd rhs = Eigen::VectorXd::Ones(no);
-  for (Eigen::Index i = 0; i < no; ++i)
-    for (Eigen::Index j = 0; j < nm; ++j) rhs[i] -= alpha_m[j] * kernel_value(kp_, (own[i] - margin[j]).squaredNorm());
-  Eigen::Matrix3Xd train_L(3, no);
-  for (Eigen::Index i = 0; i < no; ++i) train_L.col(i) = own[i] - m->origin_W;
-  m->gp.fit(train_L, kp_, &rhs);
-  const std::size_t n = own.size();
-  m->x.resize(n), m->y.resize(n), m->z.resize(n), m->alpha.resize(n);
-  m->box_min_W = own[0];
-  m->box_max_W = own[0];
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d q = own[i] - m->origin_W;
-    m->x[i] = static_cast<float>(q.x());
-    m->y[i] = static_cast<float>(q.y());
-    m->z[i] = static_cast<float>(q.z());
-    m->alpha[i] = static_cast<float>(m->gp.alpha()[static_cast<Eigen::Index>(i)]);
-    m->box_min_W = m->box_min_W.cwiseMin(own[i]);
-    m->box_max_W = m->box_max_W.cwiseMax(own[i]);
-  }
-  return m;
 }
 
 RefitStats DistanceField::refit() {
@@ -159,8 +98,17 @@ RefitStats DistanceField::refit() {
           if (thinned_.count(nk) || models_.count(nk)) fit_set.insert(nk);
         }
   std::vector<CellKey> keys(fit_set.begin(), fit_set.end());
+  // Row sums change only within reach of a changed point, i.e. inside fit_set; all others are cached.
+  const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
+  const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings};
+  std::vector<std::vector<double>> rowsums(keys.size());
+  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
+    if (thinned_.count(keys[i])) rowsums[i] = detail::leaf_rowsums(ctx, keys[i]);
+  });
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    if (auto t = thinned_.find(keys[i]); t != thinned_.end()) t->second.rowsum = std::move(rowsums[i]);
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
-  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) { fitted[i] = fit_leaf(keys[i]); });
+  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) { fitted[i] = detail::fit_leaf(ctx, keys[i]); });
   for (std::size_t i = 0; i < keys.size(); ++i) {
     if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);
     else models_.erase(keys[i]);

@@ -29,3 +29,12 @@ void block_se_double(const double* px, const double* py, const double* pz, const
                      double qx, double qy, double qz, double inv2l2, double anchor_r2, double* S, double* G);
 
 }  // namespace idmp::detail
+
+namespace idmp::detail {
+
+/// out[i] += sum_j w_j k(a_i, b_j) for the SE (matern = false) or Matern-3/2 kernel; w = nullptr means
+/// all weights 1 (row sums). Coordinates share one origin; inv_l = 1 / length scale.
+void kernel_weighted_sums(bool matern, float inv_l, const float* ax, const float* ay, const float* az, std::size_t na,
+                          const float* bx, const float* by, const float* bz, const float* w, std::size_t nb, double* out);
+
+}  // namespace idmp::detail

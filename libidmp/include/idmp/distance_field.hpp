@@ -9,6 +9,12 @@
 #include "idmp/point_store.hpp"
 
 namespace idmp {
+namespace detail {
+struct ThinnedLeaf {
+  std::vector<Eigen::Vector3d> points_W;
+  std::vector<double> rowsum;
+};
+}  // namespace detail
 
 /// Statistics of one refit().
 struct RefitStats {
@@ -51,15 +57,15 @@ class DistanceField {
   const FieldConfig& config() const { return cfg_; }
 
  private:
-  std::shared_ptr<const LeafModel> fit_leaf(const CellKey& key) const;
   void thin_leaf(const CellKey& key);
 
   FieldConfig cfg_;
   KernelParams kp_;
   PointStore store_;
   int margin_leaves_ = 1;
-  // Thinned training points (one per voxel) of each leaf, in the world frame.
-  std::unordered_map<CellKey, std::vector<Eigen::Vector3d>, CellKeyHash> thinned_;
+  double reach_m_ = 0.0;
+  // Thinned training points (one per voxel) of each leaf with cached row sums (src/leaf_fit.hpp).
+  std::unordered_map<CellKey, detail::ThinnedLeaf, CellKeyHash> thinned_;
   std::unordered_map<CellKey, std::shared_ptr<const LeafModel>, CellKeyHash> models_;
   std::shared_ptr<const FieldSnapshot> snapshot_;
 };

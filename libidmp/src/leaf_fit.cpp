@@ -1,0 +1,101 @@
+#include "leaf_fit.hpp"
+
+#include <cmath>
+
+#include "kernel_block.hpp"
+
+namespace idmp::detail {
+namespace {
+
+struct SoA {
+  std::vector<float> x, y, z, w;
+  void push(const Eigen::Vector3d& p_L, float weight = 1.f) {
+    x.push_back(static_cast<float>(p_L.x()));
+    y.push_back(static_cast<float>(p_L.y()));
+    z.push_back(static_cast<float>(p_L.z()));
+    w.push_back(weight);
+  }
+  std::size_t size() const { return x.size(); }
+};
+
+double box_dist2(const Eigen::Vector3d& p_W, const Eigen::Vector3d& center_W, double half) {
+  return ((p_W - center_W).cwiseAbs().array() - half).cwiseMax(0.0).matrix().squaredNorm();
+}
+
+// Visits the thinned neighbour leaves (not the leaf itself) whose cell lies within dist of the
+// leaf's cell; the callback gets the neighbour.
+template <class F>
+void for_neighbours(const LeafFitContext& ctx, const CellKey& key, F&& f) {
+  for (int dz = -ctx.rings; dz <= ctx.rings; ++dz)
+    for (int dy = -ctx.rings; dy <= ctx.rings; ++dy)
+      for (int dx = -ctx.rings; dx <= ctx.rings; ++dx) {
+        if (!dx && !dy && !dz) continue;
+        auto nb = ctx.thinned->find({key.x + dx, key.y + dy, key.z + dz});
+        if (nb != ctx.thinned->end()) f(nb->second);
+      }
+}
+
+float inv_l(const LeafFitContext& ctx) { return static_cast<float>(1.0 / ctx.kernel.length_scale_m); }
+bool matern(const LeafFitContext& ctx) { return ctx.kernel.type == KernelType::Matern32; }
+
+}  // namespace
+
+std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key) {
+  const ThinnedLeaf& leaf = ctx.thinned->at(key);
+  const Eigen::Vector3d o = ctx.center(key);
+  const double half = 0.5 * ctx.leaf_size_m, r2 = ctx.reach_m * ctx.reach_m;
+  SoA own, all;
+  for (const auto& p : leaf.points_W) {
+    own.push(p - o);
+    all.push(p - o);
+  }
+  for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
+    for (const auto& p : nb.points_W)
+      if (box_dist2(p, o, half) <= r2) all.push(p - o);
+  });
+  std::vector<double> rs(own.size(), ctx.kernel.noise_var);
+  kernel_weighted_sums(matern(ctx), inv_l(ctx), own.x.data(), own.y.data(), own.z.data(), own.size(), all.x.data(),
+                       all.y.data(), all.z.data(), nullptr, all.size(), rs.data());
+  return rs;
+}
+
+std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key) {
+  auto it = ctx.thinned->find(key);
+  if (it == ctx.thinned->end() || it->second.points_W.empty()) return nullptr;
+  const auto& own = it->second.points_W;
+  auto m = std::make_shared<LeafModel>();
+  m->key = key;
+  m->origin_W = ctx.center(key);
+  const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
+  SoA own_L, margin_L;
+  for (const auto& p : own) own_L.push(p - m->origin_W);
+  for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
+    for (std::size_t j = 0; j < nb.points_W.size(); ++j)
+      if (box_dist2(nb.points_W[j], m->origin_W, half) <= m2)
+        margin_L.push(nb.points_W[j] - m->origin_W, static_cast<float>(1.0 / nb.rowsum[j]));
+  });
+  const auto n = static_cast<Eigen::Index>(own.size());
+  std::vector<double> km(own.size(), 0.0);
+  kernel_weighted_sums(matern(ctx), inv_l(ctx), own_L.x.data(), own_L.y.data(), own_L.z.data(), own_L.size(),
+                       margin_L.x.data(), margin_L.y.data(), margin_L.z.data(), margin_L.w.data(), margin_L.size(),
+                       km.data());
+  Eigen::VectorXd rhs(n);
+  for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
+  Eigen::Matrix3Xd train_L(3, n);
+  for (Eigen::Index i = 0; i < n; ++i) train_L.col(i) = own[static_cast<std::size_t>(i)] - m->origin_W;
+  m->gp.fit(train_L, ctx.kernel, &rhs);
+  m->x = std::move(own_L.x);
+  m->y = std::move(own_L.y);
+  m->z = std::move(own_L.z);
+  m->alpha.resize(own.size());
+  m->box_min_W = own[0];
+  m->box_max_W = own[0];
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    m->alpha[i] = static_cast<float>(m->gp.alpha()[static_cast<Eigen::Index>(i)]);
+    m->box_min_W = m->box_min_W.cwiseMin(own[i]);
+    m->box_max_W = m->box_max_W.cwiseMax(own[i]);
+  }
+  return m;
+}
+
+}  // namespace idmp::detail
