@@ -18,6 +18,8 @@ void ReactiveConfig::validate() const {
   if (!(goal_blend_m > 0)) bad("goal_blend_m");
   if (!(damping > 0)) bad("damping");
   if (!(repulsion_weight >= 0)) bad("repulsion_weight");
+  if (!(joint_goal_gain >= 0)) bad("joint_goal_gain");
+  if (!(joint_goal_weight >= 0)) bad("joint_goal_weight");
   if (!(goal_tolerance_rad > 0)) bad("goal_tolerance_rad");
   if (!(dt_s > 0)) bad("dt_s");
 }
@@ -47,9 +49,9 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
   evaluate_spheres(robot_, field, {q_rad}, true, b);
   if (min_clearance_m) *min_clearance_m = b.min_clearance();
 
-  // Weighted damped least squares: (J^T W J + lambda^2 I) qdot = J^T W v.
-  Eigen::MatrixXd H = cfg_.damping * cfg_.damping * Eigen::MatrixXd::Identity(D, D);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(D);
+  // Weighted damped least squares with a joint prior: (J^T W J + (lambda^2 + w_q) I) qdot = J^T W v + w_q k (q_g - q).
+  Eigen::MatrixXd H = (cfg_.damping * cfg_.damping + cfg_.joint_goal_weight) * Eigen::MatrixXd::Identity(D, D);
+  Eigen::VectorXd rhs = cfg_.joint_goal_weight * cfg_.joint_goal_gain * (goal_rad_ - q_rad);
   Eigen::Matrix3Xd J(3, D);
   for (int s = 0; s < S; ++s) {
     const Eigen::Vector3d x = b.centers_W.col(s);

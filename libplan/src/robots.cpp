@@ -45,9 +45,12 @@ RobotModel make_ur5() {
   add_segment(m, q, 4, o3, o4, 0.045, 3);                    // wrist 1
   add_segment(m, q, 5, o4, o5, 0.045, 3);                    // wrist 2
   add_segment(m, q, 6, o5, o6, 0.045, 2);                    // wrist 3
-  // Tool: 10 cm along the flange z axis.
-  const Eigen::Vector3d z6 = m.forward(q).T_W_L[6].linear().col(2);
-  add_segment(m, q, 6, o6 + 0.05 * z6, o6 + 0.10 * z6, 0.04, 2);
+  // Tool: a gripper finger and a wrist camera, both off the wrist-3 axis and not symmetric about it.
+  // Spheres on that axis alone would leave joint 6 unobservable, and a symmetric tool would make a
+  // wrist flip look identical to the field-based controllers.
+  m.add_sphere({6, Eigen::Vector3d(0, 0.03, 0.08), 0.035});
+  m.add_sphere({6, Eigen::Vector3d(0.06, 0, 0.02), 0.03});
+  m.add_capsule({6, Eigen::Vector3d(0, 0.03, 0.08), Eigen::Vector3d(0.06, 0, 0.02), 0.025});
   m.compute_self_collision_pairs(Eigen::VectorXd::Zero(6), 2);
   return m;
 }

@@ -17,6 +17,12 @@ struct ReactiveConfig {
   double max_point_speed_m_s = 0.5;         ///< speed of a control point with a unit desired direction
   double goal_blend_m = 0.05;               ///< attraction fades linearly inside this distance (no chatter)
   double damping = 0.05;                    ///< DLS lambda (m/s per rad/s)
+  /// Joint-space prior: the DLS also tracks qdot = joint_goal_gain (q_goal - q) with weight
+  /// joint_goal_weight ((m/s)^2 per (rad/s)^2). Sphere positions alone do not pin down the joints
+  /// (the UR5 wrist flip puts the tool in the same place), so without it the arm can settle in an
+  /// equivalent but different configuration. Obstacle rows (weight 1 + repulsion_weight w) still win.
+  double joint_goal_gain = 2.0;     ///< 1/s
+  double joint_goal_weight = 0.05;
   double repulsion_weight = 20.0;           ///< extra DLS row weight per unit w: avoidance beats the goal
   double goal_tolerance_rad = 0.01;         ///< reached when every joint is this close to the goal
   double dt_s = 0.02;                       ///< control period used by step()

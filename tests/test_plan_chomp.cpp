@@ -1,0 +1,104 @@
+// CHOMP on the field: a straight-line guess through an obstacle is pushed clear, checked against the
+// exact analytic / FCL distance (not the field); warm-started replanning after the obstacle moves.
+#include <gtest/gtest.h>
+
+#include <fcl/geometry/shape/box.h>
+
+#include "idmp/distance_field.hpp"
+#include "idmp/plan/chomp.hpp"
+#include "support/scenes.hpp"
+
+using namespace idmp;
+using namespace idmp::plan;
+
+namespace {
+std::shared_ptr<const FieldSnapshot> field_of(const std::vector<Eigen::Vector3d>& pts) {
+  DistanceField f;
+  f.insert(test::to_matrix(pts));
+  f.refit();
+  return f.snapshot();
+}
+
+// Exact clearance of every sphere at every densified state against a ball obstacle.
+double exact_ball_clearance(const RobotModel& m, const std::vector<Eigen::VectorXd>& wps, const Eigen::Vector3d& c,
+                            double r) {
+  double best = 1e9;
+  for (const Eigen::VectorXd& q : densify(m, wps, 0.005)) {
+    const Eigen::Matrix3Xd x = m.sphere_centers(q);
+    for (int s = 0; s < m.num_spheres(); ++s) best = std::min(best, (x.col(s) - c).norm() - r - m.spheres()[s].radius_m);
+  }
+  return best;
+}
+
+Eigen::VectorXd ur5_q(double q0) {
+  Eigen::VectorXd q(6);
+  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
+  return q;
+}
+}  // namespace
+
+TEST(PlanChomp, ClearsBallOnStraightLine) {
+  const RobotModel m = make_ur5();
+  const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
+  // Ball centred on the forearm's path halfway: the straight-line guess passes right through it.
+  const Eigen::Vector3d ball = m.sphere_centers(ur5_q(0.0)).col(16);
+  const double r = 0.1;
+  auto field = field_of(test::sphere_samples(ball, r, 0.02));
+  ASSERT_LT(exact_ball_clearance(m, {start, goal}, ball, r), -0.05);
+
+  ChompPlanner chomp(m, ChompConfig{}, std::make_shared<CollisionChecker>(m));
+  const ChompResult res = chomp.plan(*field, start, goal);
+  const double exact = exact_ball_clearance(m, chomp.waypoints(), ball, r);
+  std::printf("chomp: success=%d iterations=%d field clearance=%.3f exact=%.3f\n", res.success, res.iterations,
+              res.min_clearance_m, exact);
+  EXPECT_TRUE(res.success);
+  EXPECT_GT(exact, 0.0);
+  EXPECT_LT((chomp.trajectory().row(0).transpose() - start).norm(), 1e-12);
+  EXPECT_LT((chomp.trajectory().bottomRows(1).transpose() - goal).norm(), 1e-12);
+  for (const Eigen::VectorXd& q : chomp.waypoints()) EXPECT_TRUE(m.within_limits(q));
+
+  // The ball moves onto the new path: a warm-started replan clears it again.
+  const Eigen::Vector3d ball2 = m.sphere_centers(chomp.waypoints()[55]).col(20);
+  auto field2 = field_of(test::sphere_samples(ball2, r, 0.02));
+  const ChompResult res2 = chomp.replan(*field2);
+  const double exact2 = exact_ball_clearance(m, chomp.waypoints(), ball2, r);
+  std::printf("replan: success=%d iterations=%d exact=%.3f\n", res2.success, res2.iterations, exact2);
+  EXPECT_TRUE(res2.success);
+  EXPECT_GT(exact2, 0.0);
+}
+
+TEST(PlanChomp, PandaClearsBoxCheckedWithFcl) {
+  RobotModel m = make_panda();
+  Eigen::VectorXd start(7), goal(7);
+  start << -1.0, 0.3, 0, -1.8, 0, 2.0, 0.8;
+  goal << 1.0, 0.3, 0, -1.8, 0, 2.0, 0.8;
+  Eigen::VectorXd mid = 0.5 * (start + goal);
+  // A box where the hand passes at mid-path.
+  const Eigen::Vector3d hand = m.sphere_centers(mid).col(m.num_spheres() - 3);
+  const Eigen::Vector3d half(0.06, 0.06, 0.06);
+  auto field = field_of(test::box_samples(hand, half, 0.02));
+  StaticObstacle box{std::make_shared<fcl::Boxd>(2 * half), Eigen::Isometry3d(Eigen::Translation3d(hand))};
+  const CollisionChecker exact(m, {box});
+  ASSERT_TRUE(exact.in_collision(mid));
+
+  ChompPlanner chomp(m);
+  const ChompResult res = chomp.plan(*field, start, goal);
+  double worst = 1e9;
+  for (const Eigen::VectorXd& q : densify(m, chomp.waypoints(), 0.005))
+    worst = std::min(worst, exact.static_clearance(m.sphere_centers(q)));
+  std::printf("panda chomp: success=%d iterations=%d field=%.3f fcl=%.3f\n", res.success, res.iterations,
+              res.min_clearance_m, worst);
+  EXPECT_TRUE(res.success);
+  EXPECT_GT(worst, 0.0);
+}
+
+TEST(PlanChomp, BadInput) {
+  const RobotModel m = make_ur5();
+  auto field = field_of(test::sphere_samples({1, 1, 1}, 0.1, 0.02));
+  ChompPlanner chomp(m);
+  EXPECT_THROW(chomp.plan(*field, Eigen::VectorXd::Zero(5), Eigen::VectorXd::Zero(6)), InvalidInput);
+  EXPECT_THROW(chomp.replan(*field), InvalidInput);
+  ChompConfig bad;
+  bad.num_waypoints = 2;
+  EXPECT_THROW(ChompPlanner(m, bad), InvalidInput);
+}
