@@ -97,7 +97,9 @@ int run_run_command(const std::vector<std::string>& args) {
   if (a.help()) {
     std::cout << "usage: idmp run SEQ --out DIR [--format auto|idmp|7scenes|replica|tum] [--config FILE.json]\n"
                  "  [--queries Q.csv] [--query-frames all|last|N,M,...] [--frames A:B] [--threads N]\n"
-                 "  [--resolution M] [--save-map FILE] [--save-points FILE.ply] [--slice z=H|x=X|y=Y ...] [--quiet]\n";
+                 "  [--resolution M] [--save-map FILE] [--save-points FILE.ply] [--slice z=H|x=X|y=Y ...] [--quiet]\n"
+                 "--resolution M rescales every default derived from the resolution; keys set in --config keep\n"
+                 "their values (see 'idmp config --config FILE --resolution M' for the effective config)\n";
     return 0;
   }
   // 1. Every argument and input file, before any mapping.
