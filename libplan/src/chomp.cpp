@@ -2,6 +2,7 @@
 #include "idmp/plan/chomp.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -81,8 +82,10 @@ ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations)
   double smooth = 0, obs = 0;
   for (; iterations < max_it; ++iterations) {
     obs = iterate(field, smooth);  // evaluates the current trajectory, then updates it
-    if (batch_.min_clearance() >= cfg_.target_clearance_m && ++free_iterations > cfg_.max_iterations_after_collision_free)
-      break;
+    // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
+    const double target = std::min({cfg_.target_clearance_m, batch_.min_clearance(0),
+                                    batch_.min_clearance(batch_.num_configs - 1)});
+    if (batch_.min_clearance() >= target && ++free_iterations > cfg_.max_iterations_after_collision_free) break;
   }
   ChompResult r = check(field);
   r.iterations = iterations;

@@ -35,8 +35,15 @@ void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad) {
   goal_centers_W_ = robot_.sphere_centers(goal_rad);
 }
 
-double ReactiveController::weight(double d) const {
-  const double w = (cfg_.influence_distance_m - d) / (cfg_.influence_distance_m - cfg_.full_repulsion_distance_m);
+double ReactiveController::weight(double d, double goal_clearance_m) const {
+  // A goal that itself lies inside the repulsion band would never be reached: shrink the band of this
+  // sphere to end at its goal clearance (but never below the safety distance).
+  double influence = cfg_.influence_distance_m, full = cfg_.full_repulsion_distance_m;
+  if (goal_clearance_m < influence) {
+    influence = std::max(goal_clearance_m, cfg_.safety_distance_m + 1e-3);
+    full = std::min(full, std::max(cfg_.safety_distance_m, influence - 0.5 * (influence - cfg_.safety_distance_m)));
+  }
+  const double w = (influence - d) / (influence - full);
   return std::clamp(w, 0.0, 1.0);  // unclamped, a linear w goes negative far away and attracts
 }
 
@@ -46,8 +53,8 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
   robot_.check_config(q_rad);
   const int S = robot_.num_spheres(), D = robot_.dof();
   SphereBatch b;
-  evaluate_spheres(robot_, field, {q_rad}, true, b);
-  if (min_clearance_m) *min_clearance_m = b.min_clearance();
+  evaluate_spheres(robot_, field, {q_rad, goal_rad_}, true, b);  // goal clearances shape w (see weight)
+  if (min_clearance_m) *min_clearance_m = b.min_clearance(0);
 
   // Weighted damped least squares with a joint prior: (J^T W J + (lambda^2 + w_q) I) qdot = J^T W v + w_q k (q_g - q).
   Eigen::MatrixXd H = (cfg_.damping * cfg_.damping + cfg_.joint_goal_weight) * Eigen::MatrixXd::Identity(D, D);
@@ -56,7 +63,8 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
   for (int s = 0; s < S; ++s) {
     const Eigen::Vector3d x = b.centers_W.col(s);
     const Eigen::Vector3d g = Eigen::Map<const Eigen::Vector3d>(&b.gradient_W[3 * static_cast<std::size_t>(s)]);
-    const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)]) : 0.0;
+    const double goal_c = b.clearance_m[static_cast<std::size_t>(S + s)];
+    const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)], goal_c) : 0.0;
     const Eigen::Vector3d to_goal = goal_centers_W_.col(s) - x;
     const Eigen::Vector3d attract = to_goal / std::max(to_goal.norm(), cfg_.goal_blend_m);
     const Eigen::Vector3d away = w > 0 ? Eigen::Vector3d(g / g.norm()) : Eigen::Vector3d::Zero();

@@ -39,7 +39,7 @@ RobotModel make_ur5() {
   const Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
   const Eigen::Vector3d o0 = origin(m, q, 0), o1 = origin(m, q, 1), o2 = origin(m, q, 2), o3 = origin(m, q, 3),
                         o4 = origin(m, q, 4), o5 = origin(m, q, 5), o6 = origin(m, q, 6);
-  add_segment(m, q, 1, o0 + 0.5 * (o1 - o0), o1, 0.075, 2);  // shoulder (base itself sits on its mount)
+  add_segment(m, q, 1, o0 + 0.8 * (o1 - o0), o1, 0.065, 2);  // shoulder; stays above the mounting plane
   add_segment(m, q, 2, o1, o2, 0.06, 9);                     // upper arm
   add_segment(m, q, 3, o2, o3, 0.05, 8);                     // forearm
   add_segment(m, q, 4, o3, o4, 0.045, 3);                    // wrist 1

@@ -49,8 +49,10 @@ class ReactiveController {
   Eigen::VectorXd step(const FieldSnapshot& field, const Eigen::VectorXd& q_rad, double* min_clearance_m = nullptr) const;
   bool reached(const Eigen::VectorXd& q_rad) const;
 
-  /// The weight w(d) of the obstacle term at clearance d.
-  double weight(double clearance_m) const;
+  /// The weight w(d) of the obstacle term at clearance d, for a sphere whose clearance at the goal is
+  /// goal_clearance_m: if the goal lies inside the repulsion band, the band shrinks to end there
+  /// (never below safety_distance_m), otherwise the goal could not be reached.
+  double weight(double clearance_m, double goal_clearance_m = 1e9) const;
 
   const RobotModel& robot() const { return robot_; }
   const ReactiveConfig& config() const { return cfg_; }
