@@ -9,27 +9,18 @@
 #include <string>
 
 #include "kernel_block.hpp"
+#include "leaf_bvh.hpp"
 
 namespace idmp {
 namespace {
-constexpr int kBvhLeafSize = 2;
-constexpr int kChunk = 64;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double box_dist2(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& x) {
-  const Eigen::Vector3d d = (lo - x).cwiseMax(x - hi).cwiseMax(0.0);
-  return d.squaredNorm();
-}
 }  // namespace
 
 // Running log-space sum: S = sum_j alpha_j w_j relative to the anchor (smallest squared distance, or
 // smallest u = sqrt(3) r / l for Matern); G = sum_j alpha_j w'_j (x_j - x).
-struct FieldSnapshot::Accum {
-  double anchor = kInf;  // r0^2 (SE) or u0 (Matern)
-  double r0sq = kInf;
-  double S = 0.0;
-  Eigen::Vector3d G = Eigen::Vector3d::Zero();
-  Eigen::Vector3d nearest_off = Eigen::Vector3d::Zero();  // x0 - x
+struct FieldSnapshot::Accum : detail::RunningSum {
+  Accum() : detail::RunningSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, {0.f, 0.f, 0.f}} {}
   const LeafModel* nearest_leaf = nullptr;
 };
 
@@ -41,45 +32,11 @@ FieldSnapshot::FieldSnapshot(const FieldConfig& cfg, std::vector<std::shared_ptr
   prune_ = cfg.kernel == KernelType::SquaredExponential ? 2.0 * c * l * l : c * l / std::sqrt(3.0);
   std::erase_if(leaves_, [](const auto& m) { return !m || m->size() == 0; });
   for (const auto& m : leaves_) num_points_ += m->size();
-  order_.resize(leaves_.size());
-  for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<std::int32_t>(i);
-  nodes_.reserve(2 * leaves_.size() / kBvhLeafSize + 2);
-  if (!leaves_.empty()) build(0, static_cast<std::int32_t>(leaves_.size()));
-}
-
-std::int32_t FieldSnapshot::build(std::int32_t first, std::int32_t count) {
-  const auto idx = static_cast<std::int32_t>(nodes_.size());
-  nodes_.emplace_back();
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf), hi = -lo;
-  Eigen::Vector3d clo = lo, chi = hi;
-  for (std::int32_t i = first; i < first + count; ++i) {
-    const LeafModel& m = *leaves_[order_[i]];
-    lo = lo.cwiseMin(m.box_min_W);
-    hi = hi.cwiseMax(m.box_max_W);
-    const Eigen::Vector3d c = 0.5 * (m.box_min_W + m.box_max_W);
-    clo = clo.cwiseMin(c);
-    chi = chi.cwiseMax(c);
-  }
-  nodes_[idx].lo = lo;
-  nodes_[idx].hi = hi;
-  if (count <= kBvhLeafSize) {
-    nodes_[idx].first = first;
-    nodes_[idx].count = count;
-    return idx;
-  }
-  int axis;
-  (chi - clo).maxCoeff(&axis);
-  const std::int32_t mid = first + count / 2;
-  std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count,
-                   [&](std::int32_t a, std::int32_t b) {
-                     return leaves_[a]->box_min_W[axis] + leaves_[a]->box_max_W[axis] <
-                            leaves_[b]->box_min_W[axis] + leaves_[b]->box_max_W[axis];
-                   });
-  const std::int32_t left = build(first, mid - first);
-  const std::int32_t right = build(mid, first + count - mid);
-  nodes_[idx].left = left;
-  nodes_[idx].right = right;
-  return idx;
+  std::vector<Eigen::Vector3d> lo(leaves_.size()), hi(leaves_.size());
+  for (std::size_t i = 0; i < leaves_.size(); ++i) lo[i] = leaves_[i]->box_min_W, hi[i] = leaves_[i]->box_max_W;
+  auto bvh = std::make_shared<detail::LeafBvh>();
+  bvh->build(lo, hi);
+  bvh_ = std::move(bvh);
 }
 
 void FieldSnapshot::visit_leaf(const LeafModel& m, const Eigen::Vector3d& x, Accum& acc) const {
@@ -88,77 +45,33 @@ void FieldSnapshot::visit_leaf(const LeafModel& m, const Eigen::Vector3d& x, Acc
   const double l = kp_.length_scale_m;
   const detail::BlockQuery bq{q.x(), q.y(), q.z(), static_cast<float>(1.0 / (2.0 * l * l)),
                               static_cast<float>(std::sqrt(3.0) / l)};
-  alignas(64) float r2[kChunk];
-  const std::size_t n = m.size();
-  for (std::size_t j0 = 0; j0 < n; j0 += kChunk) {
-    const std::size_t cnt = std::min<std::size_t>(kChunk, n - j0);
-    const float* px = m.x.data() + j0;
-    const float* py = m.y.data() + j0;
-    const float* pz = m.z.data() + j0;
-    std::size_t jm = 0;
-    const float mn = detail::block_r2(px, py, pz, cnt, bq, r2, &jm);
-    if (mn < acc.r0sq) {
-      acc.r0sq = mn;
-      acc.nearest_off = Eigen::Vector3d(px[jm] - bq.qx, py[jm] - bq.qy, pz[jm] - bq.qz);
-      acc.nearest_leaf = &m;
-      const double new_anchor = se ? double(mn) : std::sqrt(3.0 * double(mn)) / l;
-      if (acc.anchor != kInf) {
-        const double s = se ? std::exp(-(acc.anchor - new_anchor) / (2.0 * l * l)) : std::exp(-(acc.anchor - new_anchor));
-        acc.S *= s;
-        acc.G *= s;
+  const float qq[3] = {bq.qx, bq.qy, bq.qz};
+  for (const LeafModel::Bucket& bk : m.buckets) {
+    if (acc.r0sq != kInf) {
+      float d2 = 0.f;
+      for (int a = 0; a < 3; ++a) {
+        const float t = std::max({bk.lo[a] - qq[a], qq[a] - bk.hi[a], 0.f});
+        d2 += t * t;
       }
-      acc.anchor = new_anchor;
+      if (pruned(d2, acc.r0sq)) continue;
     }
-    if (se)
-      detail::block_se(px, py, pz, m.alpha.data() + j0, r2, cnt, bq, static_cast<float>(acc.anchor), &acc.S, acc.G.data());
-    else
-      detail::block_matern(px, py, pz, m.alpha.data() + j0, r2, cnt, bq, static_cast<float>(acc.anchor), &acc.S,
-                           acc.G.data());
+    if (detail::accumulate_block(!se, m.x.data() + bk.first, m.y.data() + bk.first, m.z.data() + bk.first,
+                                 m.alpha.data() + bk.first, bk.count, bq, l, &acc))
+      acc.nearest_leaf = &m;
   }
 }
 
 double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var) const {
-  if (nodes_.empty()) {
+  if (bvh_->empty()) {
     if (grad) grad->setZero();
     if (var) *var = 1.0;
     return kInf;
   }
   const bool se = kp_.type == KernelType::SquaredExponential;
   Accum acc;
-  std::int32_t stack[128];
-  double stack_d2[128];
-  int top = 0;
-  stack[top] = 0;
-  stack_d2[top++] = box_dist2(nodes_[0].lo, nodes_[0].hi, x);
-  auto pruned = [&](double d2) {
-    if (acc.r0sq == kInf) return false;
-    if (se) return d2 > acc.r0sq + prune_;
-    const double r = std::sqrt(acc.r0sq) + prune_;
-    return d2 > r * r;
-  };
-  while (top > 0) {
-    --top;
-    const Node& nd = nodes_[stack[top]];
-    if (pruned(stack_d2[top])) continue;
-    if (nd.left < 0) {
-      for (std::int32_t i = nd.first; i < nd.first + nd.count; ++i) {
-        const LeafModel& m = *leaves_[order_[i]];
-        if (!pruned(box_dist2(m.box_min_W, m.box_max_W, x))) visit_leaf(m, x, acc);
-      }
-      continue;
-    }
-    const double dl = box_dist2(nodes_[nd.left].lo, nodes_[nd.left].hi, x);
-    const double dr = box_dist2(nodes_[nd.right].lo, nodes_[nd.right].hi, x);
-    if (top + 2 > 128) continue;  // unreachable for balanced trees of < 2^60 leaves
-    // Push the farther child first so the nearer one is expanded first and tightens the bound.
-    if (dl <= dr) {
-      stack[top] = nd.right, stack_d2[top++] = dr;
-      stack[top] = nd.left, stack_d2[top++] = dl;
-    } else {
-      stack[top] = nd.left, stack_d2[top++] = dl;
-      stack[top] = nd.right, stack_d2[top++] = dr;
-    }
-  }
+  bvh_->traverse(
+      x, [&](float d2) { return pruned(static_cast<double>(d2), acc.r0sq); },
+      [&](std::int32_t i) { visit_leaf(*leaves_[static_cast<std::size_t>(i)], x, acc); });
 
   const double l = kp_.length_scale_m;
   const double r0 = std::sqrt(acc.r0sq);
@@ -167,16 +80,17 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
   if (!(acc.S > 0.0) || !std::isfinite(acc.S)) {
     // Negative alphas dominate: fall back to the nearest training point.
     d = r0;
-    g = r0 > 0.0 ? Eigen::Vector3d(-acc.nearest_off / r0) : Eigen::Vector3d::Zero();
+    g = r0 > 0.0 ? Eigen::Vector3d(-Eigen::Vector3d(acc.nearest_off[0], acc.nearest_off[1], acc.nearest_off[2]) / r0) : Eigen::Vector3d::Zero();
   } else if (se) {
     const double d2 = acc.r0sq - 2.0 * l * l * std::log(acc.S);
     d = d2 > 0.0 ? std::sqrt(d2) : 0.0;
     // grad d = -G / (S d); at the surface keep the direction (unit length).
     if (d > 1e-9) {
-      g = -acc.G / (acc.S * d);
+      g = -Eigen::Vector3d(acc.G[0], acc.G[1], acc.G[2]) / (acc.S * d);
     } else {
-      const double gn = acc.G.norm();
-      g = gn > 0.0 ? Eigen::Vector3d(-acc.G / gn) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d G(acc.G[0], acc.G[1], acc.G[2]);
+      const double gn = G.norm();
+      g = gn > 0.0 ? Eigen::Vector3d(-G / gn) : Eigen::Vector3d::Zero();
     }
   } else {
     const double log_o = -acc.anchor + std::log(acc.S);
@@ -184,10 +98,11 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
     d = u * l / std::sqrt(3.0);
     // grad ln o = (3 / l^2) G / S; grad d = (l / sqrt3) grad ln o * (-(1 + u) / u)
     if (u > 1e-9) {
-      g = -(std::sqrt(3.0) / l) * (1.0 + u) / u * acc.G / acc.S;
+      g = -(std::sqrt(3.0) / l) * (1.0 + u) / u * Eigen::Vector3d(acc.G[0], acc.G[1], acc.G[2]) / acc.S;
     } else {
-      const double gn = acc.G.norm();
-      g = gn > 0.0 ? Eigen::Vector3d(-acc.G / gn) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d G(acc.G[0], acc.G[1], acc.G[2]);
+      const double gn = G.norm();
+      g = gn > 0.0 ? Eigen::Vector3d(-G / gn) : Eigen::Vector3d::Zero();
     }
   }
   if (grad) *grad = g;

@@ -38,3 +38,22 @@ void kernel_weighted_sums(bool matern, float inv_l, const float* ax, const float
                           const float* bx, const float* by, const float* bz, const float* w, std::size_t nb, double* out);
 
 }  // namespace idmp::detail
+
+namespace idmp::detail {
+
+/// Running log-space sum over blocks (see FieldSnapshot): anchor is r0^2 (SE) or u0 (Matern);
+/// S = sum alpha_j w_j, G = sum alpha_j w_j (p_j - q) relative to the anchor.
+struct RunningSum {
+  double r0sq;
+  double anchor;
+  double S;
+  double G[3];
+  float nearest_off[3];  ///< p_nearest - q (block frame), valid when a block improved r0
+};
+
+/// Adds one block (r2, min, rescale on a new minimum, kernel sums) in one call. Returns true if
+/// the block held a new nearest point. l = length scale.
+bool accumulate_block(bool matern, const float* px, const float* py, const float* pz, const float* alpha,
+                      std::size_t n, const BlockQuery& q, double l, RunningSum* acc);
+
+}  // namespace idmp::detail

@@ -9,13 +9,25 @@
 #include "idmp/types.hpp"
 
 namespace idmp {
+namespace detail {
+class LeafBvh;
+}
 
 /// One fitted leaf: its own (thinned) training points in SoA float layout relative to the leaf
 /// centre, their alphas from the leaf GP (trained with the margin), and the GP for variance.
 struct LeafModel {
+  /// Up to kBucketSize spatially coherent points [first, first + count) with their box (leaf frame),
+  /// so a query skips the parts of a leaf beyond its truncation radius.
+  struct Bucket {
+    float lo[3], hi[3];
+    std::uint32_t first, count;
+  };
+  static constexpr std::size_t kBucketSize = 16;
+
   CellKey key;
   Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();  ///< leaf centre; SoA coordinates are relative to it
-  std::vector<float> x, y, z, alpha;                   ///< own training points (size n)
+  std::vector<float> x, y, z, alpha;                   ///< own training points (size n), bucket order
+  std::vector<Bucket> buckets;
   Eigen::Vector3d box_min_W, box_max_W;                ///< tight box of the own points
   LocalGP gp;                                          ///< training set in the leaf frame (own + margin)
   std::size_t size() const { return alpha.size(); }
@@ -46,22 +58,22 @@ class FieldSnapshot {
   const std::vector<std::shared_ptr<const LeafModel>>& leaves() const { return leaves_; }
 
  private:
-  struct Node {
-    Eigen::Vector3d lo, hi;
-    std::int32_t left = -1, right = -1;  // children, or -1
-    std::int32_t first = 0, count = 0;   // leaf range in order_ when a BVH leaf
-  };
   struct Accum;
-  std::int32_t build(std::int32_t first, std::int32_t count);
   void visit_leaf(const LeafModel& m, const Eigen::Vector3d& x, Accum& acc) const;
+  // The box cannot hold a non-negligible term.
+  bool pruned(double box_d2, double r0sq) const {
+    if (!(r0sq < 1e300)) return false;
+    if (kp_.type == KernelType::SquaredExponential) return box_d2 > r0sq + prune_;
+    const double r = std::sqrt(r0sq) + prune_;
+    return box_d2 > r * r;
+  }
   double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var) const;
 
   FieldConfig cfg_;
   KernelParams kp_;
   double prune_;  // SE: extra squared radius C l^2; Matern: extra radius
   std::vector<std::shared_ptr<const LeafModel>> leaves_;
-  std::vector<std::int32_t> order_;
-  std::vector<Node> nodes_;
+  std::shared_ptr<const detail::LeafBvh> bvh_;
   std::size_t num_points_ = 0;
 };
 

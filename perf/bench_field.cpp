@@ -1,0 +1,156 @@
+// Field micro-benchmarks (issue 2): query cost per point (distance+gradient, +variance) against an
+// exact nanoflann 1-NN on the same points in the same run, fit cost, float vs double kernel sums.
+#include <benchmark/benchmark.h>
+#include <nanoflann.hpp>
+#include <tbb/global_control.h>
+
+#include <cstdlib>
+#include <memory>
+
+#include "bench_support.hpp"
+#include "idmp/distance_field.hpp"
+#include "kernel_block.hpp"
+
+using namespace idmp;
+
+namespace {
+constexpr std::size_t kTrain = 100000;
+constexpr std::size_t kQueries = 20000;
+
+struct Cloud {
+  const Eigen::Matrix3Xd* m;
+  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(m->cols()); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*m)(static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(i)); }
+  template <class B>
+  bool kdtree_get_bbox(B&) const { return false; }
+};
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
+
+struct Fixture {
+  Eigen::Matrix3Xd train = bench::room_points(0.02, kTrain);
+  Eigen::Matrix3Xd queries = bench::room_queries(kQueries, 7);
+  std::shared_ptr<const FieldSnapshot> snap;
+  Cloud cloud{&train};
+  std::unique_ptr<KdTree> tree;
+  // IDMP_BENCH_LEAF / IDMP_BENCH_TOL override the leaf size (in resolutions) and truncation
+  // tolerance, for parameter sweeps without rebuilding.
+  static FieldConfig config() {
+    FieldConfig c;
+    if (const char* e = std::getenv("IDMP_BENCH_LEAF")) c.leaf_size_m = std::atof(e) * c.resolution_m;
+    if (const char* e = std::getenv("IDMP_BENCH_TOL")) c.truncation_tol = std::atof(e);
+    return c;
+  }
+  Fixture() {
+    DistanceField f(config());
+    f.insert(train);
+    f.refit();
+    snap = f.snapshot();
+    tree = std::make_unique<KdTree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    tree->buildIndex();
+  }
+};
+Fixture& fx() {
+  static Fixture f;  // built once per benchmark process, outside timing
+  return f;
+}
+
+int threads_arg(const benchmark::State& s) { return static_cast<int>(s.range(0)); }
+
+void BM_QueryDistGrad(benchmark::State& state) {
+  auto& f = fx();
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
+  std::vector<double> d(kQueries), g(3 * kQueries);
+  for (auto _ : state) {
+    f.snap->query(f.queries, {d, g, {}});
+    benchmark::DoNotOptimize(d.data());
+  }
+  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(kQueries) * state.iterations() / 1e6,
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_QueryDistGradVar(benchmark::State& state) {
+  auto& f = fx();
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
+  std::vector<double> d(kQueries), g(3 * kQueries), v(kQueries);
+  for (auto _ : state) {
+    f.snap->query(f.queries, {d, g, v});
+    benchmark::DoNotOptimize(v.data());
+  }
+  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(kQueries) * state.iterations() / 1e6,
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_KdTree1NN(benchmark::State& state) {
+  auto& f = fx();
+  for (auto _ : state) {
+    double acc = 0;
+    for (Eigen::Index i = 0; i < f.queries.cols(); ++i) {
+      std::size_t idx;
+      double d2;
+      nanoflann::KNNResultSet<double> rs(1);
+      rs.init(&idx, &d2);
+      const Eigen::Vector3d q = f.queries.col(i);
+      f.tree->findNeighbors(rs, q.data(), nanoflann::SearchParams(10));
+      acc += d2;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(kQueries) * state.iterations() / 1e6,
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_FitAll(benchmark::State& state) {
+  auto& f = fx();
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
+  std::size_t leaves = 0;
+  for (auto _ : state) {
+    DistanceField field(Fixture::config());
+    field.insert(f.train);
+    leaves = field.refit().fitted_leaves;
+    benchmark::DoNotOptimize(leaves);
+  }
+  state.counters["ms_per_10k_points"] = benchmark::Counter(static_cast<double>(kTrain) / 1e4 * state.iterations() / 1e3,
+                                                           benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["us_per_leaf"] = benchmark::Counter(static_cast<double>(leaves) * state.iterations() / 1e6,
+                                                     benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// Kernel-sum block alone, float vs double, 64 points per block (a leaf).
+void BM_KernelBlockFloat(benchmark::State& state) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-0.06f, 0.06f);
+  std::vector<float> x(64), y(64), z(64), a(64, 0.1f), r2(64);
+  for (int i = 0; i < 64; ++i) x[i] = u(rng), y[i] = u(rng), z[i] = u(rng);
+  detail::BlockQuery q{0.01f, 0.02f, 0.05f, 1250.f, 86.6f};
+  for (auto _ : state) {
+    double S = 0, G[3] = {0, 0, 0};
+    std::size_t arg;
+    const float mn = detail::block_r2(x.data(), y.data(), z.data(), 64, q, r2.data(), &arg);
+    detail::block_se(x.data(), y.data(), z.data(), a.data(), r2.data(), 64, q, mn, &S, G);
+    benchmark::DoNotOptimize(S);
+  }
+  state.counters["ns_per_kernel"] = benchmark::Counter(64.0 * state.iterations() / 1e9,
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+void BM_KernelBlockDouble(benchmark::State& state) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-0.06, 0.06);
+  std::vector<double> x(64), y(64), z(64), a(64, 0.1);
+  for (int i = 0; i < 64; ++i) x[i] = u(rng), y[i] = u(rng), z[i] = u(rng);
+  for (auto _ : state) {
+    double S = 0, G[3] = {0, 0, 0};
+    detail::block_se_double(x.data(), y.data(), z.data(), a.data(), 64, 0.01, 0.02, 0.05, 1250.0, 0.0, &S, G);
+    benchmark::DoNotOptimize(S);
+  }
+  state.counters["ns_per_kernel"] = benchmark::Counter(64.0 * state.iterations() / 1e9,
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+}  // namespace
+
+BENCHMARK(BM_KdTree1NN)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGrad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGradVar)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_KernelBlockFloat);
+BENCHMARK(BM_KernelBlockDouble);
+BENCHMARK_MAIN();
