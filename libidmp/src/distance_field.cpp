@@ -87,16 +87,21 @@ RefitStats DistanceField::refit() {
   const std::vector<CellKey> dirty = store_.take_dirty();
   st.dirty_leaves = dirty.size();
   for (const auto& k : dirty) thin_leaf(k);
-  // Neighbours within the margin see the changed points in their training sets: refit them too.
-  std::unordered_set<CellKey, CellKeyHash> fit_set;
-  const int r = margin_leaves_;
-  for (const auto& k : dirty)
-    for (int dz = -r; dz <= r; ++dz)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-          const CellKey nk{k.x + dx, k.y + dy, k.z + dz};
-          if (thinned_.count(nk) || models_.count(nk)) fit_set.insert(nk);
-        }
+  // A change reaches the row sums of thinned points within reach of it (and the voxel it may have
+  // re-thinned), and the fits of leaves holding those points or it in their margin: refit exactly the
+  // leaves whose box lies within that radius of a changed position.
+  std::unordered_set<CellKey, CellKeyHash> fit_set(dirty.begin(), dirty.end());
+  const double radius = cfg_.margin_m + reach_m_ + std::sqrt(3.0) * cfg_.min_spacing_m;
+  const double L = store_.leaf_size_m();
+  for (const Eigen::Vector3d& p : store_.take_changed_positions()) {
+    const Eigen::Vector3d lo = (p.array() - radius) / L, hi = (p.array() + radius) / L;
+    for (auto z = static_cast<std::int32_t>(std::floor(lo.z())); z <= static_cast<std::int32_t>(std::floor(hi.z())); ++z)
+      for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
+        for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x)
+          if (thinned_.count({x, y, z})) fit_set.insert({x, y, z});
+  }
+  for (auto it = fit_set.begin(); it != fit_set.end();)
+    it = (thinned_.count(*it) || models_.count(*it)) ? std::next(it) : fit_set.erase(it);
   std::vector<CellKey> keys(fit_set.begin(), fit_set.end());
   // Row sums change only within reach of a changed point, i.e. inside fit_set; all others are cached.
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));

@@ -67,6 +67,8 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
   if (!p_W.allFinite()) throw InvalidInput("PointStore::move: new position of id " + std::to_string(id) + " is not finite");
   const CellKey leaf = leaf_of(p_W);
   if (leaf == slots_[id].leaf) {
+    changed_.push_back(slots_[id].p_W);
+    changed_.push_back(p_W);
     slots_[id].p_W = p_W;
     dirty_.insert(leaf);
     return;
@@ -78,6 +80,7 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
 
 void PointStore::attach(PointId id) {
   Slot& s = slots_[id];
+  changed_.push_back(s.p_W);
   s.leaf = leaf_of(s.p_W);
   auto& bucket = leaves_[s.leaf];
   s.index = static_cast<std::uint32_t>(bucket.size());
@@ -87,6 +90,7 @@ void PointStore::attach(PointId id) {
 
 void PointStore::detach(PointId id) {
   Slot& s = slots_[id];
+  changed_.push_back(s.p_W);
   auto it = leaves_.find(s.leaf);
   auto& bucket = it->second;
   const PointId last = bucket.back();
@@ -107,6 +111,12 @@ std::vector<CellKey> PointStore::take_dirty() {
   std::vector<CellKey> out(dirty_.begin(), dirty_.end());
   dirty_.clear();
   std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<Eigen::Vector3d> PointStore::take_changed_positions() {
+  std::vector<Eigen::Vector3d> out;
+  out.swap(changed_);
   return out;
 }
 

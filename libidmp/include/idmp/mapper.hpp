@@ -19,6 +19,7 @@ struct MapperRatios {
   static constexpr double eta_dyn = 1.0;         // removal threshold on the Frustum Field distance
   static constexpr double visibility_margin = 1.0;  // measured depth must lie this far behind the point
   static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
+  static constexpr double fuse_min_step = 0.05;
 };
 
 struct MapperConfig {
@@ -28,11 +29,16 @@ struct MapperConfig {
   double visibility_margin_m = MapperRatios::visibility_margin * FieldConfig::kDefaultResolution_m;
   double insert_overlap_m = MapperRatios::insert_overlap * FieldConfig::kDefaultResolution_m;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
-  /// about two pixels per voxel at 3 m, since a voxel keeps only the centroid anyway).
+  /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
   int pixel_stride = 0;
   /// Fusion moves a point by d / (1 + n) after n earlier fusions (a running mean of the observed
   /// surfaces), with n capped here so the map keeps following slow changes.
   int fuse_max_observations = 10;
+  /// Fusion moves shorter than this are skipped: they are below the noise and would only make the
+  /// leaf dirty (a refit) for nothing.
+  double fuse_min_step_m = MapperRatios::fuse_min_step * FieldConfig::kDefaultResolution_m;
+  /// Truncation tolerance of the temporary Frustum Field (its answers only feed thresholds).
+  double frustum_truncation_tol = 1e-4;
   CullMethod cull = CullMethod::Octree;
 
   MapperConfig at_resolution(double res) const;
@@ -48,6 +54,8 @@ struct MapperConfig {
     f("insert_overlap_m", insert_overlap_m);
     f("pixel_stride", pixel_stride);
     f("fuse_max_observations", fuse_max_observations);
+    f("fuse_min_step_m", fuse_min_step_m);
+    f("frustum_truncation_tol", frustum_truncation_tol);
     f("cull", cull);
   }
 };

@@ -42,6 +42,9 @@ class PointStore {
 
   /// Leaves changed since the last call (including leaves that became empty), then clears the set.
   std::vector<CellKey> take_dirty();
+  /// Positions (old and new) of every point inserted, removed or moved since the last call, then
+  /// clears the list. Lets the field refit exactly the leaves within reach of a change.
+  std::vector<Eigen::Vector3d> take_changed_positions();
   /// All live ids, ascending.
   std::vector<PointId> ids() const;
 
@@ -62,6 +65,7 @@ class PointStore {
   std::size_t live_ = 0;
   LeafMap leaves_;
   std::unordered_set<CellKey, CellKeyHash> dirty_;
+  std::vector<Eigen::Vector3d> changed_;
 };
 
 }  // namespace idmp

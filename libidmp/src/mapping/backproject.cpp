@@ -80,7 +80,7 @@ std::uint64_t pack(double x, double y, double z, double inv) {
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
   const double z_far = std::min(3.0, K.depth_max_m);
   const double px_per_voxel = voxel_m * std::min(K.fx, K.fy) / z_far;
-  return std::clamp(static_cast<int>(px_per_voxel / 2.0), 1, 8);
+  return std::clamp(static_cast<int>(px_per_voxel / 1.5), 1, 8);
 }
 
 Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride) {

@@ -7,8 +7,8 @@
 
 namespace idmp::detail {
 
-/// Pixel stride that still gives ~2 samples per voxel at 3 m (or depth_max if nearer): finer strides
-/// only add hashing work, since all samples of a voxel collapse into one centroid.
+/// Pixel stride that still gives about one sample per voxel at 3 m (or depth_max if nearer), and more
+/// nearer: finer strides only add hashing work, since all samples of a voxel collapse into one centroid.
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m);
 
 /// Back-projects valid readings (depth_min < z < depth_max, finite) of every frame into the world frame

@@ -56,7 +56,9 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   st.ms_points = ms_since(t0);
 
   // 2. Frustum Field from the current points only.
-  DistanceField frustum_field(cfg_.field);
+  FieldConfig ff_cfg = cfg_.field;
+  ff_cfg.truncation_tol = cfg_.frustum_truncation_tol;
+  DistanceField frustum_field(ff_cfg);
   frustum_field.insert(P);
   frustum_field.refit();
   st.ms_frustum_field = ms_since(t0);
@@ -121,7 +123,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
       const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
       const Eigen::Vector3d step = d[i] / (1.0 + n) * grad;
       n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg_.fuse_max_observations));
-      if (step.norm() > 1e-3 * res) {
+      if (step.norm() >= cfg_.fuse_min_step_m) {
         moved.push_back(ids[i]);
         moved_to.push_back(X.col(static_cast<Eigen::Index>(i)) - step);
       }
