@@ -81,11 +81,17 @@ ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations)
   int iterations = 0, free_iterations = 0;
   double smooth = 0, obs = 0;
   for (; iterations < max_it; ++iterations) {
-    obs = iterate(field, smooth);  // evaluates the current trajectory, then updates it
+    evaluate(field);
     // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
     const double target = std::min({cfg_.target_clearance_m, batch_.min_clearance(0),
                                     batch_.min_clearance(batch_.num_configs - 1)});
-    if (batch_.min_clearance() >= target && ++free_iterations > cfg_.max_iterations_after_collision_free) break;
+    // Stop before updating, so the returned trajectory is the one just evaluated.
+    // Waypoints are clear; between them the spheres may still cut a corner, so confirm on the
+    // interpolated trajectory (with half the target as slack) before stopping.
+    if (batch_.min_clearance() >= target && free_iterations++ >= cfg_.max_iterations_after_collision_free &&
+        check(field).min_clearance_m >= 0.5 * target)
+      break;
+    obs = update(smooth);
   }
   ChompResult r = check(field);
   r.iterations = iterations;
@@ -94,11 +100,15 @@ ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations)
   return r;
 }
 
-double ChompPlanner::iterate(const FieldSnapshot& field, double& smooth_cost) {
-  const int N = static_cast<int>(xi_.rows()), D = robot_.dof(), S = robot_.num_spheres();
+void ChompPlanner::evaluate(const FieldSnapshot& field) {
+  const int N = static_cast<int>(xi_.rows());
   q_buf_.resize(static_cast<std::size_t>(N));
   for (int i = 0; i < N; ++i) q_buf_[static_cast<std::size_t>(i)] = xi_.row(i).transpose();
   evaluate_spheres(robot_, field, q_buf_, true, batch_);  // the one field query of this iteration
+}
+
+double ChompPlanner::update(double& smooth_cost) {
+  const int N = static_cast<int>(xi_.rows()), D = robot_.dof(), S = robot_.num_spheres();
 
   const double dt = 1.0 / (N - 1);
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N - 2, D);
@@ -129,10 +139,13 @@ double ChompPlanner::iterate(const FieldSnapshot& field, double& smooth_cost) {
       obs_cost += c * std::max(speed, 1e-9) * dt;
     }
   }
+  // Smoothness 1/2 |K xi + e|^2 over waypoint-index differences (A = K^T K, as in the CHOMP paper); its
+  // gradient is A xi + b. (In unit-duration time it would be N^2 times stronger and would stall the
+  // obstacle term at MoveIt's weight 0.1 a few cm from the surface.)
   smooth_cost = 0;
-  for (int i = 1; i < N; ++i) smooth_cost += 0.5 * (xi_.row(i) - xi_.row(i - 1)).squaredNorm() / dt;
+  for (int i = 1; i < N; ++i) smooth_cost += 0.5 * (xi_.row(i) - xi_.row(i - 1)).squaredNorm();
   for (int i = 1; i < N - 1; ++i)
-    G.row(i - 1) += cfg_.smoothness_weight * (2 * xi_.row(i) - xi_.row(i - 1) - xi_.row(i + 1)) / (dt * dt);
+    G.row(i - 1) += cfg_.smoothness_weight * (2 * xi_.row(i) - xi_.row(i - 1) - xi_.row(i + 1));
 
   Eigen::MatrixXd delta = -cfg_.learning_rate * (Ainv_ * G);
   const double biggest = delta.cwiseAbs().maxCoeff();

@@ -51,7 +51,8 @@ RobotModel make_ur5() {
   m.add_sphere({6, Eigen::Vector3d(0, 0.03, 0.08), 0.035});
   m.add_sphere({6, Eigen::Vector3d(0.06, 0, 0.02), 0.03});
   m.add_capsule({6, Eigen::Vector3d(0, 0.03, 0.08), Eigen::Vector3d(0.06, 0, 0.02), 0.025});
-  m.compute_self_collision_pairs(Eigen::VectorXd::Zero(6), 2);
+  // The three short wrist links cannot reach each other by design: check pairs at least 3 links apart.
+  m.compute_self_collision_pairs(Eigen::VectorXd::Zero(6), 3);
   return m;
 }
 

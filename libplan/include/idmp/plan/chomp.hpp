@@ -13,8 +13,8 @@ namespace idmp::plan {
 
 /// CHOMP parameters. Defaults follow MoveIt's CHOMP where it has the parameter (eps, learning rate,
 /// smoothness weight, ridge factor, joint update limit, iterations after collision-free) and the IDMP
-/// paper's 110 waypoints. Time is normalised: the trajectory lasts 1 unit, so weights do not depend
-/// on the number of waypoints.
+/// paper's 110 waypoints. The obstacle term's workspace velocities use normalised time (the trajectory
+/// lasts 1 unit, so it does not depend on N); the smoothness term uses waypoint-index differences.
 struct ChompConfig {
   int num_waypoints = 110;            ///< N, including the fixed start and goal
   int max_iterations = 200;
@@ -67,7 +67,8 @@ class ChompPlanner {
   const ChompConfig& config() const { return cfg_; }
 
  private:
-  double iterate(const FieldSnapshot& field, double& smooth_cost);
+  void evaluate(const FieldSnapshot& field);  // FK + one batch query of the current trajectory
+  double update(double& smooth_cost);          // covariant step from the last evaluation
   void project_joint_limits();
   ChompResult check(const FieldSnapshot& field);
 
