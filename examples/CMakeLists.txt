@@ -8,3 +8,9 @@ foreach(src ${IDMP_EXAMPLE_SRC})
   endif()
   idmp_target_flags(${name})
 endforeach()
+
+# The dynamic demo is README command 1's main job: scripts/demo.sh runs ${PROJECT_BINARY_DIR}/bin/idmp_demo.
+if(TARGET dynamic_demo)
+  set_target_properties(dynamic_demo PROPERTIES OUTPUT_NAME idmp_demo RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  target_link_libraries(dynamic_demo PRIVATE nlohmann_json::nlohmann_json)
+endif()
