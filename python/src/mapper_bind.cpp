@@ -1,0 +1,188 @@
+// idmp.Mapper: depth frames (or point clouds rendered into depth frames) in, distance queries out.
+#include <idmp/io/map_file.hpp>
+#include <idmp/mapper.hpp>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <mutex>
+
+#include "bindings.hpp"
+#include "convert.hpp"
+#include "frames.hpp"
+
+namespace idmp_py {
+namespace {
+
+// The C++ Mapper allows one mutating thread at a time; the GIL is released during updates, so the
+// wrapper serialises mutation itself. Queries go through snapshot(), which is safe at any time.
+struct PyMapper {
+  explicit PyMapper(const idmp::MapperConfig& cfg) : mapper(std::make_unique<idmp::Mapper>(cfg)) {}
+  std::unique_ptr<idmp::Mapper> mapper;
+  std::mutex mutation;
+};
+
+py::dict update_stats(const idmp::UpdateStats& s) {
+  py::dict d;
+  d["points_in"] = s.points_in;
+  d["fused"] = s.fused;
+  d["removed"] = s.removed;
+  d["inserted"] = s.inserted;
+  d["train_points"] = s.train_points;
+  d["ms_points"] = s.ms_points;
+  d["ms_frustum_field"] = s.ms_frustum_field;
+  d["ms_cull"] = s.ms_cull;
+  d["ms_query"] = s.ms_query;
+  d["ms_rules"] = s.ms_rules;
+  d["ms_refit"] = s.ms_refit;
+  d["ms_total"] = s.ms_total;
+  return d;
+}
+
+py::dict run_update(PyMapper& m, const std::vector<idmp::DepthFrame>& frames) {
+  idmp::UpdateStats s;
+  {
+    py::gil_scoped_release release;
+    std::lock_guard lock(m.mutation);
+    s = m.mapper->update(frames);
+  }
+  return update_stats(s);
+}
+
+constexpr const char* kUpdateDoc = R"(update(depth, K, T_W_C, *, depth_scale=None, depth_min_m=None, depth_max_m=None) -> dict
+
+Integrates one multi-camera update (frame i of every camera) and publishes a new snapshot.
+  depth: (H, W) image, a stacked (C, H, W) array or a list of C images. float = metres,
+         integer (e.g. uint16) = units of depth_scale (default 1000 per metre, like PNGs). 0/NaN = no return.
+  K:     3x3 [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], one shared by all cameras or (C, 3, 3).
+  T_W_C: 4x4 camera(optical)-to-world pose, or (C, 4, 4) for C cameras.
+  depth_min_m / depth_max_m: readings outside are dropped; None = the C++ PinholeIntrinsics defaults.
+Returns the UpdateStats as a dict. ValueError (nothing changed) naming the camera on bad input.
+Releases the GIL; concurrent update() calls are serialised, query() never waits for them.)";
+
+constexpr const char* kUpdatePointsDoc = R"(update_points(points, T_W_C, K, width, height, *, frame='world', depth_min_m=None, depth_max_m=None) -> dict
+
+Integrates a point cloud seen by one pinhole camera. The C++ Mapper takes depth frames only (its
+visibility-checked removal needs to know which rays were observed), so the points are rendered into a
+width x height depth image for K at pose T_W_C: each point goes to its nearest pixel, the nearest point
+per pixel wins, pixels without a point are 'no return' (so nothing is removed behind them), points
+behind the camera or outside the image are dropped. Lateral positions are therefore quantised to the
+pixel grid (<= half a pixel, i.e. 0.5 z / fx metres): choose K as fine as the cloud.
+  points: (N, 3) in the world frame (frame='world') or the camera optical frame (frame='camera').)";
+
+}  // namespace
+
+void bind_mapper(py::module_& m) {
+  py::class_<PyMapper>(m, "Mapper",
+                       "Incremental IDMP mapper over one or several depth cameras.\n\n"
+                       "Thread safety: update()/update_points()/reset_points() are serialised internally and release\n"
+                       "the GIL; query() reads the last published snapshot and may run from any thread at any time,\n"
+                       "also during an update (it then answers from the previous complete map).")
+      .def(py::init([](const py::object& cfg) {
+             return std::make_unique<PyMapper>(cfg.is_none() ? idmp::MapperConfig{} : cfg.cast<idmp::MapperConfig>());
+           }),
+           py::arg("config") = py::none(), "config: idmp.Config or None (C++ defaults). ValueError if invalid.")
+      .def(
+          "update",
+          [](PyMapper& self, const py::object& depth, const py::object& K, const py::object& T_W_C,
+             const py::object& depth_scale, const py::object& depth_min_m, const py::object& depth_max_m) {
+            const auto frames = frames_from_py(depth, K, T_W_C, {depth_scale, depth_min_m, depth_max_m});
+            return run_update(self, frames);
+          },
+          py::arg("depth"), py::arg("K"), py::arg("T_W_C"), py::kw_only(), py::arg("depth_scale") = py::none(),
+          py::arg("depth_min_m") = py::none(), py::arg("depth_max_m") = py::none(), kUpdateDoc)
+      .def(
+          "update_points",
+          [](PyMapper& self, const py::object& points, const py::object& T_W_C, const py::object& K, int width, int height,
+             const std::string& frame, const py::object& depth_min_m, const py::object& depth_max_m) {
+            if (frame != "world" && frame != "camera")
+              throw idmp::InvalidInput("frame: expected 'world' or 'camera', got '" + frame + "'");
+            if (width <= 0 || height <= 0) throw idmp::InvalidInput("width/height must be positive");
+            PointsView pts = points_view(points, "points");
+            idmp::require_finite(pts.map(), "points");
+            idmp::DepthFrame f;
+            f.intrinsics.width = width;
+            f.intrinsics.height = height;
+            intrinsics_from_K(fixed_array(K, {3, 3}, "K").data(), f.intrinsics, "K");
+            f.T_W_C = pose_from_4x4(fixed_array(T_W_C, {4, 4}, "T_W_C").data(), "T_W_C");
+            const idmp::PinholeIntrinsics defaults;
+            f.intrinsics.depth_min_m = depth_min_m.is_none() ? defaults.depth_min_m : depth_min_m.cast<double>();
+            f.intrinsics.depth_max_m = depth_max_m.is_none() ? defaults.depth_max_m : depth_max_m.cast<double>();
+            // Validate before the pose transforms the points (a non-rigid pose would render garbage).
+            f.depth = {width, height, std::vector<float>(static_cast<std::size_t>(width) * static_cast<std::size_t>(height))};
+            idmp::validate_frame(f, "camera 0");
+            {
+              py::gil_scoped_release release;
+              if (frame == "world") {
+                const Eigen::Matrix3Xd points_C = f.T_W_C.inverse() * pts.map();
+                f.depth = render_points(points_C, f.intrinsics);
+              } else {
+                f.depth = render_points(pts.map(), f.intrinsics);
+              }
+            }
+            return run_update(self, {f});
+          },
+          py::arg("points"), py::arg("T_W_C"), py::arg("K"), py::arg("width"), py::arg("height"), py::kw_only(),
+          py::arg("frame") = "world", py::arg("depth_min_m") = py::none(), py::arg("depth_max_m") = py::none(),
+          kUpdatePointsDoc)
+      .def(
+          "query",
+          [](PyMapper& self, const py::object& points, bool gradient, bool variance) {
+            return query_snapshot(self.mapper->snapshot(), points, gradient, variance);
+          },
+          py::arg("points"), py::kw_only(), py::arg("gradient") = true, py::arg("variance") = true,
+          "query(points (N,3), gradient=True, variance=True) -> (distance (N,), gradient (N,3) | None, "
+          "variance (N,) | None).\nOutputs switched off are None and not computed. Empty map: distance inf, "
+          "gradient 0. Releases the GIL; safe concurrently with update().")
+      .def(
+          "reset_points",
+          [](PyMapper& self, const py::object& points) {
+            PointsView pts = points_view(points, "points");
+            py::gil_scoped_release release;
+            std::lock_guard lock(self.mutation);
+            self.mapper->reset_points(pts.map());
+          },
+          py::arg("points"), "Replaces the map by these (N,3) training points and refits.")
+      .def(
+          "training_points",
+          [](PyMapper& self) {
+            Eigen::Matrix3Xd p;
+            {
+              py::gil_scoped_release release;
+              std::lock_guard lock(self.mutation);
+              p = self.mapper->training_points();
+            }
+            return points_to_numpy(p);
+          },
+          "All training points as an (N,3) array, in id order.")
+      .def(
+          "save",
+          [](PyMapper& self, const std::string& path) {
+            py::gil_scoped_release release;
+            std::lock_guard lock(self.mutation);
+            idmp::save_map(path, self.mapper->config(), self.mapper->training_points());
+          },
+          py::arg("path"), "Writes config + training points as an idmp map file (atomic; io/map_file).")
+      .def_static(
+          "load",
+          [](const std::string& path) {
+            idmp::LoadedMap loaded;
+            {
+              py::gil_scoped_release release;
+              loaded = idmp::load_map(path);
+            }
+            auto self = std::make_unique<PyMapper>(loaded.config);
+            {
+              py::gil_scoped_release release;
+              self->mapper->reset_points(loaded.points_W);  // deterministic refit: same answers as saved
+            }
+            return self;
+          },
+          py::arg("path"), "Mapper restored from a map file; it answers queries exactly as the saved one did.")
+      .def_property_readonly("config", [](PyMapper& self) { return self.mapper->config(); }, "A copy of the Config.")
+      .def_property_readonly(
+          "num_training_points", [](PyMapper& self) { return self.mapper->snapshot()->num_training_points(); },
+          "Training points of the last published snapshot.");
+}
+
+}  // namespace idmp_py
