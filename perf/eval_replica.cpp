@@ -1,0 +1,237 @@
+// Real-data evaluation on Replica office0 (perf, not a unit test): render depth along traj.txt from the
+// ground-truth mesh with the project's simulator, map it with the default Mapper at several training
+// resolutions, and compare distance and gradient with the mesh's exact values at points sampled in the
+// observed free space within 1.5 m of the surfaces. Skips (exit 0) when the shared data is absent.
+#include <idmp/io/mesh_io.hpp>
+#include <idmp/io/png.hpp>
+#include <idmp/mapper.hpp>
+#include <idmp/sim/simulator.hpp>
+#include <nlohmann/json.hpp>
+#include <oneapi/tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using idmp::InvalidInput;
+
+namespace {
+
+constexpr double kMaxEvalDistance_m = 1.5;  // queries farther than this from the mesh are not scored
+constexpr double kGradMinDistance_m = 0.02;  // the exact gradient flips across the surface: skip d < 2 cm
+
+struct Args {
+  std::string data = IDMP_SHARED_DATA_DIR "/replica-office0", out;
+  int every = 20, max_frames = 200, queries = 20000;
+  long threads = 2;
+  std::vector<double> resolutions{0.02, 0.05, 0.10};
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (k == "--help") {
+      std::cout << "usage: eval_replica [--data DIR] [--every K] [--max-frames N] [--queries N] [--threads N]\n"
+                   "                    [--resolutions 0.02,0.05,0.10] [--out RESULT.json]\n";
+      std::exit(0);
+    }
+    if (i + 1 >= argc) throw InvalidInput(k + ": missing value");
+    const std::string v = argv[++i];
+    auto num = [&](double lo) {
+      std::size_t pos = 0;
+      double x = std::nan("");
+      try { x = std::stod(v, &pos); } catch (const std::exception&) { pos = 0; }
+      if (pos != v.size() || !(x >= lo)) throw InvalidInput(k + ": expected a number >= " + std::to_string(lo) + ", got '" + v + "'");
+      return x;
+    };
+    if (k == "--data") a.data = v;
+    else if (k == "--out") a.out = v;
+    else if (k == "--every") a.every = static_cast<int>(num(1));
+    else if (k == "--max-frames") a.max_frames = static_cast<int>(num(1));
+    else if (k == "--queries") a.queries = static_cast<int>(num(100));
+    else if (k == "--threads") a.threads = static_cast<long>(num(1));
+    else if (k == "--resolutions") {
+      a.resolutions.clear();
+      std::stringstream ss(v);
+      for (std::string t; std::getline(ss, t, ',');) {
+        const double r = std::atof(t.c_str());
+        if (!(r > 0)) throw InvalidInput("--resolutions: bad value '" + t + "'");
+        a.resolutions.push_back(r);
+      }
+    } else throw InvalidInput("unknown argument '" + k + "'");
+  }
+  return a;
+}
+
+// traj.txt: one row-major 4x4 T_W_C per line (OpenCV optical frame). Rotations are re-orthonormalised
+// because the text keeps ~16 digits and the mapper rejects non-rigid poses.
+std::vector<Eigen::Isometry3d> read_traj(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InvalidInput(path + ": cannot open");
+  std::vector<Eigen::Isometry3d> poses;
+  int line_no = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_no;
+    std::istringstream ss(line);
+    Eigen::Matrix4d M;
+    for (int k = 0; k < 16; ++k)
+      if (!(ss >> M(k / 4, k % 4))) throw InvalidInput(path + ":" + std::to_string(line_no) + ": expected 16 numbers");
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond(Eigen::Matrix3d(M.block<3, 3>(0, 0))).normalized().toRotationMatrix();
+    T.translation() = M.block<3, 1>(0, 3);
+    poses.push_back(T);
+  }
+  return poses;
+}
+
+idmp::PinholeIntrinsics read_intrinsics(const std::string& path) {
+  std::ifstream in(path);
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.contains("camera")) throw InvalidInput(path + ": not a replica cam_params.json");
+  const auto& c = j["camera"];
+  // Depth limits: Replica renders are noise-free and office0 is a few metres across; 0.1..8 m keeps every wall.
+  return {c.at("w").get<int>(), c.at("h").get<int>(), c.at("fx").get<double>(), c.at("fy").get<double>(),
+          c.at("cx").get<double>(), c.at("cy").get<double>(), 0.1, 8.0};
+}
+
+double pct(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto r = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, r == 0 ? 0 : r - 1)];
+}
+
+// Free-space samples of one rendered frame: random valid pixels, a uniform fraction of the way to the surface.
+void sample_free_space(const idmp::DepthFrame& f, int n, std::mt19937& rng, std::vector<Eigen::Vector3d>& out) {
+  std::uniform_int_distribution<int> pu(0, f.depth.width - 1), pv(0, f.depth.height - 1);
+  std::uniform_real_distribution<double> frac(0.02, 1.0);
+  for (int k = 0, tries = 0; k < n && tries < 50 * n; ++tries) {
+    const int u = pu(rng), v = pv(rng);
+    const double z = f.depth.at(u, v);
+    if (!(z > 0)) continue;
+    const double s = frac(rng) * z;
+    const Eigen::Vector3d p_C((u - f.intrinsics.cx) / f.intrinsics.fx * s, (v - f.intrinsics.cy) / f.intrinsics.fy * s, s);
+    out.push_back(f.T_W_C * p_C);
+    ++k;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Args a = parse(argc, argv);
+  const fs::path dir(a.data);
+  if (!fs::exists(dir / "office0_mesh.ply") || !fs::exists(dir / "traj.txt")) {
+    std::cout << "eval_replica: skipped (no Replica data at " << dir.string() << ")\n";
+    return 0;
+  }
+  const auto limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, a.threads);
+  const auto traj = read_traj((dir / "traj.txt").string());
+  std::vector<Eigen::Isometry3d> keys;
+  for (std::size_t i = 0; i < traj.size() && static_cast<int>(keys.size()) < a.max_frames; i += static_cast<std::size_t>(a.every))
+    keys.push_back(traj[i]);
+
+  idmp::sim::Scenario s;
+  s.name = "replica-office0";
+  s.frames = static_cast<int>(keys.size());
+  s.dt_s = 1.0;  // frame i at t = i: exactly on keyframe i
+  s.objects.push_back({"office0", idmp::load_mesh((dir / "office0_mesh.ply").string()), idmp::sim::Motion::fixed(Eigen::Isometry3d::Identity())});
+  idmp::sim::SimCamera cam;
+  cam.name = "cam0";
+  cam.intrinsics = read_intrinsics((dir / "cam_params.json").string());
+  std::vector<idmp::sim::Keyframe> kf;
+  for (std::size_t i = 0; i < keys.size(); ++i) kf.push_back({static_cast<double>(i), keys[i]});
+  cam.motion = idmp::sim::Motion::keyframed(kf, idmp::sim::Motion::Interpolation::Step);
+  s.cameras.push_back(cam);
+  idmp::sim::Simulator sim(s);
+  std::printf("eval_replica: %zu of %zu poses (every %d-th), %dx%d, %ld threads\n", keys.size(), traj.size(), a.every,
+              cam.intrinsics.width, cam.intrinsics.height, a.threads);
+
+  // Queries once, from the rendered frames; scored against the mesh's exact distance and gradient.
+  std::mt19937 rng(7);
+  std::vector<Eigen::Vector3d> samples;
+  const int per_frame = a.queries / s.frames + 1;
+  double render_ms = 0;
+  for (int f = 0; f < s.frames; ++f) {
+    const auto t0 = Clock::now();
+    const auto frames = sim.render_all(f);
+    render_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    sample_free_space(frames[0], per_frame, rng, samples);
+    if (f == 0 && fs::exists(dir / "results/depth000000.png")) {
+      // Pose convention check: our rendering of pose 0 against the dataset's own depth image 0.
+      const auto ref = idmp::read_depth_png((dir / "results/depth000000.png").string(), 6553.5);
+      std::vector<double> diff;
+      for (std::size_t i = 0; i < ref.depth_m.size() && ref.width == frames[0].depth.width; ++i)
+        if (ref.depth_m[i] > 0 && frames[0].depth.depth_m[i] > 0) diff.push_back(std::abs(ref.depth_m[i] - frames[0].depth.depth_m[i]));
+      std::printf("  frame 0 vs results/depth000000.png: median |dz| %.2f mm over %zu pixels\n", 1e3 * pct(diff, 50), diff.size());
+    }
+  }
+  Eigen::Matrix3Xd S(3, static_cast<Eigen::Index>(samples.size()));
+  for (std::size_t i = 0; i < samples.size(); ++i) S.col(static_cast<Eigen::Index>(i)) = samples[i];
+  std::vector<double> sd(samples.size()), sg(3 * samples.size());
+  sim.ground_truth(0, S, sd, sg);
+  std::vector<Eigen::Index> keep;
+  for (std::size_t i = 0; i < sd.size(); ++i)
+    if (sd[i] <= kMaxEvalDistance_m) keep.push_back(static_cast<Eigen::Index>(i));
+  const Eigen::Matrix3Xd Q = S(Eigen::all, keep);
+  const auto nq = static_cast<std::size_t>(Q.cols());
+  std::vector<double> dt(nq), gt(3 * nq), d(nq), g(3 * nq);
+  sim.ground_truth(0, Q, dt, gt);
+  std::printf("  %zu queries in the observed free space within %.1f m of the mesh; render %.1f ms/frame\n", nq,
+              kMaxEvalDistance_m, render_ms / s.frames);
+  std::printf("  res_m  train_pts  ms/frame med   p95   mean  query_us  RMSE_cm  MAE_cm  med|e|_cm  grad_cos mean  p05\n");
+
+  nlohmann::ordered_json out = {{"dataset", "replica-office0"}, {"frames", s.frames}, {"every", a.every},
+                                {"threads", a.threads}, {"queries", nq}, {"results", nlohmann::json::array()}};
+  for (double res : a.resolutions) {
+    idmp::Mapper mapper(idmp::MapperConfig{}.at_resolution(res));
+    std::vector<double> ms;
+    for (int f = 0; f < s.frames; ++f) {
+      const auto frames = sim.render_all(f);
+      const auto t0 = Clock::now();
+      mapper.update(frames);
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    }
+    const auto snap = mapper.snapshot();
+    const auto tq = Clock::now();
+    snap->query(Q, {d, g, {}});
+    const double query_us = std::chrono::duration<double, std::micro>(Clock::now() - tq).count() / static_cast<double>(nq);
+    std::vector<double> abs_e, cosv;
+    double sq = 0;
+    for (std::size_t i = 0; i < nq; ++i) {
+      const double e = std::isfinite(d[i]) ? d[i] - dt[i] : 1e3;
+      sq += e * e;
+      abs_e.push_back(std::abs(e));
+      const Eigen::Vector3d a3(g[3 * i], g[3 * i + 1], g[3 * i + 2]), b3(gt[3 * i], gt[3 * i + 1], gt[3 * i + 2]);
+      if (dt[i] >= kGradMinDistance_m && a3.norm() > 1e-9) cosv.push_back(a3.dot(b3) / (a3.norm() * b3.norm()));
+    }
+    double mae = 0, cmean = 0, msum = 0;
+    for (double x : abs_e) mae += x;
+    for (double x : cosv) cmean += x;
+    for (double x : ms) msum += x;
+    mae /= static_cast<double>(nq);
+    cmean /= std::max<double>(1.0, static_cast<double>(cosv.size()));
+    const double rmse = std::sqrt(sq / static_cast<double>(nq));
+    std::printf("  %.3f  %9zu  %12.1f %6.1f %6.1f  %8.3f  %7.2f  %6.2f  %9.2f  %13.4f  %.4f\n", res, snap->num_training_points(),
+                pct(ms, 50), pct(ms, 95), msum / s.frames, query_us, 100 * rmse, 100 * mae, 100 * pct(abs_e, 50), cmean, pct(cosv, 5));
+    std::fflush(stdout);
+    out["results"].push_back({{"resolution_m", res}, {"train_points", snap->num_training_points()},
+                              {"update_ms_median", pct(ms, 50)}, {"update_ms_p95", pct(ms, 95)},
+                              {"update_ms_mean", msum / s.frames}, {"query_us_per_point", query_us},
+                              {"distance_rmse_m", rmse}, {"distance_mae_m", mae}, {"distance_median_abs_m", pct(abs_e, 50)},
+                              {"grad_cos_mean", cmean}, {"grad_cos_p05", pct(cosv, 5)}, {"grad_queries", cosv.size()}});
+  }
+  if (!a.out.empty()) std::ofstream(a.out) << out.dump(2) << '\n';
+  return 0;
+} catch (const std::exception& e) {
+  std::cerr << "eval_replica: " << e.what() << '\n';
+  return 1;
+}
