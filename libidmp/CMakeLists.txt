@@ -8,8 +8,10 @@ file(GLOB IDMP_MAP_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/mapping
 add_library(idmp ${IDMP_CORE_SRC} ${IDMP_IO_SRC} ${IDMP_SIM_SRC} ${IDMP_MAP_SRC} ${IDMP_SIMD_SRC})
 add_library(idmp::idmp ALIAS idmp)
 set_target_properties(idmp PROPERTIES EXPORT_NAME idmp OUTPUT_NAME idmp)
+configure_file(version.hpp.in ${PROJECT_BINARY_DIR}/generated/idmp/version.hpp @ONLY)
 target_include_directories(idmp PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(idmp PUBLIC Eigen3::Eigen TBB::tbb embree
@@ -28,4 +30,5 @@ install(TARGETS idmp EXPORT idmpTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/generated/idmp/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/idmp)
 

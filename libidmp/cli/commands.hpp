@@ -6,6 +6,7 @@
 // run / query / config / slice live in cmd_<name>.cpp next to this file. simulate (cmd_simulate.cpp)
 // and plan (cmd_plan.cpp, built with IDMP_HAVE_PLAN) belong to other components; main.cpp carries weak
 // fallbacks so the executable links before they exist.
+#include <idmp/version.hpp>
 #include <idmp/field_snapshot.hpp>
 #include <idmp/io/map_file.hpp>
 #include <oneapi/tbb/global_control.h>
@@ -26,7 +27,7 @@ int run_plan_command(const std::vector<std::string>& args);
 namespace idmp::cli {
 
 /// Version printed by --version and written to summary.json (kept equal to project(VERSION) in CMake).
-inline constexpr const char* kVersion = "0.1.0";
+inline constexpr const char* kVersion = IDMP_VERSION_STRING;  // from project(VERSION)
 
 /// `--threads N`: bounds all TBB work of the command while the returned object lives (null = no bound).
 /// Scoped here in the CLI on purpose: the library never sets process-wide thread limits itself.
