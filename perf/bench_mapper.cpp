@@ -13,6 +13,8 @@
 #include <memory>
 
 #include "backproject.hpp"
+#include "frustum.hpp"
+#include "leaf_cull.hpp"
 #include "idmp/io/sequence_reader.hpp"
 #include "idmp/mapper.hpp"
 #include "idmp/sim/simulator.hpp"
@@ -100,6 +102,34 @@ void run_kdtree(benchmark::State& state, const Frames& frames, double res) {
   state.counters["ms_p95"] = pct(total, 0.95);
 }
 
+// Leaf culling alone, octree traversal vs Embree, on the ball-scene map after all frames.
+const Mapper& ball_map() {
+  static const std::unique_ptr<Mapper> m = [] {
+    auto out = std::make_unique<Mapper>();
+    for (const auto& f : ball_frames()) out->update(f);
+    return out;
+  }();
+  return *m;
+}
+void BM_CullOctree(benchmark::State& state) {
+  const Mapper& m = ball_map();
+  std::vector<detail::Frustum> fr;
+  for (const auto& f : ball_frames()[30]) fr.emplace_back(f, 0.02);
+  std::size_t n = 0;
+  for (auto _ : state) n = detail::cull_leaves_octree(m.field().points(), fr).size();
+  state.counters["leaves_in"] = static_cast<double>(n);
+  state.counters["leaves"] = static_cast<double>(m.field().points().leaves().size());
+}
+void BM_CullEmbree(benchmark::State& state) {
+  const Mapper& m = ball_map();
+  std::vector<detail::Frustum> fr;
+  for (const auto& f : ball_frames()[30]) fr.emplace_back(f, 0.02);
+  detail::EmbreeLeafCuller culler;
+  std::size_t n = 0;
+  for (auto _ : state) n = culler.cull(m.field().points(), fr).size();
+  state.counters["leaves_in"] = static_cast<double>(n);
+}
+
 void BM_BallScene(benchmark::State& s) { run(s, ball_frames(), 0.02); }
 void BM_BallSceneKdTreeBaseline(benchmark::State& s) { run_kdtree(s, ball_frames(), 0.02); }
 void BM_Kitchen(benchmark::State& s) {
@@ -112,6 +142,8 @@ void BM_KitchenKdTreeBaseline(benchmark::State& s) {
 }
 }  // namespace
 
+BENCHMARK(BM_CullOctree)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CullEmbree)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BallScene)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BallSceneKdTreeBaseline)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Kitchen)->Args({2, 5})->Args({1, 5})->Args({2, 2})->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -28,15 +28,8 @@ const std::map<std::string, Entry>& entries() {
 // Known open bugs in parsers owned by others: skipped (with the reason) until fixed, then delete the line.
 const std::map<std::string, std::string>& known_issues() {
   static const std::map<std::string, std::string> k = {
-      {"intrinsics/number_overflow.json",
-       "io_detail::read_intrinsics_json (io/sequence_reader_parse.cpp) catches only json::parse_error; "
-       "nlohmann throws out_of_range.406 for 1e999"},
-      {"config/number_overflow.json",
-       "idmp::config_from_json (io/config_json.cpp) catches only json::parse_error; nlohmann throws "
-       "out_of_range.406 for 2e308"},
-      {"ply/huge_vertex_count.ply",
-       "idmp::read_points_ply (io/points_io_ply.cpp:98) allocates 3 x n doubles from the header's vertex count "
-       "before checking the file holds them: std::bad_alloc for n = 4e9"},
+      // Fixed: the three crashes the fuzzers and edge cases found (JSON number overflow in the config
+      // and intrinsics parsers, PLY vertex count beyond the file) are now one-line InvalidInput errors.
   };
   return k;
 }

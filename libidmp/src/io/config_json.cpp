@@ -91,6 +91,8 @@ MapperConfig config_from_json(const std::string& json_text, const std::string& s
     const auto upto = json_text.substr(0, std::min<std::size_t>(e.byte, json_text.size()));
     const auto line = 1 + std::count(upto.begin(), upto.end(), '\n');
     throw InvalidInput(source + ":" + std::to_string(line) + ": invalid JSON");
+  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number that overflows a double
+    throw InvalidInput(source + ": invalid JSON value (" + std::string(e.what()) + ")");
   }
   if (!j.is_object()) throw InvalidInput(source + ": expected a JSON object {...}");
   MapperConfig cfg = base;

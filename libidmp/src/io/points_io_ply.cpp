@@ -95,6 +95,14 @@ Eigen::Matrix3Xd read_points_ply(const std::string& path) {
   for (int k = 0; k < 3; ++k)
     if (idx[k] < 0) fail(path, 0, std::string(1, static_cast<char>('x' + k)), "vertex property missing");
 
+  // Never trust the header's count for the allocation: it must fit in what is left of the file.
+  const auto body_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const auto body_bytes = static_cast<long long>(in.tellg() - body_start);
+  in.seekg(body_start);
+  const long long min_record = binary ? stride : 6;  // ascii: at least "0 0 0\n"
+  if (min_record > 0 && n > body_bytes / min_record)
+    fail(path, 0, "", "truncated: vertex " + std::to_string(body_bytes / min_record) + " of " + std::to_string(n));
   Eigen::Matrix3Xd P(3, static_cast<Eigen::Index>(n));
   if (binary) {
     std::vector<unsigned char> rec(static_cast<std::size_t>(stride));

@@ -135,6 +135,8 @@ IntrinsicsFile read_intrinsics_json(const std::string& path) {
     const auto upto = text.substr(0, std::min<std::size_t>(e.byte, text.size()));
     const int line = 1 + static_cast<int>(std::count(upto.begin(), upto.end(), '\n'));
     fail(path, line, "", "invalid JSON");
+  } catch (const nlohmann::json::exception&) {  // e.g. a number that overflows a double
+    fail(path, 0, "", "invalid JSON value (number out of range)");
   }
   if (!j.is_object()) fail(path, 0, "", "expected a JSON object");
   IntrinsicsFile f;
