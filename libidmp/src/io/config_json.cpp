@@ -56,7 +56,10 @@ void assign(T& member, const json& v, const std::string& source, const std::stri
 // Applies every key of object `obj` to the visitor-owning struct `s`, naming keys as prefix + key.
 template <class S>
 void apply_object(S& s, const json& obj, const std::string& source, const std::string& prefix) {
-  for (const auto& [key, value] : obj.items()) {
+  for (const auto& item : obj.items()) {
+    // Named copies, not a structured binding: clang 14 cannot capture bindings in the lambda below.
+    const std::string key = item.key();
+    const json& value = item.value();
     if (prefix.empty() && key == "field") continue;  // the nested FieldConfig, handled by the caller
     bool found = false;
     std::string known;
