@@ -17,6 +17,7 @@
 #include <iostream>
 #include <random>
 #include <sstream>
+#include <unordered_map>
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -124,6 +125,34 @@ void sample_free_space(const idmp::DepthFrame& f, int n, std::mt19937& rng, std:
   }
 }
 
+// Which queries' exact closest mesh point lies within radius_m of a training point, i.e. on a surface the
+// frames observed. A query whose nearest surface was never seen (ceiling out of view, behind furniture)
+// cannot be right in any map, so the observed subset separates mapping errors from coverage.
+std::vector<char> observed_mask(const Eigen::Matrix3Xd& Q, const std::vector<double>& dt, const std::vector<double>& gt,
+                                const Eigen::Matrix3Xd& P, double radius_m) {
+  std::unordered_map<idmp::CellKey, std::vector<Eigen::Index>, idmp::CellKeyHash> cells;
+  auto key = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d c = (p / radius_m).array().floor();
+    return idmp::CellKey{static_cast<int>(c.x()), static_cast<int>(c.y()), static_cast<int>(c.z())};
+  };
+  for (Eigen::Index j = 0; j < P.cols(); ++j) cells[key(P.col(j))].push_back(j);
+  std::vector<char> obs(static_cast<std::size_t>(Q.cols()), 0);
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    const Eigen::Vector3d c = Q.col(i) - dt[u] * Eigen::Vector3d(gt[3 * u], gt[3 * u + 1], gt[3 * u + 2]);
+    const idmp::CellKey k = key(c);
+    for (int dx = -1; dx <= 1 && !obs[u]; ++dx)
+      for (int dy = -1; dy <= 1 && !obs[u]; ++dy)
+        for (int dz = -1; dz <= 1 && !obs[u]; ++dz) {
+          const auto it = cells.find({k.x + dx, k.y + dy, k.z + dz});
+          if (it == cells.end()) continue;
+          for (Eigen::Index j : it->second)
+            if ((P.col(j) - c).norm() <= radius_m) { obs[u] = 1; break; }
+        }
+  }
+  return obs;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -191,28 +220,42 @@ int main(int argc, char** argv) try {
 
   nlohmann::ordered_json out = {{"dataset", "replica-office0"}, {"frames", s.frames}, {"every", a.every},
                                 {"threads", a.threads}, {"queries", nq}, {"results", nlohmann::json::array()}};
+  std::vector<char> observed;  // from the first (finest) map, so every resolution scores the same subset
   for (double res : a.resolutions) {
     idmp::Mapper mapper(idmp::MapperConfig{}.at_resolution(res));
     std::vector<double> ms;
+    std::size_t removed = 0, inserted = 0, points_in = 0;
     for (int f = 0; f < s.frames; ++f) {
       const auto frames = sim.render_all(f);
       const auto t0 = Clock::now();
-      mapper.update(frames);
+      const idmp::UpdateStats st = mapper.update(frames);
+      removed += st.removed, inserted += st.inserted, points_in += st.points_in;
       ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     }
     const auto snap = mapper.snapshot();
     const auto tq = Clock::now();
     snap->query(Q, {d, g, {}});
     const double query_us = std::chrono::duration<double, std::micro>(Clock::now() - tq).count() / static_cast<double>(nq);
-    std::vector<double> abs_e, cosv;
-    double sq = 0;
+    if (observed.empty()) observed = observed_mask(Q, dt, gt, mapper.training_points(), 0.05);
+    std::vector<double> abs_e, cosv, abs_obs, cos_obs;
+    double sq = 0, sq_obs = 0;
     for (std::size_t i = 0; i < nq; ++i) {
       const double e = std::isfinite(d[i]) ? d[i] - dt[i] : 1e3;
       sq += e * e;
       abs_e.push_back(std::abs(e));
       const Eigen::Vector3d a3(g[3 * i], g[3 * i + 1], g[3 * i + 2]), b3(gt[3 * i], gt[3 * i + 1], gt[3 * i + 2]);
-      if (dt[i] >= kGradMinDistance_m && a3.norm() > 1e-9) cosv.push_back(a3.dot(b3) / (a3.norm() * b3.norm()));
+      const double c = dt[i] >= kGradMinDistance_m && a3.norm() > 1e-9 ? a3.dot(b3) / (a3.norm() * b3.norm()) : std::nan("");
+      if (std::isfinite(c)) cosv.push_back(c);
+      if (observed[i]) {
+        sq_obs += e * e;
+        abs_obs.push_back(std::abs(e));
+        if (std::isfinite(c)) cos_obs.push_back(c);
+      }
     }
+    double cos_obs_mean = 0;
+    for (double x : cos_obs) cos_obs_mean += x;
+    cos_obs_mean /= std::max<double>(1.0, static_cast<double>(cos_obs.size()));
+    const double rmse_obs = std::sqrt(sq_obs / std::max<double>(1.0, static_cast<double>(abs_obs.size())));
     double mae = 0, cmean = 0, msum = 0;
     for (double x : abs_e) mae += x;
     for (double x : cosv) cmean += x;
@@ -222,12 +265,36 @@ int main(int argc, char** argv) try {
     const double rmse = std::sqrt(sq / static_cast<double>(nq));
     std::printf("  %.3f  %9zu  %12.1f %6.1f %6.1f  %8.3f  %7.2f  %6.2f  %9.2f  %13.4f  %.4f\n", res, snap->num_training_points(),
                 pct(ms, 50), pct(ms, 95), msum / s.frames, query_us, 100 * rmse, 100 * mae, 100 * pct(abs_e, 50), cmean, pct(cosv, 5));
+    // Where the large errors come from: the map's nearest training point (exact, brute force while small)
+    // tells a GP error (field far from the nearest-point distance) from a map that lacks the surface.
+    std::size_t big = 0, over = 0, big_np_agrees = 0;
+    const Eigen::Matrix3Xd P = mapper.training_points();
+    for (std::size_t i = 0; i < nq; ++i) {
+      if (!(std::abs(d[i] - dt[i]) > 0.05)) continue;
+      ++big;
+      if (d[i] > dt[i]) ++over;
+      if (P.cols() <= 50000) {
+        const double dn = (P.colwise() - Q.col(static_cast<Eigen::Index>(i))).colwise().norm().minCoeff();
+        if (std::abs(dn - d[i]) < 0.05) ++big_np_agrees;
+      }
+    }
+    std::printf("         observed-surface subset (%zu queries, closest mesh point within 5 cm of the 1st map): RMSE %.2f cm, "
+                "med|e| %.2f cm, grad cos mean %.4f p05 %.4f\n", abs_obs.size(), 100 * rmse_obs, 100 * pct(abs_obs, 50),
+                cos_obs_mean, pct(cos_obs, 5));
+    std::printf("         points in %zu, inserted %zu, removed %zu (a static scene: removals are lost structure)\n", points_in,
+                inserted, removed);
+    std::printf("         |e| > 5 cm: %.1f %% of queries, %.0f %% of them over-estimated (surface missing from the map)%s\n",
+                100.0 * static_cast<double>(big) / static_cast<double>(nq), big ? 100.0 * static_cast<double>(over) / static_cast<double>(big) : 0.0,
+                P.cols() <= 50000 ? (", " + std::to_string(big ? 100 * big_np_agrees / big : 0) + " % agree with the map's nearest training point").c_str() : "");
     std::fflush(stdout);
     out["results"].push_back({{"resolution_m", res}, {"train_points", snap->num_training_points()},
                               {"update_ms_median", pct(ms, 50)}, {"update_ms_p95", pct(ms, 95)},
                               {"update_ms_mean", msum / s.frames}, {"query_us_per_point", query_us},
                               {"distance_rmse_m", rmse}, {"distance_mae_m", mae}, {"distance_median_abs_m", pct(abs_e, 50)},
-                              {"grad_cos_mean", cmean}, {"grad_cos_p05", pct(cosv, 5)}, {"grad_queries", cosv.size()}});
+                              {"grad_cos_mean", cmean}, {"grad_cos_p05", pct(cosv, 5)}, {"grad_queries", cosv.size()},
+                              {"observed_queries", abs_obs.size()}, {"observed_distance_rmse_m", rmse_obs},
+                              {"observed_distance_median_abs_m", pct(abs_obs, 50)}, {"observed_grad_cos_mean", cos_obs_mean},
+                              {"observed_grad_cos_p05", pct(cos_obs, 5)}, {"inserted", inserted}, {"removed", removed}});
   }
   if (!a.out.empty()) std::ofstream(a.out) << out.dump(2) << '\n';
   return 0;
