@@ -17,14 +17,8 @@ namespace {
 constexpr std::size_t kTrain = 100000;
 constexpr std::size_t kQueries = 20000;
 
-struct Cloud {
-  const Eigen::Matrix3Xd* m;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(m->cols()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*m)(static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(i)); }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
+using bench::Cloud;
+using bench::KdTree;
 
 struct Fixture {
   Eigen::Matrix3Xd train = bench::room_points(0.02, kTrain);
@@ -119,15 +113,13 @@ void BM_FitAll(benchmark::State& state) {
 void BM_KernelBlockFloat(benchmark::State& state) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(-0.06f, 0.06f);
-  std::vector<float> x(64), y(64), z(64), a(64, 0.1f), r2(64);
+  std::vector<float> x(64), y(64), z(64), a(64, 0.1f);
   for (int i = 0; i < 64; ++i) x[i] = u(rng), y[i] = u(rng), z[i] = u(rng);
   detail::BlockQuery q{0.01f, 0.02f, 0.05f, 1250.f, 86.6f};
   for (auto _ : state) {
-    double S = 0, G[3] = {0, 0, 0};
-    std::size_t arg;
-    const float mn = detail::block_r2(x.data(), y.data(), z.data(), 64, q, r2.data(), &arg);
-    detail::block_se(x.data(), y.data(), z.data(), a.data(), r2.data(), 64, q, mn, &S, G);
-    benchmark::DoNotOptimize(S);
+    detail::RunningSum acc{INFINITY, INFINITY, 0.0, {0.0, 0.0, 0.0}, {0.f, 0.f, 0.f}};
+    detail::accumulate_block(false, x.data(), y.data(), z.data(), a.data(), 64, q, 0.02, &acc);
+    benchmark::DoNotOptimize(acc.S);
   }
   state.counters["ns_per_kernel"] = benchmark::Counter(64.0 * state.iterations() / 1e9,
                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);

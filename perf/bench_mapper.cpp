@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "backproject.hpp"
+#include "bench_support.hpp"
 #include "frustum.hpp"
 #include "leaf_cull.hpp"
 #include "idmp/io/sequence_reader.hpp"
@@ -77,14 +78,8 @@ void run(benchmark::State& state, const Frames& frames, double res) {
 }
 
 // Exact nearest-point baseline: downsample + kd-tree build per frame (no fusion, no removal).
-struct Cloud {
-  const Eigen::Matrix3Xd* m;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(m->cols()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*m)(static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(i)); }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
+using bench::Cloud;
+using bench::KdTree;
 
 void run_kdtree(benchmark::State& state, const Frames& frames, double res) {
   std::vector<double> total;

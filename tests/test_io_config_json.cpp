@@ -1,4 +1,5 @@
 // Config JSON: round trip through every visited key, unknown keys and wrong types, --resolution rules.
+#include "support/errors.hpp"
 #include <gtest/gtest.h>
 #include <idmp/io/config_json.hpp>
 #include <nlohmann/json.hpp>
@@ -10,14 +11,7 @@
 
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const idmp::InvalidInput& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using idmp::test::error_of;
 
 }  // namespace
 

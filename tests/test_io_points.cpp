@@ -1,4 +1,5 @@
 // Query/answer CSV and PLY round trips plus malformed CSV lines.
+#include "support/errors.hpp"
 #include <gtest/gtest.h>
 #include <idmp/io/points_io.hpp>
 
@@ -27,14 +28,7 @@ struct IoPoints : ::testing::Test {
     for (int i = 0; i < n; ++i) P.col(i) << u(rng), u(rng), u(rng);
     return P;
   }
-  static std::string error_of(const std::function<void()>& f) {
-    try {
-      f();
-    } catch (const idmp::InvalidInput& e) {
-      return e.what();
-    }
-    return "<no error>";
-  }
+  static std::string error_of(const std::function<void()>& f) { return idmp::test::error_of(f); }
 };
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Sequence readers on small synthetic sequences written by the test, one per layout, plus malformed
 // files that must give a one-line error naming file, line and field.
+#include "support/errors.hpp"
 #include <gtest/gtest.h>
 #include <idmp/io/png.hpp>
 #include <idmp/io/sequence_reader.hpp>
@@ -57,14 +58,7 @@ void write_native(const std::string& dir, int n, const std::string& extra_pose =
   write(dir + "/poses.txt", poses + extra_pose);
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const idmp::InvalidInput& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
+using idmp::test::error_of;
 
 }  // namespace
 

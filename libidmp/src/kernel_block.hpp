@@ -12,18 +12,6 @@ struct BlockQuery {
   float sqrt3_l;     // Matern: sqrt(3) / l
 };
 
-/// r2[j] = |p_j - q|^2 for j < n; returns min r2 and its index in *arg.
-float block_r2(const float* px, const float* py, const float* pz, std::size_t n, const BlockQuery& q, float* r2,
-               std::size_t* arg);
-
-/// SE: sums w_j = alpha_j exp((anchor - r2_j) / (2 l^2)), and w_j (p_j - q).
-void block_se(const float* px, const float* py, const float* pz, const float* alpha, const float* r2, std::size_t n,
-              const BlockQuery& q, float anchor_r2, double* S, double* G);
-
-/// Matern-3/2: u_j = sqrt(3) r_j / l, w_j = alpha_j exp(anchor_u - u_j); sums w_j (1 + u_j) and w_j (p_j - q).
-void block_matern(const float* px, const float* py, const float* pz, const float* alpha, const float* r2, std::size_t n,
-                  const BlockQuery& q, float anchor_u, double* S, double* G);
-
 /// Double-precision SE variant, used by the float-vs-double benchmark.
 void block_se_double(const double* px, const double* py, const double* pz, const double* alpha, std::size_t n,
                      double qx, double qy, double qz, double inv2l2, double anchor_r2, double* S, double* G);

@@ -7,53 +7,6 @@
 
 namespace idmp::detail {
 
-float block_r2(const float* px, const float* py, const float* pz, std::size_t n, const BlockQuery& q, float* r2,
-               std::size_t* arg) {
-  float mn = std::numeric_limits<float>::infinity();
-#pragma omp simd reduction(min : mn)
-  for (std::size_t j = 0; j < n; ++j) {
-    const float dx = px[j] - q.qx, dy = py[j] - q.qy, dz = pz[j] - q.qz;
-    r2[j] = dx * dx + dy * dy + dz * dz;
-    mn = r2[j] < mn ? r2[j] : mn;
-  }
-  std::size_t a = 0;
-  while (a < n && r2[a] != mn) ++a;
-  *arg = a;
-  return mn;
-}
-
-void block_se(const float* px, const float* py, const float* pz, const float* alpha, const float* r2, std::size_t n,
-              const BlockQuery& q, float anchor_r2, double* S, double* G) {
-  float s = 0.f, gx = 0.f, gy = 0.f, gz = 0.f;
-#pragma omp simd reduction(+ : s, gx, gy, gz)
-  for (std::size_t j = 0; j < n; ++j) {
-    const float w = alpha[j] * exp_nonpos<float>((anchor_r2 - r2[j]) * q.inv2l2);
-    s += w;
-    gx += w * (px[j] - q.qx);
-    gy += w * (py[j] - q.qy);
-    gz += w * (pz[j] - q.qz);
-  }
-  *S += s;
-  G[0] += gx, G[1] += gy, G[2] += gz;
-}
-
-void block_matern(const float* px, const float* py, const float* pz, const float* alpha, const float* r2, std::size_t n,
-                  const BlockQuery& q, float anchor_u, double* S, double* G) {
-  float s = 0.f, gx = 0.f, gy = 0.f, gz = 0.f;
-#pragma omp simd reduction(+ : s, gx, gy, gz)
-  for (std::size_t j = 0; j < n; ++j) {
-    const float u = std::sqrt(r2[j]) * q.sqrt3_l;
-    const float e = anchor_u - u;
-    const float w = alpha[j] * exp_nonpos<float>(e < 0.f ? e : 0.f);
-    s += w * (1.f + u);
-    gx += w * (px[j] - q.qx);
-    gy += w * (py[j] - q.qy);
-    gz += w * (pz[j] - q.qz);
-  }
-  *S += s;
-  G[0] += gx, G[1] += gy, G[2] += gz;
-}
-
 void block_se_double(const double* px, const double* py, const double* pz, const double* alpha, std::size_t n,
                      double qx, double qy, double qz, double inv2l2, double anchor_r2, double* S, double* G) {
   double s = 0, gx = 0, gy = 0, gz = 0;
