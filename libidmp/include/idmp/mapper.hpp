@@ -19,7 +19,7 @@ struct MapperRatios {
   static constexpr double eta_dyn = 1.0;         // removal threshold on the Frustum Field distance
   static constexpr double visibility_margin = 1.0;  // measured depth must lie this far behind the point
   static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
-  static constexpr double fuse_min_step = 0.1;
+  static constexpr double fuse_min_step = 0.05;
 };
 
 struct MapperConfig {
