@@ -8,6 +8,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "ply_types.hpp"
 #include "mesh_io_detail.hpp"
 
 namespace idmp::io_detail {
@@ -24,13 +25,7 @@ struct Element {
   std::vector<Property> props;
 };
 
-int type_size(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
-}
+int type_size(const std::string& t) { return io_detail::ply_type_size(t); }
 
 class Reader {
  public:

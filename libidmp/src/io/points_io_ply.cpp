@@ -7,6 +7,7 @@
 #include <sstream>
 #include <vector>
 
+#include "ply_types.hpp"
 #include "sequence_reader_detail.hpp"
 
 namespace idmp {
@@ -15,13 +16,7 @@ using io_detail::fail;
 
 namespace {
 
-int type_size(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
-}
+int type_size(const std::string& t) { return io_detail::ply_type_size(t); }
 
 double read_binary(const unsigned char* p, const std::string& t) {
   auto as = [p](auto v) {
