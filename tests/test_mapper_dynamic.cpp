@@ -3,6 +3,8 @@
 // simulator (closest points on the true primitives).
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <atomic>
 #include <thread>
 
@@ -198,6 +200,12 @@ TEST(MapperDynamic, BrokenPoseOrSizeIsRejectedAndChangesNothing) {
 
 // Planner threads query while the map updates: every query sees one complete, unchanging snapshot.
 TEST(MapperDynamic, QueriesDuringUpdatesSeeOnlyCompleteSnapshots) {
+#if defined(__SANITIZE_THREAD__)
+  // Debian's oneTBB is not TSan-instrumented, so its internal synchronisation is invisible and every
+  // parallel_for reports false races. Under TSan run TBB work on the calling thread, which leaves
+  // exactly what this test checks: the planner thread against the updating thread.
+  tbb::global_control serial(tbb::global_control::max_allowed_parallelism, 1);
+#endif
   auto sc = sim::builtin_scenario("ball_table");
   sc.frames = 8;
   sim::Simulator s(sc);
