@@ -4,6 +4,7 @@
 #include <idmp/types.hpp>
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 #include <system_error>
@@ -32,6 +33,27 @@ inline void commit_temp(const std::string& tmp, const std::string& path) {
 inline void discard_temp(const std::string& tmp) {
   std::error_code ec;
   std::filesystem::remove(tmp, ec);
+}
+
+/// Writes `size` bytes to path atomically (temporary sibling, then rename). Throws InvalidInput naming
+/// path if the file cannot be created or written (disk full); no partial file is ever left behind.
+inline void write_bytes_atomic(const std::string& path, const void* data, std::size_t size) {
+  const std::string tmp = temp_sibling(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InvalidInput("cannot write '" + path + "'");
+    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+    out.close();
+    if (!out) {
+      discard_temp(tmp);
+      throw InvalidInput("cannot write '" + path + "' (disk full?)");
+    }
+  }
+  commit_temp(tmp, path);
+}
+
+inline void write_text_atomic(const std::string& path, const std::string& text) {
+  write_bytes_atomic(path, text.data(), text.size());
 }
 
 }  // namespace idmp::io_detail

@@ -55,18 +55,7 @@ void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Mat
   buf.insert(buf.end(), pts, pts + 24 * static_cast<std::size_t>(points_W.cols()));
   put(buf, fnv1a64(buf.data(), buf.size()));
 
-  const std::string tmp = io_detail::temp_sibling(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InvalidInput("cannot write map file '" + path + "'");
-    out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
-    out.close();
-    if (!out) {
-      io_detail::discard_temp(tmp);
-      throw InvalidInput("cannot write map file '" + path + "' (disk full?)");
-    }
-  }
-  io_detail::commit_temp(tmp, path);
+  io_detail::write_bytes_atomic(path, buf.data(), buf.size());
 }
 
 LoadedMap load_map(const std::string& path) {

@@ -69,18 +69,7 @@ void append_number(std::string& out, double v) {
   out.append(buf, r.ptr);
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = io_detail::temp_sibling(path);
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  if (!out) throw InvalidInput("cannot write '" + path + "'");
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  out.close();
-  if (!out) {
-    io_detail::discard_temp(tmp);
-    throw InvalidInput("cannot write '" + path + "' (disk full?)");
-  }
-  io_detail::commit_temp(tmp, path);
-}
+using io_detail::write_text_atomic;
 
 }  // namespace
 

@@ -18,19 +18,7 @@ namespace fs = std::filesystem;
 namespace idmp {
 namespace {
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = io_detail::temp_sibling(path);
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.flush();
-    if (!f) {
-      io_detail::discard_temp(tmp);
-      throw InvalidInput("cannot write '" + path + "'");
-    }
-  }
-  io_detail::commit_temp(tmp, path);
-}
+using io_detail::write_text_atomic;
 
 // Removes what an earlier run of the writer may have left in one camera directory.
 void clear_layout(const fs::path& d) {
