@@ -19,6 +19,7 @@ struct MapperRatios {
   static constexpr double eta_dyn = 1.0;         // removal threshold on the Frustum Field distance
   static constexpr double visibility_margin = 1.0;  // measured depth must lie this far behind the point
   static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
+  static constexpr double insert_tangent_radius = 1.5;  // ... or within this disc of a map point's tangent plane
   static constexpr double fuse_min_step = 0.05;
 };
 
@@ -28,6 +29,11 @@ struct MapperConfig {
   double eta_dyn_m = MapperRatios::eta_dyn * FieldConfig::kDefaultResolution_m;
   double visibility_margin_m = MapperRatios::visibility_margin * FieldConfig::kDefaultResolution_m;
   double insert_overlap_m = MapperRatios::insert_overlap * FieldConfig::kDefaultResolution_m;
+  /// A new point is also redundant when it lies within eta_fuse_m of the tangent plane of a map point
+  /// on the current surface (normal from the Frustum Field gradient) and within this radius of it
+  /// along the plane. Without it, samples of a surface seen at a different phase or angle each frame
+  /// keep landing just beyond insert_overlap_m and the map grows layer by layer.
+  double insert_tangent_radius_m = MapperRatios::insert_tangent_radius * FieldConfig::kDefaultResolution_m;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
   int pixel_stride = 0;
@@ -52,6 +58,7 @@ struct MapperConfig {
     f("eta_dyn_m", eta_dyn_m);
     f("visibility_margin_m", visibility_margin_m);
     f("insert_overlap_m", insert_overlap_m);
+    f("insert_tangent_radius_m", insert_tangent_radius_m);
     f("pixel_stride", pixel_stride);
     f("fuse_max_observations", fuse_max_observations);
     f("fuse_min_step_m", fuse_min_step_m);

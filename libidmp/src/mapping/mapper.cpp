@@ -6,10 +6,10 @@
 #include <chrono>
 #include <cmath>
 #include <string>
-#include <unordered_map>
 
 #include "backproject.hpp"
 #include "frustum.hpp"
+#include "insertion.hpp"
 #include "leaf_cull.hpp"
 
 namespace idmp {
@@ -136,34 +136,21 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   field_.move(moved, M);
   field_.remove(removed);
 
-  // Insertion: a new point is redundant if a kept map point (after fusion) lies within insert_overlap.
-  std::unordered_map<CellKey, std::vector<Eigen::Vector3d>, CellKeyHash> near;
-  const double ov = std::max(cfg_.insert_overlap_m, 1e-9);
-  auto vkey = [ov](const Eigen::Vector3d& p) {
-    return CellKey{static_cast<std::int32_t>(std::floor(p.x() / ov)), static_cast<std::int32_t>(std::floor(p.y() / ov)),
-                   static_cast<std::int32_t>(std::floor(p.z() / ov))};
-  };
-  for (std::size_t i = 0; i < ids.size(); ++i)
-    if (act[i] != Action::Remove) {
-      const Eigen::Vector3d& p = store.position(ids[i]);
-      near[vkey(p)].push_back(p);
+  // Insertion: a new point is redundant if a kept map point (after fusion) represents it.
+  std::vector<detail::MapSample> kept;
+  kept.reserve(ids.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (act[i] == Action::Remove) continue;
+    detail::MapSample s{store.position(ids[i])};
+    const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
+    if (act[i] == Action::Fuse && grad.norm() > 0.5) {
+      s.normal_W = grad.normalized();
+      s.has_normal = true;
     }
-  std::vector<char> fresh(static_cast<std::size_t>(P.cols()), 1);
-  tbb::parallel_for(Eigen::Index(0), P.cols(), [&](Eigen::Index j) {
-    const Eigen::Vector3d p = P.col(j);
-    const CellKey k = vkey(p);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = near.find({k.x + dx, k.y + dy, k.z + dz});
-          if (it == near.end()) continue;
-          for (const auto& q : it->second)
-            if ((q - p).squaredNorm() < ov * ov) {
-              fresh[static_cast<std::size_t>(j)] = 0;
-              return;
-            }
-        }
-  });
+    kept.push_back(s);
+  }
+  const std::vector<char> fresh = detail::novel_points(
+      P, kept, {cfg_.insert_overlap_m, cfg_.insert_overlap_m, cfg_.insert_tangent_radius_m});
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);

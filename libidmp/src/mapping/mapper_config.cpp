@@ -22,6 +22,7 @@ MapperConfig MapperConfig::at_resolution(double res) const {
   c.eta_dyn_m *= s;
   c.visibility_margin_m *= s;
   c.insert_overlap_m *= s;
+  c.insert_tangent_radius_m *= s;
   c.fuse_min_step_m *= s;
   return c;
 }
@@ -35,6 +36,7 @@ void MapperConfig::validate() const {
   nonneg(eta_dyn_m, "eta_dyn_m");
   nonneg(visibility_margin_m, "visibility_margin_m");
   nonneg(insert_overlap_m, "insert_overlap_m");
+  nonneg(insert_tangent_radius_m, "insert_tangent_radius_m");
   nonneg(fuse_min_step_m, "fuse_min_step_m");
   if (!(frustum_truncation_tol > 0.0 && frustum_truncation_tol < 1.0))
     throw InvalidInput("config: frustum_truncation_tol must be in (0, 1)");

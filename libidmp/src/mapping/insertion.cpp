@@ -1,0 +1,65 @@
+#include "insertion.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include "idmp/types.hpp"
+
+namespace idmp::detail {
+
+std::vector<char> novel_points(const Eigen::Matrix3Xd& points_W, std::span<const MapSample> map,
+                               const InsertionTest& t) {
+  std::vector<char> novel(static_cast<std::size_t>(points_W.cols()), 1);
+  if (map.empty()) return novel;
+  // One hash cell per search radius, so the 27 cells around a point cover every candidate.
+  const double h = std::max({t.overlap_m, t.tangent_radius_m, 1e-9});
+  auto key = [h](const Eigen::Vector3d& p) {
+    return CellKey{static_cast<std::int32_t>(std::floor(p.x() / h)), static_cast<std::int32_t>(std::floor(p.y() / h)),
+                   static_cast<std::int32_t>(std::floor(p.z() / h))};
+  };
+  std::vector<CellKey> keys(map.size());
+  for (std::size_t i = 0; i < map.size(); ++i) keys[i] = key(map[i].p_W);
+  std::vector<std::uint32_t> order(map.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+  // Cell -> [first, last) in `order`: one allocation per map, not one vector per cell.
+  std::unordered_map<CellKey, std::pair<std::uint32_t, std::uint32_t>, CellKeyHash> cells;
+  cells.reserve(map.size());
+  for (std::uint32_t b = 0; b < order.size();) {
+    std::uint32_t e = b + 1;
+    while (e < order.size() && keys[order[e]] == keys[order[b]]) ++e;
+    cells.emplace(keys[order[b]], std::make_pair(b, e));
+    b = e;
+  }
+  const double ov2 = t.overlap_m * t.overlap_m, rt2 = t.tangent_radius_m * t.tangent_radius_m;
+  auto represents = [&](const MapSample& s, const Eigen::Vector3d& p) {
+    const Eigen::Vector3d r = p - s.p_W;
+    const double r2 = r.squaredNorm();
+    if (r2 < ov2) return true;
+    if (!s.has_normal) return false;
+    const double a = s.normal_W.dot(r);
+    return std::abs(a) <= t.normal_tol_m && r2 - a * a <= rt2;
+  };
+  tbb::parallel_for(Eigen::Index(0), points_W.cols(), [&](Eigen::Index j) {
+    const Eigen::Vector3d p = points_W.col(j);
+    const CellKey k = key(p);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = cells.find({k.x + dx, k.y + dy, k.z + dz});
+          if (it == cells.end()) continue;
+          for (std::uint32_t o = it->second.first; o < it->second.second; ++o)
+            if (represents(map[order[o]], p)) {
+              novel[static_cast<std::size_t>(j)] = 0;
+              return;
+            }
+        }
+  });
+  return novel;
+}
+
+}  // namespace idmp::detail
