@@ -21,9 +21,9 @@ idmp_target_flags(idmp)
 # Only the Eigen-free SIMD kernels get CPU-specific flags: mixing -march levels across Eigen code
 # would change Eigen's alignment ABI between translation units.
 if(IDMP_NATIVE)
-  set_source_files_properties(${IDMP_SIMD_SRC} PROPERTIES COMPILE_OPTIONS "-march=native;-O3;-fno-math-errno;-fopenmp-simd")
+  set_source_files_properties(${IDMP_SIMD_SRC} PROPERTIES COMPILE_OPTIONS "-march=native;-O3;-fno-math-errno;-fno-trapping-math;-fopenmp-simd")
 else()
-  set_source_files_properties(${IDMP_SIMD_SRC} PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fopenmp-simd")
+  set_source_files_properties(${IDMP_SIMD_SRC} PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-fopenmp-simd")
 endif()
 
 install(TARGETS idmp EXPORT idmpTargets

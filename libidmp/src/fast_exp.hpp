@@ -2,7 +2,8 @@
 // Branch-free exp for arguments <= 0, written so GCC/Clang vectorise the calling loops (no libm call).
 // Relative error ~2e-7 (float) / ~1e-13 (double) on [-87, 0]; returns 0 below the underflow limit.
 #include <cstdint>
-#include <cstring>
+#include <bit>
+#include <cmath>
 #include <type_traits>
 
 namespace idmp::detail {
@@ -16,8 +17,9 @@ inline T exp_nonpos(T x) {
   const bool under = x < kLo;
   x = x < kLo ? kLo : x;
   const T y = x * T(1.4426950408889634);  // log2(e)
-  // Round to nearest without a libm call; y <= 0 so subtract 0.5 and truncate toward zero.
-  const T n = static_cast<T>(static_cast<I>(y - T(0.5)));
+  // Round to nearest with floor (one vround instruction): a float->int->float round trip here stops
+  // GCC 12 from vectorising the calling loop.
+  const T n = std::floor(y + T(0.5));
   const T f = (y - n) * T(0.6931471805599453);  // f in [-ln2/2, ln2/2] approx (in [0, ln2) worst case)
   T p;
   if constexpr (std::is_same_v<T, float>) {
@@ -37,8 +39,8 @@ inline T exp_nonpos(T x) {
     p = p * f + T(1.0);
   }
   const I bits = (static_cast<I>(n) + kBias) << kMant;
-  T scale;
-  std::memcpy(&scale, &bits, sizeof(T));
+  // bit_cast, not memcpy: GCC 12 does not vectorise loops around a memcpy into a local.
+  const T scale = std::bit_cast<T>(bits);
   return under ? T(0) : p * scale;
 }
 

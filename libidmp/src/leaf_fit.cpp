@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "kernel_block.hpp"
+#include "pair_sums.hpp"
 
 namespace idmp::detail {
 namespace {
@@ -63,40 +63,12 @@ void split_buckets(const SoA& p, std::vector<std::uint32_t>& idx, std::uint32_t 
 
 bool matern_kernel(const KernelParams& k) { return k.type == KernelType::Matern32; }
 
-// out[i] += sum_j w_j k(a_i, b_j), evaluating each 16-point bucket of a only against the b within
-// `reach` of the bucket's box: a leaf's own points see ~4x fewer candidates than the whole leaf does.
-void bucketed_sums(const KernelParams& kp, double reach, const SoA& a, const SoA& b, bool weighted,
-                   std::vector<double>& out) {
-  std::vector<std::uint32_t> idx(a.size());
-  for (std::uint32_t i = 0; i < idx.size(); ++i) idx[i] = i;
-  std::vector<LeafModel::Bucket> buckets;
-  if (!idx.empty()) split_buckets(a, idx, 0, static_cast<std::uint32_t>(idx.size()), buckets);
-  const float r2 = static_cast<float>(reach * reach), inv_l = static_cast<float>(1.0 / kp.length_scale_m);
-  SoA ab, bb;
-  std::vector<double> acc;
-  for (const auto& bk : buckets) {
-    ab = SoA{};
-    bb = SoA{};
-    for (std::uint32_t k = bk.first; k < bk.first + bk.count; ++k) ab.push(Eigen::Vector3d(a.x[idx[k]], a.y[idx[k]], a.z[idx[k]]));
-    for (std::size_t j = 0; j < b.size(); ++j) {
-      const float q[3] = {b.x[j], b.y[j], b.z[j]};
-      float d2 = 0.f;
-      for (int t = 0; t < 3; ++t) {
-        const float e = std::max({bk.lo[t] - q[t], q[t] - bk.hi[t], 0.f});
-        d2 += e * e;
-      }
-      if (d2 <= r2) {
-        bb.x.push_back(q[0]), bb.y.push_back(q[1]), bb.z.push_back(q[2]);
-        bb.w.push_back(b.w[j]);
-      }
-    }
-    acc.assign(ab.size(), 0.0);
-    kernel_weighted_sums(matern_kernel(kp), inv_l, ab.x.data(), ab.y.data(), ab.z.data(), ab.size(), bb.x.data(),
-                         bb.y.data(), bb.z.data(), weighted ? bb.w.data() : nullptr, bb.size(), acc.data());
-    for (std::uint32_t k = 0; k < bk.count; ++k) out[idx[bk.first + k]] += acc[k];
-  }
+// out[i] += sum_j w_j k(a_i, b_j) over the pairs within reach.
+void cut_sums(const KernelParams& kp, double reach, const SoA& a, const SoA& b, bool weighted, std::vector<double>& out) {
+  const PairSumArgs args{matern_kernel(kp), static_cast<float>(1.0 / kp.length_scale_m), static_cast<float>(reach * reach)};
+  pair_sums(args, a.x.data(), a.y.data(), a.z.data(), a.size(), b.x.data(), b.y.data(), b.z.data(),
+            weighted ? b.w.data() : nullptr, b.size(), out.data());
 }
-
 
 }  // namespace
 
@@ -114,7 +86,7 @@ std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key) 
       if (box_dist2(p, o, half) <= r2) all.push(p - o);
   });
   std::vector<double> rs(own.size(), ctx.kernel.noise_var);
-  bucketed_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
+  cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
   return rs;
 }
 
@@ -135,7 +107,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   });
   const auto n = static_cast<Eigen::Index>(own.size());
   std::vector<double> km(own.size(), 0.0);
-  bucketed_sums(ctx.kernel, ctx.reach_m, own_L, margin_L, true, km);
+  cut_sums(ctx.kernel, ctx.reach_m, own_L, margin_L, true, km);
   Eigen::VectorXd rhs(n);
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
   Eigen::Matrix3Xd train_L(3, n);

@@ -1,0 +1,45 @@
+#include "pair_sums.hpp"
+
+#include <cmath>
+
+#include "fast_exp.hpp"
+
+namespace idmp::detail {
+namespace {
+
+template <bool kMatern, bool kWeighted>
+void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
+          const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
+  const float half_inv_l2 = 0.5f * k.inv_l * k.inv_l, s3 = std::sqrt(3.0f) * k.inv_l, reach2 = k.reach2;
+  for (std::size_t i = 0; i < na; ++i) {
+    const float x = ax[i], y = ay[i], z = az[i];
+    float s = 0.f;
+#pragma omp simd reduction(+ : s)
+    for (std::size_t j = 0; j < nb; ++j) {
+      const float dx = bx[j] - x, dy = by[j] - y, dz = bz[j] - z;
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      float v;
+      if constexpr (kMatern) {
+        const float u = std::sqrt(r2) * s3;
+        v = (1.f + u) * exp_nonpos<float>(-u);
+      } else {
+        v = exp_nonpos<float>(-r2 * half_inv_l2);
+      }
+      if constexpr (kWeighted) v *= w[j];
+      s += r2 <= reach2 ? v : 0.f;
+    }
+    out[i] += s;
+  }
+}
+
+}  // namespace
+
+void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
+               const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
+  if (k.matern)
+    (w ? sums<true, true> : sums<true, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
+  else
+    (w ? sums<false, true> : sums<false, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
+}
+
+}  // namespace idmp::detail
