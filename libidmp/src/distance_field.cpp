@@ -12,6 +12,8 @@
 #include <string>
 #include <unordered_set>
 
+#include <Eigen/Geometry>
+
 namespace idmp {
 namespace {
 double ms_since(std::chrono::steady_clock::time_point t0) {
@@ -90,19 +92,31 @@ RefitStats DistanceField::refit() {
   // A change reaches the row sums of thinned points within reach of it (and the voxel it may have
   // re-thinned), and the fits of leaves holding those points or it in their margin: refit exactly the
   // leaves whose box lies within that radius of a changed position.
-  std::unordered_set<CellKey, CellKeyHash> fit_set(dirty.begin(), dirty.end());
+  std::vector<CellKey> keys = dirty;
   const double radius = cfg_.margin_m + reach_m_ + std::sqrt(3.0) * cfg_.min_spacing_m;
   const double L = store_.leaf_size_m();
-  for (const Eigen::Vector3d& p : store_.take_changed_positions()) {
-    const Eigen::Vector3d lo = (p.array() - radius) / L, hi = (p.array() + radius) / L;
-    for (auto z = static_cast<std::int32_t>(std::floor(lo.z())); z <= static_cast<std::int32_t>(std::floor(hi.z())); ++z)
-      for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
-        for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x)
-          if (thinned_.count({x, y, z})) fit_set.insert({x, y, z});
+  const std::vector<Eigen::Vector3d> changed = store_.take_changed_positions();
+  if (models_.empty()) {
+    // A fresh field (e.g. the mapper's Frustum Field): every leaf is new.
+    for (const auto& kv : thinned_) keys.push_back(kv.first);
+  } else {
+    // Box of the changes per leaf, then every leaf whose box lies within radius of that box: one
+    // test per (changed leaf, neighbour) instead of one per (change, neighbour).
+    std::unordered_map<CellKey, Eigen::AlignedBox3d, CellKeyHash> boxes;
+    for (const Eigen::Vector3d& p : changed) boxes[store_.leaf_of(p)].extend(p);
+    for (const auto& [k, box] : boxes) {
+      const Eigen::Vector3d lo = (box.min().array() - radius) / L, hi = (box.max().array() + radius) / L;
+      for (auto z = static_cast<std::int32_t>(std::floor(lo.z())); z <= static_cast<std::int32_t>(std::floor(hi.z())); ++z)
+        for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
+          for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x) {
+            const Eigen::AlignedBox3d leaf(Eigen::Vector3d(x, y, z) * L, Eigen::Vector3d(x + 1, y + 1, z + 1) * L);
+            if (box.exteriorDistance(leaf) <= radius) keys.push_back({x, y, z});
+          }
+    }
   }
-  for (auto it = fit_set.begin(); it != fit_set.end();)
-    it = (thinned_.count(*it) || models_.count(*it)) ? std::next(it) : fit_set.erase(it);
-  std::vector<CellKey> keys(fit_set.begin(), fit_set.end());
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::erase_if(keys, [&](const CellKey& k) { return !thinned_.count(k) && !models_.count(k); });
   // Row sums change only within reach of a changed point, i.e. inside fit_set; all others are cached.
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
   const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings};

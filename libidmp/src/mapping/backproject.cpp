@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <tbb/parallel_for.h>
+
 namespace idmp::detail {
 namespace {
 
@@ -18,19 +20,24 @@ class VoxelAccumulator {
     keys_.assign(cap, kEmpty);
     sums_.assign(cap, Eigen::Vector4d::Zero());
   }
-  void add(std::uint64_t key, const Eigen::Vector3d& p) {
+  std::size_t size() const { return used_; }
+  void merge(const VoxelAccumulator& o) {
+    for (std::size_t i = 0; i < o.keys_.size(); ++i)
+      if (o.keys_[i] != kEmpty) add(o.keys_[i], o.sums_[i]);
+  }
+  void add(std::uint64_t key, const Eigen::Vector4d& s) {
     std::size_t mask = keys_.size() - 1;
     std::size_t i = (key * 0x9E3779B97F4A7C15ull) >> 20 & mask;
     while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
     if (keys_[i] == kEmpty) {
       keys_[i] = key;
       if (++used_ * 2 > keys_.size()) {
-        sums_[i] += Eigen::Vector4d(p.x(), p.y(), p.z(), 1.0);
+        sums_[i] += s;
         grow();
         return;
       }
     }
-    sums_[i] += Eigen::Vector4d(p.x(), p.y(), p.z(), 1.0);
+    sums_[i] += s;
   }
   Eigen::Matrix3Xd centroids() const {
     std::vector<std::pair<std::uint64_t, std::size_t>> order;
@@ -83,28 +90,61 @@ int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
   return std::clamp(static_cast<int>(px_per_voxel / 1.5), 1, 8);
 }
 
-Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride) {
-  std::size_t expected = 0;
-  for (const auto& f : frames) expected += f.depth.depth_m.size();
-  const int stride0 = std::max(1, pixel_stride);
-  VoxelAccumulator acc(expected / (static_cast<std::size_t>(stride0) * stride0 * 4) + 16);
-  const double inv = 1.0 / voxel_m;
-  for (const auto& f : frames) {
-    const auto& K = f.intrinsics;
-    const int stride = pixel_stride > 0 ? pixel_stride : auto_pixel_stride(K, voxel_m);
-    const Eigen::Matrix3d R = f.T_W_C.linear();
-    const Eigen::Vector3d t = f.T_W_C.translation();
-    for (int v = 0; v < K.height; v += stride) {
-      const double yn = (v - K.cy) / K.fy;
-      for (int u = 0; u < K.width; u += stride) {
-        const double z = f.depth.at(u, v);
-        if (!(z > K.depth_min_m && z < K.depth_max_m)) continue;  // also rejects NaN
-        const Eigen::Vector3d p_W = R * Eigen::Vector3d((u - K.cx) / K.fx * z, yn * z, z) + t;
-        acc.add(pack(p_W.x(), p_W.y(), p_W.z(), inv), p_W);
+namespace {
+// Rows [v0, v1) of one frame into acc. Neighbouring pixels mostly share a voxel, so a run of equal
+// keys is summed locally and added to the table once.
+void accumulate_rows(const DepthFrame& f, int stride, int v0, int v1, double inv, VoxelAccumulator& acc) {
+  const auto& K = f.intrinsics;
+  const Eigen::Matrix3d R = f.T_W_C.linear();
+  const Eigen::Vector3d t = f.T_W_C.translation();
+  std::uint64_t run_key = 0;
+  Eigen::Vector4d run = Eigen::Vector4d::Zero();
+  for (int v = v0; v < v1; v += stride) {
+    const double yn = (v - K.cy) / K.fy;
+    for (int u = 0; u < K.width; u += stride) {
+      const double z = f.depth.at(u, v);
+      if (!(z > K.depth_min_m && z < K.depth_max_m)) continue;  // also rejects NaN
+      const Eigen::Vector3d p_W = R * Eigen::Vector3d((u - K.cx) / K.fx * z, yn * z, z) + t;
+      const std::uint64_t key = pack(p_W.x(), p_W.y(), p_W.z(), inv);
+      if (run.w() > 0.0 && key != run_key) {
+        acc.add(run_key, run);
+        run.setZero();
       }
+      run_key = key;
+      run += Eigen::Vector4d(p_W.x(), p_W.y(), p_W.z(), 1.0);
     }
   }
-  return acc.centroids();
+  if (run.w() > 0.0) acc.add(run_key, run);
+}
+}  // namespace
+
+Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride) {
+  const double inv = 1.0 / voxel_m;
+  // A fixed number of row bands per frame, each into its own table, merged in band order: parallel,
+  // yet the sums (and so the centroids) do not depend on the thread count.
+  constexpr int kBands = 8;
+  struct Band {
+    const DepthFrame* frame;
+    int stride, v0, v1;
+  };
+  std::vector<Band> bands;
+  std::size_t expected = 0;
+  for (const auto& f : frames) {
+    const int stride = pixel_stride > 0 ? pixel_stride : auto_pixel_stride(f.intrinsics, voxel_m);
+    const int rows = (f.intrinsics.height + stride - 1) / stride;
+    for (int b = 0; b < kBands; ++b)
+      bands.push_back({&f, stride, rows * b / kBands * stride, rows * (b + 1) / kBands * stride});
+    expected += f.depth.depth_m.size() / (static_cast<std::size_t>(stride) * stride * 4);
+  }
+  std::vector<VoxelAccumulator> acc(bands.size(), VoxelAccumulator(expected / std::max<std::size_t>(1, kBands) + 16));
+  tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
+    accumulate_rows(*bands[i].frame, bands[i].stride, bands[i].v0, bands[i].v1, inv, acc[i]);
+  });
+  std::size_t used = 0;
+  for (const auto& a : acc) used += a.size();
+  VoxelAccumulator all(used);  // sized once: growing while merging cost more than the bands
+  for (const auto& a : acc) all.merge(a);
+  return all.centroids();
 }
 
 }  // namespace idmp::detail
