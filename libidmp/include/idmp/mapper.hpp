@@ -34,6 +34,13 @@ struct MapperConfig {
   /// along the plane. Without it, samples of a surface seen at a different phase or angle each frame
   /// keep landing just beyond insert_overlap_m and the map grows layer by layer.
   double insert_tangent_radius_m = MapperRatios::insert_tangent_radius * FieldConfig::kDefaultResolution_m;
+  /// Depth noise model of the sensors, sigma(range) = depth_noise_m_per_m2 * range^2 (structured
+  /// light and stereo grow quadratically; Kinect-class ~0.0015-0.002). Thresholds never go below
+  /// 2 sigma at the point's range: the tangent-plane test above accepts normal offsets up to
+  /// max(insert_overlap_m, 2 sigma), and removal needs d > max(eta_dyn_m, 2 sigma) and a depth more
+  /// than max(visibility_margin_m, 2 sigma) behind the point. Otherwise noise at 3-4 m keeps adding
+  /// and removing points every frame. A sensor property: not rescaled with the resolution; 0 = off.
+  double depth_noise_m_per_m2 = 0.0015;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
   int pixel_stride = 0;
@@ -59,6 +66,7 @@ struct MapperConfig {
     f("visibility_margin_m", visibility_margin_m);
     f("insert_overlap_m", insert_overlap_m);
     f("insert_tangent_radius_m", insert_tangent_radius_m);
+    f("depth_noise_m_per_m2", depth_noise_m_per_m2);
     f("pixel_stride", pixel_stride);
     f("fuse_max_observations", fuse_max_observations);
     f("fuse_min_step_m", fuse_min_step_m);
@@ -75,6 +83,7 @@ struct UpdateStats {
   std::size_t points_in = 0;  ///< downsampled points of the frame(s)
   std::size_t fused = 0, removed = 0, inserted = 0;
   std::size_t train_points = 0;  ///< training points of the map after the update
+  std::size_t refit_leaves = 0;  ///< leaves refitted (changed, or within reach of a change)
   double ms_points = 0, ms_frustum_field = 0, ms_cull = 0, ms_query = 0, ms_rules = 0, ms_refit = 0, ms_total = 0;
 };
 

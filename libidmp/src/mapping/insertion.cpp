@@ -36,24 +36,33 @@ std::vector<char> novel_points(const Eigen::Matrix3Xd& points_W, std::span<const
     b = e;
   }
   const double ov2 = t.overlap_m * t.overlap_m, rt2 = t.tangent_radius_m * t.tangent_radius_m;
-  auto represents = [&](const MapSample& s, const Eigen::Vector3d& p) {
+  auto normal_tol = [&](const Eigen::Vector3d& p) {
+    double r2 = 0.0;
+    for (std::size_t c = 0; c < t.cameras_W.size(); ++c) {
+      const double d2 = (p - t.cameras_W[c]).squaredNorm();
+      r2 = c == 0 ? d2 : std::min(r2, d2);
+    }
+    return std::max(t.normal_tol_m, 2.0 * t.noise_m_per_m2 * r2);
+  };
+  auto represents = [&](const MapSample& s, const Eigen::Vector3d& p, double tol_n) {
     const Eigen::Vector3d r = p - s.p_W;
     const double r2 = r.squaredNorm();
     if (r2 < ov2) return true;
     if (!s.has_normal) return false;
     const double a = s.normal_W.dot(r);
-    return std::abs(a) <= t.normal_tol_m && r2 - a * a <= rt2;
+    return std::abs(a) <= tol_n && r2 - a * a <= rt2;
   };
   tbb::parallel_for(Eigen::Index(0), points_W.cols(), [&](Eigen::Index j) {
     const Eigen::Vector3d p = points_W.col(j);
     const CellKey k = key(p);
+    const double tol_n = normal_tol(p);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           auto it = cells.find({k.x + dx, k.y + dy, k.z + dz});
           if (it == cells.end()) continue;
           for (std::uint32_t o = it->second.first; o < it->second.second; ++o)
-            if (represents(map[order[o]], p)) {
+            if (represents(map[order[o]], p, tol_n)) {
               novel[static_cast<std::size_t>(j)] = 0;
               return;
             }

@@ -100,17 +100,25 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   for (PointId id : ids) max_id = std::max(max_id, id);
   if (observations_.size() <= max_id) observations_.resize(2 * static_cast<std::size_t>(max_id) + 16, 0);
   std::vector<Action> act(ids.size(), Action::Keep);
+  // Two sigma of the depth noise at the point's range: below it, a surface offset or a deeper
+  // measurement is not evidence of motion.
+  auto noise2 = [&](const Eigen::Vector3d& p, const DepthFrame& f) {
+    return 2.0 * cfg_.depth_noise_m_per_m2 * (p - f.T_W_C.translation()).squaredNorm();
+  };
   tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
+    const Eigen::Vector3d p = X.col(static_cast<Eigen::Index>(i));
     if (d[i] <= cfg_.eta_fuse_m) {
       act[i] = Action::Fuse;
     } else if (d[i] > cfg_.eta_dyn_m) {
       // Removal needs positive evidence: some camera looked through the point's position.
-      for (const auto& f : frames)
-        if (detail::classify_point(f, X.col(static_cast<Eigen::Index>(i)), cfg_.visibility_margin_m) ==
-            detail::Visibility::Behind) {
+      for (const auto& f : frames) {
+        const double n2 = noise2(p, f);
+        if (d[i] > std::max(cfg_.eta_dyn_m, n2) &&
+            detail::classify_point(f, p, std::max(cfg_.visibility_margin_m, n2)) == detail::Visibility::Behind) {
           act[i] = Action::Remove;
           break;
         }
+      }
     }
   });
   std::vector<PointId> removed, moved;
@@ -149,8 +157,10 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
     }
     kept.push_back(s);
   }
-  const std::vector<char> fresh = detail::novel_points(
-      P, kept, {cfg_.insert_overlap_m, cfg_.insert_overlap_m, cfg_.insert_tangent_radius_m});
+  detail::InsertionTest test{cfg_.insert_overlap_m, cfg_.insert_overlap_m, cfg_.insert_tangent_radius_m,
+                             cfg_.depth_noise_m_per_m2, {}};
+  for (const auto& f : frames) test.cameras_W.push_back(f.T_W_C.translation());
+  const std::vector<char> fresh = detail::novel_points(P, kept, test);
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
@@ -168,7 +178,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   st.train_points = field_.points().size();
   st.ms_refit = ms_since(t0);
   st.ms_total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
-  (void)rs;
+  st.refit_leaves = rs.fitted_leaves;
   return st;
 }
 

@@ -37,6 +37,7 @@ void MapperConfig::validate() const {
   nonneg(visibility_margin_m, "visibility_margin_m");
   nonneg(insert_overlap_m, "insert_overlap_m");
   nonneg(insert_tangent_radius_m, "insert_tangent_radius_m");
+  nonneg(depth_noise_m_per_m2, "depth_noise_m_per_m2");
   nonneg(fuse_min_step_m, "fuse_min_step_m");
   if (!(frustum_truncation_tol > 0.0 && frustum_truncation_tol < 1.0))
     throw InvalidInput("config: frustum_truncation_tol must be in (0, 1)");
