@@ -58,29 +58,29 @@ void DistanceField::move(std::span<const PointId> ids, const PointsRef& new_poin
 
 // One training point per voxel: the one nearest the voxel centre (ties broken by coordinates), so the
 // choice depends only on the positions present, never on insertion order or ids.
-void DistanceField::thin_leaf(const CellKey& key) {
+void DistanceField::thin_leaf(const CellKey& key, std::vector<Eigen::Vector3d>& out) const {
   const auto ids = store_.leaf_points(key);
-  if (ids.empty()) {
-    thinned_.erase(key);
-    return;
-  }
-  std::unordered_map<CellKey, Eigen::Vector3d, CellKeyHash> best;
-  best.reserve(ids.size());
+  struct Cand {
+    CellKey voxel;
+    double d2;
+    Eigen::Vector3d p;
+  };
+  std::vector<Cand> c;
+  c.reserve(ids.size());
   for (PointId id : ids) {
     const Eigen::Vector3d& p = store_.position(id);
     const CellKey v = store_.voxel_of(p);
-    auto [it, fresh] = best.try_emplace(v, p);
-    if (fresh) continue;
-    const Eigen::Vector3d c = store_.voxel_center(v);
-    const double dn = (p - c).squaredNorm(), db = (it->second - c).squaredNorm();
-    if (dn < db || (dn == db && std::lexicographical_compare(p.data(), p.data() + 3, it->second.data(), it->second.data() + 3)))
-      it->second = p;
+    c.push_back({v, (p - store_.voxel_center(v)).squaredNorm(), p});
   }
-  std::vector<std::pair<CellKey, Eigen::Vector3d>> sorted(best.begin(), best.end());
-  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  auto& out = thinned_[key].points_W;
+  // Sorted by voxel, the best candidate of each voxel first: output in voxel order, as before.
+  std::sort(c.begin(), c.end(), [](const Cand& a, const Cand& b) {
+    if (a.voxel != b.voxel) return a.voxel < b.voxel;
+    if (a.d2 != b.d2) return a.d2 < b.d2;
+    return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
+  });
   out.clear();
-  for (const auto& kv : sorted) out.push_back(kv.second);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (i == 0 || c[i].voxel != c[i - 1].voxel) out.push_back(c[i].p);
 }
 
 RefitStats DistanceField::refit() {
@@ -88,7 +88,15 @@ RefitStats DistanceField::refit() {
   auto t0 = std::chrono::steady_clock::now();
   const std::vector<CellKey> dirty = store_.take_dirty();
   st.dirty_leaves = dirty.size();
-  for (const auto& k : dirty) thin_leaf(k);
+  // Entries are created serially, then filled in parallel (no rehash while threads write).
+  std::vector<std::vector<Eigen::Vector3d>*> slots(dirty.size(), nullptr);
+  for (std::size_t i = 0; i < dirty.size(); ++i) {
+    if (store_.leaf_points(dirty[i]).empty()) thinned_.erase(dirty[i]);
+    else slots[i] = &thinned_[dirty[i]].points_W;
+  }
+  tbb::parallel_for(std::size_t(0), dirty.size(), [&](std::size_t i) {
+    if (slots[i]) thin_leaf(dirty[i], *slots[i]);
+  });
   // A change reaches the row sums of thinned points within reach of it (and the voxel it may have
   // re-thinned), and the fits of leaves holding those points or it in their margin: refit exactly the
   // leaves whose box lies within that radius of a changed position.

@@ -10,6 +10,7 @@ namespace {
 
 struct SoA {
   std::vector<float> x, y, z, w;
+  void clear() { x.clear(), y.clear(), z.clear(), w.clear(); }
   void push(const Eigen::Vector3d& p_L, float weight = 1.f) {
     x.push_back(static_cast<float>(p_L.x()));
     y.push_back(static_cast<float>(p_L.y()));
@@ -76,7 +77,9 @@ std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key) 
   const ThinnedLeaf& leaf = ctx.thinned->at(key);
   const Eigen::Vector3d o = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, r2 = ctx.reach_m * ctx.reach_m;
-  SoA own, all;
+  // Per-thread scratch, reused across leaves: allocation was a visible share of the fit time.
+  thread_local SoA own, all;
+  own.clear(), all.clear();
   for (const auto& p : leaf.points_W) {
     own.push(p - o);
     all.push(p - o);
@@ -98,7 +101,8 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   m->key = key;
   m->origin_W = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
-  SoA own_L, margin_L;
+  thread_local SoA own_L, margin_L;
+  own_L.clear(), margin_L.clear();
   for (const auto& p : own) own_L.push(p - m->origin_W);
   for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
     for (std::size_t j = 0; j < nb.points_W.size(); ++j)
@@ -112,7 +116,10 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
   Eigen::Matrix3Xd train_L(3, n);
   for (Eigen::Index i = 0; i < n; ++i) train_L.col(i) = own[static_cast<std::size_t>(i)] - m->origin_W;
-  m->gp.fit(train_L, ctx.kernel, &rhs);
+  Eigen::MatrixXd K(n, n);
+  kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
+                own_L.y.data(), own_L.z.data(), own.size(), K.data());
+  m->gp.fit(train_L, ctx.kernel, std::move(K), &rhs);
   std::vector<std::uint32_t> idx(own.size());
   for (std::uint32_t i = 0; i < idx.size(); ++i) idx[i] = i;
   split_buckets(own_L, idx, 0, static_cast<std::uint32_t>(idx.size()), m->buckets);

@@ -5,29 +5,36 @@
 namespace idmp {
 
 void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::VectorXd* rhs) {
-  params_ = params;
-  train_ = train_L;
-  const Eigen::Index n = train_.cols();
+  const Eigen::Index n = train_L.cols();
   Eigen::MatrixXd K(n, n);
   for (Eigen::Index j = 0; j < n; ++j) {
     K(j, j) = 1.0;
     for (Eigen::Index i = j + 1; i < n; ++i) {
-      const double v = kernel_value(params, (train_.col(i) - train_.col(j)).squaredNorm());
+      const double v = kernel_value(params, (train_L.col(i) - train_L.col(j)).squaredNorm());
       K(i, j) = v;
       K(j, i) = v;
     }
   }
+  fit(train_L, params, std::move(K), rhs);
+}
+
+void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, Eigen::MatrixXd&& K,
+                  const Eigen::VectorXd* rhs) {
+  params_ = params;
+  train_ = train_L;
+  const Eigen::Index n = train_.cols();
   const Eigen::VectorXd ones = rhs ? *rhs : Eigen::VectorXd::Ones(n);
   jitter_ = 0.0;
   double extra = 0.0;
   for (int attempt = 0; attempt < 8; ++attempt) {
     Eigen::MatrixXd A = K;
     A.diagonal().array() += params.noise_var + extra;
-    Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(A);
+    // In place: the factor lands in A's lower triangle (variance() reads only that), saving a copy.
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A);
     if (llt.info() == Eigen::Success) {
-      chol_L_ = llt.matrixL();
       alpha_ = llt.solve(ones);
       if (alpha_.allFinite()) {
+        chol_L_ = std::move(A);
         jitter_ = extra;
         return;
       }

@@ -57,7 +57,7 @@ class DistanceField {
   const FieldConfig& config() const { return cfg_; }
 
  private:
-  void thin_leaf(const CellKey& key);
+  void thin_leaf(const CellKey& key, std::vector<Eigen::Vector3d>& out) const;
 
   FieldConfig cfg_;
   KernelParams kp_;

@@ -21,6 +21,9 @@ class LocalGP {
   /// Solves (K + s^2 I) alpha = rhs; rhs defaults to all ones (the occupancy targets). A leaf passes
   /// 1 - K_om alpha_m to account for the fixed contributions of its neighbours' points.
   void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::VectorXd* rhs = nullptr);
+  /// As above with the Gram matrix K(i, j) = k(x_i, x_j) (without noise) supplied by the caller,
+  /// e.g. from a vectorised kernel; K is consumed.
+  void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, Eigen::MatrixXd&& K, const Eigen::VectorXd* rhs);
 
   const Eigen::VectorXd& alpha() const { return alpha_; }
   const Eigen::Matrix3Xd& training_points() const { return train_; }
