@@ -23,6 +23,8 @@ using bench::KdTree;
 struct Fixture {
   Eigen::Matrix3Xd train = bench::room_points(0.02, kTrain);
   Eigen::Matrix3Xd queries = bench::room_queries(kQueries, 7);
+  // Queries on the surfaces (d ~ 0, the widest truncation sphere): what the mapper asks of its map.
+  Eigen::Matrix3Xd surface = train.leftCols(static_cast<Eigen::Index>(kQueries));
   std::shared_ptr<const FieldSnapshot> snap;
   Cloud cloud{&train};
   std::unique_ptr<KdTree> tree;
@@ -49,13 +51,17 @@ Fixture& fx() {
 }
 
 int threads_arg(const benchmark::State& s) { return static_cast<int>(s.range(0)); }
+const Eigen::Matrix3Xd& query_set(const benchmark::State& s) {
+  return s.range(1) ? fx().surface : fx().queries;
+}
 
 void BM_QueryDistGrad(benchmark::State& state) {
   auto& f = fx();
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
   std::vector<double> d(kQueries), g(3 * kQueries);
+  const auto& q = query_set(state);
   for (auto _ : state) {
-    f.snap->query(f.queries, {d, g, {}});
+    f.snap->query(q, {d, g, {}});
     benchmark::DoNotOptimize(d.data());
   }
   state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(kQueries) * state.iterations() / 1e6,
@@ -78,12 +84,13 @@ void BM_KdTree1NN(benchmark::State& state) {
   auto& f = fx();
   for (auto _ : state) {
     double acc = 0;
-    for (Eigen::Index i = 0; i < f.queries.cols(); ++i) {
+    const auto& qs = query_set(state);
+    for (Eigen::Index i = 0; i < qs.cols(); ++i) {
       std::size_t idx;
       double d2;
       nanoflann::KNNResultSet<double> rs(1);
       rs.init(&idx, &d2);
-      const Eigen::Vector3d q = f.queries.col(i);
+      const Eigen::Vector3d q = qs.col(i);
       f.tree->findNeighbors(rs, q.data(), nanoflann::SearchParams(10));
       acc += d2;
     }
@@ -139,9 +146,11 @@ void BM_KernelBlockDouble(benchmark::State& state) {
 }
 }  // namespace
 
-BENCHMARK(BM_KdTree1NN)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_QueryDistGrad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_QueryDistGradVar)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Arguments: threads (the kd-tree runs on one), then 0 = queries in the room volume, 1 = queries at
+// training points (on the surfaces).
+BENCHMARK(BM_KdTree1NN)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGrad)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGradVar)->Args({1, 0})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_KernelBlockFloat);
 BENCHMARK(BM_KernelBlockDouble);

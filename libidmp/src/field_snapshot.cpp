@@ -8,21 +8,12 @@
 #include <limits>
 #include <string>
 
-#include "kernel_block.hpp"
-#include "leaf_bvh.hpp"
+#include "snapshot_index.hpp"
 
 namespace idmp {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
 }  // namespace
-
-// Running log-space sum: S = sum_j alpha_j w_j relative to the anchor (smallest squared distance, or
-// smallest u = sqrt(3) r / l for Matern); G = sum_j alpha_j w'_j (x_j - x).
-struct FieldSnapshot::Accum : detail::RunningSum {
-  Accum() : detail::RunningSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, {0.f, 0.f, 0.f}} {}
-  const LeafModel* nearest_leaf = nullptr;
-};
 
 FieldSnapshot::FieldSnapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves)
     : cfg_(cfg), leaves_(std::move(leaves)) {
@@ -32,48 +23,21 @@ FieldSnapshot::FieldSnapshot(const FieldConfig& cfg, std::vector<std::shared_ptr
   prune_ = cfg.kernel == KernelType::SquaredExponential ? 2.0 * c * l * l : c * l / std::sqrt(3.0);
   std::erase_if(leaves_, [](const auto& m) { return !m || m->size() == 0; });
   for (const auto& m : leaves_) num_points_ += m->size();
-  std::vector<Eigen::Vector3d> lo(leaves_.size()), hi(leaves_.size());
-  for (std::size_t i = 0; i < leaves_.size(); ++i) lo[i] = leaves_[i]->box_min_W, hi[i] = leaves_[i]->box_max_W;
-  auto bvh = std::make_shared<detail::LeafBvh>();
-  bvh->build(lo, hi);
-  bvh_ = std::move(bvh);
-}
-
-void FieldSnapshot::visit_leaf(const LeafModel& m, const Eigen::Vector3d& x, Accum& acc) const {
-  const Eigen::Vector3f q = (x - m.origin_W).cast<float>();
-  const bool se = kp_.type == KernelType::SquaredExponential;
-  const double l = kp_.length_scale_m;
-  const detail::BlockQuery bq{q.x(), q.y(), q.z(), static_cast<float>(1.0 / (2.0 * l * l)),
-                              static_cast<float>(std::sqrt(3.0) / l)};
-  const float qq[3] = {bq.qx, bq.qy, bq.qz};
-  for (const LeafModel::Bucket& bk : m.buckets) {
-    if (acc.r0sq != kInf) {
-      float d2 = 0.f;
-      for (int a = 0; a < 3; ++a) {
-        const float t = std::max({bk.lo[a] - qq[a], qq[a] - bk.hi[a], 0.f});
-        d2 += t * t;
-      }
-      if (pruned(d2, acc.r0sq)) continue;
-    }
-    if (detail::accumulate_block(!se, m.x.data() + bk.first, m.y.data() + bk.first, m.z.data() + bk.first,
-                                 m.alpha.data() + bk.first, bk.count, bq, l, &acc))
-      acc.nearest_leaf = &m;
-  }
+  index_ = detail::build_snapshot_index(leaves_);
 }
 
 double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var) const {
-  if (bvh_->empty()) {
+  if (index_->empty()) {
     if (grad) grad->setZero();
     if (var) *var = 1.0;
     return kInf;
   }
   const bool se = kp_.type == KernelType::SquaredExponential;
-  Accum acc;
-  bvh_->traverse(
-      x, [&](float d2) { return pruned(static_cast<double>(d2), acc.r0sq); },
-      [&](std::int32_t i) { visit_leaf(*leaves_[static_cast<std::size_t>(i)], x, acc); });
-
   const double l = kp_.length_scale_m;
+  const detail::KernelSetup ks{!se, l, prune_, static_cast<float>(1.0 / (2.0 * l * l)),
+                               static_cast<float>(std::sqrt(3.0) / l)};
+  detail::FieldSum acc;
+  detail::accumulate_field(*index_, ks, x.data(), &acc);
   const double r0 = std::sqrt(acc.r0sq);
   double d;
   Eigen::Vector3d g;
@@ -106,7 +70,10 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
     }
   }
   if (grad) *grad = g;
-  if (var) *var = acc.nearest_leaf ? acc.nearest_leaf->gp.variance(x - acc.nearest_leaf->origin_W) : 1.0;
+  if (var) {
+    const LeafModel* m = acc.nearest_leaf >= 0 ? leaves_[static_cast<std::size_t>(acc.nearest_leaf)].get() : nullptr;
+    *var = m ? m->gp.variance(x - m->origin_W) : 1.0;
+  }
   return d;
 }
 

@@ -1,63 +1,88 @@
 #include "leaf_bvh.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 namespace idmp::detail {
+namespace {
 
-void LeafBvh::build(const std::vector<Eigen::Vector3d>& lo, const std::vector<Eigen::Vector3d>& hi) {
-  lo_ = &lo;
-  hi_ = &hi;
-  count_ = static_cast<std::int32_t>(lo.size());
-  nodes_.clear();
-  order_.resize(lo.size());
-  for (std::int32_t i = 0; i < count_; ++i) order_[static_cast<std::size_t>(i)] = i;
-  if (count_ >= 2) {
-    nodes_.reserve(static_cast<std::size_t>(count_));
-    build_range(0, count_);
-  }
-  lo_ = hi_ = nullptr;  // only needed while building
-}
+struct Builder {
+  const std::vector<BvhBox>& boxes;
+  std::vector<std::int32_t> ids;  // input boxes, permuted in place by the splits
+  std::vector<BvhNode> nodes;
+  std::vector<std::int32_t>& order;
 
-std::int32_t LeafBvh::build_range(std::int32_t first, std::int32_t count) {
-  if (count == 1) return ~order_[static_cast<std::size_t>(first)];
-  const auto idx = static_cast<std::int32_t>(nodes_.size());
-  nodes_.emplace_back();
-  Eigen::Vector3d clo = Eigen::Vector3d::Constant(INFINITY), chi = -clo;
-  for (std::int32_t i = first; i < first + count; ++i) {
-    const auto k = static_cast<std::size_t>(order_[static_cast<std::size_t>(i)]);
-    const Eigen::Vector3d c = 0.5 * ((*lo_)[k] + (*hi_)[k]);
-    clo = clo.cwiseMin(c);
-    chi = chi.cwiseMax(c);
+  float centre2(std::int32_t i, int a) const {
+    const BvhBox& b = boxes[static_cast<std::size_t>(i)];
+    return b.lo[a] + b.hi[a];
   }
-  int axis;
-  (chi - clo).maxCoeff(&axis);
-  const std::int32_t mid = first + count / 2;
-  std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count,
-                   [&](std::int32_t a, std::int32_t b) {
-                     const auto ka = static_cast<std::size_t>(a), kb = static_cast<std::size_t>(b);
-                     return (*lo_)[ka][axis] + (*hi_)[ka][axis] < (*lo_)[kb][axis] + (*hi_)[kb][axis];
-                   });
-  const std::int32_t ranges[2][2] = {{first, mid - first}, {mid, first + count - mid}};
-  for (int c = 0; c < 2; ++c) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
-    for (std::int32_t i = ranges[c][0]; i < ranges[c][0] + ranges[c][1]; ++i) {
-      const auto k = static_cast<std::size_t>(order_[static_cast<std::size_t>(i)]);
-      lo = lo.cwiseMin((*lo_)[k]);
-      hi = hi.cwiseMax((*hi_)[k]);
+  // Splits [b, e) into up to 2^levels groups by median splits on the longest axis of the centres.
+  void split(std::size_t b, std::size_t e, int levels,
+             std::vector<std::pair<std::size_t, std::size_t>>& out) {
+    if (levels == 0 || e - b <= 1) {
+      out.emplace_back(b, e);
+      return;
     }
-    // Float boxes, widened by one ulp-scale pad so rounding never cuts a true point off.
-    for (int a = 0; a < 3; ++a) {
-      const double pad = 1e-6 * (1.0 + std::max(std::abs(lo[a]), std::abs(hi[a])));
-      nodes_[static_cast<std::size_t>(idx)].lo[c][a] = static_cast<float>(lo[a] - pad);
-      nodes_[static_cast<std::size_t>(idx)].hi[c][a] = static_cast<float>(hi[a] + pad);
-    }
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (std::size_t i = b; i < e; ++i)
+      for (int a = 0; a < 3; ++a)
+        lo[a] = std::min(lo[a], centre2(ids[i], a)), hi[a] = std::max(hi[a], centre2(ids[i], a));
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+    const std::size_t mid = b + (e - b) / 2;
+    std::nth_element(ids.begin() + static_cast<std::ptrdiff_t>(b),
+                     ids.begin() + static_cast<std::ptrdiff_t>(mid),
+                     ids.begin() + static_cast<std::ptrdiff_t>(e),
+                     [&](std::int32_t i, std::int32_t j) { return centre2(i, axis) < centre2(j, axis); });
+    split(b, mid, levels - 1, out);
+    split(mid, e, levels - 1, out);
   }
-  const std::int32_t left = build_range(ranges[0][0], ranges[0][1]);
-  const std::int32_t right = build_range(ranges[1][0], ranges[1][1]);
-  nodes_[static_cast<std::size_t>(idx)].child[0] = left;
-  nodes_[static_cast<std::size_t>(idx)].child[1] = right;
-  return idx;
+
+  std::int32_t build(std::size_t b, std::size_t e) {
+    const auto idx = static_cast<std::int32_t>(nodes.size());
+    nodes.emplace_back();
+    std::vector<std::pair<std::size_t, std::size_t>> groups;
+    if (e - b <= static_cast<std::size_t>(kBvhWidth)) {
+      for (std::size_t i = b; i < e; ++i) groups.emplace_back(i, i + 1);
+    } else {
+      split(b, e, 3, groups);
+    }
+    for (int c = 0; c < kBvhWidth; ++c) {
+      float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+      std::int32_t child = ~std::int32_t{0};
+      if (static_cast<std::size_t>(c) < groups.size()) {
+        const auto [gb, ge] = groups[static_cast<std::size_t>(c)];
+        for (std::size_t i = gb; i < ge; ++i)
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], boxes[static_cast<std::size_t>(ids[i])].lo[a]);
+            hi[a] = std::max(hi[a], boxes[static_cast<std::size_t>(ids[i])].hi[a]);
+          }
+        if (ge - gb == 1) {
+          child = ~static_cast<std::int32_t>(order.size());
+          order.push_back(ids[gb]);
+        } else {
+          child = build(gb, ge);
+        }
+      }
+      BvhNode& n = nodes[static_cast<std::size_t>(idx)];  // build() may have reallocated
+      for (int a = 0; a < 3; ++a) n.lo[a][c] = lo[a], n.hi[a][c] = hi[a];
+      n.child[c] = child;
+    }
+    return idx;
+  }
+};
+
+}  // namespace
+
+std::vector<BvhNode> build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>& order) {
+  order.clear();
+  if (boxes.empty()) return {};
+  Builder b{boxes, {}, {}, order};
+  b.ids.resize(boxes.size());
+  for (std::size_t i = 0; i < boxes.size(); ++i) b.ids[i] = static_cast<std::int32_t>(i);
+  b.nodes.reserve(boxes.size() / 4 + 1);
+  b.build(0, boxes.size());
+  return std::move(b.nodes);
 }
 
 }  // namespace idmp::detail

@@ -10,7 +10,7 @@
 
 namespace idmp {
 namespace detail {
-class LeafBvh;
+struct SnapshotIndex;
 }
 
 /// One fitted leaf: its own (thinned) training points in SoA float layout relative to the leaf
@@ -58,22 +58,14 @@ class FieldSnapshot {
   const std::vector<std::shared_ptr<const LeafModel>>& leaves() const { return leaves_; }
 
  private:
-  struct Accum;
-  void visit_leaf(const LeafModel& m, const Eigen::Vector3d& x, Accum& acc) const;
-  // The box cannot hold a non-negligible term.
-  bool pruned(double box_d2, double r0sq) const {
-    if (!(r0sq < 1e300)) return false;
-    if (kp_.type == KernelType::SquaredExponential) return box_d2 > r0sq + prune_;
-    const double r = std::sqrt(r0sq) + prune_;
-    return box_d2 > r * r;
-  }
   double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var) const;
 
   FieldConfig cfg_;
   KernelParams kp_;
   double prune_;  // SE: extra squared radius C l^2; Matern: extra radius
   std::vector<std::shared_ptr<const LeafModel>> leaves_;
-  std::shared_ptr<const detail::LeafBvh> bvh_;
+  // Every leaf's points in one block-padded SoA array under a wide BVH, built here (query-side only).
+  std::shared_ptr<const detail::SnapshotIndex> index_;
   std::size_t num_points_ = 0;
 };
 
