@@ -44,10 +44,8 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
   auto ix = std::make_shared<SnapshotIndex>();
   std::vector<std::vector<std::uint32_t>> idx(leaves.size());
   std::vector<Block> blocks;
-  ix->origin.resize(3 * leaves.size());
   for (std::size_t li = 0; li < leaves.size(); ++li) {
     const LeafModel& m = *leaves[li];
-    for (int a = 0; a < 3; ++a) ix->origin[3 * li + static_cast<std::size_t>(a)] = m.origin_W[a];
     idx[li].resize(m.size());
     for (std::uint32_t i = 0; i < idx[li].size(); ++i) idx[li][i] = i;
     if (!idx[li].empty())
@@ -75,18 +73,19 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
   ix->nodes = build_wide_bvh(boxes, order);
   // Points in traversal order, so the blocks a query touches sit close together in memory.
   const std::size_t nb = order.size();
-  ix->leaf.resize(nb);
-  ix->x.resize(nb * kL), ix->y.resize(nb * kL), ix->z.resize(nb * kL), ix->alpha.resize(nb * kL);
+  ix->blocks.resize(nb);
   for (std::size_t k = 0; k < nb; ++k) {
     const Block& bk = blocks[static_cast<std::size_t>(order[k])];
     const LeafModel& m = *leaves[static_cast<std::size_t>(bk.leaf)];
     const auto& id = idx[static_cast<std::size_t>(bk.leaf)];
-    ix->leaf[k] = bk.leaf;
+    ix->blocks[k].leaf = bk.leaf;
+    for (int a = 0; a < 3; ++a) ix->blocks[k].origin[a] = m.origin_W[a];
     for (std::size_t j = 0; j < kL; ++j) {
       // Padding repeats the block's first point with alpha 0: same nearest point, zero term.
       const std::uint32_t i = id[bk.first + (j < bk.count ? j : 0)];
-      ix->x[k * kL + j] = m.x[i], ix->y[k * kL + j] = m.y[i], ix->z[k * kL + j] = m.z[i];
-      ix->alpha[k * kL + j] = j < bk.count ? m.alpha[i] : 0.f;
+      SnapshotIndex::Block& out = ix->blocks[k];
+      out.x[j] = m.x[i], out.y[j] = m.y[i], out.z[j] = m.z[i];
+      out.alpha[j] = j < bk.count ? m.alpha[i] : 0.f;
     }
   }
   return ix;

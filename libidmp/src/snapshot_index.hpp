@@ -16,10 +16,15 @@ namespace idmp::detail {
 
 struct SnapshotIndex {
   static constexpr int kLanes = 8;
-  std::vector<BvhNode> nodes;         // over the blocks; block k holds points [kLanes k, kLanes (k + 1))
-  std::vector<std::int32_t> leaf;     // per block: index of its leaf
-  std::vector<float> x, y, z, alpha;  // leaf-frame coordinates; padding repeats a point with alpha 0
-  std::vector<double> origin;         // per leaf: its centre (3 doubles), the frame of its points
+  /// One block's points in its leaf's frame, padding repeating a point with alpha 0, and that frame:
+  /// three cache lines that a query fetches together.
+  struct alignas(64) Block {
+    float x[kLanes], y[kLanes], z[kLanes], alpha[kLanes];
+    double origin[3];  // the leaf's centre
+    std::int32_t leaf;
+  };
+  std::vector<BvhNode> nodes;  // over the blocks, in traversal order
+  std::vector<Block> blocks;
   bool empty() const { return nodes.empty(); }
 };
 

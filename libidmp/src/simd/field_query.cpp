@@ -2,14 +2,15 @@
 // each block inlined, so a block costs one SIMD vector of work and no call or remainder loop.
 #include <cmath>
 #include <limits>
+#include <utility>
 
-#include "fast_exp.hpp"
 #include "snapshot_index.hpp"
+#include "vec8.hpp"
 
 namespace idmp::detail {
 namespace {
 constexpr int kL = SnapshotIndex::kLanes;
-constexpr int kW = kBvhWidth;
+static_assert(kBvhWidth == 8 && SnapshotIndex::kLanes % 8 == 0, "one v8f per node, whole v8f per block");
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Initial bound: finite so that empty child slots (box distance overflowing to inf) never pass.
 constexpr float kFar = std::numeric_limits<float>::max();
@@ -18,77 +19,85 @@ struct Walker {
   const SnapshotIndex& ix;
   const KernelSetup& k;
   const double* x;
-  FieldSum* s;
   float bound = kFar;  // squared box distance beyond which a box holds only negligible terms
   std::int32_t cur_leaf = -1;
   float q[3] = {0.f, 0.f, 0.f};  // x in cur_leaf's frame
+  // The running sum, kept per lane in double and reduced once at the end: a horizontal sum per
+  // block cost more than the block's kernel maths.
+  double r0sq = kInf, anchor = kInf;
+  float r0f = std::numeric_limits<float>::infinity();  // r0sq in float (it is a float's value)
+  v4d acc[4][2] = {};                                  // S, Gx, Gy, Gz; lanes 0-3 and 4-7
+  float off[3] = {0.f, 0.f, 0.f};
+  std::int32_t nearest_leaf = -1;
 
   void tighten() {
-    const double r = k.matern ? std::sqrt(s->r0sq) + k.prune : 0.0;
-    bound = static_cast<float>(k.matern ? r * r : s->r0sq + k.prune);
+    const double r = k.matern ? std::sqrt(r0sq) + k.prune : 0.0;
+    bound = static_cast<float>(k.matern ? r * r : r0sq + k.prune);
+  }
+
+  // A new nearest point among the block's r2: move the anchor there and rescale what was summed.
+  void move_anchor(v8f r2, v8f dx, v8f dy, v8f dz, std::int32_t lf) {
+    const float mn = hmin8(r2);
+    int a = 0;
+    while (r2[a] != mn) ++a;
+    off[0] = dx[a], off[1] = dy[a], off[2] = dz[a];
+    const double l = k.l;
+    const double new_anchor = k.matern ? std::sqrt(3.0 * double(mn)) / l : double(mn);
+    if (r0sq != kInf) {
+      const double f =
+          k.matern ? std::exp(new_anchor - anchor) : std::exp((new_anchor - anchor) / (2.0 * l * l));
+      for (auto& c : acc) c[0] *= f, c[1] *= f;
+    }
+    r0sq = mn, r0f = mn;
+    anchor = new_anchor;
+    nearest_leaf = lf;
+    tighten();
+  }
+
+  // Survivors are expanded after their nearer siblings: fetching them now hides most of the miss.
+  void prefetch(std::int32_t id) const {
+    const char* p = id >= 0 ? reinterpret_cast<const char*>(&ix.nodes[static_cast<std::size_t>(id)])
+                            : reinterpret_cast<const char*>(&ix.blocks[static_cast<std::size_t>(~id)]);
+    const std::size_t size = id >= 0 ? sizeof(BvhNode) : sizeof(SnapshotIndex::Block);
+    for (std::size_t o = 0; o < size; o += 64) __builtin_prefetch(p + o);
   }
 
   void block(std::int32_t b) {
-    const std::int32_t lf = ix.leaf[static_cast<std::size_t>(b)];
+    const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
+    const std::int32_t lf = bk.leaf;
     if (lf != cur_leaf) {
       cur_leaf = lf;
-      for (int a = 0; a < 3; ++a)
-        q[a] = static_cast<float>(x[a] - ix.origin[3 * static_cast<std::size_t>(lf) + a]);
+      for (int a = 0; a < 3; ++a) q[a] = static_cast<float>(x[a] - bk.origin[a]);
     }
-    const std::size_t o = static_cast<std::size_t>(b) * kL;
-    const float *px = ix.x.data() + o, *py = ix.y.data() + o, *pz = ix.z.data() + o,
-                *al = ix.alpha.data() + o;
-    alignas(32) float r2[kL];
-    float mn = std::numeric_limits<float>::infinity();
-#pragma omp simd reduction(min : mn)
-    for (int j = 0; j < kL; ++j) {
-      const float dx = px[j] - q[0], dy = py[j] - q[1], dz = pz[j] - q[2];
-      r2[j] = dx * dx + dy * dy + dz * dz;
-      mn = r2[j] < mn ? r2[j] : mn;
-    }
-    if (mn < s->r0sq) {  // a new nearest point: move the anchor there and rescale what was summed
-      int a = 0;
-      while (r2[a] != mn) ++a;
-      s->nearest_off[0] = px[a] - q[0], s->nearest_off[1] = py[a] - q[1], s->nearest_off[2] = pz[a] - q[2];
-      const double l = k.l;
-      const double new_anchor = k.matern ? std::sqrt(3.0 * double(mn)) / l : double(mn);
-      if (s->r0sq != kInf) {
-        const double f =
-            k.matern ? std::exp(new_anchor - s->anchor) : std::exp((new_anchor - s->anchor) / (2.0 * l * l));
-        s->S *= f;
-        s->G[0] *= f, s->G[1] *= f, s->G[2] *= f;
-      }
-      s->r0sq = mn;
-      s->anchor = new_anchor;
-      s->nearest_leaf = lf;
-      tighten();
-    }
-    float sum = 0.f, gx = 0.f, gy = 0.f, gz = 0.f;
+    for (int h = 0; h < kL; h += 8) eight(bk, h, lf);
+  }
+
+  // Points [h, h + 8) of a block.
+  void eight(const SnapshotIndex::Block& bk, int h, std::int32_t lf) {
+    const v8f dx = load8(bk.x + h) - q[0], dy = load8(bk.y + h) - q[1], dz = load8(bk.z + h) - q[2];
+    const v8f r2 = dx * dx + dy * dy + dz * dz;
+    if (mask8(r2 < r0f)) move_anchor(r2, dx, dy, dz, lf);
+    const v8f al = load8(bk.alpha + h);
+    const float an = static_cast<float>(anchor);
+    v8f w, ws;
     if (!k.matern) {
-      const float an = static_cast<float>(s->anchor);
-#pragma omp simd reduction(+ : sum, gx, gy, gz)
-      for (int j = 0; j < kL; ++j) {
-        const float w = al[j] * exp_nonpos<float>((an - r2[j]) * k.inv2l2);
-        sum += w;
-        gx += w * (px[j] - q[0]);
-        gy += w * (py[j] - q[1]);
-        gz += w * (pz[j] - q[2]);
-      }
+      w = al * exp_nonpos8((an - r2) * k.inv2l2);
+      ws = w;
     } else {
-      const float ua = static_cast<float>(s->anchor);
-#pragma omp simd reduction(+ : sum, gx, gy, gz)
-      for (int j = 0; j < kL; ++j) {
-        const float u = std::sqrt(r2[j]) * k.sqrt3_l;
-        const float e = ua - u;
-        const float w = al[j] * exp_nonpos<float>(e < 0.f ? e : 0.f);
-        sum += w * (1.f + u);
-        gx += w * (px[j] - q[0]);
-        gy += w * (py[j] - q[1]);
-        gz += w * (pz[j] - q[2]);
-      }
+      v8f u;
+      for (int j = 0; j < 8; ++j) u[j] = std::sqrt(r2[j]);
+      u *= k.sqrt3_l;
+      w = al * exp_nonpos8(min8(an - u, splat8(0.f)));
+      ws = w * (1.f + u);
     }
-    s->S += sum;
-    s->G[0] += gx, s->G[1] += gy, s->G[2] += gz;
+    add8(acc[0], ws), add8(acc[1], w * dx), add8(acc[2], w * dy), add8(acc[3], w * dz);
+  }
+
+  void finish(FieldSum* s) const {
+    s->r0sq = r0sq, s->anchor = anchor;
+    s->S = hsum4(acc[0][0] + acc[0][1]);
+    for (int a = 0; a < 3; ++a) s->G[a] = hsum4(acc[a + 1][0] + acc[a + 1][1]), s->nearest_off[a] = off[a];
+    s->nearest_leaf = nearest_leaf;
   }
 
   void run() {
@@ -108,26 +117,23 @@ struct Walker {
         continue;
       }
       const BvhNode& n = ix.nodes[static_cast<std::size_t>(id)];
-      alignas(32) float d2[kW];
-#pragma omp simd
-      for (int c = 0; c < kW; ++c) {
-        float t2 = 0.f;
-        for (int a = 0; a < 3; ++a) {
-          const float lo = n.lo[a][c] - qw[a], hi = qw[a] - n.hi[a][c];
-          const float t = lo > hi ? lo : hi;
-          t2 += t > 0.f ? t * t : 0.f;
-        }
-        d2[c] = t2;
+      v8f d2 = splat8(0.f);
+      for (int a = 0; a < 3; ++a) {
+        const v8f t = max8(max8(load8(n.lo[a]) - qw[a], qw[a] - load8(n.hi[a])), splat8(0.f));
+        d2 += t * t;
       }
       // Survivors sorted by decreasing distance onto the stack, so the nearest is expanded next.
-      const int base = top;
-      for (int c = 0; c < kW; ++c) {
-        if (!(d2[c] <= bound)) continue;
-        int p = top++;
-        while (p > base && stack_d2[p - 1] < d2[c])
-          stack[p] = stack[p - 1], stack_d2[p] = stack_d2[p - 1], --p;
-        stack[p] = n.child[c], stack_d2[p] = d2[c];
+      // Survivors onto the stack with the nearest on top, so it is expanded next.
+      const unsigned m = mask8(d2 <= bound);
+      if (m == 0) continue;
+      int best = top;
+      for (unsigned r = m; r != 0; r &= r - 1) {
+        const int c = __builtin_ctz(r);
+        prefetch(n.child[c]);
+        best = d2[c] < stack_d2[best] || best == top ? top : best;
+        stack[top] = n.child[c], stack_d2[top++] = d2[c];
       }
+      std::swap(stack[best], stack[top - 1]), std::swap(stack_d2[best], stack_d2[top - 1]);
     }
   }
 };
@@ -137,8 +143,9 @@ struct Walker {
 void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], FieldSum* out) {
   *out = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, {0.f, 0.f, 0.f}, -1};
   if (index.empty()) return;
-  Walker w{index, k, x, out};
+  Walker w{index, k, x};
   w.run();
+  w.finish(out);
 }
 
 }  // namespace idmp::detail
