@@ -1,5 +1,7 @@
 // The field query proper: nearest-first traversal of the snapshot's block BVH with the kernel sums of
 // each block inlined, so a block costs one SIMD vector of work and no call or remainder loop.
+// Measured and dropped: processing a node's child blocks in place instead of via the stack, leaf
+// origins in a separate per-leaf array, prefetching blocks only, and Morton-sorting query batches.
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -19,9 +21,8 @@ struct Walker {
   const SnapshotIndex& ix;
   const KernelSetup& k;
   const double* x;
-  float bound = kFar;  // squared box distance beyond which a box holds only negligible terms
-  std::int32_t cur_leaf = -1;
-  float q[3] = {0.f, 0.f, 0.f};  // x in cur_leaf's frame
+  float bound = kFar;            // squared box distance beyond which a box holds only negligible terms
+  float q[3] = {0.f, 0.f, 0.f};  // x in the current block's leaf frame
   // The running sum, kept per lane in double and reduced once at the end: a horizontal sum per
   // block cost more than the block's kernel maths.
   double r0sq = kInf, anchor = kInf;
@@ -65,10 +66,7 @@ struct Walker {
   void block(std::int32_t b) {
     const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
     const std::int32_t lf = bk.leaf;
-    if (lf != cur_leaf) {
-      cur_leaf = lf;
-      for (int a = 0; a < 3; ++a) q[a] = static_cast<float>(x[a] - bk.origin[a]);
-    }
+    for (int a = 0; a < 3; ++a) q[a] = static_cast<float>(x[a] - bk.origin[a]);  // a per-leaf cache cost more
     for (int h = 0; h < kL; h += 8) eight(bk, h, lf);
   }
 
@@ -103,7 +101,8 @@ struct Walker {
   void run() {
     const float qw[3] = {static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2])};
     // Depth-first, nearest child first; an entry is re-checked when popped as the bound tightens.
-    // A path holds at most kW - 1 siblings per level, so 512 entries cover any tree that fits in memory.
+    // A path holds at most kBvhWidth - 1 siblings per level, so 512 entries cover any tree that fits in
+    // memory.
     std::int32_t stack[512];
     float stack_d2[512];
     int top = 0;
@@ -122,7 +121,6 @@ struct Walker {
         const v8f t = max8(max8(load8(n.lo[a]) - qw[a], qw[a] - load8(n.hi[a])), splat8(0.f));
         d2 += t * t;
       }
-      // Survivors sorted by decreasing distance onto the stack, so the nearest is expanded next.
       // Survivors onto the stack with the nearest on top, so it is expanded next.
       const unsigned m = mask8(d2 <= bound);
       if (m == 0) continue;
