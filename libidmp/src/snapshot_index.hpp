@@ -1,6 +1,6 @@
 #pragma once
-// The query-side layout a FieldSnapshot builds from its leaves: every leaf's points in one SoA array,
-// in blocks of exactly kLanes (one SIMD vector, no remainder loop), each block with its own box in a
+// The query-side layout a FieldSnapshot builds from its leaves: every leaf's points in one array of
+// SoA blocks of exactly kLanes (one SIMD vector, no remainder loop), each block with its own box in a
 // wide BVH. Eigen-free so that the traversal can be compiled with -march=native (simd/).
 #include <cstdint>
 #include <memory>
