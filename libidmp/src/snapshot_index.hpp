@@ -1,0 +1,53 @@
+#pragma once
+// The query-side layout a FieldSnapshot builds from its leaves: every leaf's points in one array of
+// SoA blocks of exactly kLanes (one SIMD vector, no remainder loop), each block with its own box in a
+// wide BVH. Eigen-free so that the traversal can be compiled with -march=native (simd/).
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "leaf_bvh.hpp"
+
+namespace idmp {
+struct LeafModel;
+}
+
+namespace idmp::detail {
+
+struct SnapshotIndex {
+  static constexpr int kLanes = 8;
+  /// One block's points in its leaf's frame, padding repeating a point with alpha 0, and that frame:
+  /// three cache lines that a query fetches together.
+  struct alignas(64) Block {
+    float x[kLanes], y[kLanes], z[kLanes], alpha[kLanes];
+    double origin[3];  // the leaf's centre
+    std::int32_t leaf;
+  };
+  std::vector<BvhNode> nodes;  // over the blocks, in traversal order
+  std::vector<Block> blocks;
+  bool empty() const { return nodes.empty(); }
+};
+
+struct KernelSetup {
+  bool matern;
+  double l;       // length scale
+  double prune;   // SE: extra squared radius C l^2; Matern: extra radius
+  float inv2l2;   // SE: 1 / (2 l^2)
+  float sqrt3_l;  // Matern: sqrt(3) / l
+};
+
+/// The log-space sum over every block within the truncation radius of x (world frame); see
+/// FieldSnapshot. anchor is r0^2 (SE) or u0 (Matern); S and G are relative to it.
+struct FieldSum {
+  double r0sq, anchor, S, G[3];
+  float nearest_off[3];       // p_nearest - x, in its leaf's frame
+  std::int32_t nearest_leaf;  // -1 if none
+};
+
+/// Lays out the (non-empty) leaves' points; leaf indices refer to positions in `leaves`.
+std::shared_ptr<const SnapshotIndex> build_snapshot_index(
+    const std::vector<std::shared_ptr<const LeafModel>>& leaves);
+
+void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], FieldSum* out);
+
+}  // namespace idmp::detail
