@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <unordered_map>
 
 #include "idmp/types.hpp"
@@ -21,18 +20,16 @@ std::vector<char> novel_points(const Eigen::Matrix3Xd& points_W, std::span<const
     return CellKey{static_cast<std::int32_t>(std::floor(p.x() / h)), static_cast<std::int32_t>(std::floor(p.y() / h)),
                    static_cast<std::int32_t>(std::floor(p.z() / h))};
   };
-  std::vector<CellKey> keys(map.size());
-  for (std::size_t i = 0; i < map.size(); ++i) keys[i] = key(map[i].p_W);
-  std::vector<std::uint32_t> order(map.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
-  // Cell -> [first, last) in `order`: one allocation per map, not one vector per cell.
+  std::vector<std::pair<CellKey, std::uint32_t>> sorted(map.size());
+  for (std::uint32_t i = 0; i < map.size(); ++i) sorted[i] = {key(map[i].p_W), i};
+  std::sort(sorted.begin(), sorted.end());
+  // Cell -> [first, last) in `sorted`: one allocation per map, not one vector per cell.
   std::unordered_map<CellKey, std::pair<std::uint32_t, std::uint32_t>, CellKeyHash> cells;
   cells.reserve(map.size());
-  for (std::uint32_t b = 0; b < order.size();) {
+  for (std::uint32_t b = 0; b < sorted.size();) {
     std::uint32_t e = b + 1;
-    while (e < order.size() && keys[order[e]] == keys[order[b]]) ++e;
-    cells.emplace(keys[order[b]], std::make_pair(b, e));
+    while (e < sorted.size() && sorted[e].first == sorted[b].first) ++e;
+    cells.emplace(sorted[b].first, std::make_pair(b, e));
     b = e;
   }
   const double ov2 = t.overlap_m * t.overlap_m, rt2 = t.tangent_radius_m * t.tangent_radius_m;
@@ -56,17 +53,17 @@ std::vector<char> novel_points(const Eigen::Matrix3Xd& points_W, std::span<const
     const Eigen::Vector3d p = points_W.col(j);
     const CellKey k = key(p);
     const double tol_n = normal_tol(p);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto it = cells.find({k.x + dx, k.y + dy, k.z + dz});
-          if (it == cells.end()) continue;
-          for (std::uint32_t o = it->second.first; o < it->second.second; ++o)
-            if (represents(map[order[o]], p, tol_n)) {
-              novel[static_cast<std::size_t>(j)] = 0;
-              return;
-            }
+    // The point's own cell first: it almost always holds the representing sample.
+    for (int c = 0; c < 27; ++c) {
+      const int o = (c + 13) % 27;  // 13 is the centre offset (0, 0, 0)
+      auto it = cells.find({k.x + o % 3 - 1, k.y + o / 3 % 3 - 1, k.z + o / 9 - 1});
+      if (it == cells.end()) continue;
+      for (std::uint32_t q = it->second.first; q < it->second.second; ++q)
+        if (represents(map[sorted[q].second], p, tol_n)) {
+          novel[static_cast<std::size_t>(j)] = 0;
+          return;
         }
+    }
   });
   return novel;
 }
