@@ -37,31 +37,6 @@ void for_neighbours(const LeafFitContext& ctx, const CellKey& key, F&& f) {
       }
 }
 
-// Orders idx[b, e) into buckets of at most kBucketSize by recursive median splits on the longest axis.
-void split_buckets(const SoA& p, std::vector<std::uint32_t>& idx, std::uint32_t b, std::uint32_t e,
-                   std::vector<LeafModel::Bucket>& out) {
-  float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
-  const std::vector<float>* c[3] = {&p.x, &p.y, &p.z};
-  for (std::uint32_t i = b; i < e; ++i)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], (*c[a])[idx[i]]);
-      hi[a] = std::max(hi[a], (*c[a])[idx[i]]);
-    }
-  if (e - b <= LeafModel::kBucketSize) {
-    LeafModel::Bucket bk{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, b, e - b};
-    out.push_back(bk);
-    return;
-  }
-  int axis = 0;
-  for (int a = 1; a < 3; ++a)
-    if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
-  const std::uint32_t mid = b + (e - b) / 2;
-  std::nth_element(idx.begin() + b, idx.begin() + mid, idx.begin() + e,
-                   [&](std::uint32_t i, std::uint32_t j) { return (*c[axis])[i] < (*c[axis])[j]; });
-  split_buckets(p, idx, b, mid, out);
-  split_buckets(p, idx, mid, e, out);
-}
-
 bool matern_kernel(const KernelParams& k) { return k.type == KernelType::Matern32; }
 
 // out[i] += sum_j w_j k(a_i, b_j) over the pairs within reach.
@@ -116,20 +91,17 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
   Eigen::Matrix3Xd train_L(3, n);
   for (Eigen::Index i = 0; i < n; ++i) train_L.col(i) = own[static_cast<std::size_t>(i)] - m->origin_W;
-  Eigen::MatrixXd K(n, n);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);  // the upper triangle is never read
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
   m->gp.fit(train_L, ctx.kernel, std::move(K), &rhs);
-  std::vector<std::uint32_t> idx(own.size());
-  for (std::uint32_t i = 0; i < idx.size(); ++i) idx[i] = i;
-  split_buckets(own_L, idx, 0, static_cast<std::uint32_t>(idx.size()), m->buckets);
-  m->x.resize(own.size()), m->y.resize(own.size()), m->z.resize(own.size()), m->alpha.resize(own.size());
+  // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
+  m->x = own_L.x, m->y = own_L.y, m->z = own_L.z;
+  m->alpha.resize(own.size());
   m->box_min_W = own[0];
   m->box_max_W = own[0];
-  for (std::size_t k = 0; k < own.size(); ++k) {
-    const std::uint32_t i = idx[k];
-    m->x[k] = own_L.x[i], m->y[k] = own_L.y[i], m->z[k] = own_L.z[i];
-    m->alpha[k] = static_cast<float>(m->gp.alpha()[static_cast<Eigen::Index>(i)]);
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    m->alpha[i] = static_cast<float>(m->gp.alpha()[static_cast<Eigen::Index>(i)]);
     m->box_min_W = m->box_min_W.cwiseMin(own[i]);
     m->box_max_W = m->box_max_W.cwiseMax(own[i]);
   }

@@ -42,6 +42,7 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
     extra = extra == 0.0 ? 1e-8 : extra * 100.0;
   }
   // Last resort (not reached for finite inputs in practice): each point explains its row sum.
+  K.triangularView<Eigen::StrictlyUpper>() = K.transpose();
   jitter_ = -1.0;
   alpha_ = ones.cwiseQuotient(K.rowwise().sum());
   chol_L_ = (K.diagonal().array() + params.noise_var).sqrt().matrix().asDiagonal();

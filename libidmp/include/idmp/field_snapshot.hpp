@@ -16,18 +16,9 @@ struct SnapshotIndex;
 /// One fitted leaf: its own (thinned) training points in SoA float layout relative to the leaf
 /// centre, their alphas from the leaf GP (trained with the margin), and the GP for variance.
 struct LeafModel {
-  /// Up to kBucketSize spatially coherent points [first, first + count) with their box (leaf frame),
-  /// so a query skips the parts of a leaf beyond its truncation radius.
-  struct Bucket {
-    float lo[3], hi[3];
-    std::uint32_t first, count;
-  };
-  static constexpr std::size_t kBucketSize = 16;
-
   CellKey key;
   Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();  ///< leaf centre; SoA coordinates are relative to it
-  std::vector<float> x, y, z, alpha;                   ///< own training points (size n), bucket order
-  std::vector<Bucket> buckets;
+  std::vector<float> x, y, z, alpha;                   ///< own training points (size n)
   Eigen::Vector3d box_min_W, box_max_W;                ///< tight box of the own points
   LocalGP gp;                                          ///< training set in the leaf frame (own + margin)
   std::size_t size() const { return alpha.size(); }

@@ -22,7 +22,7 @@ class LocalGP {
   /// 1 - K_om alpha_m to account for the fixed contributions of its neighbours' points.
   void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::VectorXd* rhs = nullptr);
   /// As above with the Gram matrix K(i, j) = k(x_i, x_j) (without noise) supplied by the caller,
-  /// e.g. from a vectorised kernel; K is consumed.
+  /// e.g. from a vectorised kernel; only its lower triangle is read. K is consumed.
   void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, Eigen::MatrixXd&& K, const Eigen::VectorXd* rhs);
 
   const Eigen::VectorXd& alpha() const { return alpha_; }

@@ -40,7 +40,7 @@ void kernel_matrix(const PairSumArgs& k, const float* x, const float* y, const f
     const float xc = x[c], yc = y[c], zc = z[c];
     double* col = K + c * n;
 #pragma omp simd
-    for (std::size_t r = 0; r < n; ++r) {
+    for (std::size_t r = c; r < n; ++r) {
       const float dx = x[r] - xc, dy = y[r] - yc, dz = z[r] - zc;
       const float r2 = dx * dx + dy * dy + dz * dz;
       float v;
