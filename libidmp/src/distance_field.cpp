@@ -100,13 +100,17 @@ RefitStats DistanceField::refit() {
   // A change reaches the row sums of thinned points within reach of it (and the voxel it may have
   // re-thinned), and the fits of leaves holding those points or it in their margin: refit exactly the
   // leaves whose box lies within that radius of a changed position.
-  std::vector<CellKey> keys = dirty;
-  const double radius = cfg_.margin_m + reach_m_ + std::sqrt(3.0) * cfg_.min_spacing_m;
+  // Candidates with their distance to the nearest change: row sums are recomputed only within
+  // reach_r of one, fits within radius.
+  std::vector<std::pair<CellKey, double>> cand;
+  for (const auto& k : dirty) cand.emplace_back(k, 0.0);
+  const double slack = std::sqrt(3.0) * cfg_.min_spacing_m;
+  const double radius = cfg_.margin_m + reach_m_ + slack, reach_r = reach_m_ + slack;
   const double L = store_.leaf_size_m();
   const std::vector<Eigen::Vector3d> changed = store_.take_changed_positions();
   if (models_.empty()) {
     // A fresh field (e.g. the mapper's Frustum Field): every leaf is new.
-    for (const auto& kv : thinned_) keys.push_back(kv.first);
+    for (const auto& kv : thinned_) cand.emplace_back(kv.first, 0.0);
   } else {
     // Box of the changes per leaf, then every leaf whose box lies within radius of that box: one
     // test per (changed leaf, neighbour) instead of one per (change, neighbour).
@@ -118,22 +122,31 @@ RefitStats DistanceField::refit() {
         for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
           for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x) {
             const Eigen::AlignedBox3d leaf(Eigen::Vector3d(x, y, z) * L, Eigen::Vector3d(x + 1, y + 1, z + 1) * L);
-            if (box.exteriorDistance(leaf) <= radius) keys.push_back({x, y, z});
+            const double dist = box.exteriorDistance(leaf);
+            if (dist <= radius) cand.emplace_back(CellKey{x, y, z}, dist);
           }
     }
   }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  std::erase_if(keys, [&](const CellKey& k) { return !thinned_.count(k) && !models_.count(k); });
-  // Row sums change only within reach of a changed point, i.e. inside fit_set; all others are cached.
+  std::sort(cand.begin(), cand.end());  // by key, nearest change first
+  std::vector<CellKey> keys;
+  std::vector<char> need_rowsums;
+  for (std::size_t i = 0; i < cand.size(); ++i) {
+    if (i > 0 && cand[i].first == cand[i - 1].first) continue;
+    const CellKey& k = cand[i].first;
+    auto t = thinned_.find(k);
+    if (t == thinned_.end() && !models_.count(k)) continue;
+    keys.push_back(k);
+    need_rowsums.push_back(t != thinned_.end() &&
+                           (cand[i].second <= reach_r || t->second.rowsum.size() != t->second.points_W.size()));
+  }
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
   const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings};
   std::vector<std::vector<double>> rowsums(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
-    if (thinned_.count(keys[i])) rowsums[i] = detail::leaf_rowsums(ctx, keys[i]);
+    if (need_rowsums[i]) rowsums[i] = detail::leaf_rowsums(ctx, keys[i]);
   });
   for (std::size_t i = 0; i < keys.size(); ++i)
-    if (auto t = thinned_.find(keys[i]); t != thinned_.end()) t->second.rowsum = std::move(rowsums[i]);
+    if (need_rowsums[i]) thinned_.at(keys[i]).rowsum = std::move(rowsums[i]);
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) { fitted[i] = detail::fit_leaf(ctx, keys[i]); });
   for (std::size_t i = 0; i < keys.size(); ++i) {
