@@ -1,7 +1,7 @@
 // idmp_compare: runs ONE method on ONE input in this process and prints one JSON line of metrics.
 // run.sh starts one process per (method, resolution, threads, repetition) so ru_maxrss is per method.
 //
-//   idmp_compare --method idmp|octomap_edt|kdtree --res 0.05 --scene ball_table [--threads 1] [--rep 0]
+//   idmp_compare --method idmp|octomap_edt|kdtree|kdtree_all --res 0.05 --scene ball_table [--threads 1] [--rep 0]
 //   idmp_compare --method ... --res 0.05 --scene replica:/path/to/replica-office0 [--every 20] [--frames 50]
 //   idmp_compare --method ... --res 0.05 --scene 7scenes:/path/to/redkitchen --frames 100   (speed only)
 //
@@ -260,6 +260,7 @@ int main(int argc, char** argv) try {
   if (method == "idmp") m = cmp::make_idmp(res);
   else if (method == "octomap_edt") m = cmp::make_octomap_edt(res, box, edt_max);
   else if (method == "kdtree") m = cmp::make_kdtree(res);
+  else if (method == "kdtree_all") m = cmp::make_kdtree_all(res);
   else { std::cerr << "unknown method " << method << "\n"; return 2; }
 
   std::vector<Band> bands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 2.0}};

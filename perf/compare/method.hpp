@@ -34,5 +34,7 @@ std::unique_ptr<Method> make_idmp(double res);
 std::unique_ptr<Method> make_octomap_edt(double res, const Box& box, double max_dist_m);
 /// Exact nearest point over the current update's points, downsampled exactly like the mapper's input.
 std::unique_ptr<Method> make_kdtree(double res);
+/// Exact nearest point over every update so far: one running-mean point per voxel of res, never removed.
+std::unique_ptr<Method> make_kdtree_all(double res);
 
 }  // namespace cmp

@@ -29,8 +29,9 @@ commit = meta.get("commit") or git("rev-parse", "HEAD")
 dirty = meta.get("dirty_files", "")
 diff_sha = meta.get("diff_sha1", "")
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-NAMES = {"idmp": "libidmp", "octomap_edt": "OctoMap+DynamicEDT3D", "kdtree": "kd-tree (exact NN, current frame)"}
-SHORT = {"idmp": "libidmp", "octomap_edt": "OctoMap+EDT", "kdtree": "kd-tree"}
+NAMES = {"idmp": "libidmp", "octomap_edt": "OctoMap+DynamicEDT3D", "kdtree": "kd-tree (exact NN, current frame)",
+         "kdtree_all": "kd-tree (exact NN, all frames)"}
+SHORT = {"idmp": "libidmp", "octomap_edt": "OctoMap+EDT", "kdtree": "kd-tree cur", "kdtree_all": "kd-tree all"}
 BANDS = ["0-0.1", "0.1-0.5", "0.5-2"]
 SCENE_TITLE = {"ball_table": "ball_table (simulator, fixed camera, moving ball, exact ground truth)",
                "replica-office0": "Replica office0 (mesh rendered by idmp::sim along traj.txt, exact mesh distance)",
@@ -95,7 +96,7 @@ def deterministic(runs):
 
 nreps = max((len(v) for v in groups.values()), default=0)
 out = []
-out.append("# libidmp vs OctoMap + DynamicEDT3D vs exact kd-tree (issue 6)\n")
+out.append("# libidmp vs OctoMap + DynamicEDT3D vs exact kd-trees (issue 6)\n")
 out.append(f"- machine: {platform.node()}, {cpu}, {os.cpu_count()} cores shared with two other engineers' builds "
            f"and runs; load average at start {meta.get('load_start', '?')}, at end {meta.get('load_end', '?')}; "
            f"{platform.platform()}, GCC, Release")
@@ -108,8 +109,12 @@ if meta.get("time_guard_cut") == "1":
                "the `reps` column gives each row's count")
 out.append(f"- repetitions: {nreps} per configuration; timings are **median [min-max] over the repetitions** of "
            "each run's median ms/frame (update) or mean us/point (query)")
+out.append("- methods: libidmp (`Mapper`, default config at the resolution); OctoMap + DynamicEDT3D (Debian "
+           "liboctomap-dev / libdynamicedt3d-dev through thin adapters); an exact nanoflann kd-tree over the current "
+           "update's points; and (new) an exact kd-tree over every point seen so far (one running-mean point per voxel, "
+           "never removed) - the exact nearest-point field of the same downsampled input")
 out.append("- threads: `--threads 1` for every method (caps oneTBB for libidmp; OctoMap, DynamicEDT3D and the "
-           "nanoflann kd-tree are single-threaded libraries, so they have no 2-thread row). The extra "
+           "nanoflann kd-trees are single-threaded libraries, so they have no 2-thread row). The extra "
            "`libidmp, 2 threads` rows use `--threads 2` = both cores of the box; libidmp's queries are "
            "TBB-parallel too, so its 2-thread query figure is also parallel.")
 out.append(f"- regenerate: `{meta.get('command', 'perf/compare/run.sh')}` (builds `build-cmp`, installs it into "
@@ -212,12 +217,13 @@ for s in scenes:
                 continue
             r = groups[k][0]
             out.append(f"| {label(k[1], k[3])} | {100 * k[2]:.0f} | {r['ghost_max']} / {r['ghost_mean']:.1f} / "
-                       f"{r['ghost_last']} | {r['f0_clear_frame']} | `{' '.join(map(str, r['ghosts_per_frame']))}` |")
+                       f"{r['ghost_last']} | {r['f0_clear_frame'] if r['f0_clear_frame'] < r['frames'] else 'never'} | `{' '.join(map(str, r['ghosts_per_frame']))}` |")
         out.append("")
 
 # ---- where a peer wins (computed from the tables above)
 out.append("## Where a peer wins, and by how much (computed from the tables above)\n")
-out.append("libidmp at 1 thread against each peer, same scene and resolution. Timing counts as a win only if the "
+out.append("libidmp at 1 thread against each peer, same scene and resolution (the two kd-trees are exact "
+           "baselines rather than peer mappers, listed so the GP can be judged against exact nearest points). Timing counts as a win only if the "
            "repetition ranges do not overlap (otherwise `~`); accuracy as a win if the difference exceeds 5 % "
            "(otherwise `tie`). Ratios are peer-over-libidmp for costs and errors (below 1 = the peer is better).\n")
 win_lines = []
@@ -228,7 +234,7 @@ for s in scenes:
             continue
         I = groups[ik]
         parts = []
-        for pm in ("octomap_edt", "kdtree"):
+        for pm in ("octomap_edt", "kdtree", "kdtree_all"):
             pk = (s, pm, res, 1)
             if pk not in groups:
                 continue
@@ -289,7 +295,7 @@ open(md_file, "w").write("\n".join(out) + "\n")
 # ---- plots: per scene one panel each for RMSE, gradient cosine, update and query cost against resolution
 # (compare_<scene>.png), and all scenes as rows of compare.png.
 def draw(s, ax):
-    COL = {"idmp": "C0", "octomap_edt": "C1", "kdtree": "C2"}
+    COL = {"idmp": "C0", "octomap_edt": "C1", "kdtree": "C2", "kdtree_all": "C3"}
     ks = [k for k in groups if k[0] == s]
     series = sorted({(k[1], k[3]) for k in ks}, key=lambda x: (list(NAMES).index(x[0]), x[1]))
     pi = 0

@@ -14,7 +14,8 @@
 #   REPLICA_EVERY=67 REPLICA_FRAMES=30   traj.txt poses 0, 67, ..., 1943: 30 frames over the whole trajectory
 #   SEVENSCENES=<dir> (default ../shared/data/7scenes-redkitchen; skipped if missing)  SEVENSCENES_FRAMES=100
 #   OUT_DIR=<dir>   (default: this directory)
-#   MAX_WALL_S=1500 time guard: a repetition is only started if the previous one's duration still fits,
+#   METHODS="idmp octomap_edt kdtree kdtree_all"   (kdtree_all: exact kd-tree over every point seen so far)
+#   MAX_WALL_S=1560 time guard: a repetition is only started if the previous one's duration still fits,
 #                   and no run starts after the limit (the report shows how many repetitions each row got)
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -31,7 +32,8 @@ REPLICA_FRAMES="${REPLICA_FRAMES:-30}"
 SEVENSCENES="${SEVENSCENES:-$REPO/../shared/data/7scenes-redkitchen}"
 SEVENSCENES_FRAMES="${SEVENSCENES_FRAMES:-100}"
 OUT_DIR="${OUT_DIR:-$HERE}"
-MAX_WALL_S="${MAX_WALL_S:-1500}"
+MAX_WALL_S="${MAX_WALL_S:-1560}"
+METHODS="${METHODS:-idmp octomap_edt kdtree kdtree_all}"
 mkdir -p "$OUT_DIR"
 BIN="$("$HERE/build_and_run.sh")"
 OUT="$OUT_DIR/results.jsonl"
@@ -47,7 +49,7 @@ META="$OUT_DIR/meta.txt"
   # The library is built from the working tree, so name what differs from the commit (outside perf/compare).
   echo "dirty_files=$(git -C "$REPO" status --porcelain --untracked-files=all -- . ':!perf/compare' | awk '{printf "%s`%s`", (NR>1?", ":""), $2}')"
   echo "diff_sha1=$( (git -C "$REPO" diff HEAD -- . ':!perf/compare'; git -C "$REPO" ls-files --others --exclude-standard -- . ':!perf/compare' | (cd "$REPO" && xargs -r cat)) | sha1sum | cut -c1-12)"
-  echo "command=$(for v in REPS MAX_WALL_S THREADS2 RES SCENES REPLICA_EVERY REPLICA_FRAMES SEVENSCENES_FRAMES QUERIES; do printf '%s=%q ' "$v" "${!v}"; done)perf/compare/run.sh"
+  echo "command=$(for v in REPS MAX_WALL_S METHODS THREADS2 RES SCENES REPLICA_EVERY REPLICA_FRAMES SEVENSCENES_FRAMES QUERIES; do printf '%s=%q ' "$v" "${!v}"; done)perf/compare/run.sh"
 } >"$META"
 run() {
   if (( $(date +%s) - T0 > MAX_WALL_S )); then echo "time guard: skipping $*" >&2; CUT=1; return 0; fi
@@ -77,7 +79,7 @@ for ((rep = 0; rep < REPS; ++rep)); do
     sa="$(scene_args "$s")"
     [ -n "$sa" ] || continue
     for r in $RES; do
-      for m in idmp octomap_edt kdtree; do
+      for m in $METHODS; do
         # shellcheck disable=SC2086
         run "$BIN" --method "$m" --res "$r" $sa --threads "$THREADS" --queries "$QUERIES" --rep "$rep"
       done
