@@ -15,11 +15,18 @@ struct Builder {
     const BvhBox& b = boxes[static_cast<std::size_t>(i)];
     return b.lo[a] + b.hi[a];
   }
-  // Splits [b, e) into up to 2^levels groups by median splits on the longest axis of the centres.
-  void split(std::size_t b, std::size_t e, int levels,
+  // Splits [b, e) into groups of at most `cap` items, at most 2^levels of them, by splits on the longest
+  // axis of the centres. The nearer part always takes a full power-of-two share of caps, so subtrees and
+  // bottom nodes come out full: median splits left most bottom nodes half empty (twice the node visits).
+  void split(std::size_t b, std::size_t e, int levels, std::size_t cap,
              std::vector<std::pair<std::size_t, std::size_t>>& out) {
-    if (levels == 0 || e - b <= 1) {
+    if (levels == 0 || e - b <= cap) {
       out.emplace_back(b, e);
+      return;
+    }
+    const std::size_t half = cap << (levels - 1);
+    if (e - b <= half) {
+      split(b, e, levels - 1, cap, out);
       return;
     }
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
@@ -29,13 +36,13 @@ struct Builder {
     int axis = 0;
     for (int a = 1; a < 3; ++a)
       if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
-    const std::size_t mid = b + (e - b) / 2;
+    const std::size_t mid = b + half;
     std::nth_element(ids.begin() + static_cast<std::ptrdiff_t>(b),
                      ids.begin() + static_cast<std::ptrdiff_t>(mid),
                      ids.begin() + static_cast<std::ptrdiff_t>(e),
                      [&](std::int32_t i, std::int32_t j) { return centre2(i, axis) < centre2(j, axis); });
-    split(b, mid, levels - 1, out);
-    split(mid, e, levels - 1, out);
+    split(b, mid, levels - 1, cap, out);
+    split(mid, e, levels - 1, cap, out);
   }
 
   std::int32_t build(std::size_t b, std::size_t e) {
@@ -45,7 +52,10 @@ struct Builder {
     if (e - b <= static_cast<std::size_t>(kBvhWidth)) {
       for (std::size_t i = b; i < e; ++i) groups.emplace_back(i, i + 1);
     } else {
-      split(b, e, 3, groups);
+      std::size_t cap =
+          1;  // items per child subtree: the smallest power of kBvhWidth that needs no deeper tree
+      while (cap * kBvhWidth < e - b) cap *= kBvhWidth;
+      split(b, e, 3, cap, groups);
     }
     for (int c = 0; c < kBvhWidth; ++c) {
       float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
