@@ -402,7 +402,7 @@ int main(int argc, char** argv) try {
     << ",\"update_ms_total\":" << num(std::accumulate(upd_ms.begin(), upd_ms.end(), 0.0))
     << ",\"query_us_per_point\":" << num(q_n ? 1000.0 * q_ms / static_cast<double>(q_n) : NAN)
     << ",\"queries\":" << q_n << ",\"eval_frames\":" << n_eval << ",\"queries_per_half\":" << n_each << ",\"map_points\":" << map_size << ",\"rss_peak_mb\":" << num(maxrss_mb())
-    << ",\"rss_base_mb\":" << num(rss_base) << ",\"wall_s\":" << num(ms_since(t_start) / 1000.0) << ",\"answer_digest\":\"" << hex << "\"" << extra.str();
+    << ",\"rss_base_mb\":" << num(rss_base) << ",\"wall_s\":" << num(ms_since(t_start) / 1000.0) << ",\"answer_digest\":\"" << hex << "\"" << extra.str() << m->extra_json();
   if (is_replica) o << ",\"seen_cells_1cm\":" << seen.size();
   if (sim) {
     for (std::size_t b = 0; b < bands.size(); ++b) {

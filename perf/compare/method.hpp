@@ -27,6 +27,8 @@ class Method {
   virtual Eigen::Matrix3Xd map_points() const = 0;
   /// Half the diagonal of what one map point stands for (voxel), for the "on a current surface" test.
   virtual double point_extent_m() const = 0;
+  /// Method-specific JSON fields (",\"key\":value..."), e.g. libidmp's own update statistics.
+  virtual std::string extra_json() const { return {}; }
 };
 
 std::unique_ptr<Method> make_idmp(double res);

@@ -180,6 +180,18 @@ for s in scenes:
                    f"{g3(stat(runs, 'update_ms_mean')[0])} | {tcell(runs, 'query_us_per_point')} | {r['map_points']} | "
                    f"{r['rss_peak_mb']:.0f} ({r['rss_base_mb']:.0f}) | {len(runs)} | "
                    f"{'yes' if deterministic(runs) else 'NO'} |")
+    st_rows = [(k, groups[k][0]) for k in ks if k[1] == "idmp" and "idmp_ms_total" in groups[k][0]]
+    if st_rows:
+        out.append("\nlibidmp's own per-stage timing (mean ms per update, repetition 0, from `UpdateStats`) and point "
+                   "bookkeeping over the run" + (" (a static scene: every removal is a point wrongly judged dynamic)"
+                                                 if s != "ball_table" else "") + ":\n")
+        out.append("| threads | res cm | points | frustum field | cull | query | rules | refit | total | points in | fused | "
+                   "inserted | removed |")
+        out.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for k, r in st_rows:
+            out.append(f"| {k[3]} | {100 * k[2]:.0f} | " + " | ".join(g3(r["idmp_ms_" + n]) for n in (
+                "points", "frustum_field", "cull", "query", "rules", "refit", "total")) +
+                f" | {r['idmp_points_in']} | {r['idmp_fused']} | {r['idmp_inserted']} | {r['idmp_removed']} |")
     out.append("")
     if has_gt:
         out.append("**Accuracy** (cm; cos = mean cosine between the normalised gradients, queries closer than 1 cm "
