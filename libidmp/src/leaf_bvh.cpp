@@ -52,8 +52,8 @@ struct Builder {
     if (e - b <= static_cast<std::size_t>(kBvhWidth)) {
       for (std::size_t i = b; i < e; ++i) groups.emplace_back(i, i + 1);
     } else {
-      std::size_t cap =
-          1;  // items per child subtree: the smallest power of kBvhWidth that needs no deeper tree
+      // Items per child subtree: the smallest power of kBvhWidth that needs no deeper tree.
+      std::size_t cap = 1;
       while (cap * kBvhWidth < e - b) cap *= kBvhWidth;
       split(b, e, 3, cap, groups);
     }
