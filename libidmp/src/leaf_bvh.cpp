@@ -11,12 +11,12 @@ struct Builder {
   std::vector<BvhNode> nodes;
   std::vector<std::int32_t>& order;
 
+  std::vector<float> c2;  // per box: lo + hi (twice the centre) on each axis, for the splits
   float centre2(std::int32_t i, int a) const {
-    const BvhBox& b = boxes[static_cast<std::size_t>(i)];
-    return b.lo[a] + b.hi[a];
+    return c2[3 * static_cast<std::size_t>(i) + static_cast<std::size_t>(a)];
   }
   // Splits [b, e) into groups of at most `cap` items, at most 2^levels of them, by splits on the longest
-  // axis of the centres. The nearer part always takes a full power-of-two share of caps, so subtrees and
+  // axis of the centres. The lower part always takes a full power-of-two share of caps, so subtrees and
   // bottom nodes come out full: median splits left most bottom nodes half empty (twice the node visits).
   void split(std::size_t b, std::size_t e, int levels, std::size_t cap,
              std::vector<std::pair<std::size_t, std::size_t>>& out) {
@@ -87,8 +87,11 @@ struct Builder {
 std::vector<BvhNode> build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>& order) {
   order.clear();
   if (boxes.empty()) return {};
-  Builder b{boxes, {}, {}, order};
+  Builder b{boxes, {}, {}, order, {}};
   b.ids.resize(boxes.size());
+  b.c2.resize(3 * boxes.size());
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+    for (int a = 0; a < 3; ++a) b.c2[3 * i + static_cast<std::size_t>(a)] = boxes[i].lo[a] + boxes[i].hi[a];
   for (std::size_t i = 0; i < boxes.size(); ++i) b.ids[i] = static_cast<std::int32_t>(i);
   b.nodes.reserve(boxes.size() / 4 + 1);
   b.build(0, boxes.size());
