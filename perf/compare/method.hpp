@@ -27,6 +27,8 @@ class Method {
   virtual Eigen::Matrix3Xd map_points() const = 0;
   /// Half the diagonal of what one map point stands for (voxel), for the "on a current surface" test.
   virtual double point_extent_m() const = 0;
+  /// Method-specific JSON fields (",\"key\":value..."), e.g. libidmp's own update statistics.
+  virtual std::string extra_json() const { return {}; }
 };
 
 std::unique_ptr<Method> make_idmp(double res);
@@ -34,5 +36,7 @@ std::unique_ptr<Method> make_idmp(double res);
 std::unique_ptr<Method> make_octomap_edt(double res, const Box& box, double max_dist_m);
 /// Exact nearest point over the current update's points, downsampled exactly like the mapper's input.
 std::unique_ptr<Method> make_kdtree(double res);
+/// Exact nearest point over every update so far: one running-mean point per voxel of res, never removed.
+std::unique_ptr<Method> make_kdtree_all(double res);
 
 }  // namespace cmp
