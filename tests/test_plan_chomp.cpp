@@ -2,6 +2,8 @@
 // exact analytic / FCL distance (not the field); warm-started replanning after the obstacle moves.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <fcl/geometry/shape/box.h>
 
 #include "idmp/distance_field.hpp"
@@ -67,8 +69,9 @@ TEST(PlanChomp, ClearsBallOnStraightLine) {
   const ChompResult res2 = chomp.replan(*field2);
   const double exact2 = exact_ball_clearance(m, chomp.waypoints(), ball2, r2);
   std::printf("replan: success=%d self=%d iterations=%d field=%.3f exact=%.3f\n", res2.success, res2.self_collision, res2.iterations, res2.min_clearance_m, exact2);
-  // CHOMP's cost has no self-collision term (reported in res2.self_collision, not optimised), so this
-  // warm-started detour is judged on obstacle clearance only.
+  // This warm-started detour still makes two FCL capsules touch (res2.self_collision, reported as not
+  // successful): the self term only sees sphere pairs that are a band apart at the start and goal, and
+  // spheres approximate the capsules. It is judged on obstacle clearance only.
   EXPECT_GT(res2.min_clearance_m, 0.0);
   EXPECT_GT(exact2, 0.0);
 }
@@ -107,4 +110,42 @@ TEST(PlanChomp, BadInput) {
   ChompConfig bad;
   bad.num_waypoints = 2;
   EXPECT_THROW(ChompPlanner(m, bad), InvalidInput);
+}
+
+// A straight joint-space line whose middle folds the arm into itself (found by a seeded search, checked
+// with FCL capsules): CHOMP's self-collision term must bend it clear, and without the term it must not.
+TEST(PlanChomp, SelfCollisionTermBendsAFoldedPathClear) {
+  const RobotModel m = make_ur5();
+  const CollisionChecker fcl_check(m);
+  auto self_hits = [&](const std::vector<Eigen::VectorXd>& wps) {
+    for (const Eigen::VectorXd& q : densify(m, wps, 0.005))
+      if (fcl_check.self_collision(m.forward(q))) return true;
+    return false;
+  };
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-M_PI, M_PI);
+  Eigen::VectorXd start(6), goal(6);
+  bool found = false;
+  for (int trial = 0; trial < 20000 && !found; ++trial) {
+    for (int j = 0; j < 6; ++j) start[j] = U(rng), goal[j] = U(rng);
+    if (fcl_check.self_collision(m.forward(start)) || fcl_check.self_collision(m.forward(goal))) continue;
+    found = self_hits({0.5 * (start + goal)}) && !self_hits({start}) && !self_hits({goal});
+  }
+  ASSERT_TRUE(found) << "no folded straight line in the search";
+  DistanceField empty;  // no obstacles: only the self term acts
+  empty.refit();
+  auto field = empty.snapshot();
+
+  ChompPlanner with(m, ChompConfig{}, std::make_shared<CollisionChecker>(m));
+  const ChompResult r = with.plan(*field, start, goal);
+  ChompConfig off;
+  off.self_collision_weight = 0.0;
+  ChompPlanner without(m, off, std::make_shared<CollisionChecker>(m));
+  const ChompResult r0 = without.plan(*field, start, goal);
+  std::printf("self term: success=%d self=%d iterations=%d | without: self=%d\n", r.success, r.self_collision,
+              r.iterations, r0.self_collision);
+  EXPECT_TRUE(r0.self_collision);
+  EXPECT_FALSE(r.self_collision);
+  EXPECT_FALSE(self_hits(with.waypoints()));
+  EXPECT_TRUE(r.success);
 }

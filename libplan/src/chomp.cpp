@@ -36,6 +36,8 @@ void ChompConfig::validate() const {
   if (!(epsilon_m > 0)) bad("epsilon_m");
   if (!(joint_update_limit_rad > 0)) bad("joint_update_limit_rad");
   if (!(check_step_m > 0)) bad("check_step_m");
+  if (!(self_epsilon_m > 0)) bad("self_epsilon_m");
+  if (!(self_collision_weight >= 0)) bad("self_collision_weight");
 }
 
 ChompPlanner::ChompPlanner(RobotModel robot, ChompConfig cfg, std::shared_ptr<const CollisionChecker> checker)
@@ -72,6 +74,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     const double t = static_cast<double>(i) / (N - 1);
     xi_.row(i) = ((1 - t) * start_rad + t * goal_rad).transpose();
   }
+  select_self_pairs();
   return replan(field);
 }
 
@@ -88,7 +91,9 @@ ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations)
     // Stop before updating, so the returned trajectory is the one just evaluated.
     // Waypoints are clear; between them the spheres may still cut a corner, so confirm on the
     // interpolated trajectory (with half the target as slack) before stopping.
-    if (batch_.min_clearance() >= target && free_iterations++ >= cfg_.max_iterations_after_collision_free &&
+    // Self-collision: half the band as slack, since spheres only approximate the FCL capsules.
+    const bool self_clear = min_self_gap_ >= 0.5 * cfg_.self_epsilon_m;
+    if (batch_.min_clearance() >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free &&
         check(field).min_clearance_m >= 0.5 * target)
       break;
     obs = update(smooth);
@@ -105,6 +110,12 @@ void ChompPlanner::evaluate(const FieldSnapshot& field) {
   q_buf_.resize(static_cast<std::size_t>(N));
   for (int i = 0; i < N; ++i) q_buf_[static_cast<std::size_t>(i)] = xi_.row(i).transpose();
   evaluate_spheres(robot_, field, q_buf_, true, batch_);  // the one field query of this iteration
+  min_self_gap_ = std::numeric_limits<double>::infinity();
+  const int S = robot_.num_spheres();
+  for (int i = 1; i < N - 1; ++i)
+    for (const auto& [a, b] : self_sphere_pairs_)
+      min_self_gap_ = std::min(min_self_gap_, (batch_.centers_W.col(i * S + a) - batch_.centers_W.col(i * S + b)).norm() -
+                                                  robot_.spheres()[a].radius_m - robot_.spheres()[b].radius_m);
 }
 
 double ChompPlanner::update(double& smooth_cost) {
@@ -139,6 +150,7 @@ double ChompPlanner::update(double& smooth_cost) {
       obs_cost += c * std::max(speed, 1e-9) * dt;
     }
   }
+  obs_cost += add_self_gradient(G);
   // Smoothness 1/2 |K xi + e|^2 over waypoint-index differences (A = K^T K, as in the CHOMP paper); its
   // gradient is A xi + b. (In unit-duration time it would be N^2 times stronger and would stall the
   // obstacle term at MoveIt's weight 0.1 a few cm from the surface.)
@@ -153,6 +165,51 @@ double ChompPlanner::update(double& smooth_cost) {
   xi_.middleRows(1, N - 2) += delta;
   project_joint_limits();
   return obs_cost;
+}
+
+void ChompPlanner::select_self_pairs() {
+  self_sphere_pairs_.clear();
+  if (cfg_.self_collision_weight == 0.0) return;
+  std::vector<std::pair<int, int>> links;
+  for (const auto& [a, b] : robot_.self_collision_pairs()) {
+    const int la = robot_.capsules()[static_cast<std::size_t>(a)].link, lb = robot_.capsules()[static_cast<std::size_t>(b)].link;
+    links.emplace_back(std::min(la, lb), std::max(la, lb));
+  }
+  const Eigen::Matrix3Xd c0 = robot_.sphere_centers(xi_.row(0).transpose());
+  const Eigen::Matrix3Xd c1 = robot_.sphere_centers(xi_.bottomRows(1).transpose());
+  const auto& sp = robot_.spheres();
+  for (int a = 0; a < robot_.num_spheres(); ++a)
+    for (int b = a + 1; b < robot_.num_spheres(); ++b) {
+      const auto key = std::make_pair(std::min(sp[a].link, sp[b].link), std::max(sp[a].link, sp[b].link));
+      if (std::find(links.begin(), links.end(), key) == links.end()) continue;
+      const double r = sp[a].radius_m + sp[b].radius_m;
+      if ((c0.col(a) - c0.col(b)).norm() - r < cfg_.self_epsilon_m || (c1.col(a) - c1.col(b)).norm() - r < cfg_.self_epsilon_m)
+        continue;
+      self_sphere_pairs_.emplace_back(a, b);
+    }
+}
+
+double ChompPlanner::add_self_gradient(Eigen::MatrixXd& G) {
+  const int N = static_cast<int>(xi_.rows()), S = robot_.num_spheres();
+  const auto& sp = robot_.spheres();
+  Eigen::Matrix3Xd Ja(3, robot_.dof()), Jb(3, robot_.dof());
+  double cost = 0;
+  for (int i = 1; i < N - 1; ++i)
+    for (const auto& [a, b] : self_sphere_pairs_) {
+      const Eigen::Vector3d xa = batch_.centers_W.col(i * S + a), xb = batch_.centers_W.col(i * S + b);
+      const double dist = (xa - xb).norm();
+      double dc = 0;
+      const double c = obstacle_cost(dist - sp[a].radius_m - sp[b].radius_m, cfg_.self_epsilon_m, dc);
+      if (c == 0.0 || dist < 1e-9) continue;
+      // The gap grows along +n for sphere a and -n for sphere b.
+      const Eigen::Vector3d n = (xa - xb) / dist;
+      const auto& k = batch_.kinematics[static_cast<std::size_t>(i)];
+      robot_.sphere_jacobian(k, a, xa, Ja);
+      robot_.sphere_jacobian(k, b, xb, Jb);
+      G.row(i - 1) += cfg_.self_collision_weight * dc * ((Ja - Jb).transpose() * n).transpose();
+      cost += c;
+    }
+  return cfg_.self_collision_weight * cost / (N - 1);
 }
 
 void ChompPlanner::project_joint_limits() {

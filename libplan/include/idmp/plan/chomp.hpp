@@ -29,6 +29,11 @@ struct ChompConfig {
   /// not a lower bound; the margin absorbs their error). Success itself only needs clearance > 0.
   double target_clearance_m = 0.03;
   double check_step_m = 0.01;         ///< sphere displacement between interpolated success checks
+  /// Self-collision term: sphere pairs on link pairs that the robot checks for self-collision
+  /// (RobotModel::self_collision_pairs) pay c(d) on their gap d = |c_a - c_b| - r_a - r_b within this
+  /// band; pairs already closer than it at the start or goal (mounting geometry) are left out.
+  double self_epsilon_m = 0.04;
+  double self_collision_weight = 1.0;  ///< 0 disables the term
   int joint_limit_projection_iterations = 10;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
@@ -70,6 +75,8 @@ class ChompPlanner {
   void evaluate(const FieldSnapshot& field);  // FK + one batch query of the current trajectory
   double update(double& smooth_cost);          // covariant step from the last evaluation
   void project_joint_limits();
+  void select_self_pairs();                    // sphere pairs of the self-collision term
+  double add_self_gradient(Eigen::MatrixXd& G);  // adds the self term's gradient; returns its cost
   ChompResult check(const FieldSnapshot& field);
 
   RobotModel robot_;
@@ -79,6 +86,8 @@ class ChompPlanner {
   Eigen::MatrixXd Ainv_;  // (N-2) x (N-2), normalised so that its largest entry is 1
   SphereBatch batch_;
   std::vector<Eigen::VectorXd> q_buf_;
+  std::vector<std::pair<int, int>> self_sphere_pairs_;
+  double min_self_gap_ = 0;  // smallest sphere gap of those pairs over the inner waypoints
 };
 
 }  // namespace idmp::plan
