@@ -177,6 +177,28 @@ TEST(MapperDynamic, RepeatedNoisyViewsPullPointsOntoTheSurface) {
   EXPECT_LT(many, 0.8 * one);
 }
 
+// A static floor 3 m away with range-squared depth noise (sigma ~1.5 cm, close to the 2 cm resolution):
+// frame after frame, new samples must count as the surface already mapped, not as new layers.
+TEST(MapperDynamic, StaticNoisySurfaceAtRangeDoesNotGrowTheMap) {
+  sim::Scenario sc;
+  sc.frames = 20;
+  sc.objects.push_back({"floor", sim::PlaneShape{1.5, 1.5}, sim::Motion::fixed(at({0, 0, 0}))});
+  sim::SimCamera cam = camera({0, -2.0, 2.2}, {0, 0, 0}, 0.001, 21);
+  cam.noise_sigma_per_m2 = 0.0015;
+  sc.cameras.push_back(cam);
+  sim::Simulator s(sc);
+  Mapper m;
+  m.update(s.render_all(0));
+  const auto first = m.training_points().cols();
+  std::size_t removed = 0;
+  for (int f = 1; f < sc.frames; ++f) removed += m.update(s.render_all(f)).removed;
+  const auto last = m.training_points().cols();
+  std::printf("noisy floor at 3 m: %ld training points after 1 frame, %ld after %d, %zu removed\n",
+              static_cast<long>(first), static_cast<long>(last), sc.frames, removed);
+  EXPECT_LT(static_cast<double>(last), 1.15 * static_cast<double>(first));
+  EXPECT_LT(static_cast<double>(removed), 0.02 * static_cast<double>(first));  // noise is not motion
+}
+
 TEST(MapperDynamic, BrokenPoseOrSizeIsRejectedAndChangesNothing) {
   sim::Scenario sc;
   sc.frames = 1;

@@ -36,10 +36,11 @@ struct MapperConfig {
   double insert_tangent_radius_m = MapperRatios::insert_tangent_radius * FieldConfig::kDefaultResolution_m;
   /// Depth noise model of the sensors, sigma(range) = depth_noise_m_per_m2 * range^2 (structured
   /// light and stereo grow quadratically; Kinect-class ~0.0015-0.002). Thresholds never go below
-  /// 2 sigma at the point's range: the tangent-plane test above accepts normal offsets up to
-  /// max(insert_overlap_m, 2 sigma), and removal needs d > max(eta_dyn_m, 2 sigma) and a depth more
-  /// than max(visibility_margin_m, 2 sigma) behind the point. Otherwise noise at 3-4 m keeps adding
-  /// and removing points every frame. A sensor property: not rescaled with the resolution; 0 = off.
+  /// 3 sigma at the point's range: the insertion test accepts normal offsets up to
+  /// max(insert_overlap_m, 3 sigma) and tangential ones up to max(insert_tangent_radius_m, 3 sigma),
+  /// and removal needs d > max(eta_dyn_m, 3 sigma) and a depth more than max(visibility_margin_m,
+  /// 3 sigma) behind the point. Otherwise noise at 3-4 m keeps adding and removing points every frame.
+  /// A sensor property: not rescaled with the resolution; 0 = off.
   double depth_noise_m_per_m2 = 0.0015;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).

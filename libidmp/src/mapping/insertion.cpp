@@ -33,33 +33,35 @@ std::vector<char> novel_points(const Eigen::Matrix3Xd& points_W, std::span<const
     b = e;
   }
   const double ov2 = t.overlap_m * t.overlap_m, rt2 = t.tangent_radius_m * t.tangent_radius_m;
-  auto normal_tol = [&](const Eigen::Vector3d& p) {
+  auto noise3 = [&](const Eigen::Vector3d& p) {
     double r2 = 0.0;
     for (std::size_t c = 0; c < t.cameras_W.size(); ++c) {
       const double d2 = (p - t.cameras_W[c]).squaredNorm();
       r2 = c == 0 ? d2 : std::min(r2, d2);
     }
-    return std::max(t.normal_tol_m, 2.0 * t.noise_m_per_m2 * r2);
+    return 3.0 * t.noise_m_per_m2 * r2;
   };
-  auto represents = [&](const MapSample& s, const Eigen::Vector3d& p, double tol_n) {
+  auto represents = [&](const MapSample& s, const Eigen::Vector3d& p, double tol_n, double rt2_p) {
     const Eigen::Vector3d r = p - s.p_W;
     const double r2 = r.squaredNorm();
     if (r2 < ov2) return true;
     if (!s.has_normal) return false;
     const double a = s.normal_W.dot(r);
-    return std::abs(a) <= tol_n && r2 - a * a <= rt2;
+    return std::abs(a) <= tol_n && r2 - a * a <= rt2_p;
   };
   tbb::parallel_for(Eigen::Index(0), points_W.cols(), [&](Eigen::Index j) {
     const Eigen::Vector3d p = points_W.col(j);
     const CellKey k = key(p);
-    const double tol_n = normal_tol(p);
+    // Far samples scatter along their rays (normal and, at grazing angles, tangential) by the noise.
+    const double n3 = noise3(p), tol_n = std::max(t.normal_tol_m, n3);
+    const double rt2_p = std::max(rt2, n3 * n3);
     // The point's own cell first: it almost always holds the representing sample.
     for (int c = 0; c < 27; ++c) {
       const int o = (c + 13) % 27;  // 13 is the centre offset (0, 0, 0)
       auto it = cells.find({k.x + o % 3 - 1, k.y + o / 3 % 3 - 1, k.z + o / 9 - 1});
       if (it == cells.end()) continue;
       for (std::uint32_t q = it->second.first; q < it->second.second; ++q)
-        if (represents(map[sorted[q].second], p, tol_n)) {
+        if (represents(map[sorted[q].second], p, tol_n, rt2_p)) {
           novel[static_cast<std::size_t>(j)] = 0;
           return;
         }

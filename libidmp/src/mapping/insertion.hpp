@@ -19,8 +19,8 @@ struct InsertionTest {
   double overlap_m;         ///< any map point nearer than this represents the new point
   double normal_tol_m;      ///< ... or a map point with a normal, within this of its tangent plane
   double tangent_radius_m;  ///< ... and within this along the plane
-  /// The normal tolerance grows to 2 sigma of the depth noise, sigma = noise_m_per_m2 * range^2,
-  /// range = distance to the nearest camera: far points are noisier than a fixed tolerance.
+  /// Both tolerances grow to 3 sigma of the depth noise, sigma = noise_m_per_m2 * range^2, range =
+  /// distance to the nearest camera: far points are noisier than a fixed tolerance.
   double noise_m_per_m2 = 0.0;
   std::vector<Eigen::Vector3d> cameras_W;
 };

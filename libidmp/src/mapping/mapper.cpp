@@ -100,10 +100,10 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   for (PointId id : ids) max_id = std::max(max_id, id);
   if (observations_.size() <= max_id) observations_.resize(2 * static_cast<std::size_t>(max_id) + 16, 0);
   std::vector<Action> act(ids.size(), Action::Keep);
-  // Two sigma of the depth noise at the point's range: below it, a surface offset or a deeper
-  // measurement is not evidence of motion.
+  // Three sigma of the depth noise at the point's range: below it, a surface offset or a deeper
+  // measurement is not evidence of motion (two sigma still removed 5% of a static floor at 3-4 m).
   auto noise2 = [&](const Eigen::Vector3d& p, const DepthFrame& f) {
-    return 2.0 * cfg_.depth_noise_m_per_m2 * (p - f.T_W_C.translation()).squaredNorm();
+    return 3.0 * cfg_.depth_noise_m_per_m2 * (p - f.T_W_C.translation()).squaredNorm();
   };
   tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
     const Eigen::Vector3d p = X.col(static_cast<Eigen::Index>(i));
