@@ -12,10 +12,10 @@
 #   RES="0.02 0.05 0.1"   SCENES="ball_table replica 7scenes"
 #   REPLICA=<dir>   (default ../shared/data/replica-office0; skipped if the mesh/trajectory is missing)
 #   REPLICA_EVERY=67 REPLICA_FRAMES=30   traj.txt poses 0, 67, ..., 1943: 30 frames over the whole trajectory
-#   SEVENSCENES=<dir> (default ../shared/data/7scenes-redkitchen; skipped if missing)  SEVENSCENES_FRAMES=100
+#   SEVENSCENES=<dir> (default ../shared/data/7scenes-redkitchen; skipped if missing)  SEVENSCENES_FRAMES=60 (frames 0-59; speed only)
 #   OUT_DIR=<dir>   (default: this directory)
 #   METHODS="idmp octomap_edt kdtree kdtree_all"   (kdtree_all: exact kd-tree over every point seen so far)
-#   MAX_WALL_S=1560 time guard: a repetition is only started if the previous one's duration still fits,
+#   MAX_WALL_S=1500 time guard: a repetition is only started if the previous one's duration still fits,
 #                   and no run starts after the limit (the report shows how many repetitions each row got)
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -30,9 +30,9 @@ REPLICA="${REPLICA:-$REPO/../shared/data/replica-office0}"
 REPLICA_EVERY="${REPLICA_EVERY:-67}"
 REPLICA_FRAMES="${REPLICA_FRAMES:-30}"
 SEVENSCENES="${SEVENSCENES:-$REPO/../shared/data/7scenes-redkitchen}"
-SEVENSCENES_FRAMES="${SEVENSCENES_FRAMES:-100}"
+SEVENSCENES_FRAMES="${SEVENSCENES_FRAMES:-60}"
 OUT_DIR="${OUT_DIR:-$HERE}"
-MAX_WALL_S="${MAX_WALL_S:-1560}"
+MAX_WALL_S="${MAX_WALL_S:-1500}"
 METHODS="${METHODS:-idmp octomap_edt kdtree kdtree_all}"
 mkdir -p "$OUT_DIR"
 BIN="$("$HERE/build_and_run.sh")"
