@@ -110,8 +110,9 @@ DepthFrame Simulator::render(int camera, int frame) {
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     for (int tile = r.begin(); tile != r.end(); ++tile) {
       const int u0 = (tile % tiles_x) * kTile, v0 = (tile / tiles_x) * kTile;
-      RTCRayHit16 rh;
-      int valid[16];
+      // rtcIntersect16 reads the packet and the valid mask with aligned 64-byte loads.
+      alignas(64) RTCRayHit16 rh;
+      alignas(64) int valid[16];
       for (int k = 0; k < 16; ++k) {
         const int u = u0 + k % kTile, v = v0 + k / kTile;
         valid[k] = (u < K.width && v < K.height) ? -1 : 0;
