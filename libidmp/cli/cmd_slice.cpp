@@ -1,7 +1,7 @@
-// `idmp slice`: the distance on an axis-aligned plane as a heat map with iso-lines and gradient arrows,
+// `idmp slice`: the distance on an axis-aligned plane as a heat map with gradient arrows,
 // the picture used to eyeball a field (smooth growth away from surfaces, arrows pointing away).
 #include <idmp/io/map_file.hpp>
-#include <idmp/io/png.hpp>
+#include <idmp/io/slice_render.hpp>
 
 #include <algorithm>
 #include <array>
@@ -14,37 +14,8 @@
 namespace idmp::cli {
 
 namespace {
-
 // In-plane axes (u right, v up in the image) for a plane normal to `axis`.
 std::array<int, 2> plane_axes(int axis) { return axis == 0 ? std::array{1, 2} : axis == 1 ? std::array{0, 2} : std::array{0, 1}; }
-
-// Dark blue -> teal -> yellow -> near white: monotone in brightness, so grey-scale prints still read.
-std::array<std::uint8_t, 3> heat(double t) {
-  static constexpr double stops[5][3] = {{25, 25, 70}, {35, 105, 190}, {50, 190, 150}, {235, 215, 60}, {255, 250, 235}};
-  t = std::clamp(t, 0.0, 1.0) * 4.0;
-  const int i = std::min(3, static_cast<int>(t));
-  const double f = t - i;
-  std::array<std::uint8_t, 3> c{};
-  for (int k = 0; k < 3; ++k) c[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(stops[i][k] + f * (stops[i + 1][k] - stops[i][k]));
-  return c;
-}
-
-struct Canvas {
-  int w, h;
-  std::vector<std::uint8_t> rgb;
-  void set(int x, int y, std::array<std::uint8_t, 3> c) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    std::copy(c.begin(), c.end(), rgb.begin() + 3 * (static_cast<std::ptrdiff_t>(y) * w + x));
-  }
-  void line(double x0, double y0, double x1, double y1, std::array<std::uint8_t, 3> c) {
-    const int n = static_cast<int>(std::ceil(std::max(std::abs(x1 - x0), std::abs(y1 - y0)))) + 1;
-    for (int i = 0; i <= n; ++i) {
-      const double t = static_cast<double>(i) / n;
-      set(static_cast<int>(std::lround(x0 + t * (x1 - x0))), static_cast<int>(std::lround(y0 + t * (y1 - y0))), c);
-    }
-  }
-};
-
 }  // namespace
 
 SliceSpec parse_slice_spec(const std::string& s, const std::string& what) {
@@ -74,59 +45,17 @@ std::string render_slice(const FieldSnapshot& field, const Eigen::Matrix3Xd& P, 
   const double wd = std::ceil((ext[1] - ext[0]) / res), hd = std::ceil((ext[3] - ext[2]) / res);
   if (!(res > 0) || wd > 8192 || hd > 8192)
     throw InvalidInput("slice '" + png_path + "': --res gives an image over 8192 pixels a side");
-  Canvas c{std::max(1, static_cast<int>(wd)), std::max(1, static_cast<int>(hd)), {}};
-  c.rgb.assign(static_cast<std::size_t>(c.w) * c.h * 3, 0);
-
-  // One batch query for every pixel centre (row 0 = top = largest v).
-  Eigen::Matrix3Xd Q(3, static_cast<Eigen::Index>(c.w) * c.h);
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x) {
-      auto q = Q.col(static_cast<Eigen::Index>(y) * c.w + x);
-      q[spec.axis] = spec.offset_m;
-      q[ua] = ext[0] + (x + 0.5) * res;
-      q[va] = ext[3] - (y + 0.5) * res;
-    }
-  std::vector<double> d, g, var;
-  answer_queries(field, Q, d, g, var);
-  double dmax = 0.0;
-  for (double x : d)
-    if (std::isfinite(x)) dmax = std::max(dmax, x);
-  const double iso = dmax > 2.0 ? 0.5 : 0.1;  // iso-line spacing, metres
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * c.w + x;
-      if (!std::isfinite(d[i])) {
-        c.set(x, y, {128, 128, 128});
-        continue;
-      }
-      auto col = heat(dmax > 0 ? d[i] / dmax : 0.0);
-      // Darken pixels where the iso-level changes from the left or upper neighbour.
-      const bool edge = (x > 0 && std::floor(d[i] / iso) != std::floor(d[i - 1] / iso)) ||
-                        (y > 0 && std::floor(d[i] / iso) != std::floor(d[i - static_cast<std::size_t>(c.w)] / iso));
-      if (edge)
-        for (auto& ch : col) ch = static_cast<std::uint8_t>(ch / 2);
-      if (d[i] < 0.5 * field.config().resolution_m) col = {200, 20, 20};  // the surface itself
-      c.set(x, y, col);
-    }
-  // Gradient arrows, projected onto the plane, on a 24-pixel grid.
-  const int step = 24;
-  for (int y = step / 2; y < c.h; y += step)
-    for (int x = step / 2; x < c.w; x += step) {
-      const std::size_t i = static_cast<std::size_t>(y) * c.w + x;
-      if (!std::isfinite(d[i])) continue;
-      const double gu = g[3 * i + static_cast<std::size_t>(ua)], gv = -g[3 * i + static_cast<std::size_t>(va)];
-      const double len = 0.7 * step * std::min(1.0, std::hypot(gu, gv));
-      const double n = std::hypot(gu, gv);
-      if (n < 1e-6) continue;
-      const double ex = x + len * gu / n, ey = y + len * gv / n;
-      c.line(x, y, ex, ey, {15, 15, 15});
-      for (double s : {2.6, -2.6}) {  // arrow head: two strokes back from the tip, about +-30 degrees
-        const double a = std::atan2(gv, gu) + M_PI + s * 0.2;
-        c.line(ex, ey, ex + 5.0 * std::cos(a), ey + 5.0 * std::sin(a), {15, 15, 15});
-      }
-    }
-  write_rgb_png(png_path, c.w, c.h, c.rgb);
-  return std::to_string(c.w) + "x" + std::to_string(c.h);
+  // The drawing itself is io/slice_render's (heat map, gradient arrows, legend, training points near
+  // the plane); this command only chooses the plane, the extent and the pixel size.
+  SliceRenderOptions opt;
+  opt.axis = spec.axis;
+  opt.offset_m = spec.offset_m;
+  opt.extent_m = {ext[0], ext[1], ext[2], ext[3]};
+  opt.pixel_m = res;
+  opt.arrow_step_px = 24;
+  if (P.cols() > 0) opt.overlays.push_back({P, 0.5 * field.config().resolution_m});
+  const SliceImage img = write_slice_png(png_path, field, opt);
+  return std::to_string(img.width) + "x" + std::to_string(img.height);
 }
 
 }  // namespace idmp::cli
