@@ -20,15 +20,6 @@ void block_se_double(const double* px, const double* py, const double* pz, const
 
 namespace idmp::detail {
 
-/// out[i] += sum_j w_j k(a_i, b_j) for the SE (matern = false) or Matern-3/2 kernel; w = nullptr means
-/// all weights 1 (row sums). Coordinates share one origin; inv_l = 1 / length scale.
-void kernel_weighted_sums(bool matern, float inv_l, const float* ax, const float* ay, const float* az, std::size_t na,
-                          const float* bx, const float* by, const float* bz, const float* w, std::size_t nb, double* out);
-
-}  // namespace idmp::detail
-
-namespace idmp::detail {
-
 /// Running log-space sum over blocks (see FieldSnapshot): anchor is r0^2 (SE) or u0 (Matern);
 /// S = sum alpha_j w_j, G = sum alpha_j w_j (p_j - q) relative to the anchor.
 struct RunningSum {

@@ -29,6 +29,7 @@ py::dict update_stats(const idmp::UpdateStats& s) {
   d["removed"] = s.removed;
   d["inserted"] = s.inserted;
   d["train_points"] = s.train_points;
+  d["refit_leaves"] = s.refit_leaves;
   d["ms_points"] = s.ms_points;
   d["ms_frustum_field"] = s.ms_frustum_field;
   d["ms_cull"] = s.ms_cull;

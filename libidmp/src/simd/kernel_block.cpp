@@ -27,36 +27,6 @@ void block_se_double(const double* px, const double* py, const double* pz, const
 
 namespace idmp::detail {
 
-void kernel_weighted_sums(bool matern, float inv_l, const float* ax, const float* ay, const float* az, std::size_t na,
-                          const float* bx, const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
-  const float half_inv_l2 = 0.5f * inv_l * inv_l;
-  const float s3 = std::sqrt(3.0f) * inv_l;
-  for (std::size_t i = 0; i < na; ++i) {
-    float s = 0.f;
-    const float x = ax[i], y = ay[i], z = az[i];
-    if (!matern) {
-#pragma omp simd reduction(+ : s)
-      for (std::size_t j = 0; j < nb; ++j) {
-        const float dx = bx[j] - x, dy = by[j] - y, dz = bz[j] - z;
-        const float k = exp_nonpos<float>(-(dx * dx + dy * dy + dz * dz) * half_inv_l2);
-        s += (w ? w[j] : 1.f) * k;
-      }
-    } else {
-#pragma omp simd reduction(+ : s)
-      for (std::size_t j = 0; j < nb; ++j) {
-        const float dx = bx[j] - x, dy = by[j] - y, dz = bz[j] - z;
-        const float u = std::sqrt(dx * dx + dy * dy + dz * dz) * s3;
-        s += (w ? w[j] : 1.f) * (1.f + u) * exp_nonpos<float>(-u);
-      }
-    }
-    out[i] += s;
-  }
-}
-
-}  // namespace idmp::detail
-
-namespace idmp::detail {
-
 bool accumulate_block(bool matern, const float* px, const float* py, const float* pz, const float* alpha,
                       std::size_t n, const BlockQuery& q, double l, RunningSum* acc) {
   alignas(64) float r2[64];
