@@ -73,9 +73,10 @@ TEST_F(IoMapFile, CorruptedTruncatedAndWrongVersion) {
     EXPECT_TRUE(e.find("truncated") != std::string::npos || e.find("magic") != std::string::npos) << e;
   }
   b = good;
-  b[8] = 2;  // version field
+  b[8] = static_cast<unsigned char>(idmp::kMapFileVersion + 1);  // version field
   put(b);
-  EXPECT_EQ(load_error(), path + ": unsupported map file version 2 (this build reads 1)");
+  EXPECT_EQ(load_error(), path + ": unsupported map file version " + std::to_string(idmp::kMapFileVersion + 1) +
+                              " (this build reads 1 to " + std::to_string(idmp::kMapFileVersion) + ")");
   b = good;
   b[0] = 'X';
   put(b);

@@ -27,7 +27,10 @@ TEST(MapperDynamic, RollingBallLeavesInTheFrameItsVolumeIsSeenEmpty) {
   auto sc = sim::builtin_scenario("ball_table");
   sc.frames = 40;
   sim::Simulator s(sc);
-  Mapper m;
+  MapperConfig mc;
+  if (const char* e = std::getenv("IDMP_DBG_TOL")) mc.removal_pose_tolerance_m = mc.removal_pose_tolerance_rad = std::atof(e);
+  if (const char* e = std::getenv("IDMP_DBG_EDGE")) mc.depth_edge_ratio = std::atof(e);
+  Mapper m(mc);
   const int ball = static_cast<int>(sc.objects.size()) - 1;
   const double r = 0.1;
   std::vector<Eigen::Vector3d> c;

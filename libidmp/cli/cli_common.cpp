@@ -15,7 +15,7 @@ std::unique_ptr<tbb::global_control> limit_threads(std::optional<long> n) {
 
 std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map) {
   Mapper mapper(map.config);
-  mapper.reset_points(map.points_W);
+  mapper.reset_points(map.points_W, map.normals_W);
   return mapper.snapshot();  // immutable and self-contained: outlives the mapper
 }
 

@@ -155,7 +155,7 @@ int run_run_command(const std::vector<std::string>& args) {
   const auto snap = mapper.snapshot();
   const Eigen::Matrix3Xd points = mapper.training_points();
   if (!queries) report.measure_sample_queries(*snap, points);
-  if (const auto p = a.get("save-map")) idmp::save_map(*p, cfg, points);
+  if (const auto p = a.get("save-map")) idmp::save_map(*p, cfg, points, mapper.training_normals());
   if (const auto p = a.get("save-points")) idmp::write_points_ply(*p, points);
   for (const SliceSpec& s : slices) {
     char name[64];

@@ -37,6 +37,18 @@ std::vector<PointId> DistanceField::insert(const PointsRef& points_W) {
   return ids;
 }
 
+std::vector<PointId> DistanceField::insert(const PointsRef& points_W, const PointsRef& normals_W) {
+  if (normals_W.cols() != points_W.cols())
+    throw InvalidInput("insert: " + std::to_string(points_W.cols()) + " points but " + std::to_string(normals_W.cols()) +
+                       " normals");
+  require_finite(points_W, "insert points_W");
+  require_finite(normals_W, "insert normals_W");
+  std::vector<PointId> ids(static_cast<std::size_t>(points_W.cols()));
+  for (Eigen::Index i = 0; i < points_W.cols(); ++i)
+    ids[i] = store_.insert(points_W.col(i), normals_W.col(i).cast<float>());
+  return ids;
+}
+
 void DistanceField::remove(std::span<const PointId> ids) {
   std::unordered_set<PointId> seen;
   for (std::size_t i = 0; i < ids.size(); ++i)
@@ -58,19 +70,20 @@ void DistanceField::move(std::span<const PointId> ids, const PointsRef& new_poin
 
 // One training point per voxel: the one nearest the voxel centre (ties broken by coordinates), so the
 // choice depends only on the positions present, never on insertion order or ids.
-void DistanceField::thin_leaf(const CellKey& key, std::vector<Eigen::Vector3d>& out) const {
+void DistanceField::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const {
   const auto ids = store_.leaf_points(key);
   struct Cand {
     CellKey voxel;
     double d2;
     Eigen::Vector3d p;
+    Eigen::Vector3f n;
   };
   std::vector<Cand> c;
   c.reserve(ids.size());
   for (PointId id : ids) {
     const Eigen::Vector3d& p = store_.position(id);
     const CellKey v = store_.voxel_of(p);
-    c.push_back({v, (p - store_.voxel_center(v)).squaredNorm(), p});
+    c.push_back({v, (p - store_.voxel_center(v)).squaredNorm(), p, store_.normal(id)});
   }
   // Sorted by voxel, the best candidate of each voxel first: output in voxel order, as before.
   std::sort(c.begin(), c.end(), [](const Cand& a, const Cand& b) {
@@ -78,9 +91,10 @@ void DistanceField::thin_leaf(const CellKey& key, std::vector<Eigen::Vector3d>& 
     if (a.d2 != b.d2) return a.d2 < b.d2;
     return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
   });
-  out.clear();
+  out.points_W.clear();
+  out.normals_W.clear();
   for (std::size_t i = 0; i < c.size(); ++i)
-    if (i == 0 || c[i].voxel != c[i - 1].voxel) out.push_back(c[i].p);
+    if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
 }
 
 RefitStats DistanceField::refit() {
@@ -89,10 +103,10 @@ RefitStats DistanceField::refit() {
   const std::vector<CellKey> dirty = store_.take_dirty();
   st.dirty_leaves = dirty.size();
   // Entries are created serially, then filled in parallel (no rehash while threads write).
-  std::vector<std::vector<Eigen::Vector3d>*> slots(dirty.size(), nullptr);
+  std::vector<detail::ThinnedLeaf*> slots(dirty.size(), nullptr);
   for (std::size_t i = 0; i < dirty.size(); ++i) {
     if (store_.leaf_points(dirty[i]).empty()) thinned_.erase(dirty[i]);
-    else slots[i] = &thinned_[dirty[i]].points_W;
+    else slots[i] = &thinned_[dirty[i]];
   }
   tbb::parallel_for(std::size_t(0), dirty.size(), [&](std::size_t i) {
     if (slots[i]) thin_leaf(dirty[i], *slots[i]);

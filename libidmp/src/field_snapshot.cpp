@@ -26,10 +26,11 @@ FieldSnapshot::FieldSnapshot(const FieldConfig& cfg, std::vector<std::shared_ptr
   index_ = detail::build_snapshot_index(leaves_);
 }
 
-double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var) const {
+double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const {
   if (index_->empty()) {
     if (grad) grad->setZero();
     if (var) *var = 1.0;
+    if (signed_d) *signed_d = kInf;
     return kInf;
   }
   const bool se = kp_.type == KernelType::SquaredExponential;
@@ -37,7 +38,7 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
   const detail::KernelSetup ks{!se, l, prune_, static_cast<float>(1.0 / (2.0 * l * l)),
                                static_cast<float>(std::sqrt(3.0) / l)};
   detail::FieldSum acc;
-  detail::accumulate_field(*index_, ks, x.data(), &acc);
+  detail::accumulate_field(*index_, ks, x.data(), signed_d != nullptr, &acc);
   const double r0 = std::sqrt(acc.r0sq);
   double d;
   Eigen::Vector3d g;
@@ -70,6 +71,7 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
     }
   }
   if (grad) *grad = g;
+  if (signed_d) *signed_d = acc.side < 0.0 ? -d : d;
   if (var) {
     const LeafModel* m = acc.nearest_leaf >= 0 ? leaves_[static_cast<std::size_t>(acc.nearest_leaf)].get() : nullptr;
     *var = m ? m->gp.variance(x - m->origin_W) : 1.0;
@@ -77,9 +79,10 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
   return d;
 }
 
-double FieldSnapshot::query_one(const Eigen::Vector3d& x_W, Eigen::Vector3d* gradient_W, double* variance) const {
+double FieldSnapshot::query_one(const Eigen::Vector3d& x_W, Eigen::Vector3d* gradient_W, double* variance,
+                                double* signed_distance) const {
   if (!x_W.allFinite()) throw InvalidInput("query point is not finite");
-  return evaluate(x_W, gradient_W, variance);
+  return evaluate(x_W, gradient_W, variance, signed_distance);
 }
 
 void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) const {
@@ -92,13 +95,15 @@ void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) co
   check(out.distance.size(), n, "distance");
   check(out.gradient.size(), 3 * n, "gradient");
   check(out.variance.size(), n, "variance");
+  check(out.signed_distance.size(), n, "signed_distance");
   require_finite(points_W, "query points_W");
   auto body = [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       Eigen::Vector3d g;
-      double v;
+      double v, sd;
       const double d = evaluate(points_W.col(static_cast<Eigen::Index>(i)), out.gradient.empty() ? nullptr : &g,
-                                out.variance.empty() ? nullptr : &v);
+                                out.variance.empty() ? nullptr : &v, out.signed_distance.empty() ? nullptr : &sd);
+      if (!out.signed_distance.empty()) out.signed_distance[i] = sd;
       if (!out.distance.empty()) out.distance[i] = d;
       if (!out.gradient.empty()) {
         out.gradient[3 * i] = g.x();

@@ -97,6 +97,10 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   m->gp.fit(train_L, ctx.kernel, std::move(K), &rhs);
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
   m->x = own_L.x, m->y = own_L.y, m->z = own_L.z;
+  const auto& nrm = it->second.normals_W;
+  m->nx.resize(own.size()), m->ny.resize(own.size()), m->nz.resize(own.size());
+  for (std::size_t i = 0; i < own.size(); ++i)
+    m->nx[i] = nrm[i].x(), m->ny[i] = nrm[i].y(), m->nz[i] = nrm[i].z();
   m->alpha.resize(own.size());
   m->box_min_W = own[0];
   m->box_max_W = own[0];

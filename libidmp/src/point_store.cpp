@@ -37,8 +37,9 @@ Eigen::Vector3d PointStore::voxel_center(const CellKey& k) const {
   return {(k.x + 0.5) * voxel_m_, (k.y + 0.5) * voxel_m_, (k.z + 0.5) * voxel_m_};
 }
 
-PointId PointStore::insert(const Eigen::Vector3d& p_W) {
+PointId PointStore::insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& normal_W) {
   if (!p_W.allFinite()) throw InvalidInput("PointStore::insert: point is not finite");
+  if (!normal_W.allFinite()) throw InvalidInput("PointStore::insert: normal is not finite");
   PointId id;
   if (!free_.empty()) {
     id = free_.back();
@@ -48,6 +49,7 @@ PointId PointStore::insert(const Eigen::Vector3d& p_W) {
     slots_.emplace_back();
   }
   slots_[id].p_W = p_W;
+  slots_[id].n_W = normal_W;
   slots_[id].alive = true;
   attach(id);
   ++live_;

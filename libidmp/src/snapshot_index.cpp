@@ -71,6 +71,7 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
   // Points in traversal order, so the blocks a query touches sit close together in memory.
   const std::size_t nb = order.size();
   ix->blocks.resize(nb);
+  ix->normals.resize(nb);
   for (std::size_t k = 0; k < nb; ++k) {
     const Block& bk = blocks[static_cast<std::size_t>(order[k])];
     const LeafModel& m = *leaves[static_cast<std::size_t>(bk.leaf)];
@@ -82,6 +83,9 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
       const std::uint32_t i = idx[bk.first + (j < bk.count ? j : 0)];
       out.x[j] = m.x[i], out.y[j] = m.y[i], out.z[j] = m.z[i];
       out.alpha[j] = j < bk.count ? m.alpha[i] : 0.f;
+      const bool real = j < bk.count && !m.nx.empty();
+      SnapshotIndex::BlockNormals& bn = ix->normals[k];
+      bn.nx[j] = real ? m.nx[i] : 0.f, bn.ny[j] = real ? m.ny[i] : 0.f, bn.nz[j] = real ? m.nz[i] : 0.f;
     }
   }
   return ix;

@@ -23,8 +23,13 @@ struct SnapshotIndex {
     double origin[3];  // the leaf's centre
     std::int32_t leaf;
   };
+  /// Normals of a block's points (padding 0), apart from Block: only signed queries read them.
+  struct alignas(32) BlockNormals {
+    float nx[kLanes], ny[kLanes], nz[kLanes];
+  };
   std::vector<BvhNode> nodes;  // over the blocks, in traversal order
   std::vector<Block> blocks;
+  std::vector<BlockNormals> normals;  // parallel to blocks
   bool empty() const { return nodes.empty(); }
 };
 
@@ -40,6 +45,7 @@ struct KernelSetup {
 /// FieldSnapshot. anchor is r0^2 (SE) or u0 (Matern); S and G are relative to it.
 struct FieldSum {
   double r0sq, anchor, S, G[3];
+  double side;                // sum of kernel weight x (x - x_j) . n_j, relative to the anchor (signed only)
   float nearest_off[3];       // p_nearest - x, in its leaf's frame
   std::int32_t nearest_leaf;  // -1 if none
 };
@@ -48,6 +54,8 @@ struct FieldSum {
 std::shared_ptr<const SnapshotIndex> build_snapshot_index(
     const std::vector<std::shared_ptr<const LeafModel>>& leaves);
 
-void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], FieldSum* out);
+/// with_side: also sum FieldSum::side (reads the block normals).
+void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], bool with_side,
+                      FieldSum* out);
 
 }  // namespace idmp::detail

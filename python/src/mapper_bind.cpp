@@ -161,7 +161,7 @@ void bind_mapper(py::module_& m) {
           [](PyMapper& self, const std::string& path) {
             py::gil_scoped_release release;
             std::lock_guard lock(self.mutation);
-            idmp::save_map(path, self.mapper->config(), self.mapper->training_points());
+            idmp::save_map(path, self.mapper->config(), self.mapper->training_points(), self.mapper->training_normals());
           },
           py::arg("path"), "Writes config + training points as an idmp map file (atomic; io/map_file).")
       .def_static(
@@ -175,7 +175,7 @@ void bind_mapper(py::module_& m) {
             auto self = std::make_unique<PyMapper>(loaded.config);
             {
               py::gil_scoped_release release;
-              self->mapper->reset_points(loaded.points_W);  // deterministic refit: same answers as saved
+              self->mapper->reset_points(loaded.points_W, loaded.normals_W);  // deterministic refit: same answers as saved
             }
             return self;
           },

@@ -12,6 +12,7 @@ namespace idmp {
 namespace detail {
 struct ThinnedLeaf {
   std::vector<Eigen::Vector3d> points_W;
+  std::vector<Eigen::Vector3f> normals_W;  // per point, zero where unknown
   std::vector<double> rowsum;
 };
 }  // namespace detail
@@ -40,6 +41,10 @@ class DistanceField {
 
   /// Inserts points (columns). Throws InvalidInput naming the first non-finite column, inserting none.
   std::vector<PointId> insert(const PointsRef& points_W);
+  /// Inserts points with surface normals (columns of normals_W: unit, towards the free side, or zero
+  /// where unknown). The normals give FieldSnapshot's signed distance its sign. Throws InvalidInput
+  /// for a size mismatch or a non-finite column, inserting none.
+  std::vector<PointId> insert(const PointsRef& points_W, const PointsRef& normals_W);
   /// Throws InvalidInput naming the first id that is not live, removing none.
   void remove(std::span<const PointId> ids);
   /// Moves ids[i] to new_points_W.col(i). All-or-nothing like insert/remove.
@@ -57,7 +62,7 @@ class DistanceField {
   const FieldConfig& config() const { return cfg_; }
 
  private:
-  void thin_leaf(const CellKey& key, std::vector<Eigen::Vector3d>& out) const;
+  void thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const;
 
   FieldConfig cfg_;
   KernelParams kp_;

@@ -19,6 +19,7 @@ struct LeafModel {
   CellKey key;
   Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();  ///< leaf centre; SoA coordinates are relative to it
   std::vector<float> x, y, z, alpha;                   ///< own training points (size n)
+  std::vector<float> nx, ny, nz;                       ///< their normals (size n; zero where unknown)
   Eigen::Vector3d box_min_W, box_max_W;                ///< tight box of the own points
   LocalGP gp;                                          ///< training set in the leaf frame (own + margin)
   std::size_t size() const { return alpha.size(); }
@@ -39,9 +40,10 @@ class FieldSnapshot {
   /// Runs in parallel (oneTBB) for large N; bounded by the caller's tbb::task_arena if any.
   void query(const PointsRef& points_W, const QueryOutputs& out) const;
 
-  /// Single-point convenience form; gradient_W and variance may be null.
-  double query_one(const Eigen::Vector3d& x_W, Eigen::Vector3d* gradient_W = nullptr,
-                   double* variance = nullptr) const;
+  /// Single-point convenience form; gradient_W, variance and signed_distance may be null (see
+  /// QueryOutputs::signed_distance for the sign rule).
+  double query_one(const Eigen::Vector3d& x_W, Eigen::Vector3d* gradient_W = nullptr, double* variance = nullptr,
+                   double* signed_distance = nullptr) const;
 
   std::size_t num_leaves() const { return leaves_.size(); }
   std::size_t num_training_points() const { return num_points_; }
@@ -49,7 +51,7 @@ class FieldSnapshot {
   const std::vector<std::shared_ptr<const LeafModel>>& leaves() const { return leaves_; }
 
  private:
-  double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var) const;
+  double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
 
   FieldConfig cfg_;
   KernelParams kp_;

@@ -42,6 +42,31 @@ struct MapperConfig {
   /// 3 sigma) behind the point. Otherwise noise at 3-4 m keeps adding and removing points every frame.
   /// A sensor property: not rescaled with the resolution; 0 = off.
   double depth_noise_m_per_m2 = 0.0015;
+  /// A depth jump between neighbouring pixels beyond depth_edge_ratio * z + 4 sigma(z) is a depth edge
+  /// (0.02: surfaces up to ~84 deg incidence at 585 px focal length stay continuous). A pixel with such a
+  /// jump to both neighbours along an image axis is a mixed ("flying") pixel between two surfaces and is
+  /// dropped. A sensor and scene property: not rescaled with the resolution.
+  double depth_edge_ratio = 0.02;
+  /// Pose error the removal rule tolerates (translation; rotation in radians). A point is removed only
+  /// when every valid reading within the pixel neighbourhood its projection could move by under this
+  /// error lies behind it (by the visibility margin, 3 sigma and the translation error), so pose error,
+  /// noise and depth edges do not delete static structure. Sensor/tracking properties: not rescaled.
+  double removal_pose_tolerance_m = 0.01;
+  double removal_pose_tolerance_rad = 0.0087;  // 0.5 deg
+  /// Seen-through evidence removes a point when every reading around it lies at least
+  /// removal_immediate_gap_m behind it, or when the current surface is farther than that (a moved
+  /// object). A point seen through nearer than that is moved onto the current surface instead: real
+  /// depth with pose drift and calibration error displaces static surfaces by a few cm between views,
+  /// and deleting them would open phantom free space. Rescaled with the resolution (4 resolutions).
+  double removal_immediate_gap_m = 0.08;
+  /// No-return clearing: a map point whose whole pixel neighbourhood returned nothing (open space
+  /// beyond range), within this depth of the camera, in no_return_clear_frames consecutive updates,
+  /// and seen by no camera as a surface, is removed. Trade-off: dark or specular surfaces also return
+  /// nothing, and clearing them makes phantom free space, which is worse for safety than a ghost; so
+  /// the range is short, the evidence must cover the neighbourhood and repeat, and a camera whose
+  /// share of valid pixels collapses (covered, blinded, unplugged) clears nothing. 0 = off.
+  double no_return_clear_range_m = 2.0;
+  int no_return_clear_frames = 3;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
   int pixel_stride = 0;
@@ -68,6 +93,12 @@ struct MapperConfig {
     f("insert_overlap_m", insert_overlap_m);
     f("insert_tangent_radius_m", insert_tangent_radius_m);
     f("depth_noise_m_per_m2", depth_noise_m_per_m2);
+    f("depth_edge_ratio", depth_edge_ratio);
+    f("removal_pose_tolerance_m", removal_pose_tolerance_m);
+    f("removal_pose_tolerance_rad", removal_pose_tolerance_rad);
+    f("removal_immediate_gap_m", removal_immediate_gap_m);
+    f("no_return_clear_range_m", no_return_clear_range_m);
+    f("no_return_clear_frames", no_return_clear_frames);
     f("pixel_stride", pixel_stride);
     f("fuse_max_observations", fuse_max_observations);
     f("fuse_min_step_m", fuse_min_step_m);
@@ -96,6 +127,7 @@ struct UpdateStats {
 /// publication, so a planner holding it sees one consistent map however many updates follow.
 namespace detail {
 class EmbreeLeafCuller;
+class FrameHealth;
 }
 
 class Mapper {
@@ -111,17 +143,23 @@ class Mapper {
 
   /// Seeds or restores the map from training points (e.g. a loaded map file), then refits.
   void reset_points(const PointsRef& points_W);
+  /// The same with surface normals (columns: unit towards the free side, or zero where unknown).
+  void reset_points(const PointsRef& points_W, const PointsRef& normals_W);
 
   std::shared_ptr<const FieldSnapshot> snapshot() const { return field_.snapshot(); }
   const DistanceField& field() const { return field_; }
   const MapperConfig& config() const { return cfg_; }
   /// All training points (one column each), in id order.
   Eigen::Matrix3Xd training_points() const;
+  /// Their normals in the same order (zero columns where unknown).
+  Eigen::Matrix3Xd training_normals() const;
 
  private:
   MapperConfig cfg_;
   DistanceField field_;
   std::vector<std::uint8_t> observations_;  // per PointId: fusions so far (capped)
+  std::vector<std::uint8_t> clear_votes_;   // per PointId: consecutive updates with removal evidence
+  std::vector<detail::FrameHealth> health_;  // per camera index
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
 };
 

@@ -18,13 +18,15 @@ class PointStore {
  public:
   PointStore(double voxel_m, int leaf_cells);
 
-  PointId insert(const Eigen::Vector3d& p_W);
+  /// normal_W: unit surface normal towards the free side, or zero when unknown.
+  PointId insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& normal_W = Eigen::Vector3f::Zero());
   /// Throws InvalidInput if id is not a live point.
   void remove(PointId id);
   void move(PointId id, const Eigen::Vector3d& p_W);
 
   bool alive(PointId id) const { return id < slots_.size() && slots_[id].alive; }
   const Eigen::Vector3d& position(PointId id) const { return slots_[id].p_W; }
+  const Eigen::Vector3f& normal(PointId id) const { return slots_[id].n_W; }
   std::size_t size() const { return live_; }
 
   double voxel_m() const { return voxel_m_; }
@@ -51,6 +53,7 @@ class PointStore {
  private:
   struct Slot {
     Eigen::Vector3d p_W;
+    Eigen::Vector3f n_W = Eigen::Vector3f::Zero();
     CellKey leaf;
     std::uint32_t index = 0;  // position in leaves_[leaf]
     bool alive = false;

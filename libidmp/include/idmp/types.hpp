@@ -40,6 +40,14 @@ struct QueryOutputs {
   std::span<double> distance;  ///< unsigned distance to the nearest surface, metres
   std::span<double> gradient;  ///< d distance / d x, world frame, |g| ~ 1, points away from the surface
   std::span<double> variance;  ///< GP predictive variance of the latent occupancy (prior = 1)
+  /// +-distance: negative inside an obstacle. The sign is that of the kernel-weighted sum of
+  /// (x - x_j) . n_j over the training points near x, n_j being the point's surface normal oriented
+  /// towards the cameras that saw it (the free side). Far from the map this is the side of the nearest
+  /// point's tangent plane; inside a thin part seen from both sides both faces vote "inside". Space
+  /// behind a surface seen from one side only counts as inside. Points without a normal (maps built
+  /// from bare positions) do not vote; with no vote at all the value is +distance. Where the value is
+  /// negative, the gradient of the signed distance is -gradient: it points out of the obstacle.
+  std::span<double> signed_distance = {};
 };
 
 /// Points in the world frame, one per column (a numpy (N,3) C-order array maps onto this without copy).

@@ -41,7 +41,16 @@ T get(const std::vector<unsigned char>& buf, std::size_t at) {
 }  // namespace
 
 void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W) {
+  save_map(path, cfg, points_W, Eigen::Matrix3Xd::Zero(3, points_W.cols()));
+}
+
+void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W,
+              const Eigen::Matrix3Xd& normals_W) {
   require_finite(points_W, "save_map: points_W");
+  if (normals_W.cols() != points_W.cols())
+    throw InvalidInput("save_map: " + std::to_string(points_W.cols()) + " points but " +
+                       std::to_string(normals_W.cols()) + " normals");
+  require_finite(normals_W, "save_map: normals_W");
   const std::string json = config_to_json(cfg, -1);
   std::vector<unsigned char> buf;
   buf.reserve(kHeaderBytes + json.size() + 16 + 24 * static_cast<std::size_t>(points_W.cols()));
@@ -53,6 +62,9 @@ void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Mat
   put(buf, static_cast<std::uint64_t>(points_W.cols()));
   const auto* pts = reinterpret_cast<const unsigned char*>(points_W.data());  // column-major = x y z per point
   buf.insert(buf.end(), pts, pts + 24 * static_cast<std::size_t>(points_W.cols()));
+  const Eigen::Matrix3Xf nf = normals_W.cast<float>();
+  const auto* nrm = reinterpret_cast<const unsigned char*>(nf.data());
+  buf.insert(buf.end(), nrm, nrm + 12 * static_cast<std::size_t>(nf.cols()));
   put(buf, fnv1a64(buf.data(), buf.size()));
 
   io_detail::write_bytes_atomic(path, buf.data(), buf.size());
@@ -66,17 +78,18 @@ LoadedMap load_map(const std::string& path) {
   if (buf.size() < 8 || std::memcmp(buf.data(), kMagic, 8) != 0) throw bad("not an idmp map file (bad magic)");
   if (buf.size() < kHeaderBytes) throw bad("truncated map file (header)");
   const auto version = get<std::uint32_t>(buf, 8);
-  if (version != kMapFileVersion)
-    throw bad("unsupported map file version " + std::to_string(version) + " (this build reads " +
+  if (version != 1 && version != kMapFileVersion)
+    throw bad("unsupported map file version " + std::to_string(version) + " (this build reads 1 to " +
               std::to_string(kMapFileVersion) + ")");
+  const std::size_t per_point = version >= 2 ? 36 : 24;
   const auto json_len = get<std::uint64_t>(buf, 16);
   // Sizes are checked against the file length before use, so a corrupted length cannot over-read.
   if (json_len > buf.size() || kHeaderBytes + json_len + 8 > buf.size()) throw bad("truncated map file (config)");
   const std::size_t n_at = kHeaderBytes + json_len;
   const auto n = get<std::uint64_t>(buf, n_at);
   const std::size_t remaining = buf.size() - n_at - 8;
-  if (n > remaining / 24 || 24 * n + 8 > remaining) throw bad("truncated map file (points)");
-  const std::size_t end = n_at + 8 + 24 * n;
+  if (n > remaining / per_point || per_point * n + 8 > remaining) throw bad("truncated map file (points)");
+  const std::size_t end = n_at + 8 + per_point * n;
   if (end + 8 != buf.size()) throw bad("trailing bytes after the map (corrupted)");
   if (get<std::uint64_t>(buf, end) != fnv1a64(buf.data(), end)) throw bad("checksum mismatch (corrupted map file)");
 
@@ -86,6 +99,13 @@ LoadedMap load_map(const std::string& path) {
   m.points_W.resize(3, static_cast<Eigen::Index>(n));
   if (n > 0) std::memcpy(m.points_W.data(), buf.data() + n_at + 8, 24 * n);
   require_finite(m.points_W, (path + ": points").c_str());
+  m.normals_W = Eigen::Matrix3Xd::Zero(3, static_cast<Eigen::Index>(n));
+  if (version >= 2 && n > 0) {
+    Eigen::Matrix3Xf nf(3, static_cast<Eigen::Index>(n));
+    std::memcpy(nf.data(), buf.data() + n_at + 8 + 24 * n, 12 * n);
+    m.normals_W = nf.cast<double>();
+    require_finite(m.normals_W, (path + ": normals").c_str());
+  }
   return m;
 }
 

@@ -1,87 +1,36 @@
 #include "backproject.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
-#include <tbb/parallel_for.h>
+#include "idmp/types.hpp"
+#include "voxel_accumulator.hpp"
 
 namespace idmp::detail {
 namespace {
+constexpr int kAxisBits = 20, kCameraBits = 4;
+constexpr std::int64_t kAxisHalf = std::int64_t(1) << (kAxisBits - 1);
 
-// Open-addressing table voxel key -> running sum; far cheaper than std::unordered_map for ~1e5
-// inserts per frame, which is the hot spot of this stage.
-class VoxelAccumulator {
- public:
-  explicit VoxelAccumulator(std::size_t expected) {
-    std::size_t cap = 64;
-    while (cap < 2 * expected) cap <<= 1;
-    keys_.assign(cap, kEmpty);
-    sums_.assign(cap, Eigen::Vector4d::Zero());
-  }
-  std::size_t size() const { return used_; }
-  void merge(const VoxelAccumulator& o) {
-    for (std::size_t i = 0; i < o.keys_.size(); ++i)
-      if (o.keys_[i] != kEmpty) add(o.keys_[i], o.sums_[i]);
-  }
-  void add(std::uint64_t key, const Eigen::Vector4d& s) {
-    std::size_t mask = keys_.size() - 1;
-    std::size_t i = (key * 0x9E3779B97F4A7C15ull) >> 20 & mask;
-    while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
-    if (keys_[i] == kEmpty) {
-      keys_[i] = key;
-      if (++used_ * 2 > keys_.size()) {
-        sums_[i] += s;
-        grow();
-        return;
-      }
+// Voxel coordinates relative to an origin voxel, 20 bits per axis, and the camera in the low bits:
+// each camera's samples of a voxel sum apart, so the merge can keep opposite faces apart.
+struct KeyFrame {
+  Eigen::Vector3d origin_W;  // a voxel corner
+  double inv;
+  std::uint64_t key(const Eigen::Vector3d& p_W, unsigned camera) const {
+    std::uint64_t k = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto c = static_cast<std::int64_t>(std::floor((p_W[a] - origin_W[a]) * inv));
+      k = k << kAxisBits | static_cast<std::uint64_t>(std::clamp<std::int64_t>(c + kAxisHalf, 0, 2 * kAxisHalf - 1));
     }
-    sums_[i] += s;
+    return k << kCameraBits | (camera & ((1u << kCameraBits) - 1));
   }
-  Eigen::Matrix3Xd centroids() const {
-    std::vector<std::pair<std::uint64_t, std::size_t>> order;
-    order.reserve(used_);
-    for (std::size_t i = 0; i < keys_.size(); ++i)
-      if (keys_[i] != kEmpty) order.emplace_back(keys_[i], i);
-    std::sort(order.begin(), order.end());
-    Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(order.size()));
-    for (std::size_t k = 0; k < order.size(); ++k) {
-      const Eigen::Vector4d& s = sums_[order[k].second];
-      out.col(static_cast<Eigen::Index>(k)) = s.head<3>() / s.w();
-    }
-    return out;
-  }
-
- private:
-  static constexpr std::uint64_t kEmpty = ~0ull;
-  void grow() {
-    std::vector<std::uint64_t> k = std::move(keys_);
-    std::vector<Eigen::Vector4d> s = std::move(sums_);
-    keys_.assign(k.size() * 2, kEmpty);
-    sums_.assign(k.size() * 2, Eigen::Vector4d::Zero());
-    const std::size_t mask = keys_.size() - 1;
-    for (std::size_t j = 0; j < k.size(); ++j) {
-      if (k[j] == kEmpty) continue;
-      std::size_t i = (k[j] * 0x9E3779B97F4A7C15ull) >> 20 & mask;
-      while (keys_[i] != kEmpty) i = (i + 1) & mask;
-      keys_[i] = k[j];
-      sums_[i] = s[j];
-    }
-  }
-  std::vector<std::uint64_t> keys_;
-  std::vector<Eigen::Vector4d> sums_;
-  std::size_t used_ = 0;
 };
-
-std::uint64_t pack(double x, double y, double z, double inv) {
-  // 21 bits per axis: +-10.5 km at 1 cm; points beyond are clamped into the edge voxels.
-  auto c = [inv](double v) {
-    const double k = std::clamp(std::floor(v * inv), -1048576.0, 1048575.0);
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(k) + 1048576);
-  };
-  return c(x) << 42 | c(y) << 21 | c(z);
-}
 }  // namespace
 
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
@@ -91,60 +40,131 @@ int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
 }
 
 namespace {
+struct PixelGeometry {
+  const DepthFrame& f;
+  const BackprojectParams& bp;
+  bool valid(float z) const { return z > f.intrinsics.depth_min_m && z < f.intrinsics.depth_max_m; }
+  double edge(double z) const { return bp.edge_ratio * z + 4.0 * bp.noise_m_per_m2 * z * z; }
+  Eigen::Vector3d ray(int u, int v, double z) const {
+    const auto& K = f.intrinsics;
+    return {(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z};
+  }
+  // Tangent along one image axis from the smoother side: false when neither side gives one. flying is
+  // set when both neighbours exist and both lie beyond the edge threshold.
+  bool tangent(int u, int v, double z, int du, int dv, Eigen::Vector3d& t, bool& flying) const {
+    const auto& K = f.intrinsics;
+    const double tol = edge(z);
+    double best = tol;
+    int side = 0, seen = 0;
+    for (int s = -1; s <= 1; s += 2) {
+      const int un = u + s * du, vn = v + s * dv;
+      if (un < 0 || vn < 0 || un >= K.width || vn >= K.height) continue;
+      const float zn = f.depth.at(un, vn);
+      if (!valid(zn)) continue;
+      ++seen;
+      const double jump = std::abs(zn - z);
+      if (jump <= best) best = jump, side = s;
+    }
+    flying = seen == 2 && side == 0;
+    if (side == 0) return false;
+    t = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;
+    return true;
+  }
+};
+
 // Rows [v0, v1) of one frame into acc. Neighbouring pixels mostly share a voxel, so a run of equal
 // keys is summed locally and added to the table once.
-void accumulate_rows(const DepthFrame& f, int stride, int v0, int v1, double inv, VoxelAccumulator& acc) {
-  const auto& K = f.intrinsics;
+void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, int stride, unsigned camera, const KeyFrame& kf,
+                     int v0, int v1, VoxelAccumulator& acc) {
+  const PixelGeometry px{f, bp};
   const Eigen::Matrix3d R = f.T_W_C.linear();
   const Eigen::Vector3d t = f.T_W_C.translation();
   std::uint64_t run_key = 0;
-  Eigen::Vector4d run = Eigen::Vector4d::Zero();
+  VoxelSum run;
   for (int v = v0; v < v1; v += stride) {
-    const double yn = (v - K.cy) / K.fy;
-    for (int u = 0; u < K.width; u += stride) {
+    for (int u = 0; u < f.intrinsics.width; u += stride) {
       const double z = f.depth.at(u, v);
-      if (!(z > K.depth_min_m && z < K.depth_max_m)) continue;  // also rejects NaN
-      const Eigen::Vector3d p_W = R * Eigen::Vector3d((u - K.cx) / K.fx * z, yn * z, z) + t;
-      const std::uint64_t key = pack(p_W.x(), p_W.y(), p_W.z(), inv);
-      if (run.w() > 0.0 && key != run_key) {
+      if (!px.valid(static_cast<float>(z))) continue;  // also rejects NaN
+      Eigen::Vector3d tu = Eigen::Vector3d::Zero(), tv = Eigen::Vector3d::Zero();
+      bool fly_u = false, fly_v = false;
+      const bool has_u = px.tangent(u, v, z, 1, 0, tu, fly_u), has_v = px.tangent(u, v, z, 0, 1, tv, fly_v);
+      if (fly_u || fly_v) continue;
+      const Eigen::Vector3d p_C = px.ray(u, v, z);
+      Eigen::Vector3d n_C = Eigen::Vector3d::Zero();
+      if (has_u && has_v) {
+        n_C = tu.cross(tv);
+        const double len = n_C.norm();
+        n_C = len > 0.0 ? Eigen::Vector3d(n_C / len) : Eigen::Vector3d::Zero();
+        if (n_C.dot(p_C) > 0.0) n_C = -n_C;  // towards the camera
+      }
+      const Eigen::Vector3d p_W = R * p_C + t;
+      const std::uint64_t key = kf.key(p_W, camera);
+      if (run.w > 0.0 && key != run_key) {
         acc.add(run_key, run);
-        run.setZero();
+        run = VoxelSum{};
       }
       run_key = key;
-      run += Eigen::Vector4d(p_W.x(), p_W.y(), p_W.z(), 1.0);
+      run.add(p_W, R * n_C);
     }
   }
-  if (run.w() > 0.0) acc.add(run_key, run);
+  if (run.w > 0.0) acc.add(run_key, run);
 }
 }  // namespace
 
-Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride) {
-  const double inv = 1.0 / voxel_m;
+FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& bp) {
+  if (frames.empty()) return {};
+  KeyFrame kf{(frames[0].T_W_C.translation() / bp.voxel_m).array().floor().matrix() * bp.voxel_m, 1.0 / bp.voxel_m};
+  // Every point lies within depth_max of its camera: the key range must cover that around camera 0.
+  const double reach_m = (kAxisHalf - 1) * bp.voxel_m;
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    const double far = (frames[c].T_W_C.translation() - kf.origin_W).norm() + frames[c].intrinsics.depth_max_m;
+    if (far >= reach_m)
+      throw InvalidInput("camera " + std::to_string(c) + ": its view reaches " + std::to_string(far) +
+                         " m from camera 0, beyond the " + std::to_string(reach_m) +
+                         " m one update can hold at this resolution");
+  }
   // A fixed number of row bands per frame, each into its own table, merged in band order: parallel,
   // yet the sums (and so the centroids) do not depend on the thread count.
   constexpr int kBands = 8;
   struct Band {
     const DepthFrame* frame;
+    unsigned camera;
     int stride, v0, v1;
   };
   std::vector<Band> bands;
   std::size_t expected = 0;
-  for (const auto& f : frames) {
-    const int stride = pixel_stride > 0 ? pixel_stride : auto_pixel_stride(f.intrinsics, voxel_m);
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    const DepthFrame& f = frames[c];
+    const int stride = bp.pixel_stride > 0 ? bp.pixel_stride : auto_pixel_stride(f.intrinsics, bp.voxel_m);
     const int rows = (f.intrinsics.height + stride - 1) / stride;
     for (int b = 0; b < kBands; ++b)
-      bands.push_back({&f, stride, rows * b / kBands * stride, rows * (b + 1) / kBands * stride});
+      bands.push_back({&f, static_cast<unsigned>(c), stride, rows * b / kBands * stride, rows * (b + 1) / kBands * stride});
     expected += f.depth.depth_m.size() / (static_cast<std::size_t>(stride) * stride * 4);
   }
   std::vector<VoxelAccumulator> acc(bands.size(), VoxelAccumulator(expected / std::max<std::size_t>(1, kBands) + 16));
   tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
-    accumulate_rows(*bands[i].frame, bands[i].stride, bands[i].v0, bands[i].v1, inv, acc[i]);
+    const Band& b = bands[i];
+    accumulate_rows(*b.frame, bp, b.stride, b.camera, kf, b.v0, b.v1, acc[i]);
   });
   std::size_t used = 0;
   for (const auto& a : acc) used += a.size();
   VoxelAccumulator all(used);  // sized once: growing while merging cost more than the bands
   for (const auto& a : acc) all.merge(a);
-  return all.centroids();
+  // Per voxel, the cameras' sums merge unless their surfaces face opposite ways.
+  std::vector<VoxelSum> merged = all.sorted_merged(kCameraBits);
+  FramePoints out;
+  out.points_W.resize(3, static_cast<Eigen::Index>(merged.size()));
+  out.normals_W.resize(3, static_cast<Eigen::Index>(merged.size()));
+  for (std::size_t k = 0; k < merged.size(); ++k) {
+    out.points_W.col(static_cast<Eigen::Index>(k)) = merged[k].centroid();
+    out.normals_W.col(static_cast<Eigen::Index>(k)) = merged[k].normal();
+  }
+  return out;
+}
+
+Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride) {
+  const BackprojectParams all{voxel_m, pixel_stride, std::numeric_limits<double>::infinity(), 0.0};
+  return backproject_downsample(frames, all).points_W;
 }
 
 }  // namespace idmp::detail

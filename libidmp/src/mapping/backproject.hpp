@@ -1,5 +1,6 @@
 #pragma once
-// Depth frames -> world points, downsampled to one centroid per voxel of the training resolution.
+// Depth frames -> world points with surface normals, downsampled to one centroid per voxel of the
+// training resolution.
 #include <Eigen/Core>
 #include <span>
 
@@ -11,8 +12,29 @@ namespace idmp::detail {
 /// nearer: finer strides only add hashing work, since all samples of a voxel collapse into one centroid.
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m);
 
-/// Back-projects valid readings (depth_min < z < depth_max, finite) of every frame into the world frame
-/// and returns one centroid per voxel (edge voxel_m), ordered by voxel key for determinism.
+struct BackprojectParams {
+  double voxel_m;
+  int pixel_stride;  ///< 0 = auto_pixel_stride
+  /// Depth jump between neighbouring pixels that marks a depth edge: edge_ratio * z + 4 sigma(z).
+  double edge_ratio;
+  double noise_m_per_m2;  ///< sigma(z) = noise_m_per_m2 * z^2
+};
+
+struct FramePoints {
+  Eigen::Matrix3Xd points_W;   ///< one centroid per voxel and surface orientation
+  Eigen::Matrix3Xd normals_W;  ///< unit, towards the camera(s) that saw it; zero where unknown
+};
+
+/// Back-projects valid readings (depth_min < z < depth_max, finite) of every frame into the world frame.
+/// A pixel whose depth jumps beyond the edge threshold to both of its neighbours along an image axis is
+/// a mixed ("flying") pixel between two surfaces and is dropped. Samples of one voxel merge into one
+/// centroid, except that samples of opposite orientation (the two faces of a thin part seen by two
+/// cameras) stay apart. Ordered by voxel key for determinism. Keys are relative to camera 0, so
+/// coordinates far from the origin lose nothing; throws InvalidInput when the cameras of one update
+/// lie farther apart than the key range (2^19 voxels).
+FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& params);
+
+/// Every valid reading, no edge rejection: the plain voxel union (for exact references in perf/).
 Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride);
 
 }  // namespace idmp::detail

@@ -39,7 +39,6 @@ bool Frustum::intersects_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& h
   return true;
 }
 
-namespace {
 bool project(const DepthFrame& f, const Eigen::Vector3d& p_W, int* u, int* v, double* z) {
   const Eigen::Vector3d p_C = f.T_W_C.inverse() * p_W;
   if (!(p_C.z() > 1e-9)) return false;
@@ -51,7 +50,6 @@ bool project(const DepthFrame& f, const Eigen::Vector3d& p_W, int* u, int* v, do
   *z = p_C.z();
   return true;
 }
-}  // namespace
 
 bool in_view(const DepthFrame& f, const Eigen::Vector3d& p_W, double far_pad_m) {
   int u, v;

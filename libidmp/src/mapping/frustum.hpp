@@ -32,6 +32,9 @@ enum class Visibility {
   Behind,    ///< the measurement passed through it: the point's space is seen empty
 };
 
+/// Pixel (u, v) and depth z of p_W in the camera; false if behind the camera or off the image.
+bool project(const DepthFrame& frame, const Eigen::Vector3d& p_W, int* u, int* v, double* z);
+
 /// Classifies p_W against one frame's depth image. margin_m is the visibility margin.
 Visibility classify_point(const DepthFrame& frame, const Eigen::Vector3d& p_W, double margin_m);
 

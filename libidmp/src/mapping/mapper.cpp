@@ -11,6 +11,7 @@
 #include "frustum.hpp"
 #include "insertion.hpp"
 #include "leaf_cull.hpp"
+#include "removal.hpp"
 
 namespace idmp {
 namespace {
@@ -21,7 +22,10 @@ double ms_since(Clock::time_point& t0) {
   t0 = t1;
   return ms;
 }
-enum class Action : std::uint8_t { Keep, Fuse, Remove };
+// Snap: the point's space was seen empty, but only just (less than removal_immediate_gap_m in front of
+// the current surface): real depth with pose drift and calibration error displaces static surfaces that
+// much between views, so the point moves onto the current surface instead of being deleted.
+enum class Action : std::uint8_t { Keep, Fuse, Snap, Remove };
 }  // namespace
 
 Mapper::Mapper(const MapperConfig& cfg) : cfg_((cfg.validate(), cfg)), field_(cfg.field) {}
@@ -34,10 +38,26 @@ Eigen::Matrix3Xd Mapper::training_points() const {
   return out;
 }
 
+Eigen::Matrix3Xd Mapper::training_normals() const {
+  const auto ids = field_.points().ids();
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(ids.size()));
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    out.col(static_cast<Eigen::Index>(i)) = field_.points().normal(ids[i]).cast<double>();
+  return out;
+}
+
 void Mapper::reset_points(const PointsRef& points_W) {
+  reset_points(points_W, Eigen::Matrix3Xd::Zero(3, points_W.cols()));
+}
+
+void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W) {
   require_finite(points_W, "reset_points points_W");
+  if (normals_W.cols() != points_W.cols())
+    throw InvalidInput("reset_points: " + std::to_string(points_W.cols()) + " points but " +
+                       std::to_string(normals_W.cols()) + " normals");
+  require_finite(normals_W, "reset_points normals_W");
   field_.remove(field_.points().ids());
-  field_.insert(points_W);
+  field_.insert(points_W, normals_W);
   observations_.assign(observations_.size(), 0);
   field_.refit();
 }
@@ -51,7 +71,9 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   const double res = cfg_.field.resolution_m;
 
   // 1. Current points, downsampled to the training resolution.
-  const Eigen::Matrix3Xd P = detail::backproject_downsample(frames, res, cfg_.pixel_stride);
+  const detail::FramePoints fp = detail::backproject_downsample(
+      frames, {res, cfg_.pixel_stride, cfg_.depth_edge_ratio, cfg_.depth_noise_m_per_m2});
+  const Eigen::Matrix3Xd& P = fp.points_W;
   st.points_in = static_cast<std::size_t>(P.cols());
   st.ms_points = ms_since(t0);
 
@@ -99,35 +121,50 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   PointId max_id = 0;
   for (PointId id : ids) max_id = std::max(max_id, id);
   if (observations_.size() <= max_id) observations_.resize(2 * static_cast<std::size_t>(max_id) + 16, 0);
+  if (clear_votes_.size() < observations_.size()) clear_votes_.resize(observations_.size(), 0);
+  if (health_.size() < frames.size()) health_.resize(frames.size());
+  std::vector<char> no_return_ok(frames.size(), 0);
+  for (std::size_t c = 0; c < frames.size(); ++c)
+    no_return_ok[c] = cfg_.no_return_clear_range_m > 0.0 && health_[c].admit(detail::valid_share(frames[c]));
+  const detail::RemovalParams rp{cfg_.visibility_margin_m, cfg_.depth_noise_m_per_m2, cfg_.removal_pose_tolerance_m,
+                                 cfg_.removal_pose_tolerance_rad, cfg_.no_return_clear_range_m};
   std::vector<Action> act(ids.size(), Action::Keep);
-  // Three sigma of the depth noise at the point's range: below it, a surface offset or a deeper
-  // measurement is not evidence of motion (two sigma still removed 5% of a static floor at 3-4 m).
-  auto noise2 = [&](const Eigen::Vector3d& p, const DepthFrame& f) {
-    return 3.0 * cfg_.depth_noise_m_per_m2 * (p - f.T_W_C.translation()).squaredNorm();
-  };
   tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
     const Eigen::Vector3d p = X.col(static_cast<Eigen::Index>(i));
+    std::uint8_t& votes = clear_votes_[ids[i]];
     if (d[i] <= cfg_.eta_fuse_m) {
       act[i] = Action::Fuse;
-    } else if (d[i] > cfg_.eta_dyn_m) {
-      // Removal needs positive evidence: some camera looked through the point's position.
-      for (const auto& f : frames) {
-        const double n2 = noise2(p, f);
-        if (d[i] > std::max(cfg_.eta_dyn_m, n2) &&
-            detail::classify_point(f, p, std::max(cfg_.visibility_margin_m, n2)) == detail::Visibility::Behind) {
-          act[i] = Action::Remove;
-          break;
-        }
-      }
+      votes = 0;
+      return;
     }
+    // Removal needs positive evidence: the Frustum Field has no surface near the point, and a camera
+    // saw its space empty (readings behind it, or no return at all) with no camera seeing it there.
+    bool through = false, immediate = false, no_return = false;
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+      const DepthFrame& f = frames[c];
+      const double sigma3 = 3.0 * cfg_.depth_noise_m_per_m2 * (p - f.T_W_C.translation()).squaredNorm();
+      if (!(d[i] > std::max(cfg_.eta_dyn_m, sigma3))) continue;  // within this camera's noise of a surface
+      const detail::CameraEvidence e = detail::removal_evidence(f, p, rp, no_return_ok[c] != 0);
+      if (e.kind == detail::Evidence::Supported) {
+        through = immediate = no_return = false;
+        break;
+      }
+      through = through || e.kind == detail::Evidence::SeenThrough;
+      immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg_.removal_immediate_gap_m);
+      no_return = no_return || e.kind == detail::Evidence::NoReturn;
+    }
+    votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
+    if (immediate || (no_return && !through && votes >= cfg_.no_return_clear_frames)) act[i] = Action::Remove;
+    else if (through) act[i] = d[i] <= cfg_.removal_immediate_gap_m ? Action::Snap : Action::Remove;
   });
   std::vector<PointId> removed, moved;
   std::vector<Eigen::Vector3d> moved_to;
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (act[i] == Action::Remove) {
       removed.push_back(ids[i]);
-    } else if (act[i] == Action::Fuse) {
+    } else if (act[i] == Action::Fuse || act[i] == Action::Snap) {
       std::uint8_t& n = observations_[ids[i]];
+      if (act[i] == Action::Snap) n = 0;
       const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
       const Eigen::Vector3d step = d[i] / (1.0 + n) * grad;
       n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg_.fuse_max_observations));
@@ -151,7 +188,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
     if (act[i] == Action::Remove) continue;
     detail::MapSample s{store.position(ids[i])};
     const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
-    if (act[i] == Action::Fuse && grad.norm() > 0.5) {
+    if ((act[i] == Action::Fuse || act[i] == Action::Snap) && grad.norm() > 0.5) {
       s.normal_W = grad.normalized();
       s.has_normal = true;
     }
@@ -164,11 +201,14 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
-  Eigen::Matrix3Xd I(3, static_cast<Eigen::Index>(ins.size()));
-  for (std::size_t i = 0; i < ins.size(); ++i) I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]);
-  for (PointId id : field_.insert(I)) {
+  Eigen::Matrix3Xd I(3, static_cast<Eigen::Index>(ins.size())), N(3, static_cast<Eigen::Index>(ins.size()));
+  for (std::size_t i = 0; i < ins.size(); ++i)
+    I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]), N.col(static_cast<Eigen::Index>(i)) = fp.normals_W.col(ins[i]);
+  for (PointId id : field_.insert(I, N)) {
     if (id >= observations_.size()) observations_.resize(2 * id + 16, 0);
+    if (clear_votes_.size() < observations_.size()) clear_votes_.resize(observations_.size(), 0);
     observations_[id] = 0;
+    clear_votes_[id] = 0;
   }
   st.inserted = ins.size();
   st.ms_rules = ms_since(t0);

@@ -24,6 +24,7 @@ MapperConfig MapperConfig::at_resolution(double res) const {
   c.insert_overlap_m *= s;
   c.insert_tangent_radius_m *= s;
   c.fuse_min_step_m *= s;
+  c.removal_immediate_gap_m *= s;
   return c;
 }
 
@@ -38,6 +39,14 @@ void MapperConfig::validate() const {
   nonneg(insert_overlap_m, "insert_overlap_m");
   nonneg(insert_tangent_radius_m, "insert_tangent_radius_m");
   nonneg(depth_noise_m_per_m2, "depth_noise_m_per_m2");
+  nonneg(depth_edge_ratio, "depth_edge_ratio");
+  nonneg(removal_pose_tolerance_m, "removal_pose_tolerance_m");
+  nonneg(removal_pose_tolerance_rad, "removal_pose_tolerance_rad");
+  if (removal_pose_tolerance_rad > 0.2) throw InvalidInput("config: removal_pose_tolerance_rad must be <= 0.2 (11 deg)");
+  nonneg(no_return_clear_range_m, "no_return_clear_range_m");
+  nonneg(removal_immediate_gap_m, "removal_immediate_gap_m");
+  if (no_return_clear_frames < 1 || no_return_clear_frames > 255)
+    throw InvalidInput("config: no_return_clear_frames must be in [1, 255]");
   nonneg(fuse_min_step_m, "fuse_min_step_m");
   if (!(frustum_truncation_tol > 0.0 && frustum_truncation_tol < 1.0))
     throw InvalidInput("config: frustum_truncation_tol must be in (0, 1)");

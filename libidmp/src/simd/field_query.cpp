@@ -27,7 +27,8 @@ struct Walker {
   // block cost more than the block's kernel maths.
   double r0sq = kInf, anchor = kInf;
   float r0f = std::numeric_limits<float>::infinity();  // r0sq in float (it is a float's value)
-  v4d acc[4][2] = {};                                  // S, Gx, Gy, Gz; lanes 0-3 and 4-7
+  v4d acc[5][2] = {};                                  // S, Gx, Gy, Gz, side; lanes 0-3 and 4-7
+  const SnapshotIndex::BlockNormals* normals = nullptr;  // set for signed queries only
   float off[3] = {0.f, 0.f, 0.f};
   std::int32_t nearest_leaf = -1;
 
@@ -67,28 +68,33 @@ struct Walker {
     const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
     const std::int32_t lf = bk.leaf;
     for (int a = 0; a < 3; ++a) q[a] = static_cast<float>(x[a] - bk.origin[a]);  // a per-leaf cache cost more
-    for (int h = 0; h < kL; h += 8) eight(bk, h, lf);
+    const SnapshotIndex::BlockNormals* nb = normals ? normals + b : nullptr;
+    for (int h = 0; h < kL; h += 8) eight(bk, nb, h, lf);
   }
 
   // Points [h, h + 8) of a block.
-  void eight(const SnapshotIndex::Block& bk, int h, std::int32_t lf) {
+  void eight(const SnapshotIndex::Block& bk, const SnapshotIndex::BlockNormals* nb, int h, std::int32_t lf) {
     const v8f dx = load8(bk.x + h) - q[0], dy = load8(bk.y + h) - q[1], dz = load8(bk.z + h) - q[2];
     const v8f r2 = dx * dx + dy * dy + dz * dz;
     if (mask8(r2 < r0f)) move_anchor(r2, dx, dy, dz, lf);
     const v8f al = load8(bk.alpha + h);
     const float an = static_cast<float>(anchor);
-    v8f w, ws;
+    v8f e, w, ws;
     if (!k.matern) {
-      w = al * exp_nonpos8((an - r2) * k.inv2l2);
+      e = exp_nonpos8((an - r2) * k.inv2l2);
+      w = al * e;
       ws = w;
     } else {
       v8f u;
       for (int j = 0; j < 8; ++j) u[j] = std::sqrt(r2[j]);
       u *= k.sqrt3_l;
-      w = al * exp_nonpos8(min8(an - u, splat8(0.f)));
+      e = exp_nonpos8(min8(an - u, splat8(0.f)));
+      w = al * e;
       ws = w * (1.f + u);
     }
     add8(acc[0], ws), add8(acc[1], w * dx), add8(acc[2], w * dy), add8(acc[3], w * dz);
+    // (x - x_j) . n_j = -(dx, dy, dz) . n_j, weighted by the kernel alone (alphas may be negative).
+    if (nb) add8(acc[4], e * -(dx * load8(nb->nx + h) + dy * load8(nb->ny + h) + dz * load8(nb->nz + h)));
   }
 
   void finish(FieldSum* s) const {
@@ -96,6 +102,7 @@ struct Walker {
     s->S = hsum4(acc[0][0] + acc[0][1]);
     for (int a = 0; a < 3; ++a) s->G[a] = hsum4(acc[a + 1][0] + acc[a + 1][1]), s->nearest_off[a] = off[a];
     s->nearest_leaf = nearest_leaf;
+    s->side = hsum4(acc[4][0] + acc[4][1]);
   }
 
   void run() {
@@ -138,10 +145,12 @@ struct Walker {
 
 }  // namespace
 
-void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], FieldSum* out) {
-  *out = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, {0.f, 0.f, 0.f}, -1};
+void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], bool with_side,
+                      FieldSum* out) {
+  *out = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1};
   if (index.empty()) return;
   Walker w{index, k, x};
+  if (with_side) w.normals = index.normals.data();
   w.run();
   w.finish(out);
 }

@@ -10,7 +10,9 @@
 //         24   L bytes   config JSON (config_to_json, one line)
 //     24 + L   u64       number of points N
 //     32 + L   24 N      points as x y z doubles (world frame, metres), point after point
-//  32 + L + 24N  u64     FNV-1a 64-bit hash of every preceding byte
+//  32 + L + 24N  12 N   (version 2) normals as x y z floats (unit towards the free side, or zero)
+//     ... end  u64       FNV-1a 64-bit hash of every preceding byte
+// Version 1 files (no normals) still load, with zero normals.
 //
 // Free functions without shared state: safe to call concurrently on different files.
 #include <idmp/mapper.hpp>
@@ -20,15 +22,19 @@
 
 namespace idmp {
 
-inline constexpr std::uint32_t kMapFileVersion = 1;
+inline constexpr std::uint32_t kMapFileVersion = 2;
 
 /// Writes the map atomically (temporary sibling + rename). Throws InvalidInput naming the path if it
 /// cannot be written or a point is not finite.
 void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W);
+/// The same with the points' normals (3 x N, as Mapper::training_normals()).
+void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W,
+              const Eigen::Matrix3Xd& normals_W);
 
 struct LoadedMap {
   MapperConfig config;
   Eigen::Matrix3Xd points_W;
+  Eigen::Matrix3Xd normals_W;  ///< 3 x N, zero columns where unknown (and for version 1 files)
 };
 
 /// Reads a map file. Throws InvalidInput with one line naming the file for a missing, truncated,

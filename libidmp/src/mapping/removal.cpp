@@ -1,0 +1,86 @@
+#include "removal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "frustum.hpp"
+
+namespace idmp::detail {
+namespace {
+constexpr int kMaxRadius_px = 24;   // beyond, the pose tolerance is looser than any sensible map
+constexpr int kSamplesPerSide = 9;  // the neighbourhood is sampled on at most a 9 x 9 grid
+constexpr double kMinValidShare = 0.5;
+constexpr std::size_t kHealthHistory = 10, kHealthMinHistory = 3;
+constexpr double kHealthCollapse = 0.5;  // below half the recent median: the camera is not healthy
+constexpr double kHealthMinShare = 0.02;
+}  // namespace
+
+CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W, const RemovalParams& rp,
+                                bool no_return_ok) {
+  int u, v;
+  double z;
+  if (!project(f, p_W, &u, &v, &z)) return {};
+  const auto& K = f.intrinsics;
+  if (z < K.depth_min_m || z > K.depth_max_m) return {};
+  auto valid = [&](double m) { return m > K.depth_min_m && m < K.depth_max_m; };
+  const double margin = std::max(rp.visibility_margin_m, 3.0 * rp.noise_m_per_m2 * z * z) + rp.pose_tol_m;
+  const double f_px = std::max(K.fx, K.fy);
+  const int r = std::clamp(static_cast<int>(std::ceil(f_px * (rp.pose_tol_m / z + rp.pose_tol_rad))), 1, kMaxRadius_px);
+  const int step = std::max(1, (2 * r) / (kSamplesPerSide - 1));
+  const bool centre_valid = valid(f.depth.at(u, v));
+  int samples = 0, valid_n = 0;
+  bool front = false;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int dv = -r; dv <= r; dv += step) {
+    const int vv = v + dv;
+    if (vv < 0 || vv >= K.height) continue;
+    for (int du = -r; du <= r; du += step) {
+      const int uu = u + du;
+      if (uu < 0 || uu >= K.width) continue;
+      ++samples;
+      const double m = f.depth.at(uu, vv);
+      if (!valid(m)) continue;
+      // A reading at the point's depth anywhere in the neighbourhood: under pose error that may be the
+      // point's own surface. One in front: something may hide the point. Neither is evidence of motion.
+      if (m >= z - margin && m <= z + margin) return {Evidence::Supported, 0.0};
+      front = front || m < z - margin;
+      if (m > z) nearest = std::min(nearest, m - z);
+      ++valid_n;
+    }
+  }
+  if (front) return {};
+  if (centre_valid && valid_n >= kMinValidShare * samples) return {Evidence::SeenThrough, nearest};
+  if (!centre_valid && valid_n == 0 && no_return_ok && z <= rp.clear_range_m) return {Evidence::NoReturn, 0.0};
+  return {};
+}
+
+double valid_share(const DepthFrame& f) {
+  const auto& K = f.intrinsics;
+  std::size_t n = 0, ok = 0;
+  for (int v = 0; v < K.height; v += 4)
+    for (int u = 0; u < K.width; u += 4, ++n) {
+      const double m = f.depth.at(u, v);
+      ok += m > K.depth_min_m && m < K.depth_max_m;
+    }
+  return n ? static_cast<double>(ok) / static_cast<double>(n) : 0.0;
+}
+
+bool FrameHealth::admit(double share) {
+  bool healthy = false;
+  if (healthy_.size() >= kHealthMinHistory && share >= kHealthMinShare) {
+    std::vector<double> h(healthy_.begin(), healthy_.end());
+    std::nth_element(h.begin(), h.begin() + static_cast<long>(h.size() / 2), h.end());
+    healthy = share >= kHealthCollapse * h[h.size() / 2];
+  }
+  // Collapsed frames stay out of the history, so a camera covered for a long time never becomes the
+  // new normal; the first frames only build the history.
+  if (healthy || healthy_.size() < kHealthMinHistory) {
+    healthy_.push_back(share);
+    if (healthy_.size() > kHealthHistory) healthy_.pop_front();
+  }
+  return healthy;
+}
+
+}  // namespace idmp::detail
