@@ -20,3 +20,10 @@ add_executable(eval_replica ${CMAKE_CURRENT_SOURCE_DIR}/eval_replica.cpp)
 target_link_libraries(eval_replica PRIVATE idmp nlohmann_json::nlohmann_json)
 target_compile_definitions(eval_replica PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 idmp_target_flags(eval_replica)
+
+# Real-data fidelity evaluation (issue 11 item 4): 7-Scenes redkitchen against the dense 5 mm pixel union.
+# Skips with a message when the data is absent.
+add_executable(eval_real ${CMAKE_CURRENT_SOURCE_DIR}/eval_real.cpp ${CMAKE_CURRENT_SOURCE_DIR}/eval_real_support.cpp)
+target_link_libraries(eval_real PRIVATE idmp nlohmann_json::nlohmann_json nanoflann::nanoflann)
+target_compile_definitions(eval_real PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+idmp_target_flags(eval_real)

@@ -1,0 +1,314 @@
+// Real-data fidelity evaluation (issue 11 item 4; perf, not a unit test). On a real depth sequence
+// (default: 7-Scenes redkitchen frames 0-499) the reference is the exact distance to the dense union of
+// every valid pixel of every frame, voxel-downsampled at 5 mm. Scored on a regular grid over the union's
+// box, by reference-distance band, for each resolution:
+//   - exact nearest point over the voxel union of every pixel at that resolution (the baseline),
+//   - the default idmp::Mapper at that resolution (one update per frame), final snapshot,
+//   - exact nearest point over that mapper's own training points (map content without GP error),
+// plus map statistics: inserted/removed (false removals: the scene is static), coverage of the union's
+// voxels, off-surface training points, update time. Skips (exit 0) when the data is absent.
+#include <idmp/io/sequence_reader.hpp>
+#include <idmp/mapper.hpp>
+#include <nlohmann/json.hpp>
+#include <oneapi/tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "eval_real_support.hpp"
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using idmp::InvalidInput;
+using namespace eval_real;
+
+namespace {
+
+constexpr double kPad_m = 0.5;  // the query grid covers the reference union's box plus this margin
+constexpr std::size_t kChunkFrames = 8;  // frames read and voxelised in parallel per chunk
+const std::vector<Band> kBands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 1.0}};
+
+struct Args {
+  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out;
+  std::size_t first = 0, last = 500;  // frames [first, last), clamped to the sequence
+  std::vector<double> resolutions{0.02, 0.05};
+  long threads = 2;
+  double grid_m = 0.05, ref_voxel_m = 0.005;
+  double perturb_m = 0, perturb_deg = 0, dropout = 0;
+  std::uint64_t seed = 1;
+};
+
+const char* kUsage =
+    "usage: eval_real [--data DIR] [--format 7scenes|auto|...] [--frames A:B] [--resolutions 0.02,0.05]\n"
+    "                 [--threads N] [--grid-m 0.05] [--ref-voxel-m 0.005] [--perturb-poses SIGMA_M,SIGMA_DEG]\n"
+    "                 [--dropout P] [--seed N] [--out RESULT.json]\n"
+    "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
+    "  --perturb-poses S,D   mapper input only: each frame's pose times a random rigid error, N(0,S) metres\n"
+    "                        and N(0,D) degrees per camera axis (reference and baseline keep the true poses)\n"
+    "  --dropout P           mapper input only: each valid pixel set to 'no return' with probability P\n"
+    "  --seed N              seed of both degradations (per-frame streams: independent of --frames)\n";
+
+double number(const std::string& k, const std::string& v, double lo, double hi) {
+  std::size_t pos = 0;
+  double x = std::nan("");
+  try { x = std::stod(v, &pos); } catch (const std::exception&) { pos = 0; }
+  if (pos != v.size() || !(x >= lo && x <= hi))
+    throw InvalidInput(k + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
+  return x;
+}
+
+std::vector<std::string> split(const std::string& v, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(v);
+  for (std::string t; std::getline(ss, t, sep);) out.push_back(t);
+  return out;
+}
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    }
+    if (i + 1 >= argc) throw InvalidInput(k + ": missing value");
+    const std::string v = argv[++i];
+    if (k == "--data") a.data = v;
+    else if (k == "--format") a.format = v;
+    else if (k == "--out") a.out = v;
+    else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
+    else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
+    else if (k == "--ref-voxel-m") a.ref_voxel_m = number(k, v, 0.001, 1);
+    else if (k == "--dropout") a.dropout = number(k, v, 0, 1);
+    else if (k == "--seed") a.seed = static_cast<std::uint64_t>(number(k, v, 0, 1e15));
+    else if (k == "--frames") {
+      const auto p = split(v, ':');
+      if (p.size() != 2) throw InvalidInput("--frames: expected A:B, got '" + v + "'");
+      a.first = static_cast<std::size_t>(number(k, p[0], 0, 1e9));
+      a.last = static_cast<std::size_t>(number(k, p[1], 0, 1e9));
+      if (a.last <= a.first) throw InvalidInput("--frames: need A < B, got '" + v + "'");
+    } else if (k == "--perturb-poses") {
+      const auto p = split(v, ',');
+      if (p.size() != 2) throw InvalidInput("--perturb-poses: expected SIGMA_M,SIGMA_DEG, got '" + v + "'");
+      a.perturb_m = number(k, p[0], 0, 1);
+      a.perturb_deg = number(k, p[1], 0, 45);
+    } else if (k == "--resolutions") {
+      a.resolutions.clear();
+      for (const auto& t : split(v, ',')) a.resolutions.push_back(number(k, t, 0.005, 1));
+      if (a.resolutions.empty()) throw InvalidInput("--resolutions: empty list");
+    } else throw InvalidInput("unknown argument '" + k + "' (see --help)");
+  }
+  return a;
+}
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double pct(std::vector<double> v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const auto r = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, r == 0 ? 0 : r - 1)];
+}
+
+struct Row {
+  std::string name;
+  std::size_t points = 0;
+  std::vector<BandStats> bands;
+};
+
+nlohmann::ordered_json to_json(const Row& r) {
+  nlohmann::ordered_json j = {{"name", r.name}, {"points", r.points}, {"bands", nlohmann::json::array()}};
+  for (const auto& b : r.bands)
+    j["bands"].push_back({{"lo_m", b.band.lo_m}, {"hi_m", b.band.hi_m}, {"count", b.count}, {"nonfinite", b.nonfinite},
+                          {"median_abs_m", b.median_abs_m}, {"mean_signed_m", b.mean_signed_m}, {"rmse_m", b.rmse_m}});
+  return j;
+}
+
+void print_rows(const std::vector<Row>& rows) {
+  std::printf("  %-36s %8s", "row (errors in cm, bias = method - ref)", "points");
+  for (const auto& b : rows.front().bands)
+    std::printf(" | %.1f-%.1f m (n=%zu)%*s", b.band.lo_m, b.band.hi_m, b.count, 6, "");
+  std::printf("\n  %-36s %8s", "", "");
+  for (std::size_t i = 0; i < rows.front().bands.size(); ++i) std::printf(" | %6s %6s %6s %5s", "med|e|", "bias", "RMSE", "nan");
+  std::printf("\n");
+  for (const auto& r : rows) {
+    std::printf("  %-36s %8zu", r.name.c_str(), r.points);
+    for (const auto& b : r.bands)
+      std::printf(" | %6.2f %+6.2f %6.2f %5zu", 100 * b.median_abs_m, 100 * b.mean_signed_m, 100 * b.rmse_m, b.nonfinite);
+    std::printf("\n");
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  Args a = parse(argc, argv);
+  if (!fs::is_directory(a.data)) {
+    std::cout << "eval_real: skipped (no data at " << a.data << ")\n";
+    return 0;
+  }
+  const auto t_all = Clock::now();
+  const auto limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, a.threads);
+  const auto reader = idmp::SequenceReader::open(a.data, a.format);
+  a.last = std::min(a.last, reader->num_frames());
+  if (a.first >= a.last) throw InvalidInput("--frames: sequence has only " + std::to_string(reader->num_frames()) + " frames");
+  const std::size_t nframes = a.last - a.first;
+  const auto& K = reader->camera(0).intrinsics;
+  std::printf("eval_real: %s, frames %zu:%zu (%zu), %dx%d, depth %.2f-%.2f m, %ld threads\n", a.data.c_str(), a.first,
+              a.last, nframes, K.width, K.height, K.depth_min_m, K.depth_max_m, a.threads);
+
+  // 1. Reference (5 mm) and per-resolution voxel unions of every valid pixel, true poses. Frames are
+  //    read and voxelised in parallel per chunk and merged in frame order (reproducible sums).
+  auto t0 = Clock::now();
+  VoxelUnion ref_union(a.ref_voxel_m, 1u << 22);
+  std::vector<VoxelUnion> res_union;
+  for (double r : a.resolutions) res_union.emplace_back(r, 1u << 18);
+  std::size_t valid_total = 0;
+  std::vector<double> valid_share(nframes);
+  for (std::size_t c0 = a.first; c0 < a.last; c0 += kChunkFrames) {
+    const std::size_t c1 = std::min(a.last, c0 + kChunkFrames);
+    std::vector<std::vector<VoxelUnion>> local(c1 - c0);
+    tbb::parallel_for(c0, c1, [&](std::size_t i) {
+      const idmp::DepthFrame f = reader->frame(i).at(0);
+      auto& u = local[i - c0];
+      u.emplace_back(a.ref_voxel_m, 1u << 18);
+      for (double r : a.resolutions) u.emplace_back(r, 1u << 16);
+      for_each_valid_point(f, [&](const Eigen::Vector3d& p) {
+        for (auto& v : u) v.add(p);
+      });
+      valid_share[i - a.first] = static_cast<double>(count_valid(f)) / static_cast<double>(f.depth.depth_m.size());
+    });
+    for (std::size_t i = c0; i < c1; ++i) {
+      ref_union.merge(local[i - c0][0]);
+      for (std::size_t r = 0; r < res_union.size(); ++r) res_union[r].merge(local[i - c0][r + 1]);
+      valid_total += static_cast<std::size_t>(valid_share[i - a.first] * static_cast<double>(K.width) * K.height + 0.5);
+    }
+  }
+  const Eigen::Matrix3Xd ref_pts = ref_union.centroids();
+  const NearestPoint ref_nn(ref_pts);
+  const double t_union_s = seconds_since(t0);
+  std::printf("  reference: %zu valid pixels (valid share per frame: median %.1f%%, min %.1f%%) -> %zu points at %.0f mm "
+              "(%.1f s)\n", valid_total, 100 * median(valid_share), 100 * pct(valid_share, 0), ref_nn.size(),
+              1e3 * a.ref_voxel_m, t_union_s);
+
+  // 2. Query grid over the reference box + 0.5 m, kept where the reference distance is < the last band.
+  t0 = Clock::now();
+  const Eigen::Vector3d lo = ref_pts.rowwise().minCoeff().array() - kPad_m, hi = ref_pts.rowwise().maxCoeff().array() + kPad_m;
+  const Eigen::Matrix3Xd G = grid_points(lo, hi, a.grid_m);
+  const std::vector<double> dG = ref_nn.distances_m(G);
+  std::vector<Eigen::Index> keep;
+  for (std::size_t i = 0; i < dG.size(); ++i)
+    if (dG[i] < kBands.back().hi_m) keep.push_back(static_cast<Eigen::Index>(i));
+  const Eigen::Matrix3Xd Q = G(Eigen::all, keep);
+  std::vector<double> dref(keep.size());
+  for (std::size_t i = 0; i < keep.size(); ++i) dref[i] = dG[static_cast<std::size_t>(keep[i])];
+  const double t_grid_s = seconds_since(t0);
+  std::printf("  grid %.0f mm over [%.2f %.2f %.2f]-[%.2f %.2f %.2f] m: %zu points, %zu with reference distance < %.1f m "
+              "(%.1f s)\n", 1e3 * a.grid_m, lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), static_cast<std::size_t>(G.cols()),
+              keep.size(), kBands.back().hi_m, t_grid_s);
+  if (a.perturb_m > 0 || a.perturb_deg > 0 || a.dropout > 0)
+    std::printf("  mapper input degraded: pose error N(0, %.4f m) and N(0, %.3f deg) per axis, dropout %.3f, seed %llu\n",
+                a.perturb_m, a.perturb_deg, a.dropout, static_cast<unsigned long long>(a.seed));
+
+  nlohmann::ordered_json out = {
+      {"tool", "eval_real"}, {"data", a.data}, {"frames", {a.first, a.last}}, {"threads", a.threads},
+      {"grid_m", a.grid_m}, {"ref_voxel_m", a.ref_voxel_m},
+      {"perturb_poses", {{"sigma_m", a.perturb_m}, {"sigma_deg", a.perturb_deg}}}, {"dropout", a.dropout},
+      {"seed", a.seed},
+      {"reference", {{"points", ref_nn.size()}, {"valid_pixels", valid_total}, {"valid_share_median", median(valid_share)},
+                     {"valid_share_min", pct(valid_share, 0)}, {"grid_points", G.cols()}, {"scored_points", keep.size()}}},
+      {"results", nlohmann::json::array()}};
+
+  for (std::size_t r = 0; r < a.resolutions.size(); ++r) {
+    const double res = a.resolutions[r];
+    std::printf("\nresolution %.3f m\n", res);
+    // Baseline: exact nearest point over the voxel union at this resolution.
+    t0 = Clock::now();
+    const Eigen::Matrix3Xd union_pts = res_union[r].centroids();
+    const NearestPoint union_nn(union_pts);
+    std::vector<Row> rows;
+    rows.push_back({"voxel union, exact nearest point", union_nn.size(), band_stats(dref, union_nn.distances_m(Q), kBands)});
+    const double t_baseline_s = seconds_since(t0);
+
+    // libidmp: default mapper at this resolution, one update per frame.
+    t0 = Clock::now();
+    idmp::Mapper mapper(idmp::MapperConfig{}.at_resolution(res));
+    std::vector<double> ms;
+    std::size_t inserted = 0, removed = 0, fused = 0, points_in = 0, dropped = 0;
+    double pose_err_sq_m2 = 0, pose_err_sq_deg2 = 0;
+    for (std::size_t i = a.first; i < a.last; ++i) {
+      std::vector<idmp::DepthFrame> fr = reader->frame(i);
+      if (a.dropout > 0) {
+        std::mt19937_64 rng(frame_seed(a.seed, i, 1));
+        dropped += drop_pixels(fr[0], a.dropout, rng);
+      }
+      if (a.perturb_m > 0 || a.perturb_deg > 0) {
+        std::mt19937_64 rng(frame_seed(a.seed, i, 2));
+        const Eigen::Isometry3d T = perturb_pose(fr[0].T_W_C, a.perturb_m, a.perturb_deg * M_PI / 180.0, rng);
+        const Eigen::Isometry3d dT = fr[0].T_W_C.inverse() * T;
+        pose_err_sq_m2 += dT.translation().squaredNorm();
+        pose_err_sq_deg2 += std::pow(Eigen::AngleAxisd(dT.linear()).angle() * 180.0 / M_PI, 2);
+        fr[0].T_W_C = T;
+      }
+      const auto tu = Clock::now();
+      const idmp::UpdateStats st = mapper.update(fr);
+      ms.push_back(1e3 * seconds_since(tu));
+      inserted += st.inserted, removed += st.removed, fused += st.fused, points_in += st.points_in;
+    }
+    const double t_map_s = seconds_since(t0);
+    t0 = Clock::now();
+    const auto snap = mapper.snapshot();
+    std::vector<double> dgp(static_cast<std::size_t>(Q.cols()));
+    snap->query(Q, {dgp, {}, {}});
+    rows.push_back({"libidmp field (defaults)", snap->num_training_points(), band_stats(dref, dgp, kBands)});
+    const double t_query_s = seconds_since(t0);
+    const NearestPoint train_nn(mapper.training_points());
+    rows.push_back({"libidmp training points, exact n.p.", train_nn.size(), band_stats(dref, train_nn.distances_m(Q), kBands)});
+    // Coverage: union voxels with a training point within one resolution of the centroid.
+    const std::vector<double> d_union_to_train = train_nn.distances_m(union_pts);
+    const double coverage = 1.0 - share_above(d_union_to_train, res);
+    const double off_surface = share_above(ref_nn.distances_m(mapper.training_points()), 2 * res);
+    print_rows(rows);
+    const double false_removal = inserted ? static_cast<double>(removed) / static_cast<double>(inserted) : 0.0;
+    std::printf("  map: inserted %zu, removed %zu (false removal %.1f%% of inserted), fused %zu, points in %zu; final %zu "
+                "training points\n", inserted, removed, 100 * false_removal, fused, points_in, train_nn.size());
+    std::printf("  coverage %.1f%% of %zu union voxels (training point within %.0f mm of the centroid); off-surface %.2f%% of "
+                "training points (> %.0f mm from the reference)\n", 100 * coverage, union_nn.size(), 1e3 * res,
+                100 * off_surface, 2e3 * res);
+    std::printf("  update ms/frame: median %.1f, p95 %.1f, max %.1f; time: baseline %.1f s, mapping %.1f s, field query "
+                "%.1f s (%.2f us/point)\n", pct(ms, 50), pct(ms, 95), pct(ms, 100), t_baseline_s, t_map_s, t_query_s,
+                1e6 * t_query_s / static_cast<double>(std::max<Eigen::Index>(1, Q.cols())));
+    if (a.dropout > 0 || a.perturb_m > 0 || a.perturb_deg > 0)
+      std::printf("  degradation: %zu pixels dropped, pose error RMS %.2f mm / %.3f deg\n", dropped,
+                  1e3 * std::sqrt(pose_err_sq_m2 / static_cast<double>(nframes)), std::sqrt(pose_err_sq_deg2 / static_cast<double>(nframes)));
+    std::fflush(stdout);
+
+    nlohmann::ordered_json jr = {{"resolution_m", res}, {"rows", nlohmann::json::array()}};
+    for (const auto& row : rows) jr["rows"].push_back(to_json(row));
+    jr["map"] = {{"inserted", inserted}, {"removed", removed}, {"false_removal_share", false_removal}, {"fused", fused},
+                 {"points_in", points_in}, {"train_points", train_nn.size()}, {"union_voxels", union_nn.size()},
+                 {"coverage_share", coverage}, {"off_surface_share", off_surface},
+                 {"update_ms_median", pct(ms, 50)}, {"update_ms_p95", pct(ms, 95)}, {"update_ms_max", pct(ms, 100)},
+                 {"pixels_dropped", dropped}};
+    jr["timing_s"] = {{"baseline", t_baseline_s}, {"mapping", t_map_s}, {"field_query", t_query_s}};
+    out["results"].push_back(jr);
+  }
+  out["timing_s"] = {{"unions", t_union_s}, {"grid", t_grid_s}, {"total", seconds_since(t_all)}};
+  std::printf("\ntotal %.1f s\n", seconds_since(t_all));
+  if (!a.out.empty()) {
+    std::ofstream f(a.out);
+    if (!(f << out.dump(2) << '\n')) throw InvalidInput(a.out + ": cannot write");
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  return 0;
+} catch (const std::exception& e) {
+  std::cerr << "eval_real: " << e.what() << '\n';
+  return 1;
+}

@@ -1,0 +1,110 @@
+#pragma once
+// Helpers of perf/eval_real.cpp: a voxel union (centroid per voxel), exact nearest-point distances
+// (nanoflann kd-tree), error statistics per reference-distance band, the query grid, and the seeded
+// input degradations (pose perturbation, pixel dropout). Public API types only.
+#include <idmp/camera.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace eval_real {
+
+/// Open-addressing hash voxel key -> (sum x, sum y, sum z, count); the union keeps one centroid per
+/// voxel, so memory grows with the number of voxels, not with the number of pixels added.
+class VoxelUnion {
+ public:
+  explicit VoxelUnion(double voxel_m, std::size_t expected = 1024);
+  void add(const Eigen::Vector3d& p_W) { add_sum(key(p_W), Eigen::Vector4d(p_W.x(), p_W.y(), p_W.z(), 1.0)); }
+  /// Adds every voxel of o (in o's slot order; merge in a fixed order for reproducible sums).
+  void merge(const VoxelUnion& o);
+  std::size_t size() const { return used_; }
+  double voxel_m() const { return voxel_m_; }
+  /// One centroid per voxel, ordered by voxel key (deterministic).
+  Eigen::Matrix3Xd centroids() const;
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~0ull;
+  std::uint64_t key(const Eigen::Vector3d& p) const;
+  void add_sum(std::uint64_t k, const Eigen::Vector4d& s);
+  void grow();
+  double voxel_m_, inv_;
+  std::vector<std::uint64_t> keys_;
+  std::vector<Eigen::Vector4d> sums_;
+  std::size_t used_ = 0;
+};
+
+/// Exact nearest-point distance to a fixed point set (kd-tree); queries run in parallel (oneTBB).
+class NearestPoint {
+ public:
+  explicit NearestPoint(Eigen::Matrix3Xd points_W);
+  ~NearestPoint();
+  NearestPoint(const NearestPoint&) = delete;
+  NearestPoint& operator=(const NearestPoint&) = delete;
+  std::size_t size() const { return static_cast<std::size_t>(pts_.cols()); }
+  /// Distance from every column of q_W to its nearest point (infinity if the set is empty).
+  std::vector<double> distances_m(const Eigen::Matrix3Xd& q_W) const;
+
+ private:
+  struct Impl;
+  Eigen::Matrix3Xd pts_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Calls fn(p_W) for every valid pixel of f: finite depth within [depth_min_m, depth_max_m],
+/// back-projected with the frame's intrinsics and pose T_W_C.
+template <class F>
+void for_each_valid_point(const idmp::DepthFrame& f, F&& fn) {
+  const auto& K = f.intrinsics;
+  const Eigen::Matrix3d R = f.T_W_C.linear();
+  const Eigen::Vector3d t = f.T_W_C.translation();
+  for (int v = 0; v < f.depth.height; ++v)
+    for (int u = 0; u < f.depth.width; ++u) {
+      const double z = f.depth.at(u, v);
+      if (!(std::isfinite(z) && z > 0 && z >= K.depth_min_m && z <= K.depth_max_m)) continue;
+      const Eigen::Vector3d p_C((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
+      fn(Eigen::Vector3d(R * p_C + t));
+    }
+}
+
+/// Number of valid pixels (the same test as for_each_valid_point).
+std::size_t count_valid(const idmp::DepthFrame& f);
+
+struct Band {
+  double lo_m, hi_m;  ///< reference distance in [lo_m, hi_m)
+};
+
+/// Error statistics of one method in one band; error = method - reference.
+struct BandStats {
+  Band band{};
+  std::size_t count = 0;      ///< query points in the band
+  std::size_t nonfinite = 0;  ///< of them, method answered NaN/inf (left out of the statistics)
+  double median_abs_m = 0, mean_signed_m = 0, rmse_m = 0;
+};
+
+std::vector<BandStats> band_stats(const std::vector<double>& ref_m, const std::vector<double>& est_m,
+                                  const std::vector<Band>& bands);
+
+/// Regular grid with spacing step_m: points at integer multiples of step_m (world-aligned, so the grid
+/// of a smaller box is a subset of the grid of a larger one) inside [lo_W, hi_W].
+Eigen::Matrix3Xd grid_points(const Eigen::Vector3d& lo_W, const Eigen::Vector3d& hi_W, double step_m);
+
+/// T_W_C * dT with dT a random rigid error: translation N(0, sigma_m) per camera axis, rotation vector
+/// N(0, sigma_rad) per camera axis (rotation about the optical centre).
+Eigen::Isometry3d perturb_pose(const Eigen::Isometry3d& T_W_C, double sigma_m, double sigma_rad, std::mt19937_64& rng);
+
+/// Sets a share p of the valid pixels to 0 ("no return"), each pixel independently; returns how many.
+std::size_t drop_pixels(idmp::DepthFrame& f, double p, std::mt19937_64& rng);
+
+/// Seed of frame i's random stream, so a frame's degradation does not depend on the frame range.
+std::uint64_t frame_seed(std::uint64_t seed, std::size_t frame, std::uint64_t stream);
+
+double median(std::vector<double> v);
+double share_above(const std::vector<double>& v, double threshold);
+
+}  // namespace eval_real
