@@ -132,14 +132,14 @@ nlohmann::ordered_json to_json(const Row& r) {
 }
 
 void print_rows(const std::vector<Row>& rows) {
-  std::printf("  %-36s %8s", "row (errors in cm, bias = method - ref)", "points");
+  std::printf("  %-40s %8s", "row (errors in cm, bias = method - ref)", "points");
   for (const auto& b : rows.front().bands)
     std::printf(" | %.1f-%.1f m (n=%zu)%*s", b.band.lo_m, b.band.hi_m, b.count, 6, "");
-  std::printf("\n  %-36s %8s", "", "");
+  std::printf("\n  %-40s %8s", "", "");
   for (std::size_t i = 0; i < rows.front().bands.size(); ++i) std::printf(" | %6s %6s %6s %5s", "med|e|", "bias", "RMSE", "nan");
   std::printf("\n");
   for (const auto& r : rows) {
-    std::printf("  %-36s %8zu", r.name.c_str(), r.points);
+    std::printf("  %-40s %8zu", r.name.c_str(), r.points);
     for (const auto& b : r.bands)
       std::printf(" | %6.2f %+6.2f %6.2f %5zu", 100 * b.median_abs_m, 100 * b.mean_signed_m, 100 * b.rmse_m, b.nonfinite);
     std::printf("\n");
@@ -172,14 +172,17 @@ int main(int argc, char** argv) try {
   for (double r : a.resolutions) res_union.emplace_back(r, 1u << 18);
   std::size_t valid_total = 0;
   std::vector<double> valid_share(nframes);
+  std::vector<std::vector<VoxelUnion>> local(kChunkFrames);  // per-frame unions, reused chunk after chunk
+  for (auto& u : local) {
+    u.emplace_back(a.ref_voxel_m, 1u << 18);
+    for (double r : a.resolutions) u.emplace_back(r, 1u << 16);
+  }
   for (std::size_t c0 = a.first; c0 < a.last; c0 += kChunkFrames) {
     const std::size_t c1 = std::min(a.last, c0 + kChunkFrames);
-    std::vector<std::vector<VoxelUnion>> local(c1 - c0);
     tbb::parallel_for(c0, c1, [&](std::size_t i) {
       const idmp::DepthFrame f = reader->frame(i).at(0);
       auto& u = local[i - c0];
-      u.emplace_back(a.ref_voxel_m, 1u << 18);
-      for (double r : a.resolutions) u.emplace_back(r, 1u << 16);
+      for (auto& v : u) v.clear();
       for_each_valid_point(f, [&](const Eigen::Vector3d& p) {
         for (auto& v : u) v.add(p);
       });

@@ -15,62 +15,86 @@ VoxelUnion::VoxelUnion(double voxel_m, std::size_t expected) : voxel_m_(voxel_m)
   if (!(voxel_m > 0)) throw std::invalid_argument("VoxelUnion: voxel size must be positive");
   std::size_t cap = 64;
   while (cap < 2 * expected) cap <<= 1;
-  keys_.assign(cap, kEmpty);
-  sums_.assign(cap, Eigen::Vector4d::Zero());
+  slots_.assign(cap, Slot{kEmpty, 0, 0, 0, 0});
 }
 
-std::uint64_t VoxelUnion::key(const Eigen::Vector3d& p) const {
+namespace {
+std::size_t slot_of(std::uint64_t key, std::size_t mask) { return (key * 0x9E3779B97F4A7C15ull) >> 17 & mask; }
+}  // namespace
+
+void VoxelUnion::add(const Eigen::Vector3d& p_W) {
   // 21 bits per axis: +-1M voxels (+-5 km at 5 mm); points beyond are clamped into the edge voxels.
-  auto c = [this](double x) {
-    const double k = std::clamp(std::floor(x * inv_), -1048576.0, 1048575.0);
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(k) + 1048576) & 0x1FFFFFull;
-  };
-  return c(p.x()) << 42 | c(p.y()) << 21 | c(p.z());
+  const Eigen::Array3d c = (p_W.array() * inv_).floor().max(-double(kBias)).min(double(kBias - 1));
+  const Eigen::Array3d off = p_W.array() - c * voxel_m_;
+  auto bits = [](double v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) + kBias) & 0x1FFFFFull; };
+  const std::uint64_t key = bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z());
+  const Slot s{key, static_cast<float>(off.x()), static_cast<float>(off.y()), static_cast<float>(off.z()), 1};
+  if (key == last_key_) {  // neighbouring pixels often share a voxel
+    Slot& t = slots_[last_slot_];
+    t.sx += s.sx, t.sy += s.sy, t.sz += s.sz, t.n += 1;
+  } else {
+    add_slot(s);
+  }
 }
 
-void VoxelUnion::add_sum(std::uint64_t k, const Eigen::Vector4d& s) {
-  const std::size_t mask = keys_.size() - 1;
-  std::size_t i = (k * 0x9E3779B97F4A7C15ull) >> 17 & mask;
-  while (keys_[i] != kEmpty && keys_[i] != k) i = (i + 1) & mask;
-  if (keys_[i] == kEmpty) {
-    keys_[i] = k;
-    ++used_;
+void VoxelUnion::add_slot(const Slot& s) {
+  const std::size_t mask = slots_.size() - 1;
+  std::size_t i = slot_of(s.key, mask);
+  while (slots_[i].key != kEmpty && slots_[i].key != s.key) i = (i + 1) & mask;
+  Slot& t = slots_[i];
+  if (t.key == kEmpty) {
+    t = s;
+    if (++used_ * 2 > slots_.size()) {
+      grow();
+      last_key_ = kEmpty;
+      return;
+    }
+  } else {
+    t.sx += s.sx, t.sy += s.sy, t.sz += s.sz, t.n += s.n;
   }
-  sums_[i] += s;
-  if (used_ * 2 > keys_.size()) grow();
+  last_key_ = s.key, last_slot_ = i;
 }
 
 void VoxelUnion::grow() {
-  std::vector<std::uint64_t> k = std::move(keys_);
-  std::vector<Eigen::Vector4d> s = std::move(sums_);
-  keys_.assign(k.size() * 2, kEmpty);
-  sums_.assign(k.size() * 2, Eigen::Vector4d::Zero());
-  const std::size_t mask = keys_.size() - 1;
-  for (std::size_t j = 0; j < k.size(); ++j) {
-    if (k[j] == kEmpty) continue;
-    std::size_t i = (k[j] * 0x9E3779B97F4A7C15ull) >> 17 & mask;
-    while (keys_[i] != kEmpty) i = (i + 1) & mask;
-    keys_[i] = k[j];
-    sums_[i] = s[j];
+  std::vector<Slot> old = std::move(slots_);
+  slots_.assign(old.size() * 2, Slot{kEmpty, 0, 0, 0, 0});
+  const std::size_t mask = slots_.size() - 1;
+  for (const Slot& s : old) {
+    if (s.key == kEmpty) continue;
+    std::size_t i = slot_of(s.key, mask);
+    while (slots_[i].key != kEmpty) i = (i + 1) & mask;
+    slots_[i] = s;
   }
+}
+
+void VoxelUnion::clear() {
+  for (Slot& s : slots_) s.key = kEmpty;
+  used_ = 0;
+  last_key_ = kEmpty;
 }
 
 void VoxelUnion::merge(const VoxelUnion& o) {
   if (o.voxel_m_ != voxel_m_) throw std::invalid_argument("VoxelUnion::merge: voxel sizes differ");
-  for (std::size_t i = 0; i < o.keys_.size(); ++i)
-    if (o.keys_[i] != kEmpty) add_sum(o.keys_[i], o.sums_[i]);
+  for (const Slot& s : o.slots_)
+    if (s.key != kEmpty) add_slot(s);
+  last_key_ = kEmpty;
 }
 
 Eigen::Matrix3Xd VoxelUnion::centroids() const {
   std::vector<std::pair<std::uint64_t, std::size_t>> order;
   order.reserve(used_);
-  for (std::size_t i = 0; i < keys_.size(); ++i)
-    if (keys_[i] != kEmpty) order.emplace_back(keys_[i], i);
+  for (std::size_t i = 0; i < slots_.size(); ++i)
+    if (slots_[i].key != kEmpty) order.emplace_back(slots_[i].key, i);
   std::sort(order.begin(), order.end());
   Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(order.size()));
   for (std::size_t k = 0; k < order.size(); ++k) {
-    const Eigen::Vector4d& s = sums_[order[k].second];
-    out.col(static_cast<Eigen::Index>(k)) = s.head<3>() / s.w();
+    const Slot& s = slots_[order[k].second];
+    const std::uint64_t key = s.key;
+    auto corner = [&](int shift) {
+      return static_cast<double>(static_cast<std::int64_t>(key >> shift & 0x1FFFFFull) - kBias) * voxel_m_;
+    };
+    const double n = static_cast<double>(s.n);
+    out.col(static_cast<Eigen::Index>(k)) = Eigen::Vector3d(corner(42) + s.sx / n, corner(21) + s.sy / n, corner(0) + s.sz / n);
   }
   return out;
 }

@@ -15,28 +15,37 @@
 
 namespace eval_real {
 
-/// Open-addressing hash voxel key -> (sum x, sum y, sum z, count); the union keeps one centroid per
-/// voxel, so memory grows with the number of voxels, not with the number of pixels added.
+/// Open-addressing hash voxel -> (sum of offsets from the voxel corner, count); the union keeps one
+/// centroid per voxel, so memory grows with the number of voxels, not with the number of pixels added.
+/// One 24-byte slot per voxel (key and sums together: one cache miss per insertion).
 class VoxelUnion {
  public:
   explicit VoxelUnion(double voxel_m, std::size_t expected = 1024);
-  void add(const Eigen::Vector3d& p_W) { add_sum(key(p_W), Eigen::Vector4d(p_W.x(), p_W.y(), p_W.z(), 1.0)); }
+  void add(const Eigen::Vector3d& p_W);
   /// Adds every voxel of o (in o's slot order; merge in a fixed order for reproducible sums).
   void merge(const VoxelUnion& o);
+  /// Empties the union and keeps its capacity (reused per frame without reallocating).
+  void clear();
   std::size_t size() const { return used_; }
   double voxel_m() const { return voxel_m_; }
   /// One centroid per voxel, ordered by voxel key (deterministic).
   Eigen::Matrix3Xd centroids() const;
 
  private:
+  struct Slot {
+    std::uint64_t key;
+    float sx, sy, sz;  ///< sums of the offsets from the voxel's min corner, metres
+    std::uint32_t n;
+  };
   static constexpr std::uint64_t kEmpty = ~0ull;
-  std::uint64_t key(const Eigen::Vector3d& p) const;
-  void add_sum(std::uint64_t k, const Eigen::Vector4d& s);
+  static constexpr std::int64_t kBias = 1048576;  // 21 bits per axis
+  void add_slot(const Slot& s);
   void grow();
   double voxel_m_, inv_;
-  std::vector<std::uint64_t> keys_;
-  std::vector<Eigen::Vector4d> sums_;
+  std::vector<Slot> slots_;
   std::size_t used_ = 0;
+  std::uint64_t last_key_ = kEmpty;
+  std::size_t last_slot_ = 0;
 };
 
 /// Exact nearest-point distance to a fixed point set (kd-tree); queries run in parallel (oneTBB).
