@@ -23,7 +23,8 @@ idmp_target_flags(eval_replica)
 
 # Real-data fidelity evaluation (issue 11 item 4): 7-Scenes redkitchen against the dense 5 mm pixel union.
 # Skips with a message when the data is absent.
-add_executable(eval_real ${CMAKE_CURRENT_SOURCE_DIR}/eval_real.cpp ${CMAKE_CURRENT_SOURCE_DIR}/eval_real_support.cpp)
+add_executable(eval_real ${CMAKE_CURRENT_SOURCE_DIR}/eval_real.cpp ${CMAKE_CURRENT_SOURCE_DIR}/eval_real_support.cpp
+                         ${CMAKE_CURRENT_SOURCE_DIR}/eval_real_unions.cpp)
 target_link_libraries(eval_real PRIVATE idmp nlohmann_json::nlohmann_json nanoflann::nanoflann)
 target_compile_definitions(eval_real PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 idmp_target_flags(eval_real)

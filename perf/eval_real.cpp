@@ -31,11 +31,10 @@ using namespace eval_real;
 namespace {
 
 constexpr double kPad_m = 0.5;  // the query grid covers the reference union's box plus this margin
-constexpr std::size_t kChunkFrames = 8;  // frames read and voxelised in parallel per chunk
 const std::vector<Band> kBands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 1.0}};
 
 struct Args {
-  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out;
+  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache;
   std::size_t first = 0, last = 500;  // frames [first, last), clamped to the sequence
   std::vector<double> resolutions{0.02, 0.05};
   long threads = 2;
@@ -47,12 +46,14 @@ struct Args {
 const char* kUsage =
     "usage: eval_real [--data DIR] [--format 7scenes|auto|...] [--frames A:B] [--resolutions 0.02,0.05]\n"
     "                 [--threads N] [--grid-m 0.05] [--ref-voxel-m 0.005] [--perturb-poses SIGMA_M,SIGMA_DEG]\n"
-    "                 [--dropout P] [--seed N] [--out RESULT.json]\n"
+    "                 [--dropout P] [--seed N] [--cache DIR] [--out RESULT.json]\n"
     "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
     "  --perturb-poses S,D   mapper input only: each frame's pose times a random rigid error, N(0,S) metres\n"
     "                        and N(0,D) degrees per camera axis (reference and baseline keep the true poses)\n"
     "  --dropout P           mapper input only: each valid pixel set to 'no return' with probability P\n"
-    "  --seed N              seed of both degradations (per-frame streams: independent of --frames)\n";
+    "  --seed N              seed of both degradations (per-frame streams: independent of --frames)\n"
+    "  --cache DIR           load/save the pixel unions (reference and baselines) there: repeated runs on the\n"
+    "                        same frames skip the union pass (the unions do not depend on the mapper)\n";
 
 double number(const std::string& k, const std::string& v, double lo, double hi) {
   std::size_t pos = 0;
@@ -83,6 +84,7 @@ Args parse(int argc, char** argv) {
     if (k == "--data") a.data = v;
     else if (k == "--format") a.format = v;
     else if (k == "--out") a.out = v;
+    else if (k == "--cache") a.cache = v;
     else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
     else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
     else if (k == "--ref-voxel-m") a.ref_voxel_m = number(k, v, 0.001, 1);
@@ -149,6 +151,7 @@ void print_rows(const std::vector<Row>& rows) {
 }  // namespace
 
 int main(int argc, char** argv) try {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line-buffered: progress shows when redirected
   Args a = parse(argc, argv);
   if (!fs::is_directory(a.data)) {
     std::cout << "eval_real: skipped (no data at " << a.data << ")\n";
@@ -164,42 +167,17 @@ int main(int argc, char** argv) try {
   std::printf("eval_real: %s, frames %zu:%zu (%zu), %dx%d, depth %.2f-%.2f m, %ld threads\n", a.data.c_str(), a.first,
               a.last, nframes, K.width, K.height, K.depth_min_m, K.depth_max_m, a.threads);
 
-  // 1. Reference (5 mm) and per-resolution voxel unions of every valid pixel, true poses. Frames are
-  //    read and voxelised in parallel per chunk and merged in frame order (reproducible sums).
+  // 1. Reference (5 mm) and per-resolution voxel unions of every valid pixel, true poses.
   auto t0 = Clock::now();
-  VoxelUnion ref_union(a.ref_voxel_m, 1u << 22);
-  std::vector<VoxelUnion> res_union;
-  for (double r : a.resolutions) res_union.emplace_back(r, 1u << 18);
-  std::size_t valid_total = 0;
-  std::vector<double> valid_share(nframes);
-  std::vector<std::vector<VoxelUnion>> local(kChunkFrames);  // per-frame unions, reused chunk after chunk
-  for (auto& u : local) {
-    u.emplace_back(a.ref_voxel_m, 1u << 18);
-    for (double r : a.resolutions) u.emplace_back(r, 1u << 16);
-  }
-  for (std::size_t c0 = a.first; c0 < a.last; c0 += kChunkFrames) {
-    const std::size_t c1 = std::min(a.last, c0 + kChunkFrames);
-    tbb::parallel_for(c0, c1, [&](std::size_t i) {
-      const idmp::DepthFrame f = reader->frame(i).at(0);
-      auto& u = local[i - c0];
-      for (auto& v : u) v.clear();
-      for_each_valid_point(f, [&](const Eigen::Vector3d& p) {
-        for (auto& v : u) v.add(p);
-      });
-      valid_share[i - a.first] = static_cast<double>(count_valid(f)) / static_cast<double>(f.depth.depth_m.size());
-    });
-    for (std::size_t i = c0; i < c1; ++i) {
-      ref_union.merge(local[i - c0][0]);
-      for (std::size_t r = 0; r < res_union.size(); ++r) res_union[r].merge(local[i - c0][r + 1]);
-      valid_total += static_cast<std::size_t>(valid_share[i - a.first] * static_cast<double>(K.width) * K.height + 0.5);
-    }
-  }
-  const Eigen::Matrix3Xd ref_pts = ref_union.centroids();
+  PixelUnions unions = pixel_unions(*reader, a.first, a.last, a.ref_voxel_m, a.resolutions, a.cache);
+  const Eigen::Matrix3Xd& ref_pts = unions.ref;
+  const std::vector<double>& valid_share = unions.valid_share;
+  const std::size_t valid_total = unions.valid_pixels;
   const NearestPoint ref_nn(ref_pts);
   const double t_union_s = seconds_since(t0);
   std::printf("  reference: %zu valid pixels (valid share per frame: median %.1f%%, min %.1f%%) -> %zu points at %.0f mm "
-              "(%.1f s)\n", valid_total, 100 * median(valid_share), 100 * pct(valid_share, 0), ref_nn.size(),
-              1e3 * a.ref_voxel_m, t_union_s);
+              "(%.1f s%s)\n", valid_total, 100 * median(valid_share), 100 * pct(valid_share, 0), ref_nn.size(),
+              1e3 * a.ref_voxel_m, t_union_s, unions.from_cache ? ", unions from the cache" : "");
 
   // 2. Query grid over the reference box + 0.5 m, kept where the reference distance is < the last band.
   t0 = Clock::now();
@@ -234,7 +212,7 @@ int main(int argc, char** argv) try {
     std::printf("\nresolution %.3f m\n", res);
     // Baseline: exact nearest point over the voxel union at this resolution.
     t0 = Clock::now();
-    const Eigen::Matrix3Xd union_pts = res_union[r].centroids();
+    const Eigen::Matrix3Xd& union_pts = unions.at_res[r];
     const NearestPoint union_nn(union_pts);
     std::vector<Row> rows;
     rows.push_back({"voxel union, exact nearest point", union_nn.size(), band_stats(dref, union_nn.distances_m(Q), kBands)});

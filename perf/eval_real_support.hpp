@@ -3,6 +3,7 @@
 // (nanoflann kd-tree), error statistics per reference-distance band, the query grid, and the seeded
 // input degradations (pose perturbation, pixel dropout). Public API types only.
 #include <idmp/camera.hpp>
+#include <idmp/io/sequence_reader.hpp>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -112,6 +113,21 @@ std::size_t drop_pixels(idmp::DepthFrame& f, double p, std::mt19937_64& rng);
 
 /// Seed of frame i's random stream, so a frame's degradation does not depend on the frame range.
 std::uint64_t frame_seed(std::uint64_t seed, std::size_t frame, std::uint64_t stream);
+
+/// Voxel unions of every valid pixel of frames [first, last) (camera 0, the sequence's own poses):
+/// the reference at ref_voxel_m and one union per resolution, plus each frame's valid-pixel share.
+struct PixelUnions {
+  Eigen::Matrix3Xd ref;
+  std::vector<Eigen::Matrix3Xd> at_res;  ///< one per resolution, same order
+  std::vector<double> valid_share;       ///< per frame: valid pixels / pixels
+  std::size_t valid_pixels = 0;
+  bool from_cache = false;
+};
+
+/// Builds the unions (frames read and voxelised in parallel, merged in frame order). With a non-empty
+/// cache_dir, each union is loaded from / saved to cache_dir/<sequence>_<first>-<last>_<voxel um>.bin.
+PixelUnions pixel_unions(const idmp::SequenceReader& reader, std::size_t first, std::size_t last, double ref_voxel_m,
+                         const std::vector<double>& resolutions_m, const std::string& cache_dir);
 
 double median(std::vector<double> v);
 double share_above(const std::vector<double>& v, double threshold);
