@@ -7,6 +7,7 @@
 //   - exact nearest point over that mapper's own training points (map content without GP error),
 // plus map statistics: inserted/removed (false removals: the scene is static), coverage of the union's
 // voxels, off-surface training points, update time. Skips (exit 0) when the data is absent.
+#include <idmp/io/config_json.hpp>
 #include <idmp/io/sequence_reader.hpp>
 #include <idmp/mapper.hpp>
 #include <nlohmann/json.hpp>
@@ -34,7 +35,7 @@ constexpr double kPad_m = 0.5;  // the query grid covers the reference union's b
 const std::vector<Band> kBands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 1.0}};
 
 struct Args {
-  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache;
+  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache, config;
   std::size_t first = 0, last = 500;  // frames [first, last), clamped to the sequence
   std::vector<double> resolutions{0.02, 0.05};
   long threads = 2;
@@ -46,14 +47,17 @@ struct Args {
 const char* kUsage =
     "usage: eval_real [--data DIR] [--format 7scenes|auto|...] [--frames A:B] [--resolutions 0.02,0.05]\n"
     "                 [--threads N] [--grid-m 0.05] [--ref-voxel-m 0.005] [--perturb-poses SIGMA_M,SIGMA_DEG]\n"
-    "                 [--dropout P] [--seed N] [--cache DIR] [--out RESULT.json]\n"
+    "                 [--dropout P] [--seed N] [--cache DIR] [--config MAPPER.json]\n"
+    "                 [--out RESULT.json]\n"
     "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
     "  --perturb-poses S,D   mapper input only: each frame's pose times a random rigid error, N(0,S) metres\n"
     "                        and N(0,D) degrees per camera axis (reference and baseline keep the true poses)\n"
     "  --dropout P           mapper input only: each valid pixel set to 'no return' with probability P\n"
     "  --seed N              seed of both degradations (per-frame streams: independent of --frames)\n"
     "  --cache DIR           load/save the pixel unions (reference and baselines) there: repeated runs on the\n"
-    "                        same frames skip the union pass (the unions do not depend on the mapper)\n";
+    "                        same frames skip the union pass (the unions do not depend on the mapper)\n"
+    "  --config MAPPER.json  mapper config keys on top of the defaults at each resolution (as `idmp run\n"
+    "                        --config F --resolution R`); default: MapperConfig{}.at_resolution(R)\n";
 
 double number(const std::string& k, const std::string& v, double lo, double hi) {
   std::size_t pos = 0;
@@ -85,6 +89,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--format") a.format = v;
     else if (k == "--out") a.out = v;
     else if (k == "--cache") a.cache = v;
+    else if (k == "--config") a.config = v;
     else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
     else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
     else if (k == "--ref-voxel-m") a.ref_voxel_m = number(k, v, 0.001, 1);
@@ -194,6 +199,7 @@ int main(int argc, char** argv) try {
   std::printf("  grid %.0f mm over [%.2f %.2f %.2f]-[%.2f %.2f %.2f] m: %zu points, %zu with reference distance < %.1f m "
               "(%.1f s)\n", 1e3 * a.grid_m, lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), static_cast<std::size_t>(G.cols()),
               keep.size(), kBands.back().hi_m, t_grid_s);
+  if (!a.config.empty()) std::printf("  mapper config: defaults at each resolution + %s\n", a.config.c_str());
   if (a.perturb_m > 0 || a.perturb_deg > 0 || a.dropout > 0)
     std::printf("  mapper input degraded: pose error N(0, %.4f m) and N(0, %.3f deg) per axis, dropout %.3f, seed %llu\n",
                 a.perturb_m, a.perturb_deg, a.dropout, static_cast<unsigned long long>(a.seed));
@@ -202,7 +208,7 @@ int main(int argc, char** argv) try {
       {"tool", "eval_real"}, {"data", a.data}, {"frames", {a.first, a.last}}, {"threads", a.threads},
       {"grid_m", a.grid_m}, {"ref_voxel_m", a.ref_voxel_m},
       {"perturb_poses", {{"sigma_m", a.perturb_m}, {"sigma_deg", a.perturb_deg}}}, {"dropout", a.dropout},
-      {"seed", a.seed},
+      {"seed", a.seed}, {"config", a.config},
       {"reference", {{"points", ref_nn.size()}, {"valid_pixels", valid_total}, {"valid_share_median", median(valid_share)},
                      {"valid_share_min", pct(valid_share, 0)}, {"grid_points", G.cols()}, {"scored_points", keep.size()}}},
       {"results", nlohmann::json::array()}};
@@ -220,7 +226,9 @@ int main(int argc, char** argv) try {
 
     // libidmp: default mapper at this resolution, one update per frame.
     t0 = Clock::now();
-    idmp::Mapper mapper(idmp::MapperConfig{}.at_resolution(res));
+    const idmp::MapperConfig cfg =
+        a.config.empty() ? idmp::MapperConfig{}.at_resolution(res) : idmp::resolve_config(a.config, res);
+    idmp::Mapper mapper(cfg);
     std::vector<double> ms;
     std::size_t inserted = 0, removed = 0, fused = 0, points_in = 0, dropped = 0;
     double pose_err_sq_m2 = 0, pose_err_sq_deg2 = 0;
@@ -242,6 +250,8 @@ int main(int argc, char** argv) try {
       const idmp::UpdateStats st = mapper.update(fr);
       ms.push_back(1e3 * seconds_since(tu));
       inserted += st.inserted, removed += st.removed, fused += st.fused, points_in += st.points_in;
+      if ((i + 1 - a.first) % 100 == 0 && i + 1 < a.last)
+        std::printf("  mapping: %zu frames, %zu training points, %.0f s\n", i + 1 - a.first, st.train_points, seconds_since(t0));
     }
     const double t_map_s = seconds_since(t0);
     t0 = Clock::now();
@@ -259,7 +269,8 @@ int main(int argc, char** argv) try {
     print_rows(rows);
     const double false_removal = inserted ? static_cast<double>(removed) / static_cast<double>(inserted) : 0.0;
     std::printf("  map: inserted %zu, removed %zu (false removal %.1f%% of inserted), fused %zu, points in %zu; final %zu "
-                "training points\n", inserted, removed, 100 * false_removal, fused, points_in, train_nn.size());
+                "training points (the snapshot's leaves hold %zu)\n", inserted, removed, 100 * false_removal, fused, points_in,
+                train_nn.size(), snap->num_training_points());
     std::printf("  coverage %.1f%% of %zu union voxels (training point within %.0f mm of the centroid); off-surface %.2f%% of "
                 "training points (> %.0f mm from the reference)\n", 100 * coverage, union_nn.size(), 1e3 * res,
                 100 * off_surface, 2e3 * res);
@@ -271,10 +282,12 @@ int main(int argc, char** argv) try {
                   1e3 * std::sqrt(pose_err_sq_m2 / static_cast<double>(nframes)), std::sqrt(pose_err_sq_deg2 / static_cast<double>(nframes)));
     std::fflush(stdout);
 
-    nlohmann::ordered_json jr = {{"resolution_m", res}, {"rows", nlohmann::json::array()}};
+    nlohmann::ordered_json jr = {{"resolution_m", res}, {"mapper_config", nlohmann::json::parse(idmp::config_to_json(cfg, -1))},
+                                 {"rows", nlohmann::json::array()}};
     for (const auto& row : rows) jr["rows"].push_back(to_json(row));
     jr["map"] = {{"inserted", inserted}, {"removed", removed}, {"false_removal_share", false_removal}, {"fused", fused},
-                 {"points_in", points_in}, {"train_points", train_nn.size()}, {"union_voxels", union_nn.size()},
+                 {"points_in", points_in}, {"train_points", train_nn.size()},
+                 {"snapshot_points", snap->num_training_points()}, {"union_voxels", union_nn.size()},
                  {"coverage_share", coverage}, {"off_surface_share", off_surface},
                  {"update_ms_median", pct(ms, 50)}, {"update_ms_p95", pct(ms, 95)}, {"update_ms_max", pct(ms, 100)},
                  {"pixels_dropped", dropped}};
