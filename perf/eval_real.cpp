@@ -35,7 +35,7 @@ constexpr double kPad_m = 0.5;  // the query grid covers the reference union's b
 const std::vector<Band> kBands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 1.0}};
 
 struct Args {
-  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache, config;
+  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache = "/tmp/eval_real_cache", config;
   std::size_t first = 0, last = 500;  // frames [first, last), clamped to the sequence
   std::vector<double> resolutions{0.02, 0.05};
   long threads = 2;
@@ -50,12 +50,14 @@ const char* kUsage =
     "                 [--dropout P] [--seed N] [--cache DIR] [--config MAPPER.json]\n"
     "                 [--out RESULT.json]\n"
     "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
-    "  --perturb-poses S,D   mapper input only: each frame's pose times a random rigid error, N(0,S) metres\n"
-    "                        and N(0,D) degrees per camera axis (reference and baseline keep the true poses)\n"
+    "  --perturb-poses S,D   mapper input only: each frame's pose times an independent random rigid error\n"
+    "                        whose translation / rotation magnitudes have RMS S metres / D degrees (isotropic\n"
+    "                        Gaussian, S/sqrt(3) per camera axis); reference and baseline keep the true poses\n"
     "  --dropout P           mapper input only: each valid pixel set to 'no return' with probability P\n"
     "  --seed N              seed of both degradations (per-frame streams: independent of --frames)\n"
-    "  --cache DIR           load/save the pixel unions (reference and baselines) there: repeated runs on the\n"
-    "                        same frames skip the union pass (the unions do not depend on the mapper)\n"
+    "  --cache DIR|none      load/save the pixel unions (reference and baselines) in DIR (default\n"
+    "                        /tmp/eval_real_cache): repeated runs on the same data, frames and voxel sizes skip\n"
+    "                        the union pass, which does not depend on the mapper; 'none' = always rebuild\n"
     "  --config MAPPER.json  mapper config keys on top of the defaults at each resolution (as `idmp run\n"
     "                        --config F --resolution R`); default: MapperConfig{}.at_resolution(R)\n";
 
@@ -88,7 +90,7 @@ Args parse(int argc, char** argv) {
     if (k == "--data") a.data = v;
     else if (k == "--format") a.format = v;
     else if (k == "--out") a.out = v;
-    else if (k == "--cache") a.cache = v;
+    else if (k == "--cache") a.cache = v == "none" ? "" : v;
     else if (k == "--config") a.config = v;
     else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
     else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
@@ -182,7 +184,7 @@ int main(int argc, char** argv) try {
   const double t_union_s = seconds_since(t0);
   std::printf("  reference: %zu valid pixels (valid share per frame: median %.1f%%, min %.1f%%) -> %zu points at %.0f mm "
               "(%.1f s%s)\n", valid_total, 100 * median(valid_share), 100 * pct(valid_share, 0), ref_nn.size(),
-              1e3 * a.ref_voxel_m, t_union_s, unions.from_cache ? ", unions from the cache" : "");
+              1e3 * a.ref_voxel_m, t_union_s, unions.from_cache ? (", unions from the cache in " + a.cache).c_str() : "");
 
   // 2. Query grid over the reference box + 0.5 m, kept where the reference distance is < the last band.
   t0 = Clock::now();
@@ -201,7 +203,7 @@ int main(int argc, char** argv) try {
               keep.size(), kBands.back().hi_m, t_grid_s);
   if (!a.config.empty()) std::printf("  mapper config: defaults at each resolution + %s\n", a.config.c_str());
   if (a.perturb_m > 0 || a.perturb_deg > 0 || a.dropout > 0)
-    std::printf("  mapper input degraded: pose error N(0, %.4f m) and N(0, %.3f deg) per axis, dropout %.3f, seed %llu\n",
+    std::printf("  mapper input degraded: pose error RMS %.4f m / %.3f deg (isotropic Gaussian), dropout %.3f, seed %llu\n",
                 a.perturb_m, a.perturb_deg, a.dropout, static_cast<unsigned long long>(a.seed));
 
   nlohmann::ordered_json out = {

@@ -19,7 +19,16 @@ VoxelUnion::VoxelUnion(double voxel_m, std::size_t expected) : voxel_m_(voxel_m)
 }
 
 namespace {
-std::size_t slot_of(std::uint64_t key, std::size_t mask) { return (key * 0x9E3779B97F4A7C15ull) >> 17 & mask; }
+// Full 64-bit mix (murmur3 fmix64). A bare multiply keeps only the key's low bits in the low bits of the
+// product, so x (key bits 42-62) would never reach the slot index and every row along x would collide.
+std::size_t slot_of(std::uint64_t key, std::size_t mask) {
+  key ^= key >> 33;
+  key *= 0xFF51AFD7ED558CCDull;
+  key ^= key >> 33;
+  key *= 0xC4CEB9FE1A85EC53ull;
+  key ^= key >> 33;
+  return key & mask;
+}
 }  // namespace
 
 void VoxelUnion::add(const Eigen::Vector3d& p_W) {
@@ -75,8 +84,17 @@ void VoxelUnion::clear() {
 
 void VoxelUnion::merge(const VoxelUnion& o) {
   if (o.voxel_m_ != voxel_m_) throw std::invalid_argument("VoxelUnion::merge: voxel sizes differ");
+  // Gather o's voxels, then insert with the home slots of the next kAhead prefetched: the big union is
+  // far larger than the caches and every insertion would otherwise wait for memory.
+  constexpr std::size_t kAhead = 16;
+  std::vector<const Slot*> src;
+  src.reserve(o.used_);
   for (const Slot& s : o.slots_)
-    if (s.key != kEmpty) add_slot(s);
+    if (s.key != kEmpty) src.push_back(&s);
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    if (i + kAhead < src.size()) __builtin_prefetch(&slots_[slot_of(src[i + kAhead]->key, slots_.size() - 1)], 1);
+    add_slot(*src[i]);
+  }
   last_key_ = kEmpty;
 }
 
@@ -210,7 +228,8 @@ Eigen::Matrix3Xd grid_points(const Eigen::Vector3d& lo_W, const Eigen::Vector3d&
 }
 
 Eigen::Isometry3d perturb_pose(const Eigen::Isometry3d& T_W_C, double sigma_m, double sigma_rad, std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
+  // Per-axis sigma / sqrt(3): sigma_m and sigma_rad are the RMS of the error's magnitude.
+  std::normal_distribution<double> n01(0.0, 1.0 / std::sqrt(3.0));
   const Eigen::Vector3d t(n01(rng), n01(rng), n01(rng));
   const Eigen::Vector3d w(n01(rng), n01(rng), n01(rng));
   Eigen::Isometry3d dT = Eigen::Isometry3d::Identity();

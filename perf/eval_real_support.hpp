@@ -104,8 +104,9 @@ std::vector<BandStats> band_stats(const std::vector<double>& ref_m, const std::v
 /// of a smaller box is a subset of the grid of a larger one) inside [lo_W, hi_W].
 Eigen::Matrix3Xd grid_points(const Eigen::Vector3d& lo_W, const Eigen::Vector3d& hi_W, double step_m);
 
-/// T_W_C * dT with dT a random rigid error: translation N(0, sigma_m) per camera axis, rotation vector
-/// N(0, sigma_rad) per camera axis (rotation about the optical centre).
+/// T_W_C * dT with dT a random rigid error: translation N(0, sigma_m / sqrt(3)) per camera axis and
+/// rotation vector N(0, sigma_rad / sqrt(3)) per camera axis (about the optical centre), so that sigma_m
+/// and sigma_rad are the RMS of the translation and rotation error magnitudes.
 Eigen::Isometry3d perturb_pose(const Eigen::Isometry3d& T_W_C, double sigma_m, double sigma_rad, std::mt19937_64& rng);
 
 /// Sets a share p of the valid pixels to 0 ("no return"), each pixel independently; returns how many.

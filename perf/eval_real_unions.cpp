@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "eval_real_support.hpp"
 
@@ -23,7 +24,12 @@ struct CacheHeader {
 
 std::string cache_file(const std::string& dir, const idmp::SequenceReader& reader, std::size_t first, std::size_t last,
                        double voxel_m) {
-  const std::string seq = std::filesystem::path(reader.path()).filename().string();
+  // The folder name plus a hash of its absolute path: two sequences with the same folder name never share.
+  std::filesystem::path p = std::filesystem::absolute(reader.path()).lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();  // "DIR/" -> "DIR"
+  const std::string abs = p.string();
+  const std::string seq = p.filename().string() + "-" +
+                          std::to_string(std::hash<std::string>{}(abs) % 1000000007ull);
   const auto um = static_cast<long long>(std::llround(voxel_m * 1e6));
   return dir + "/" + seq + "_" + std::to_string(first) + "-" + std::to_string(last) + "_" + std::to_string(um) + "um.bin";
 }
