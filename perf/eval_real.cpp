@@ -136,21 +136,27 @@ nlohmann::ordered_json to_json(const Row& r) {
   nlohmann::ordered_json j = {{"name", r.name}, {"points", r.points}, {"bands", nlohmann::json::array()}};
   for (const auto& b : r.bands)
     j["bands"].push_back({{"lo_m", b.band.lo_m}, {"hi_m", b.band.hi_m}, {"count", b.count}, {"nonfinite", b.nonfinite},
-                          {"median_abs_m", b.median_abs_m}, {"mean_signed_m", b.mean_signed_m}, {"rmse_m", b.rmse_m}});
+                          {"median_abs_m", b.median_abs_m}, {"mean_signed_m", b.mean_signed_m}, {"rmse_m", b.rmse_m},
+                          {"p95_abs_m", b.p95_abs_m}, {"share_over_5cm", b.share_over_5cm}});
   return j;
 }
 
 void print_rows(const std::vector<Row>& rows) {
   std::printf("  %-40s %8s", "row (errors in cm, bias = method - ref)", "points");
   for (const auto& b : rows.front().bands)
-    std::printf(" | %.1f-%.1f m (n=%zu)%*s", b.band.lo_m, b.band.hi_m, b.count, 6, "");
+    std::printf(" | %-32s", (std::to_string(b.band.lo_m).substr(0, 3) + "-" + std::to_string(b.band.hi_m).substr(0, 3) +
+                                " m (n=" + std::to_string(b.count) + ")").c_str());
   std::printf("\n  %-40s %8s", "", "");
-  for (std::size_t i = 0; i < rows.front().bands.size(); ++i) std::printf(" | %6s %6s %6s %5s", "med|e|", "bias", "RMSE", "nan");
+  for (std::size_t i = 0; i < rows.front().bands.size(); ++i) std::printf(" | %6s %6s %6s %6s %5s", "med|e|", "bias", "RMSE", "p95", ">5cm");
   std::printf("\n");
   for (const auto& r : rows) {
     std::printf("  %-40s %8zu", r.name.c_str(), r.points);
     for (const auto& b : r.bands)
-      std::printf(" | %6.2f %+6.2f %6.2f %5zu", 100 * b.median_abs_m, 100 * b.mean_signed_m, 100 * b.rmse_m, b.nonfinite);
+      std::printf(" | %6.2f %+6.2f %6.2f %6.2f %4.1f%%", 100 * b.median_abs_m, 100 * b.mean_signed_m, 100 * b.rmse_m,
+                  100 * b.p95_abs_m, 100 * b.share_over_5cm);
+    std::size_t nonfinite = 0;
+    for (const auto& b : r.bands) nonfinite += b.nonfinite;
+    if (nonfinite) std::printf("  (%zu non-finite answers left out)", nonfinite);
     std::printf("\n");
   }
 }
@@ -267,7 +273,8 @@ int main(int argc, char** argv) try {
     // Coverage: union voxels with a training point within one resolution of the centroid.
     const std::vector<double> d_union_to_train = train_nn.distances_m(union_pts);
     const double coverage = 1.0 - share_above(d_union_to_train, res);
-    const double off_surface = share_above(ref_nn.distances_m(mapper.training_points()), 2 * res);
+    const std::vector<double> d_train_to_ref = ref_nn.distances_m(mapper.training_points());
+    const double off_surface = share_above(d_train_to_ref, 2 * res);
     print_rows(rows);
     const double false_removal = inserted ? static_cast<double>(removed) / static_cast<double>(inserted) : 0.0;
     std::printf("  map: inserted %zu, removed %zu (false removal %.1f%% of inserted), fused %zu, points in %zu; final %zu "
@@ -276,6 +283,8 @@ int main(int argc, char** argv) try {
     std::printf("  coverage %.1f%% of %zu union voxels (training point within %.0f mm of the centroid); off-surface %.2f%% of "
                 "training points (> %.0f mm from the reference)\n", 100 * coverage, union_nn.size(), 1e3 * res,
                 100 * off_surface, 2e3 * res);
+    std::printf("  training point -> nearest reference point: median %.1f mm, p95 %.1f mm, max %.1f mm\n",
+                1e3 * pct(d_train_to_ref, 50), 1e3 * pct(d_train_to_ref, 95), 1e3 * pct(d_train_to_ref, 100));
     std::printf("  update ms/frame: median %.1f, p95 %.1f, max %.1f; time: baseline %.1f s, mapping %.1f s, field query "
                 "%.1f s (%.2f us/point)\n", pct(ms, 50), pct(ms, 95), pct(ms, 100), t_baseline_s, t_map_s, t_query_s,
                 1e6 * t_query_s / static_cast<double>(std::max<Eigen::Index>(1, Q.cols())));
@@ -291,6 +300,7 @@ int main(int argc, char** argv) try {
                  {"points_in", points_in}, {"train_points", train_nn.size()},
                  {"snapshot_points", snap->num_training_points()}, {"union_voxels", union_nn.size()},
                  {"coverage_share", coverage}, {"off_surface_share", off_surface},
+                 {"train_to_ref_median_m", pct(d_train_to_ref, 50)}, {"train_to_ref_p95_m", pct(d_train_to_ref, 95)},
                  {"update_ms_median", pct(ms, 50)}, {"update_ms_p95", pct(ms, 95)}, {"update_ms_max", pct(ms, 100)},
                  {"pixels_dropped", dropped}};
     jr["timing_s"] = {{"baseline", t_baseline_s}, {"mapping", t_map_s}, {"field_query", t_query_s}};

@@ -209,6 +209,14 @@ std::vector<BandStats> band_stats(const std::vector<double>& ref_m, const std::v
     }
     const double n = static_cast<double>(abs_e.size());
     s.median_abs_m = median(abs_e);
+    s.share_over_5cm = share_above(abs_e, 0.05);
+    if (!abs_e.empty()) {
+      const auto k = static_cast<std::size_t>(std::ceil(0.95 * n)) - 1;
+      std::nth_element(abs_e.begin(), abs_e.begin() + static_cast<std::ptrdiff_t>(k), abs_e.end());
+      s.p95_abs_m = abs_e[k];
+    } else {
+      s.p95_abs_m = std::nan("");
+    }
     s.mean_signed_m = n > 0 ? sum / n : std::nan("");
     s.rmse_m = n > 0 ? std::sqrt(sq / n) : std::nan("");
     out.push_back(s);

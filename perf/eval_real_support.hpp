@@ -95,6 +95,8 @@ struct BandStats {
   std::size_t count = 0;      ///< query points in the band
   std::size_t nonfinite = 0;  ///< of them, method answered NaN/inf (left out of the statistics)
   double median_abs_m = 0, mean_signed_m = 0, rmse_m = 0;
+  double p95_abs_m = 0;
+  double share_over_5cm = 0;  ///< share of the finite answers with |error| > 5 cm
 };
 
 std::vector<BandStats> band_stats(const std::vector<double>& ref_m, const std::vector<double>& est_m,
