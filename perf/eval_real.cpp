@@ -35,7 +35,7 @@ constexpr double kPad_m = 0.5;  // the query grid covers the reference union's b
 const std::vector<Band> kBands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 1.0}};
 
 struct Args {
-  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache = "/tmp/eval_real_cache", config;
+  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache = "/tmp/eval_real_cache", config, dump;
   std::size_t first = 0, last = 500;  // frames [first, last), clamped to the sequence
   std::vector<double> resolutions{0.02, 0.05};
   long threads = 2;
@@ -48,7 +48,7 @@ const char* kUsage =
     "usage: eval_real [--data DIR] [--format 7scenes|auto|...] [--frames A:B] [--resolutions 0.02,0.05]\n"
     "                 [--threads N] [--grid-m 0.05] [--ref-voxel-m 0.005] [--perturb-poses SIGMA_M,SIGMA_DEG]\n"
     "                 [--dropout P] [--seed N] [--cache DIR] [--config MAPPER.json]\n"
-    "                 [--out RESULT.json]\n"
+    "                 [--dump-points POINTS.csv] [--out RESULT.json]\n"
     "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
     "  --perturb-poses S,D   mapper input only: each frame's pose times an independent random rigid error\n"
     "                        whose translation / rotation magnitudes have RMS S metres / D degrees (isotropic\n"
@@ -59,7 +59,8 @@ const char* kUsage =
     "                        /tmp/eval_real_cache): repeated runs on the same data, frames and voxel sizes skip\n"
     "                        the union pass, which does not depend on the mapper; 'none' = always rebuild\n"
     "  --config MAPPER.json  mapper config keys on top of the defaults at each resolution (as `idmp run\n"
-    "                        --config F --resolution R`); default: MapperConfig{}.at_resolution(R)\n";
+    "                        --config F --resolution R`); default: MapperConfig{}.at_resolution(R)\n"
+    "  --dump-points F.csv   every scored query: res_m,x,y,z,ref_m,union_m,field_m,train_m (to locate errors)\n";
 
 double number(const std::string& k, const std::string& v, double lo, double hi) {
   std::size_t pos = 0;
@@ -92,6 +93,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--out") a.out = v;
     else if (k == "--cache") a.cache = v == "none" ? "" : v;
     else if (k == "--config") a.config = v;
+    else if (k == "--dump-points") a.dump = v;
     else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
     else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
     else if (k == "--ref-voxel-m") a.ref_voxel_m = number(k, v, 0.001, 1);
@@ -269,7 +271,21 @@ int main(int argc, char** argv) try {
     rows.push_back({"libidmp field (defaults)", snap->num_training_points(), band_stats(dref, dgp, kBands)});
     const double t_query_s = seconds_since(t0);
     const NearestPoint train_nn(mapper.training_points());
-    rows.push_back({"libidmp training points, exact n.p.", train_nn.size(), band_stats(dref, train_nn.distances_m(Q), kBands)});
+    const std::vector<double> dtrain = train_nn.distances_m(Q);
+    rows.push_back({"libidmp training points, exact n.p.", train_nn.size(), band_stats(dref, dtrain, kBands)});
+    if (!a.dump.empty()) {
+      const std::vector<double> dunion = union_nn.distances_m(Q);
+      std::ofstream f(a.dump, r == 0 ? std::ios::trunc : std::ios::app);
+      if (r == 0) f << "res_m,x,y,z,ref_m,union_m,field_m,train_m\n";
+      char line[256];
+      for (std::size_t i = 0; i < dref.size(); ++i) {
+        const auto q = Q.col(static_cast<Eigen::Index>(i));
+        std::snprintf(line, sizeof line, "%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f\n", res, q.x(), q.y(), q.z(), dref[i],
+                      dunion[i], dgp[i], dtrain[i]);
+        f << line;
+      }
+      if (!f) throw InvalidInput(a.dump + ": cannot write");
+    }
     // Coverage: union voxels with a training point within one resolution of the centroid.
     const std::vector<double> d_union_to_train = train_nn.distances_m(union_pts);
     const double coverage = 1.0 - share_above(d_union_to_train, res);
