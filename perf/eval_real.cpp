@@ -42,13 +42,14 @@ struct Args {
   double grid_m = 0.05, ref_voxel_m = 0.005;
   double perturb_m = 0, perturb_deg = 0, dropout = 0;
   std::uint64_t seed = 1;
+  std::uint32_t ref_min_frames = 1;
 };
 
 const char* kUsage =
     "usage: eval_real [--data DIR] [--format 7scenes|auto|...] [--frames A:B] [--resolutions 0.02,0.05]\n"
     "                 [--threads N] [--grid-m 0.05] [--ref-voxel-m 0.005] [--perturb-poses SIGMA_M,SIGMA_DEG]\n"
     "                 [--dropout P] [--seed N] [--cache DIR] [--config MAPPER.json]\n"
-    "                 [--dump-points POINTS.csv] [--out RESULT.json]\n"
+    "                 [--ref-min-frames N] [--dump-points POINTS.csv] [--out RESULT.json]\n"
     "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
     "  --perturb-poses S,D   mapper input only: each frame's pose times an independent random rigid error\n"
     "                        whose translation / rotation magnitudes have RMS S metres / D degrees (isotropic\n"
@@ -60,6 +61,8 @@ const char* kUsage =
     "                        the union pass, which does not depend on the mapper; 'none' = always rebuild\n"
     "  --config MAPPER.json  mapper config keys on top of the defaults at each resolution (as `idmp run\n"
     "                        --config F --resolution R`); default: MapperConfig{}.at_resolution(R)\n"
+    "  --ref-min-frames N    reference keeps only 5 mm voxels hit by >= N frames (default 1 = every pixel;\n"
+    "                        2+ drops one-frame outlier blobs; the baseline unions keep every pixel)\n"
     "  --dump-points F.csv   every scored query: res_m,x,y,z,ref_m,union_m,field_m,train_m (to locate errors)\n";
 
 double number(const std::string& k, const std::string& v, double lo, double hi) {
@@ -94,6 +97,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--cache") a.cache = v == "none" ? "" : v;
     else if (k == "--config") a.config = v;
     else if (k == "--dump-points") a.dump = v;
+    else if (k == "--ref-min-frames") a.ref_min_frames = static_cast<std::uint32_t>(number(k, v, 1, 1e6));
     else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
     else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
     else if (k == "--ref-voxel-m") a.ref_voxel_m = number(k, v, 0.001, 1);
@@ -184,15 +188,17 @@ int main(int argc, char** argv) try {
 
   // 1. Reference (5 mm) and per-resolution voxel unions of every valid pixel, true poses.
   auto t0 = Clock::now();
-  PixelUnions unions = pixel_unions(*reader, a.first, a.last, a.ref_voxel_m, a.resolutions, a.cache);
+  PixelUnions unions = pixel_unions(*reader, a.first, a.last, a.ref_voxel_m, a.resolutions, a.cache, a.ref_min_frames);
   const Eigen::Matrix3Xd& ref_pts = unions.ref;
   const std::vector<double>& valid_share = unions.valid_share;
   const std::size_t valid_total = unions.valid_pixels;
   const NearestPoint ref_nn(ref_pts);
   const double t_union_s = seconds_since(t0);
   std::printf("  reference: %zu valid pixels (valid share per frame: median %.1f%%, min %.1f%%) -> %zu points at %.0f mm "
-              "(%.1f s%s)\n", valid_total, 100 * median(valid_share), 100 * pct(valid_share, 0), ref_nn.size(),
-              1e3 * a.ref_voxel_m, t_union_s, unions.from_cache ? (", unions from the cache in " + a.cache).c_str() : "");
+              "%s(%.1f s%s)\n", valid_total, 100 * median(valid_share), 100 * pct(valid_share, 0), ref_nn.size(),
+              1e3 * a.ref_voxel_m,
+              a.ref_min_frames > 1 ? ("hit by >= " + std::to_string(a.ref_min_frames) + " frames ").c_str() : "",
+              t_union_s, unions.from_cache ? (", unions from the cache in " + a.cache).c_str() : "");
 
   // 2. Query grid over the reference box + 0.5 m, kept where the reference distance is < the last band.
   t0 = Clock::now();
@@ -216,7 +222,7 @@ int main(int argc, char** argv) try {
 
   nlohmann::ordered_json out = {
       {"tool", "eval_real"}, {"data", a.data}, {"frames", {a.first, a.last}}, {"threads", a.threads},
-      {"grid_m", a.grid_m}, {"ref_voxel_m", a.ref_voxel_m},
+      {"grid_m", a.grid_m}, {"ref_voxel_m", a.ref_voxel_m}, {"ref_min_frames", a.ref_min_frames},
       {"perturb_poses", {{"sigma_m", a.perturb_m}, {"sigma_deg", a.perturb_deg}}}, {"dropout", a.dropout},
       {"seed", a.seed}, {"config", a.config},
       {"reference", {{"points", ref_nn.size()}, {"valid_pixels", valid_total}, {"valid_share_median", median(valid_share)},

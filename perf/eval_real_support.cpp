@@ -15,7 +15,7 @@ VoxelUnion::VoxelUnion(double voxel_m, std::size_t expected) : voxel_m_(voxel_m)
   if (!(voxel_m > 0)) throw std::invalid_argument("VoxelUnion: voxel size must be positive");
   std::size_t cap = 64;
   while (cap < 2 * expected) cap <<= 1;
-  slots_.assign(cap, Slot{kEmpty, 0, 0, 0, 0});
+  slots_.assign(cap, Slot{kEmpty, 0, 0, 0, 0, 0});
 }
 
 namespace {
@@ -31,22 +31,36 @@ std::size_t slot_of(std::uint64_t key, std::size_t mask) {
 }
 }  // namespace
 
-void VoxelUnion::add(const Eigen::Vector3d& p_W) {
+std::uint64_t VoxelUnion::key_of(const Eigen::Vector3d& p_W, Eigen::Array3d* offset) const {
   // 21 bits per axis: +-1M voxels (+-5 km at 5 mm); points beyond are clamped into the edge voxels.
   const Eigen::Array3d c = (p_W.array() * inv_).floor().max(-double(kBias)).min(double(kBias - 1));
-  const Eigen::Array3d off = p_W.array() - c * voxel_m_;
+  if (offset) *offset = p_W.array() - c * voxel_m_;
   auto bits = [](double v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) + kBias) & 0x1FFFFFull; };
-  const std::uint64_t key = bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z());
-  const Slot s{key, static_cast<float>(off.x()), static_cast<float>(off.y()), static_cast<float>(off.z()), 1};
+  return bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z());
+}
+
+std::uint32_t VoxelUnion::frames_at(const Eigen::Vector3d& p_W) const {
+  const std::uint64_t key = key_of(p_W, nullptr);
+  const std::size_t mask = slots_.size() - 1;
+  for (std::size_t i = slot_of(key, mask);; i = (i + 1) & mask) {
+    if (slots_[i].key == key) return slots_[i].frames;
+    if (slots_[i].key == kEmpty) return 0;
+  }
+}
+
+void VoxelUnion::add(const Eigen::Vector3d& p_W) {
+  Eigen::Array3d off;
+  const std::uint64_t key = key_of(p_W, &off);
+  const Slot s{key, static_cast<float>(off.x()), static_cast<float>(off.y()), static_cast<float>(off.z()), 1, 1};
   if (key == last_key_) {  // neighbouring pixels often share a voxel
     Slot& t = slots_[last_slot_];
     t.sx += s.sx, t.sy += s.sy, t.sz += s.sz, t.n += 1;
   } else {
-    add_slot(s);
+    add_slot(s, false);
   }
 }
 
-void VoxelUnion::add_slot(const Slot& s) {
+void VoxelUnion::add_slot(const Slot& s, bool count_frames) {
   const std::size_t mask = slots_.size() - 1;
   std::size_t i = slot_of(s.key, mask);
   while (slots_[i].key != kEmpty && slots_[i].key != s.key) i = (i + 1) & mask;
@@ -60,13 +74,14 @@ void VoxelUnion::add_slot(const Slot& s) {
     }
   } else {
     t.sx += s.sx, t.sy += s.sy, t.sz += s.sz, t.n += s.n;
+    if (count_frames) t.frames += s.frames;
   }
   last_key_ = s.key, last_slot_ = i;
 }
 
 void VoxelUnion::grow() {
   std::vector<Slot> old = std::move(slots_);
-  slots_.assign(old.size() * 2, Slot{kEmpty, 0, 0, 0, 0});
+  slots_.assign(old.size() * 2, Slot{kEmpty, 0, 0, 0, 0, 0});
   const std::size_t mask = slots_.size() - 1;
   for (const Slot& s : old) {
     if (s.key == kEmpty) continue;
@@ -93,16 +108,16 @@ void VoxelUnion::merge(const VoxelUnion& o) {
     if (s.key != kEmpty) src.push_back(&s);
   for (std::size_t i = 0; i < src.size(); ++i) {
     if (i + kAhead < src.size()) __builtin_prefetch(&slots_[slot_of(src[i + kAhead]->key, slots_.size() - 1)], 1);
-    add_slot(*src[i]);
+    add_slot(*src[i], true);
   }
   last_key_ = kEmpty;
 }
 
-Eigen::Matrix3Xd VoxelUnion::centroids() const {
+Eigen::Matrix3Xd VoxelUnion::centroids(std::uint32_t min_frames) const {
   std::vector<std::pair<std::uint64_t, std::size_t>> order;
   order.reserve(used_);
   for (std::size_t i = 0; i < slots_.size(); ++i)
-    if (slots_[i].key != kEmpty) order.emplace_back(slots_[i].key, i);
+    if (slots_[i].key != kEmpty && slots_[i].frames >= min_frames) order.emplace_back(slots_[i].key, i);
   std::sort(order.begin(), order.end());
   Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(order.size()));
   for (std::size_t k = 0; k < order.size(); ++k) {

@@ -29,18 +29,22 @@ class VoxelUnion {
   void clear();
   std::size_t size() const { return used_; }
   double voxel_m() const { return voxel_m_; }
-  /// One centroid per voxel, ordered by voxel key (deterministic).
-  Eigen::Matrix3Xd centroids() const;
+  /// One centroid per voxel hit by at least min_frames frames, ordered by voxel key (deterministic).
+  Eigen::Matrix3Xd centroids(std::uint32_t min_frames = 1) const;
+  /// Frames that hit the voxel holding p_W (0 if none).
+  std::uint32_t frames_at(const Eigen::Vector3d& p_W) const;
 
  private:
   struct Slot {
     std::uint64_t key;
     float sx, sy, sz;  ///< sums of the offsets from the voxel's min corner, metres
-    std::uint32_t n;
+    std::uint32_t n;       ///< points
+    std::uint32_t frames;  ///< frames that hit the voxel (counted by merge(): one per merged per-frame union)
   };
   static constexpr std::uint64_t kEmpty = ~0ull;
   static constexpr std::int64_t kBias = 1048576;  // 21 bits per axis
-  void add_slot(const Slot& s);
+  void add_slot(const Slot& s, bool count_frames);
+  std::uint64_t key_of(const Eigen::Vector3d& p_W, Eigen::Array3d* offset) const;
   void grow();
   double voxel_m_, inv_;
   std::vector<Slot> slots_;
@@ -129,8 +133,11 @@ struct PixelUnions {
 
 /// Builds the unions (frames read and voxelised in parallel, merged in frame order). With a non-empty
 /// cache_dir, each union is loaded from / saved to cache_dir/<sequence>_<first>-<last>_<voxel um>.bin.
+/// ref_min_frames > 1 keeps only reference points whose 5 cm cell was hit by that many frames (drops
+/// isolated few-frame outlier blobs; the per-resolution unions always keep every pixel).
 PixelUnions pixel_unions(const idmp::SequenceReader& reader, std::size_t first, std::size_t last, double ref_voxel_m,
-                         const std::vector<double>& resolutions_m, const std::string& cache_dir);
+                         const std::vector<double>& resolutions_m, const std::string& cache_dir,
+                         std::uint32_t ref_min_frames = 1);
 
 double median(std::vector<double> v);
 double share_above(const std::vector<double>& v, double threshold);

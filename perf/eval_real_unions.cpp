@@ -14,6 +14,7 @@ namespace eval_real {
 namespace {
 
 constexpr std::size_t kChunkFrames = 8;  // frames read and voxelised in parallel per chunk
+constexpr double kFilterVoxel_m = 0.05;  // --ref-min-frames counts frames per cell of this size
 constexpr char kMagic[8] = {'I', 'D', 'M', 'P', 'E', 'V', 'U', '1'};
 
 struct CacheHeader {
@@ -23,7 +24,7 @@ struct CacheHeader {
 };
 
 std::string cache_file(const std::string& dir, const idmp::SequenceReader& reader, std::size_t first, std::size_t last,
-                       double voxel_m) {
+                       double voxel_m, std::uint32_t min_frames = 1) {
   // The folder name plus a hash of its absolute path: two sequences with the same folder name never share.
   std::filesystem::path p = std::filesystem::absolute(reader.path()).lexically_normal();
   if (!p.has_filename()) p = p.parent_path();  // "DIR/" -> "DIR"
@@ -31,7 +32,8 @@ std::string cache_file(const std::string& dir, const idmp::SequenceReader& reade
   const std::string seq = p.filename().string() + "-" +
                           std::to_string(std::hash<std::string>{}(abs) % 1000000007ull);
   const auto um = static_cast<long long>(std::llround(voxel_m * 1e6));
-  return dir + "/" + seq + "_" + std::to_string(first) + "-" + std::to_string(last) + "_" + std::to_string(um) + "um.bin";
+  return dir + "/" + seq + "_" + std::to_string(first) + "-" + std::to_string(last) + "_" + std::to_string(um) + "um" +
+         (min_frames > 1 ? "_min" + std::to_string(min_frames) + "frames" : std::string()) + ".bin";
 }
 
 bool load(const std::string& path, std::size_t first, std::size_t last, double voxel_m, Eigen::Matrix3Xd& pts,
@@ -70,7 +72,8 @@ void save(const std::string& path, std::size_t first, std::size_t last, double v
 }  // namespace
 
 PixelUnions pixel_unions(const idmp::SequenceReader& reader, std::size_t first, std::size_t last, double ref_voxel_m,
-                         const std::vector<double>& resolutions_m, const std::string& cache_dir) {
+                         const std::vector<double>& resolutions_m, const std::string& cache_dir,
+                         std::uint32_t ref_min_frames) {
   std::vector<double> voxels{ref_voxel_m};
   voxels.insert(voxels.end(), resolutions_m.begin(), resolutions_m.end());
   PixelUnions out;
@@ -78,7 +81,7 @@ PixelUnions pixel_unions(const idmp::SequenceReader& reader, std::size_t first, 
   if (!cache_dir.empty()) {
     bool ok = true;
     for (std::size_t v = 0; v < voxels.size() && ok; ++v)
-      ok = load(cache_file(cache_dir, reader, first, last, voxels[v]), first, last, voxels[v], v == 0 ? out.ref : out.at_res[v - 1],
+      ok = load(cache_file(cache_dir, reader, first, last, voxels[v], v == 0 ? ref_min_frames : 1), first, last, voxels[v], v == 0 ? out.ref : out.at_res[v - 1],
                 out.valid_share, out.valid_pixels);
     if (ok) {
       out.from_cache = true;
@@ -87,6 +90,7 @@ PixelUnions pixel_unions(const idmp::SequenceReader& reader, std::size_t first, 
   }
 
   const std::size_t n = last - first;
+  if (ref_min_frames > 1) voxels.push_back(kFilterVoxel_m);  // last: frame counts for the reference filter
   std::vector<VoxelUnion> global;
   for (double v : voxels) global.emplace_back(v, v == ref_voxel_m ? std::size_t{1} << 22 : std::size_t{1} << 18);
   std::vector<std::vector<VoxelUnion>> local(kChunkFrames);  // per-frame unions, reused chunk after chunk
@@ -111,11 +115,18 @@ PixelUnions pixel_unions(const idmp::SequenceReader& reader, std::size_t first, 
   }
   for (std::size_t x : valid) out.valid_pixels += x;
   out.ref = global[0].centroids();
+  if (ref_min_frames > 1) {
+    std::vector<Eigen::Index> keep;
+    for (Eigen::Index j = 0; j < out.ref.cols(); ++j)
+      if (global.back().frames_at(out.ref.col(j)) >= ref_min_frames) keep.push_back(j);
+    out.ref = Eigen::Matrix3Xd(out.ref(Eigen::all, keep));
+    voxels.pop_back();
+  }
   for (std::size_t r = 0; r < resolutions_m.size(); ++r) out.at_res[r] = global[r + 1].centroids();
   if (!cache_dir.empty()) {
     std::filesystem::create_directories(cache_dir);
     for (std::size_t v = 0; v < voxels.size(); ++v)
-      save(cache_file(cache_dir, reader, first, last, voxels[v]), first, last, voxels[v], v == 0 ? out.ref : out.at_res[v - 1],
+      save(cache_file(cache_dir, reader, first, last, voxels[v], v == 0 ? ref_min_frames : 1), first, last, voxels[v], v == 0 ? out.ref : out.at_res[v - 1],
            out.valid_share, out.valid_pixels);
   }
   return out;
