@@ -27,12 +27,12 @@ TEST(MapperDynamic, RollingBallLeavesInTheFrameItsVolumeIsSeenEmpty) {
   auto sc = sim::builtin_scenario("ball_table");
   sc.frames = 40;
   sim::Simulator s(sc);
-  MapperConfig mc;
-  if (const char* e = std::getenv("IDMP_DBG_TOL")) mc.removal_pose_tolerance_m = mc.removal_pose_tolerance_rad = std::atof(e);
-  if (const char* e = std::getenv("IDMP_DBG_EDGE")) mc.depth_edge_ratio = std::atof(e);
-  Mapper m(mc);
+  Mapper m;
   const int ball = static_cast<int>(sc.objects.size()) - 1;
   const double r = 0.1;
+  // A ghost lies farther from every true surface than the removal rule's support radius (one
+  // resolution, 2 cm) plus the depth noise: points within it may be kept as the table's own.
+  const double kGhost_m = 0.025;
   std::vector<Eigen::Vector3d> c;
   int checks = 0;
   for (int f = 0; f < sc.frames; ++f) {
@@ -41,11 +41,14 @@ TEST(MapperDynamic, RollingBallLeavesInTheFrameItsVolumeIsSeenEmpty) {
     const Eigen::Matrix3Xd P = m.training_points();
     const auto gt = truth(s, f, P);
     for (int a : {0, 8}) {
-      // First frame in which the whole old ball volume (plus 2 cm) is clear of the ball.
-      if (a >= f || (c[f] - c[a]).norm() < 2 * r + 0.04 || (c[f - 1] - c[a]).norm() >= 2 * r + 0.04) continue;
+      // First frame in which the whole old ball volume is clear of the ball by 4 cm, plus the 2 cm
+      // the removal rule's pose-tolerance neighbourhood spans at this range (MapperConfig
+      // removal_pose_tolerance_*): a ball edge inside it may still hide an old point.
+      const double clear = 2 * r + 0.06;
+      if (a >= f || (c[f] - c[a]).norm() < clear || (c[f - 1] - c[a]).norm() >= clear) continue;
       int ghosts = 0;
       for (Eigen::Index i = 0; i < P.cols(); ++i)
-        if ((P.col(i) - c[a]).norm() < r + 0.02 && gt[static_cast<std::size_t>(i)] > 0.02) ++ghosts;
+        if ((P.col(i) - c[a]).norm() < r + 0.02 && gt[static_cast<std::size_t>(i)] > kGhost_m) ++ghosts;
       EXPECT_EQ(ghosts, 0) << "frame " << f << ", ball volume of frame " << a;
       ++checks;
     }

@@ -25,7 +25,9 @@ CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W,
   const auto& K = f.intrinsics;
   if (z < K.depth_min_m || z > K.depth_max_m) return {};
   auto valid = [&](double m) { return m > K.depth_min_m && m < K.depth_max_m; };
-  const double margin = std::max(rp.visibility_margin_m, 3.0 * rp.noise_m_per_m2 * z * z) + rp.pose_tol_m;
+  const double support = std::max(rp.visibility_margin_m, 3.0 * rp.noise_m_per_m2 * z * z);
+  const double margin = support + rp.pose_tol_m;
+  const Eigen::Vector3d p_C = f.T_W_C.inverse() * p_W;
   const double f_px = std::max(K.fx, K.fy);
   const int r = std::clamp(static_cast<int>(std::ceil(f_px * (rp.pose_tol_m / z + rp.pose_tol_rad))), 1, kMaxRadius_px);
   const int step = std::max(1, (2 * r) / (kSamplesPerSide - 1));
@@ -42,9 +44,11 @@ CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W,
       ++samples;
       const double m = f.depth.at(uu, vv);
       if (!valid(m)) continue;
-      // A reading at the point's depth anywhere in the neighbourhood: under pose error that may be the
-      // point's own surface. One in front: something may hide the point. Neither is evidence of motion.
-      if (m >= z - margin && m <= z + margin) return {Evidence::Supported, 0.0};
+      // A reading within `support` of the point (in 3D) anywhere in the neighbourhood: under pose error
+      // that may be the point's own surface. One in front: something may hide the point. Neither is
+      // evidence of motion. (3D, not depth alone: a table seen beside a lifted object is no support.)
+      const Eigen::Vector3d q_C((uu - K.cx) / K.fx * m, (vv - K.cy) / K.fy * m, m);
+      if ((q_C - p_C).squaredNorm() <= support * support) return {Evidence::Supported, 0.0};
       front = front || m < z - margin;
       if (m > z) nearest = std::min(nearest, m - z);
       ++valid_n;
