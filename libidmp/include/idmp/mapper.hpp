@@ -66,7 +66,7 @@ struct MapperConfig {
   /// the range is short, the evidence must cover the neighbourhood and repeat, and a camera whose
   /// share of valid pixels collapses (covered, blinded, unplugged) clears nothing. 0 = off.
   double no_return_clear_range_m = 2.0;
-  int no_return_clear_frames = 3;
+  int no_return_clear_frames = 2;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
   int pixel_stride = 0;

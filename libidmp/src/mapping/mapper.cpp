@@ -151,7 +151,11 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
       }
       through = through || e.kind == detail::Evidence::SeenThrough;
       immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg_.removal_immediate_gap_m);
-      no_return = no_return || e.kind == detail::Evidence::NoReturn;
+      // A point a pose error away from a current surface may be its displaced edge: no-return
+      // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
+      const double z = (p - f.T_W_C.translation()).norm();
+      const double pose_reach = cfg_.removal_pose_tolerance_m + z * cfg_.removal_pose_tolerance_rad;
+      no_return = no_return || (e.kind == detail::Evidence::NoReturn && d[i] > cfg_.eta_dyn_m + pose_reach);
     }
     votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
     if (immediate || (no_return && !through && votes >= cfg_.no_return_clear_frames)) act[i] = Action::Remove;

@@ -12,6 +12,7 @@ namespace {
 constexpr int kMaxRadius_px = 24;   // beyond, the pose tolerance is looser than any sensible map
 constexpr int kSamplesPerSide = 9;  // the neighbourhood is sampled on at most a 9 x 9 grid
 constexpr double kMinValidShare = 0.5;
+constexpr double kMaxNoReturnValidShare = 0.5;
 constexpr std::size_t kHealthHistory = 10, kHealthMinHistory = 3;
 constexpr double kHealthCollapse = 0.5;  // below half the recent median: the camera is not healthy
 constexpr double kHealthMinShare = 0.02;
@@ -56,7 +57,10 @@ CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W,
   }
   if (front) return {};
   if (centre_valid && valid_n >= kMinValidShare * samples) return {Evidence::SeenThrough, nearest};
-  if (!centre_valid && valid_n == 0 && no_return_ok && z <= rp.clear_range_m) return {Evidence::NoReturn, 0.0};
+  // No return at the point and around most of it, and whatever returned lies behind it: empty up to
+  // the range. (A point at a silhouette against open space has its own surface in half its window.)
+  if (!centre_valid && valid_n <= kMaxNoReturnValidShare * samples && no_return_ok && z <= rp.clear_range_m)
+    return {Evidence::NoReturn, 0.0};
   return {};
 }
 

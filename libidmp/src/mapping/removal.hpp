@@ -23,7 +23,7 @@ enum class Evidence : unsigned char {
   None,         ///< no evidence of motion (occluded, outside, mixed or sparse neighbourhood)
   Supported,    ///< a reading around the point agrees with its depth: the surface may still be there
   SeenThrough,  ///< every valid reading around the point lies behind it, and most are valid
-  NoReturn,     ///< nothing returned anywhere around the point, and it lies within the clearing range
+  NoReturn,     ///< no return at the point nor at most pixels around it (the rest behind it), within range
 };
 
 struct CameraEvidence {
