@@ -22,7 +22,12 @@ FieldSnapshot::FieldSnapshot(const FieldConfig& cfg, std::vector<std::shared_ptr
   const double c = std::log(1.0 / cfg.truncation_tol);
   prune_ = cfg.kernel == KernelType::SquaredExponential ? 2.0 * c * l * l : c * l / std::sqrt(3.0);
   std::erase_if(leaves_, [](const auto& m) { return !m || m->size() == 0; });
-  for (const auto& m : leaves_) num_points_ += m->size();
+  for (std::size_t i = 0; i < leaves_.size(); ++i) {
+    const LeafModel& m = *leaves_[i];
+    num_points_ += m.size();
+    box_min_W_ = i == 0 ? m.box_min_W : box_min_W_.cwiseMin(m.box_min_W);
+    box_max_W_ = i == 0 ? m.box_max_W : box_max_W_.cwiseMax(m.box_max_W);
+  }
   index_ = detail::build_snapshot_index(leaves_);
 }
 
@@ -33,6 +38,8 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
     if (signed_d) *signed_d = kInf;
     return kInf;
   }
+  const Eigen::Vector3d out_of_box = (box_min_W_ - x).cwiseMax(x - box_max_W_).cwiseMax(0.0);
+  if (out_of_box.norm() > kFarQuery_m) return evaluate_far(x, grad, var, signed_d);
   const bool se = kp_.type == KernelType::SquaredExponential;
   const double l = kp_.length_scale_m;
   const detail::KernelSetup ks{!se, l, prune_, static_cast<float>(1.0 / (2.0 * l * l)),
@@ -76,6 +83,23 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
     const LeafModel* m = acc.nearest_leaf >= 0 ? leaves_[static_cast<std::size_t>(acc.nearest_leaf)].get() : nullptr;
     *var = m ? m->gp.variance(x - m->origin_W) : 1.0;
   }
+  return d;
+}
+
+double FieldSnapshot::evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
+                                   double* signed_d) const {
+  double best = kInf;
+  Eigen::Vector3d off = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
+  for (const auto& m : leaves_)
+    for (std::size_t j = 0; j < m->size(); ++j) {
+      const Eigen::Vector3d p = m->origin_W + Eigen::Vector3d(m->x[j], m->y[j], m->z[j]);
+      const double r = (x - p).stableNorm();  // no overflow for any finite x
+      if (r < best) best = r, off = x - p, n = Eigen::Vector3d(m->nx[j], m->ny[j], m->nz[j]);
+    }
+  const double d = best;
+  if (grad) *grad = d > 0.0 ? Eigen::Vector3d(off / d) : Eigen::Vector3d::Zero();
+  if (var) *var = 1.0;
+  if (signed_d) *signed_d = off.dot(n) < 0.0 ? -d : d;
   return d;
 }
 

@@ -52,6 +52,11 @@ class FieldSnapshot {
 
  private:
   double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
+  /// Far from the map (beyond kFarQuery_m of its box) the float kernel sums lose their precision;
+  /// there the field equals the nearest-point distance, found in double over every point.
+  double evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
+  static constexpr double kFarQuery_m = 1.0e3;
+  Eigen::Vector3d box_min_W_ = Eigen::Vector3d::Zero(), box_max_W_ = Eigen::Vector3d::Zero();
 
   FieldConfig cfg_;
   KernelParams kp_;

@@ -19,7 +19,7 @@ struct MapperRatios {
   static constexpr double eta_dyn = 1.0;         // removal threshold on the Frustum Field distance
   static constexpr double visibility_margin = 1.0;  // measured depth must lie this far behind the point
   static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
-  static constexpr double insert_tangent_radius = 1.5;  // ... or within this disc of a map point's tangent plane
+  static constexpr double insert_tangent_radius = 0.75;  // ... or within this disc of a map point's tangent plane
   static constexpr double fuse_min_step = 0.05;
 };
 
@@ -37,8 +37,8 @@ struct MapperConfig {
   /// Depth noise model of the sensors, sigma(range) = depth_noise_m_per_m2 * range^2 (structured
   /// light and stereo grow quadratically; Kinect-class ~0.0015-0.002). Thresholds never go below
   /// 3 sigma at the point's range: the insertion test accepts normal offsets up to
-  /// max(insert_overlap_m, 3 sigma) and tangential ones up to max(insert_tangent_radius_m, 3 sigma),
-  /// and removal needs d > max(eta_dyn_m, 3 sigma) and a depth more than max(visibility_margin_m,
+  /// max(insert_overlap_m, 3 sigma) (tangential ones stay within insert_tangent_radius_m, so every
+  /// observed surface voxel keeps a point), and removal needs d > max(eta_dyn_m, 3 sigma) and a depth more than max(visibility_margin_m,
   /// 3 sigma) behind the point. Otherwise noise at 3-4 m keeps adding and removing points every frame.
   /// A sensor property: not rescaled with the resolution; 0 = off.
   double depth_noise_m_per_m2 = 0.0015;

@@ -52,9 +52,11 @@ std::vector<char> novel_points(const Eigen::Matrix3Xd& points_W, std::span<const
   tbb::parallel_for(Eigen::Index(0), points_W.cols(), [&](Eigen::Index j) {
     const Eigen::Vector3d p = points_W.col(j);
     const CellKey k = key(p);
-    // Far samples scatter along their rays (normal and, at grazing angles, tangential) by the noise.
+    // Far samples scatter along their rays by the noise: the normal tolerance grows with it (3 sigma).
+    // The tangential radius grows by three quarters as much (the in-plane share of the scatter at oblique views):
+    // at the full 3 sigma one map point stood for a disc wider than a voxel and left surface uncovered.
     const double n3 = noise3(p), tol_n = std::max(t.normal_tol_m, n3);
-    const double rt2_p = std::max(rt2, n3 * n3);
+    const double rt2_p = std::max(rt2, 0.5625 * n3 * n3);
     // The point's own cell first: it almost always holds the representing sample.
     for (int c = 0; c < 27; ++c) {
       const int o = (c + 13) % 27;  // 13 is the centre offset (0, 0, 0)

@@ -195,6 +195,9 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
     if ((act[i] == Action::Fuse || act[i] == Action::Snap) && grad.norm() > 0.5) {
       s.normal_W = grad.normalized();
       s.has_normal = true;
+    } else if (const Eigen::Vector3f& n = store.normal(ids[i]); n.squaredNorm() > 0.25f) {
+      s.normal_W = n.cast<double>().normalized();
+      s.has_normal = true;
     }
     kept.push_back(s);
   }
