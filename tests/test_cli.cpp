@@ -165,3 +165,31 @@ TEST_F(Cli, BadArgumentsGiveOneLineAndNonZeroExit) {
     EXPECT_NE(r.err.find(culprit), std::string::npos) << args << " -> " << r.err;
   }
 }
+
+// Issue 14: bad input from the reliability campaign ends with exit 2 and one line naming the culprit.
+TEST_F(Cli, CampaignInputsExitTwoNamingTheCulprit) {
+  fs::create_directories(dir / "mapdir");
+  std::ofstream(p("leaf.json")) << R"({"field": {"leaf_size_m": 5}})";
+  std::ofstream(p("margin.json")) << R"({"field": {"margin_m": 1e6}})";
+  const std::string seq = p("seq"), out = " --out " + p("x");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"run " + seq + out + " --resolution 1e9", "--resolution: 1e+09 m is outside the supported resolutions"},
+      {"run " + seq + out + " --resolution 1e-9", "--resolution: 1e-09 m is outside"},
+      {"config --resolution 1e9", "--resolution"},
+      {"run " + seq + out + " --config " + p("leaf.json"), "leaf.json: config: leaf_size_m = 5 is outside"},
+      {"run " + seq + out + " --config " + p("margin.json"), "margin.json: config: margin_m = 1e+06 is outside"},
+      {"run " + seq + out + " --config " + p("mapdir"), "mapdir: cannot read config file: is a directory"},
+      {"query " + p("mapdir") + " --queries " + p("q.csv") + " --out " + p("a.csv"),
+       "mapdir: cannot read map file: is a directory"},
+      {"query /dev/zero --queries " + p("q.csv") + " --out " + p("a.csv"), "/dev/zero: cannot read map file"},
+      {"simulate ball_table --frames 1 --out " + p("sim") + " --depth-scale 1e9", "--depth-scale (camera 0): depth_scale 1e+09 overflows"},
+      {"simulate ball_table --frames 1 --out " + p("sim") + " --depth-scale 1e-9", "depth_scale 1e-09 must be at least 100"},
+  };
+  for (const auto& [args, culprit] : cases) {
+    const auto r = run(args);
+    EXPECT_EQ(r.rc, 2) << args << " -> " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << " -> " << r.err;
+    EXPECT_NE(r.err.find(culprit), std::string::npos) << args << " -> " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(p("sim") + "/poses.txt")) << "simulate wrote frames despite the bad scale";
+}

@@ -92,10 +92,10 @@ TEST(IoConfigJson, ResolutionMovesDerivedKeysAndKeepsExplicitOnes) {
   // A file that pins leaf_size_m and names another resolution: the leaf size is kept, the flag wins
   // for the resolution, everything the file omits is derived from M.
   const auto path = std::filesystem::temp_directory_path() / ("idmp_cfg_" + std::to_string(::getpid()) + ".json");
-  std::ofstream(path) << R"({"field": {"leaf_size_m": 0.5, "resolution_m": 0.01}, "eta_dyn_m": 0.2})";
+  std::ofstream(path) << R"({"field": {"leaf_size_m": 0.15, "resolution_m": 0.01}, "eta_dyn_m": 0.2})";
   const auto b = idmp::resolve_config(path.string(), M);
   EXPECT_EQ(b.field.resolution_m, M);
-  EXPECT_EQ(b.field.leaf_size_m, 0.5);
+  EXPECT_EQ(b.field.leaf_size_m, 0.15);
   EXPECT_EQ(b.eta_dyn_m, 0.2);
   EXPECT_EQ(b.field.length_scale_m, expected.field.length_scale_m);
   EXPECT_EQ(b.field.margin_m, expected.field.margin_m);
@@ -106,4 +106,40 @@ TEST(IoConfigJson, ResolutionMovesDerivedKeysAndKeepsExplicitOnes) {
   EXPECT_EQ(c.field.length_scale_m, idmp::FieldConfig{}.length_scale_m);
   std::filesystem::remove(path);
   EXPECT_NE(error_of([] { idmp::resolve_config(std::nullopt, -1.0); }).find("--resolution"), std::string::npos);
+}
+
+// Issue 14, items 2 and 3: insane or cost-exploding lengths are refused with the key named, while the
+// defaults stay valid across the whole supported resolution range.
+TEST(IoConfigJson, LengthsOutsideSaneBoundsNameTheKey) {
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"field": {"resolution_m": 1e9}})", "resolution_m = 1e+09 is outside"},
+      {R"({"field": {"resolution_m": 1e-9}})", "resolution_m = 1e-09 is outside"},
+      {R"({"field": {"leaf_size_m": 5}})", "leaf_size_m = 5 is outside"},         // hung for > 60 s
+      {R"({"field": {"margin_m": 1e6}})", "margin_m = 1e+06 is outside"},         // hung for > 60 s
+      {R"({"field": {"length_scale_m": 2}})", "length_scale_m = 2 is outside"},
+      {R"({"field": {"min_spacing_m": 1e-6}})", "min_spacing_m = 1e-06 is outside"},
+      {R"({"field": {"truncation_tol": 1e-300}})", "truncation_tol must be in"},
+      {R"({"field": {"length_scale_m": 0.1, "leaf_size_m": 0.05}})", "length_scale_m = 0.1 must be <= leaf_size_m"},
+      {R"({"eta_dyn_m": 1e3})", "eta_dyn_m = 1000 m is more than 25 x field.resolution_m"},
+      {R"({"insert_tangent_radius_m": 1})", "insert_tangent_radius_m"},
+      {R"({"depth_noise_m_per_m2": 5})", "depth_noise_m_per_m2 must be in"},
+  };
+  for (const auto& [json, expected] : bad) {
+    const std::string e = error_of([&] { idmp::config_from_json(json, "c.json"); });
+    EXPECT_EQ(e.rfind("c.json: config: ", 0), 0u) << json << " -> " << e;
+    EXPECT_NE(e.find(expected), std::string::npos) << json << " -> " << e;
+  }
+  for (double res : {1e-3, 0.005, 0.02, 0.1, 1.0})
+    EXPECT_NO_THROW(idmp::MapperConfig{}.at_resolution(res).validate()) << res;
+  // A file that only moves the resolution keeps the default lengths; within a sane range that is fine.
+  for (const char* res : {"0.01", "0.05", "0.1"})
+    EXPECT_NO_THROW(idmp::config_from_json(std::string(R"({"field": {"resolution_m": )") + res + "}}", "r.json")) << res;
+}
+
+TEST(IoConfigJson, ResolutionFlagOutsideBoundsNamesTheFlag) {
+  for (double res : {1e9, 1e-9, 2.0}) {
+    const std::string e = error_of([&] { idmp::resolve_config(std::nullopt, res); });
+    EXPECT_EQ(e.rfind("--resolution: ", 0), 0u) << e;
+    EXPECT_NE(e.find("outside the supported resolutions [0.001, 1] m"), std::string::npos) << e;
+  }
 }

@@ -85,7 +85,7 @@ TEST_F(IoMapFile, CorruptedTruncatedAndWrongVersion) {
   put(b);
   EXPECT_NE(load_error().find("trailing bytes"), std::string::npos);
   fs::remove(path);
-  EXPECT_EQ(load_error(), path + ": cannot open map file");
+  EXPECT_EQ(load_error(), path + ": cannot read map file: does not exist");
 }
 
 TEST_F(IoMapFile, RejectsBadInputOnSave) {

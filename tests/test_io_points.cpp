@@ -58,7 +58,7 @@ TEST_F(IoPoints, QueryCsvErrorsNameLineAndField) {
   EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":2: field y: not finite 'nan'");
   std::ofstream(q) << "a,b,c\n1,2,3\n";
   EXPECT_EQ(error_of([&] { idmp::read_query_csv(q); }), q + ":1: expected header 'x,y,z', got 'a,b,c'");
-  EXPECT_EQ(error_of([&] { idmp::read_query_csv(file("none.csv")); }), file("none.csv") + ": cannot open");
+  EXPECT_EQ(error_of([&] { idmp::read_query_csv(file("none.csv")); }), file("none.csv") + ": cannot read CSV file: does not exist");
 }
 
 TEST_F(IoPoints, AnswerCsvHeaderInfAndRoundTrip) {

@@ -215,7 +215,7 @@ TEST(IoSequenceReader, UnknownLayoutAndFormatName) {
   write(t / "readme.txt", "nothing here");
   EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string()); }).find("unknown sequence layout"), std::string::npos);
   EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string(), "kitti"); }).find("'kitti'"), std::string::npos);
-  EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string(), "replica"); }).find("cam_params.json: cannot open"),
+  EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string(), "replica"); }).find("cam_params.json: cannot read camera parameters: does not exist"),
             std::string::npos);
   EXPECT_NE(error_of([&] { SequenceReader::open(t / "nope"); }).find("not a directory"), std::string::npos);
 }
@@ -236,4 +236,80 @@ TEST(IoSequenceReader, SharedReplicaIfPresent) {
   auto r = SequenceReader::open(dir);
   EXPECT_EQ(r->num_frames(), 4u);
   EXPECT_EQ(r->frame(3)[0].depth.width, 1200);
+}
+
+// Issue 14, item 8: nothing on disk is ignored silently.
+TEST(IoSequenceReader, ImagesWithoutPosesAreAnError) {
+  TempDir t("unposed");
+  write_native(t.path.string(), 4);
+  write(t / "poses.txt", "0 0 0 0 0 0 0 1\n0.1 1 0 0 0 0 0 1\n");  // 2 poses for 4 images
+  const std::string e = error_of([&] { SequenceReader::open(t.path.string()); });
+  EXPECT_NE(e.find("poses.txt: has 2 poses but depth/ has 2 more image(s) from"), std::string::npos) << e;
+  EXPECT_NE(e.find("000002.png"), std::string::npos) << e;
+}
+
+TEST(IoSequenceReader, CameraFolderGapIsAnError) {
+  TempDir t("camgap");
+  write_native(t / "cam0", 2);
+  write_native(t / "cam2", 2);
+  const std::string e = error_of([&] { SequenceReader::open(t.path.string()); });
+  EXPECT_NE(e.find("cam2: camera folder after a gap: cam1 is missing"), std::string::npos) << e;
+  // A single-camera poses.txt next to cam0/ would be ignored as well.
+  fs::rename(t / "cam2", t / "cam1");
+  write(t / "poses.txt", "0 0 0 0 0 0 0 1\n");
+  EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string()); }).find("poses.txt: is ignored next to cam0/"),
+            std::string::npos);
+  fs::remove(t / "poses.txt");
+  EXPECT_EQ(SequenceReader::open(t.path.string())->num_cameras(), 2);
+}
+
+namespace {
+std::uint32_t crc32(const unsigned char* p, std::size_t n) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= p[i];
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+  }
+  return ~c;
+}
+void put_be32(std::vector<unsigned char>& b, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + static_cast<std::size_t>(i)] = static_cast<unsigned char>(v >> (24 - 8 * i));
+}
+}  // namespace
+
+// Issue 14, item 11: the header's size is compared with the intrinsics before any pixel is decoded.
+TEST(IoSequenceReader, PngSizeIsCheckedBeforeDecoding) {
+  TempDir t("pnghdr");
+  write_native(t.path.string(), 1);
+  const std::string p0 = t / "depth/000000.png";
+  std::ifstream in(p0, std::ios::binary);
+  std::vector<unsigned char> b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  ASSERT_GT(b.size(), 33u);
+  put_be32(b, 16, 11000);  // IHDR width and height
+  put_be32(b, 20, 11000);
+  put_be32(b, 29, crc32(b.data() + 12, 17));  // IHDR CRC over type + data, so libpng would accept it
+  std::ofstream(p0, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<long>(b.size()));
+  auto r = SequenceReader::open(t.path.string());
+  const std::string e = error_of([&] { r->frame(0); });
+  EXPECT_NE(e.find("000000.png: depth image is 11000x11000 but"), std::string::npos) << e;
+  EXPECT_EQ(idmp::read_png_size(p0).width, 11000);
+}
+
+// Issue 14, items 10 and 12: image sizes are whole numbers within the one limit all readers share.
+TEST(IoSequenceReader, ImageSizesAreCheckedBeforeCasting) {
+  TempDir t("replicaw");
+  write(t / "traj.txt", "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
+  png(t / "results/depth000000.png", flat(5, 4, 1.0f), 6553.5);
+  for (const char* w : {"1e10", "0.5", "-3", "16385"}) {
+    write(t / "cam_params.json", std::string(R"({"camera": {"w": )") + w +
+                                     R"(, "h": 4, "fx": 600.0, "fy": 601.0, "cx": 2.0, "cy": 1.5, "scale": 6553.5}})");
+    const std::string e = error_of([&] { SequenceReader::open(t.path.string()); });
+    EXPECT_NE(e.find("field camera.w: "), std::string::npos) << w << " -> " << e;
+  }
+  write(t / "cam_params.json", R"({"camera": {"w": 16000, "h": 16000, "fx": 600.0, "fy": 601.0, "cx": 2.0, "cy": 1.5, "scale": 6553.5}})");
+  EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string()); }).find("is more than 134217728 pixels"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { idmp::require_image_size(100000, 10, "cam"); }).find("cam: width = 100000 is outside 1..16384"),
+            std::string::npos);
 }

@@ -30,7 +30,10 @@ int simulate(const std::vector<std::string>& args) {
   idmp::sim::Scenario scenario = idmp::sim::resolve_scenario(a.positional(0));
   if (const auto n = a.get_int("frames", 1, 10'000'000)) scenario.frames = static_cast<int>(*n);
   const double depth_scale = a.get_double("depth-scale").value_or(idmp::SequenceWriter::kDefaultDepthScale);
-  if (!(depth_scale > 0)) a.fail("--depth-scale must be positive");
+  // Checked against every camera's range before rendering: an overflowing scale would write all-zero depth.
+  for (std::size_t c = 0; c < scenario.cameras.size(); ++c)
+    idmp::SequenceWriter::check_depth_scale(depth_scale, scenario.cameras[c].intrinsics.depth_max_m,
+                                            "idmp simulate: --depth-scale (camera " + std::to_string(c) + ")");
 
   idmp::sim::Simulator sim(std::move(scenario));
   idmp::SequenceWriter writer(a.require("out"), sim.camera_count(), depth_scale);
@@ -58,6 +61,8 @@ int run_simulate_command(const std::vector<std::string>& args) {
     for (char& c : msg)
       if (c == '\n' || c == '\r') c = ' ';
     std::cerr << (msg.rfind("idmp simulate", 0) == 0 ? "" : "idmp simulate: ") << msg << "\n";
-    return 1;
+    // Exit 2 for bad arguments or input (InvalidInput and the parsers' errors), 1 for anything else,
+    // as main() does for the other commands.
+    return dynamic_cast<const std::invalid_argument*>(&e) ? 2 : 1;
   }
 }

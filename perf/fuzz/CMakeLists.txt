@@ -28,11 +28,14 @@ if(CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
   set(CFG_JSON ${CMAKE_CURRENT_BINARY_DIR}/config_json_clang14.cpp)
 endif()
 
-# The parsers plus what they call (config validation, kernel/cull names); nothing of the GP core.
+# The parsers plus what they call (config validation, kernel/cull names, scenario validation and
+# motions); nothing of the GP core and no Embree.
 add_library(idmp_fuzz_io STATIC
   ${S}/config.cpp ${S}/camera.cpp ${S}/mapping/mapper_config.cpp
   ${CFG_JSON} ${S}/io/png.cpp ${S}/io/points_io.cpp ${S}/io/points_io_ply.cpp
-  ${S}/io/mesh_io.cpp ${S}/io/mesh_io_ply.cpp ${S}/io/sequence_reader_parse.cpp)
+  ${S}/io/mesh_io.cpp ${S}/io/mesh_io_ply.cpp ${S}/io/sequence_reader_parse.cpp
+  ${S}/io/file_check.cpp ${S}/io/atomic_write.cpp ${S}/io/map_file.cpp
+  ${S}/sim/scenario_json.cpp ${S}/sim/scenario.cpp ${S}/sim/motion.cpp)
 target_include_directories(idmp_fuzz_io PUBLIC ${IDMP_ROOT}/libidmp/include PRIVATE ${S})
 target_link_libraries(idmp_fuzz_io PUBLIC Eigen3::Eigen PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
 
@@ -40,7 +43,7 @@ set(SAN -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-f
 target_compile_options(idmp_fuzz_io PUBLIC ${SAN} -g -O1 PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(idmp_fuzz_io PUBLIC -fsanitize=address,undefined)
 
-foreach(t png pose intrinsics ply config)
+foreach(t png pose intrinsics ply config map scenario)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)

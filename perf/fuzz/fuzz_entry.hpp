@@ -9,9 +9,11 @@
 // File-based parsers get the bytes through a per-process scratch file (there is no memory API for
 // them); this makes the entries unsafe to call from several threads of one process.
 #include <idmp/io/config_json.hpp>
+#include <idmp/io/map_file.hpp>
 #include <idmp/io/mesh_io.hpp>
 #include <idmp/io/png.hpp>
 #include <idmp/io/points_io.hpp>
+#include <idmp/sim/scenario.hpp>
 #include <unistd.h>
 
 #include <cmath>
@@ -47,6 +49,17 @@ inline std::string scratch_file(const std::uint8_t* data, std::size_t size, cons
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
                                                                  static_cast<std::streamsize>(size));
   return path;
+}
+
+/// True if f() throws nothing: an accepted result must pass its own validation (a throw is a finding).
+template <class F>
+bool passes(F&& f) {
+  try {
+    f();
+  } catch (const idmp::InvalidInput&) {
+    return false;
+  }
+  return true;
 }
 
 inline bool rigid(const Eigen::Isometry3d& T) {
@@ -119,6 +132,33 @@ inline void config_entry(const std::uint8_t* data, std::size_t size) {
   // Whatever is accepted must survive its own round trip unchanged (what `idmp config` relies on).
   const std::string once = idmp::config_to_json(cfg, -1);
   fuzz_require(idmp::config_to_json(idmp::config_from_json(once, "roundtrip.json"), -1) == once, "config: round trip");
+}
+
+inline void map_entry(const std::uint8_t* data, std::size_t size) {
+  const std::string path = scratch_file(data, size, "in.idmpmap");
+  const idmp::LoadedMap m = idmp::load_map(path);
+  fuzz_require(m.points_W.rows() == 3 && m.points_W.allFinite(), "map: finite 3xN points");
+  fuzz_require(passes([&] { m.config.validate(); }), "map: embedded config is valid");
+  // What was accepted must survive its own save / load unchanged (the saved file is what users keep).
+  const std::string again = scratch_file(nullptr, 0, "again.idmpmap");
+  idmp::save_map(again, m.config, m.points_W);
+  const idmp::LoadedMap back = idmp::load_map(again);
+  fuzz_require(back.points_W == m.points_W, "map: points round trip");
+  fuzz_require(idmp::config_to_json(back.config) == idmp::config_to_json(m.config), "map: config round trip");
+}
+
+inline void scenario_entry(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  // Mesh paths resolve against an empty scratch directory, so only absolute paths reach real files.
+  const std::string base = (std::filesystem::path(scratch_file(nullptr, 0, "unused")).parent_path() / "meshes").string();
+  const idmp::sim::Scenario s = idmp::sim::parse_scenario_json(text, "fuzz.json", base);
+  fuzz_require(s.frames >= 1 && !s.cameras.empty(), "scenario: frames and cameras");
+  for (const auto& c : s.cameras)
+    fuzz_require(c.intrinsics.width >= 1 && c.intrinsics.height >= 1 &&
+                     static_cast<std::size_t>(c.intrinsics.width) * static_cast<std::size_t>(c.intrinsics.height) <=
+                         idmp::kMaxImagePixels,
+                 "scenario: camera size within the reader's limit");
+  fuzz_require(passes([&] { s.validate(); }), "scenario: passes the simulator's own validation");
 }
 
 }  // namespace idmp_fuzz

@@ -1,6 +1,7 @@
 // Writes one seed corpus per fuzz target into argv[1]/<target>/ using the library's writers where it has
 // them, so the seeds are exactly what users' files look like.
 #include <idmp/io/config_json.hpp>
+#include <idmp/io/map_file.hpp>
 #include <idmp/io/png.hpp>
 #include <idmp/io/points_io.hpp>
 
@@ -18,7 +19,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path out = argv[1];
-  for (const char* t : {"png", "pose", "intrinsics", "ply", "config"}) fs::create_directories(out / t);
+  for (const char* t : {"png", "pose", "intrinsics", "ply", "config", "map", "scenario"}) fs::create_directories(out / t);
 
   idmp::DepthImage img{5, 3, {0.f, 1.f, 1.5f, 2.f, 0.25f, 3.f, 0.f, 0.5f, 0.75f, 1.f, 1.25f, 1.5f, 1.75f, 2.f, 65.f}};
   idmp::write_depth_png((out / "png/depth.png").string(), img, 1000.0);
@@ -50,5 +51,18 @@ int main(int argc, char** argv) {
 
   text(out / "config/defaults.json", idmp::config_to_json(idmp::MapperConfig{}));
   text(out / "config/partial.json", R"({"field": {"kernel": "matern32", "resolution_m": 0.05}, "pixel_stride": 2})");
+  idmp::save_map((out / "map/small.idmpmap").string(), idmp::MapperConfig{}, pts);
+  idmp::save_map((out / "map/empty.idmpmap").string(), idmp::MapperConfig{}.at_resolution(0.05), Eigen::Matrix3Xd(3, 0));
+
+  text(out / "scenario/box_sphere.json",
+       R"({"name": "seed", "frames": 3, "dt_s": 0.1, "cameras": [{"name": "c0", "width": 64, "height": 48, "fx": 50,)"
+       R"( "fy": 50, "depth_max_m": 4.0, "look_at": {"eye": [2, 0, 1], "target": [0, 0, 0.5]}, "seed": 3}],)"
+       R"( "objects": [{"type": "box", "half_extents_m": [1, 1, 0.05], "pose": {"position": [0, 0, 0]}},)"
+       R"( {"type": "sphere", "radius_m": 0.2, "motion": {"type": "constant_velocity", "linear_velocity_W": [0, 0.1, 0]}}]})");
+  text(out / "scenario/keyframes.json",
+       R"({"cameras": [{"pose": {"position": [0, 0, 1], "rpy_deg": [180, 0, 0]}, "noise_sigma_m": 0.001}],)"
+       R"( "objects": [{"type": "capsule", "radius_m": 0.1, "half_length_m": 0.3, "motion": {"type": "keyframes",)"
+       R"( "interpolation": "linear", "keyframes": [{"t_s": 0, "pose": {"quaternion_xyzw": [0, 0, 0, 1]}},)"
+       R"( {"t_s": 1, "pose": {"position": [1, 0, 0]}}]}}, {"type": "plane", "half_x_m": 2, "half_y_m": 2}]})");
   return 0;
 }

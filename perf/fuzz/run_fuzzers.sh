@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, ASan+UBSan) in their own build dir and runs each for a bounded time.
-#   perf/fuzz/run_fuzzers.sh [SECONDS_PER_TARGET=60] [TARGET...]      targets: png pose intrinsics ply config
+#   perf/fuzz/run_fuzzers.sh [SECONDS_PER_TARGET=60] [TARGET...]      targets: png pose intrinsics ply config map scenario
 # Env: IDMP_FUZZ_BUILD_DIR (default build-fuzz), IDMP_JOBS (default 2), IDMP_FUZZ_COLLECT=1 copies crash
 # inputs into tests/fuzz_regressions/<target>/ (then add them to the regression test, see its header),
 # IDMP_FUZZ_KEEP_GOING=1 keeps fuzzing after a crash (-fork=1 -ignore_crashes=1) to find further ones.
@@ -10,7 +10,7 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 SECS=${1:-60}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(png pose intrinsics ply config)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(png pose intrinsics ply config map scenario)
 BUILD=${IDMP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
 
 "$ROOT/scripts/setup.sh" >/dev/null
@@ -19,7 +19,7 @@ cmake --build "$BUILD" -j "${IDMP_JOBS:-2}"
 rm -rf "$BUILD/seeds"
 "$BUILD/make_seeds" "$BUILD/seeds"
 
-declare -A DICT=([ply]=ply.dict [config]=json.dict [intrinsics]=json.dict)
+declare -A DICT=([ply]=ply.dict [config]=json.dict [intrinsics]=json.dict [scenario]=json.dict)
 crashed=()
 for t in "${TARGETS[@]}"; do
   corpus="$BUILD/corpus/$t" artifacts="$BUILD/artifacts/$t"

@@ -1,5 +1,7 @@
 #include "frames.hpp"
 
+#include <idmp/io/png.hpp>
+
 #include <cmath>
 #include <limits>
 
@@ -31,6 +33,7 @@ std::vector<py::array> split_depth(const py::object& depth) {
 
 idmp::DepthImage depth_image(const py::array& a, const py::object& depth_scale, const std::string& what) {
   if (!a || a.ndim() != 2) bad(what + ": expected an (H, W) array");
+  idmp::require_image_size(a.shape(1), a.shape(0), what);  // the same limit as the PNG reader
   idmp::DepthImage img;
   img.height = static_cast<int>(a.shape(0));
   img.width = static_cast<int>(a.shape(1));

@@ -1,5 +1,6 @@
 // idmp.Mapper: depth frames (or point clouds rendered into depth frames) in, distance queries out.
 #include <idmp/io/map_file.hpp>
+#include <idmp/io/png.hpp>
 #include <idmp/mapper.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -98,7 +99,8 @@ void bind_mapper(py::module_& m) {
              const std::string& frame, const py::object& depth_min_m, const py::object& depth_max_m) {
             if (frame != "world" && frame != "camera")
               throw idmp::InvalidInput("frame: expected 'world' or 'camera', got '" + frame + "'");
-            if (width <= 0 || height <= 0) throw idmp::InvalidInput("width/height must be positive");
+            // Before the width x height image is allocated: 100000 x 100000 is a ValueError, not a bad_alloc.
+            idmp::require_image_size(width, height, "update_points");
             PointsView pts = points_view(points, "points");
             idmp::require_finite(pts.map(), "points");
             idmp::DepthFrame f;

@@ -98,3 +98,14 @@ def test_field_config_standalone():
     assert idmp.FieldConfig.from_dict(f.to_dict()) == f
     with pytest.raises(ValueError, match="'nope'"):
         idmp.FieldConfig.from_dict({"nope": 1})
+
+
+def test_lengths_outside_sane_bounds_name_the_key():
+    # Issue 14 items 2 and 3: these ran (or hung) instead of being refused.
+    for field, value in (("resolution_m", 1e9), ("resolution_m", 1e-9), ("leaf_size_m", 5.0), ("margin_m", 1e6)):
+        with pytest.raises(ValueError, match=field):
+            idmp.Config.from_dict({"field": {field: value}})
+    with pytest.raises(ValueError, match="eta_dyn_m"):
+        idmp.Config.from_dict({"eta_dyn_m": 100.0})
+    with pytest.raises(ValueError, match="resolution"):
+        idmp.Config().at_resolution(1e9)

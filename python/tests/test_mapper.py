@@ -144,3 +144,28 @@ def test_query_during_update_reads_a_complete_map(rng, coarse_config):
         m.update(render_plane(K, W, H, Tk, normal=[0, 0, 1], offset=0.0), K, Tk)
     t.join()
     assert all(seen)
+
+
+def test_oversized_camera_raises_value_error_naming_the_argument(coarse_config):
+    # Issue 14 item 14: 100000 x 100000 used to allocate the image first and raise MemoryError.
+    m = idmp.Mapper(coarse_config)
+    pts = np.array([[0.0, 0.0, 1.0]])
+    with pytest.raises(ValueError, match="width = 100000"):
+        m.update_points(pts, np.eye(4), K, 100000, 100000)
+    with pytest.raises(ValueError, match="height = 100000"):
+        m.update_points(pts, np.eye(4), K, 640, 100000)
+    with pytest.raises(ValueError, match="width = 0"):
+        m.update_points(pts, np.eye(4), K, 0, 480)
+    assert m.num_training_points == 0
+
+
+def test_load_of_a_directory_or_non_map_raises_value_error(tmp_path):
+    # Issue 14 item 7: a directory gave RuntimeError (basic_filebuf::underflow) without the file name.
+    d = tmp_path / "not_a_map"
+    d.mkdir()
+    with pytest.raises(ValueError, match="not_a_map.*is a directory"):
+        idmp.Mapper.load(str(d))
+    f = tmp_path / "text.map"
+    f.write_bytes(b"hello, this is no map" * 100)
+    with pytest.raises(ValueError, match="text.map.*bad magic"):
+        idmp.Mapper.load(str(f))

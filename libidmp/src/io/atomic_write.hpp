@@ -1,56 +1,32 @@
 #pragma once
-// Private helper of the io writers: write to a unique temporary sibling, then rename over the target,
-// so a reader (or a crash) never observes a half-written file.
-#include <idmp/types.hpp>
-
-#include <filesystem>
-#include <fstream>
-#include <functional>
+// Private helper of the io writers: write to a unique temporary sibling, fsync it, rename it over the
+// target and fsync the directory, so a reader (or a crash, or a power loss) sees either the old file
+// or the complete new one, never a half-written file.
+#include <cstddef>
 #include <string>
-#include <system_error>
-#include <thread>
-#include <unistd.h>
 
 namespace idmp::io_detail {
 
-/// Temporary name next to `path`, unique per process and thread (rename is atomic within a directory).
-inline std::string temp_sibling(const std::string& path) {
-  const auto tid = std::hash<std::thread::id>{}(std::this_thread::get_id());
-  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(tid % 1000000007u);
-}
+/// Temporary name next to `path`, unique per process and thread (rename is atomic within a directory):
+/// "PATH.tmp.<pid>.<tid>".
+std::string temp_sibling(const std::string& path);
 
-/// Renames tmp over path; on failure removes tmp and throws InvalidInput naming path.
-inline void commit_temp(const std::string& tmp, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw InvalidInput("cannot write '" + path + "': rename failed");
-  }
-}
+/// Makes tmp durable (fsync), renames it over path and fsyncs the directory. On failure removes tmp and
+/// throws InvalidInput naming path.
+void commit_temp(const std::string& tmp, const std::string& path);
 
 /// Removes a temporary file, ignoring errors (used on the failure path).
-inline void discard_temp(const std::string& tmp) {
-  std::error_code ec;
-  std::filesystem::remove(tmp, ec);
-}
+void discard_temp(const std::string& tmp);
 
-/// Writes `size` bytes to path atomically (temporary sibling, then rename). Throws InvalidInput naming
-/// path if the file cannot be created or written (disk full); no partial file is ever left behind.
-inline void write_bytes_atomic(const std::string& path, const void* data, std::size_t size) {
-  const std::string tmp = temp_sibling(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InvalidInput("cannot write '" + path + "'");
-    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-    out.close();
-    if (!out) {
-      discard_temp(tmp);
-      throw InvalidInput("cannot write '" + path + "' (disk full?)");
-    }
-  }
-  commit_temp(tmp, path);
-}
+/// Removes "PATH.tmp.<pid>.<tid>" files whose process no longer exists (a save killed before its
+/// rename). Temporaries of live processes, including this one, are in use and kept. Returns the count.
+std::size_t remove_stale_temps(const std::string& path);
+
+/// Writes `size` bytes to path atomically and durably (temporary sibling, fsync, rename, fsync of the
+/// directory), then removes temporaries of the same target left by killed saves (remove_stale_temps;
+/// not done per depth PNG, whose directories hold thousands of files). Throws InvalidInput naming path if the file cannot be created or written (disk full);
+/// no partial file is ever left behind.
+void write_bytes_atomic(const std::string& path, const void* data, std::size_t size);
 
 inline void write_text_atomic(const std::string& path, const std::string& text) {
   write_bytes_atomic(path, text.data(), text.size());

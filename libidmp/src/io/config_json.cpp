@@ -3,9 +3,11 @@
 #include <idmp/io/config_json.hpp>
 #include <nlohmann/json.hpp>
 
-#include <fstream>
+#include <algorithm>
 #include <limits>
 #include <type_traits>
+
+#include "file_check.hpp"
 
 namespace idmp {
 
@@ -113,10 +115,7 @@ MapperConfig config_from_json(const std::string& json_text, const std::string& s
 }
 
 MapperConfig config_from_file(const std::string& path, const MapperConfig& base) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidInput(path + ": cannot open config file");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return config_from_json(text, path, base);
+  return config_from_json(io_detail::read_small_file(path, "config file", io_detail::kMaxJsonFileBytes), path, base);
 }
 
 MapperConfig resolve_config(const std::optional<std::string>& config_path, std::optional<double> resolution_m) {
@@ -130,7 +129,11 @@ MapperConfig resolve_config(const std::optional<std::string>& config_path, std::
   }
   if (config_path) cfg = config_from_file(*config_path, cfg);
   if (resolution_m) cfg.field.resolution_m = *resolution_m;
-  cfg.validate();
+  try {
+    cfg.validate();
+  } catch (const InvalidInput& e) {  // only a --resolution / --config combination gets here
+    throw InvalidInput("--resolution with " + config_path.value_or("the defaults") + ": " + e.what());
+  }
   return cfg;
 }
 

@@ -3,12 +3,14 @@
 #include <idmp/io/config_json.hpp>
 #include <idmp/io/map_file.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <fstream>
 #include <vector>
 
 #include "atomic_write.hpp"
+#include "file_check.hpp"
 
 namespace idmp {
 
@@ -59,10 +61,14 @@ void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Mat
 }
 
 LoadedMap load_map(const std::string& path) {
+  // Type, size and header are checked before anything large is read, so a directory, /dev/zero or a
+  // multi-GB file of another kind fails at once instead of being pulled into memory.
+  const std::uintmax_t file_size = io_detail::require_regular_file(path, "map file");
+  auto bad = [&](const std::string& what) { return InvalidInput(path + ": " + what); };
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InvalidInput(path + ": cannot open map file");
-  const std::vector<unsigned char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto bad = [&](const std::string& what) { return InvalidInput(path + ": " + what); };
+  std::vector<unsigned char> buf(static_cast<std::size_t>(std::min<std::uintmax_t>(file_size, kHeaderBytes)));
+  in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
   if (buf.size() < 8 || std::memcmp(buf.data(), kMagic, 8) != 0) throw bad("not an idmp map file (bad magic)");
   if (buf.size() < kHeaderBytes) throw bad("truncated map file (header)");
   const auto version = get<std::uint32_t>(buf, 8);
@@ -71,7 +77,11 @@ LoadedMap load_map(const std::string& path) {
               std::to_string(kMapFileVersion) + ")");
   const auto json_len = get<std::uint64_t>(buf, 16);
   // Sizes are checked against the file length before use, so a corrupted length cannot over-read.
-  if (json_len > buf.size() || kHeaderBytes + json_len + 8 > buf.size()) throw bad("truncated map file (config)");
+  if (json_len > file_size || kHeaderBytes + json_len + 8 > file_size) throw bad("truncated map file (config)");
+  if (json_len > io_detail::kMaxJsonFileBytes) throw bad("embedded config length " + std::to_string(json_len) + " is implausible (corrupted)");
+  buf.resize(static_cast<std::size_t>(file_size));
+  in.read(reinterpret_cast<char*>(buf.data() + kHeaderBytes), static_cast<std::streamsize>(file_size - kHeaderBytes));
+  if (static_cast<std::uintmax_t>(in.gcount()) != file_size - kHeaderBytes) throw bad("cannot read map file (I/O error)");
   const std::size_t n_at = kHeaderBytes + json_len;
   const auto n = get<std::uint64_t>(buf, n_at);
   const std::size_t remaining = buf.size() - n_at - 8;

@@ -6,9 +6,8 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "file_check.hpp"
 #include "mesh_io_detail.hpp"
 
 namespace idmp {
@@ -20,11 +19,8 @@ void mesh_error(const std::string& path, const std::string& where, const std::st
 }
 
 std::string read_whole_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw InvalidInput("cannot read mesh '" + path + "'");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
+  // /dev/zero, a directory or a huge file named in a scenario is an error, not a hang.
+  return read_small_file(path, "mesh", kMaxMeshFileBytes);
 }
 
 TriangleMesh MeshBuilder::finish(const std::string& path) const {

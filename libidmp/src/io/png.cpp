@@ -17,9 +17,9 @@
 namespace idmp {
 namespace {
 
-// Dimensions beyond this are treated as corrupt headers rather than an invitation to allocate GBs.
-constexpr png_uint_32 kMaxPngSide = 1u << 15;
-constexpr std::size_t kMaxPngPixels = std::size_t{1} << 27;
+// Dimensions beyond the shared limits (png.hpp) are treated as corrupt headers rather than an
+// invitation to allocate GBs.
+constexpr auto kMaxPngSide = static_cast<png_uint_32>(kMaxImageSide);
 
 struct Session {
   std::jmp_buf jump;
@@ -66,7 +66,7 @@ bool decode(std::FILE* f, Session& s) {
     png_destroy_read_struct(&png, &info, nullptr);
     return false;
   }
-  if (std::size_t{s.width} * s.height > kMaxPngPixels) png_error(png, "image too large");
+  if (std::size_t{s.width} * s.height > kMaxImagePixels) png_error(png, "image too large");
   png_set_interlace_handling(png);
   png_read_update_info(png, info);
   const std::size_t stride = png_get_rowbytes(png, info);
@@ -125,6 +125,31 @@ void write_session(const std::string& path, Session& s, std::size_t stride) {
 
 }  // namespace
 
+void require_image_size(long long width, long long height, const std::string& what) {
+  const std::string range = " is outside 1.." + std::to_string(kMaxImageSide);
+  if (width < 1 || width > kMaxImageSide) throw InvalidInput(what + ": width = " + std::to_string(width) + range);
+  if (height < 1 || height > kMaxImageSide) throw InvalidInput(what + ": height = " + std::to_string(height) + range);
+  if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > kMaxImagePixels)
+    throw InvalidInput(what + ": " + std::to_string(width) + "x" + std::to_string(height) + " is more than " +
+                       std::to_string(kMaxImagePixels) + " pixels");
+}
+
+PngSize read_png_size(const std::string& path) {
+  FileCloser file{std::fopen(path.c_str(), "rb")};
+  if (!file.f) throw InvalidInput("cannot read depth PNG '" + path + "': " + std::strerror(errno));
+  // Signature (8), IHDR length (4) and type (4), width and height (4 + 4, big endian).
+  png_byte h[24];
+  if (std::fread(h, 1, sizeof h, file.f) != sizeof h || png_sig_cmp(h, 0, 8) != 0)
+    throw InvalidInput("depth PNG '" + path + "' is not a PNG file (bad signature)");
+  if (std::memcmp(h + 12, "IHDR", 4) != 0) throw InvalidInput("depth PNG '" + path + "' is corrupt: no IHDR header");
+  auto be32 = [](const png_byte* p) {
+    return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+  };
+  const std::uint32_t w = be32(h + 16), hh = be32(h + 20);
+  require_image_size(w, hh, "depth PNG '" + path + "'");
+  return {static_cast<int>(w), static_cast<int>(hh)};
+}
+
 DepthImage read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value) {
   require_scale(depth_scale, path);
   FileCloser file{std::fopen(path.c_str(), "rb")};
@@ -158,6 +183,7 @@ void write_depth_png(const std::string& path, const DepthImage& img, double dept
       img.depth_m.size() != static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height))
     throw InvalidInput("depth image for '" + path + "' has size " + std::to_string(img.width) + "x" +
                        std::to_string(img.height) + " but " + std::to_string(img.depth_m.size()) + " pixels");
+  require_image_size(img.width, img.height, "depth image for '" + path + "'");
   Session s;
   s.width = static_cast<png_uint_32>(img.width);
   s.height = static_cast<png_uint_32>(img.height);
@@ -166,7 +192,7 @@ void write_depth_png(const std::string& path, const DepthImage& img, double dept
   s.pixels.resize(img.depth_m.size() * 2);
   for (std::size_t i = 0; i < img.depth_m.size(); ++i) {
     const double u = std::round(static_cast<double>(img.depth_m[i]) * depth_scale);
-    const std::uint16_t v = (std::isfinite(u) && u >= 1.0 && u <= 65535.0) ? static_cast<std::uint16_t>(u) : 0;
+    const std::uint16_t v = (std::isfinite(u) && u >= 1.0 && u <= kMaxDepthPngUnits) ? static_cast<std::uint16_t>(u) : 0;
     s.pixels[2 * i] = static_cast<png_byte>(v >> 8);
     s.pixels[2 * i + 1] = static_cast<png_byte>(v & 0xFF);
   }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "atomic_write.hpp"
+#include "file_check.hpp"
 #include "sequence_reader_detail.hpp"
 
 namespace idmp {
@@ -43,6 +44,7 @@ double parse_cell(const std::string& tok, const std::string& file, int line, con
 // Reads a CSV with an exact header; every row must have header.size() numbers.
 std::vector<std::vector<double>> read_csv(const std::string& path, const std::vector<std::string>& header,
                                           bool allow_inf) {
+  io_detail::require_regular_file(path, "CSV file");
   std::ifstream in(path);
   if (!in) fail(path, 0, "", "cannot open");
   std::string line;

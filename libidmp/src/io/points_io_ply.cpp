@@ -7,6 +7,7 @@
 #include <sstream>
 #include <vector>
 
+#include "file_check.hpp"
 #include "ply_types.hpp"
 #include "sequence_reader_detail.hpp"
 
@@ -41,6 +42,7 @@ struct Property {
 }  // namespace
 
 Eigen::Matrix3Xd read_points_ply(const std::string& path) {
+  io_detail::require_regular_file(path, "PLY file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, 0, "", "cannot open");
   std::string line;

@@ -84,12 +84,16 @@ std::vector<DepthFrame> SequenceReader::frame(std::size_t i) const {
     DepthFrame& f = out[c];
     f.intrinsics = cam.intrinsics;
     f.T_W_C = cam.T_W_C[i];
-    f.depth = read_depth_png(cam.depth_paths[i], cam.depth_scale, cam.invalid_value);
-    if (f.depth.width != cam.intrinsics.width || f.depth.height != cam.intrinsics.height)
+    // The header's size is checked before decoding, so a PNG claiming 11000x11000 costs nothing.
+    const PngSize size = read_png_size(cam.depth_paths[i]);
+    if (size.width != cam.intrinsics.width || size.height != cam.intrinsics.height)
       fail(cam.depth_paths[i], 0, "",
-           "depth image is " + std::to_string(f.depth.width) + "x" + std::to_string(f.depth.height) + " but " +
+           "depth image is " + std::to_string(size.width) + "x" + std::to_string(size.height) + " but " +
                cam.intrinsics_file + " says " + std::to_string(cam.intrinsics.width) + "x" +
                std::to_string(cam.intrinsics.height));
+    f.depth = read_depth_png(cam.depth_paths[i], cam.depth_scale, cam.invalid_value);
+    if (f.depth.width != size.width || f.depth.height != size.height)  // the file changed under us
+      fail(cam.depth_paths[i], 0, "", "depth image changed size while being read");
   }
   return out;
 }

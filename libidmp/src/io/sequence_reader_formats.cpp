@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
+#include "file_check.hpp"
 #include "sequence_reader_detail.hpp"
 
 namespace idmp::io_detail {
@@ -59,6 +59,19 @@ CameraTrack idmp_camera(const std::string& dir, const std::string& name) {
     cam.T_W_C.push_back(rows[i].second);
     cam.depth_paths.push_back(png);
   }
+  // One pose per image (interfaces.md 1): depth images beyond the last pose would be dropped silently,
+  // so they are an error naming the first of them. (The writer saves each image before its pose line,
+  // so a sequence still being written can show one such image; open it again once the writer is done.)
+  const auto images = numbered_files(join(dir, "depth"), "", ".png");
+  if (!images.empty() && static_cast<std::size_t>(images.back().first) >= rows.size()) {
+    const auto first_extra = std::find_if(images.begin(), images.end(), [&](const auto& f) {
+      return static_cast<std::size_t>(f.first) >= rows.size();
+    });
+    fail(poses, 0, "",
+         "has " + std::to_string(rows.size()) + " poses but depth/ has " +
+             std::to_string(images.end() - first_extra) + " more image(s) from " + first_extra->second +
+             " on (one pose line per depth image; remove the extra images or add their poses)");
+  }
   return cam;
 }
 
@@ -80,7 +93,7 @@ std::vector<std::string> matrix_names(int r0, int rows) {
 
 void size_from_first_image(CameraTrack& cam) {
   if (cam.depth_paths.empty()) return;
-  const DepthImage img = read_depth_png(cam.depth_paths.front(), cam.depth_scale, cam.invalid_value);
+  const PngSize img = read_png_size(cam.depth_paths.front());  // header only: no pixels decoded
   cam.intrinsics.width = img.width;
   cam.intrinsics.height = img.height;
   cam.intrinsics_file += " (size from " + cam.depth_paths.front() + ")";
@@ -92,8 +105,16 @@ std::vector<CameraTrack> build_idmp(const std::string& dir) {
     cams.push_back(idmp_camera(dir, fs::path(dir).filename().string()));
     return cams;
   }
-  for (int c = 0; is_dir(join(dir, "cam" + std::to_string(c))); ++c)
+  if (is_file(join(dir, "poses.txt")))
+    fail(join(dir, "poses.txt"), 0, "", "is ignored next to cam0/ (give one camera at the top level or cam0, cam1, ...)");
+  int c = 0;
+  for (; is_dir(join(dir, "cam" + std::to_string(c))); ++c)
     cams.push_back(idmp_camera(join(dir, "cam" + std::to_string(c)), "cam" + std::to_string(c)));
+  // A gap (cam0, cam2 without cam1) would silently drop every camera after it.
+  for (const auto& [num, path] : numbered_files(dir, "cam", ""))
+    if (num > c && is_dir(path))
+      fail(path, 0, "", "camera folder after a gap: cam" + std::to_string(c) +
+                            " is missing (camera folders must be numbered cam0, cam1, ... without gaps)");
   return cams;
 }
 
@@ -130,9 +151,8 @@ std::vector<CameraTrack> build_replica(const std::string& dir) {
   CameraTrack cam;
   cam.name = fs::path(dir).filename().string();
   cam.intrinsics_file = join(dir, "cam_params.json");
-  std::ifstream in(cam.intrinsics_file);
-  if (!in) fail(cam.intrinsics_file, 0, "", "cannot open");
-  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  const std::string text = read_small_file(cam.intrinsics_file, "camera parameters", kMaxJsonFileBytes);
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) fail(cam.intrinsics_file, 0, "", "invalid JSON");
   if (!j.contains("camera") || !j["camera"].is_object()) fail(cam.intrinsics_file, 0, "camera", "missing object");
   const auto& c = j["camera"];
@@ -143,8 +163,17 @@ std::vector<CameraTrack> build_replica(const std::string& dir) {
       fail(cam.intrinsics_file, 0, std::string("camera.") + k, "must be positive and finite");
     return v;
   };
-  cam.intrinsics.width = static_cast<int>(num("w"));
-  cam.intrinsics.height = static_cast<int>(num("h"));
+  // Checked before the cast: a float-to-int cast of 1e10 or 0.5 would give a nonsense size.
+  auto side = [&](const char* k) {
+    const double v = num(k);
+    if (v != std::floor(v) || v < 1 || v > kMaxImageSide)
+      fail(cam.intrinsics_file, 0, std::string("camera.") + k,
+           "must be a whole number of pixels in 1.." + std::to_string(kMaxImageSide) + ", got " + c[k].dump());
+    return static_cast<int>(v);
+  };
+  cam.intrinsics.width = side("w");
+  cam.intrinsics.height = side("h");
+  require_image_size(cam.intrinsics.width, cam.intrinsics.height, cam.intrinsics_file);
   cam.intrinsics.fx = num("fx");
   cam.intrinsics.fy = num("fy");
   cam.intrinsics.cx = num("cx");

@@ -1,5 +1,6 @@
 // Text parsing for the sequence readers. Every error is one line naming file, line and field, because
 // a user staring at a 500-frame sequence needs to know exactly which value to fix.
+#include <idmp/io/png.hpp>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/SVD>
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "file_check.hpp"
 #include "sequence_reader_detail.hpp"
 
 namespace idmp::io_detail {
@@ -35,6 +37,7 @@ bool is_dir(const std::string& path) {
 std::string join(const std::string& dir, const std::string& name) { return (fs::path(dir) / name).string(); }
 
 std::vector<TextRow> read_text_rows(const std::string& path) {
+  require_regular_file(path, "text file");  // a directory or a FIFO is named, not read
   std::ifstream in(path);
   if (!in) fail(path, 0, "", "cannot open");
   std::vector<TextRow> rows;
@@ -125,9 +128,7 @@ double json_number(const nlohmann::json& j, const std::string& path, const char*
 }  // namespace
 
 IntrinsicsFile read_intrinsics_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) fail(path, 0, "", "cannot open");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = read_small_file(path, "intrinsics", kMaxJsonFileBytes);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -141,10 +142,12 @@ IntrinsicsFile read_intrinsics_json(const std::string& path) {
   if (!j.is_object()) fail(path, 0, "", "expected a JSON object");
   IntrinsicsFile f;
   const double w = json_number(j, path, "width"), h = json_number(j, path, "height");
-  if (w != std::floor(w) || w < 1 || w > 1e5) fail(path, 0, "width", "must be a positive integer");
-  if (h != std::floor(h) || h < 1 || h > 1e5) fail(path, 0, "height", "must be a positive integer");
+  const std::string sides = "must be a whole number of pixels in 1.." + std::to_string(kMaxImageSide);
+  if (w != std::floor(w) || w < 1 || w > kMaxImageSide) fail(path, 0, "width", sides);
+  if (h != std::floor(h) || h < 1 || h > kMaxImageSide) fail(path, 0, "height", sides);
   f.K.width = static_cast<int>(w);
   f.K.height = static_cast<int>(h);
+  require_image_size(f.K.width, f.K.height, path);
   if (!j.contains("intrinsic_matrix")) fail(path, 0, "intrinsic_matrix", "missing");
   const auto& m = j["intrinsic_matrix"];
   if (!m.is_array() || m.size() != 9) fail(path, 0, "intrinsic_matrix", "expected 9 numbers");

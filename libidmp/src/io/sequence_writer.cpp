@@ -64,6 +64,20 @@ bool same_intrinsics(const PinholeIntrinsics& a, const PinholeIntrinsics& b) {
 
 }  // namespace
 
+void SequenceWriter::check_depth_scale(double depth_scale, double depth_max_m, const std::string& what) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "depth_scale %g", depth_scale);
+  if (!(std::isfinite(depth_scale) && depth_scale >= kMinDepthScale))
+    throw InvalidInput(what + ": " + buf + " must be at least " + std::to_string(static_cast<int>(kMinDepthScale)) +
+                       " PNG units per metre (a coarser step rounds depths to 0)");
+  if (!(depth_max_m * depth_scale <= kMaxDepthPngUnits)) {
+    char range[96];
+    std::snprintf(range, sizeof range, " overflows 16-bit depth: depth_max_m %g needs at most %g units per metre",
+                  depth_max_m, kMaxDepthPngUnits / depth_max_m);
+    throw InvalidInput(what + ": " + buf + range);
+  }
+}
+
 SequenceWriter::SequenceWriter(std::string dir, int num_cameras, double depth_scale)
     : dir_(std::move(dir)), num_cameras_(num_cameras), depth_scale_(depth_scale) {
   if (num_cameras < 1) throw InvalidInput("sequence writer: need at least one camera, got " + std::to_string(num_cameras));
@@ -93,6 +107,8 @@ void SequenceWriter::write_frame(const std::vector<DepthFrame>& frames, double t
   for (int c = 0; c < num_cameras_; ++c) {
     const std::string what = "camera " + std::to_string(c) + " frame " + std::to_string(frames_written_);
     validate_frame(frames[static_cast<std::size_t>(c)], what.c_str());
+    if (frames_written_ == 0)
+      check_depth_scale(depth_scale_, frames[static_cast<std::size_t>(c)].intrinsics.depth_max_m, "sequence writer: " + what);
     if (frames_written_ > 0 && !same_intrinsics(frames[static_cast<std::size_t>(c)].intrinsics, tracks_[static_cast<std::size_t>(c)].intrinsics))
       throw InvalidInput("sequence writer: " + what + ": intrinsics differ from the first frame");
   }

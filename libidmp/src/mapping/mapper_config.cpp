@@ -1,4 +1,5 @@
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "idmp/mapper.hpp"
@@ -27,20 +28,44 @@ MapperConfig MapperConfig::at_resolution(double res) const {
   return c;
 }
 
+namespace {
+
+// Sanity bounds of validate(), defined once here: the mapper's thresholds are distances around a
+// surface, so beyond a few tens of resolutions they no longer mean anything and their neighbour searches
+// (insertion, fusion) grow with the cube of the ratio.
+struct MapperLimits {
+  static constexpr double max_length = 25.0;  // x field.resolution_m, for every *_m threshold below
+  static constexpr double max_depth_noise_m_per_m2 = 0.1;  // sigma 1.6 m at 4 m: no usable sensor is worse
+  static constexpr double min_truncation_tol = 1e-15;
+};
+
+std::string g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
 void MapperConfig::validate() const {
   field.validate();
-  auto nonneg = [](double v, const char* name) {
+  const double max_m = MapperLimits::max_length * field.resolution_m;
+  auto length = [max_m](double v, const char* name) {
     if (!(v >= 0.0) || !std::isfinite(v)) throw InvalidInput(std::string("config: ") + name + " must be >= 0 and finite");
+    if (v > max_m)
+      throw InvalidInput(std::string("config: ") + name + " = " + g(v) + " m is more than " +
+                         g(MapperLimits::max_length) + " x field.resolution_m (" + g(max_m) + " m)");
   };
-  nonneg(eta_fuse_m, "eta_fuse_m");
-  nonneg(eta_dyn_m, "eta_dyn_m");
-  nonneg(visibility_margin_m, "visibility_margin_m");
-  nonneg(insert_overlap_m, "insert_overlap_m");
-  nonneg(insert_tangent_radius_m, "insert_tangent_radius_m");
-  nonneg(depth_noise_m_per_m2, "depth_noise_m_per_m2");
-  nonneg(fuse_min_step_m, "fuse_min_step_m");
-  if (!(frustum_truncation_tol > 0.0 && frustum_truncation_tol < 1.0))
-    throw InvalidInput("config: frustum_truncation_tol must be in (0, 1)");
+  length(eta_fuse_m, "eta_fuse_m");
+  length(eta_dyn_m, "eta_dyn_m");
+  length(visibility_margin_m, "visibility_margin_m");
+  length(insert_overlap_m, "insert_overlap_m");
+  length(insert_tangent_radius_m, "insert_tangent_radius_m");
+  length(fuse_min_step_m, "fuse_min_step_m");
+  if (!(depth_noise_m_per_m2 >= 0.0 && depth_noise_m_per_m2 <= MapperLimits::max_depth_noise_m_per_m2))
+    throw InvalidInput("config: depth_noise_m_per_m2 must be in [0, " + g(MapperLimits::max_depth_noise_m_per_m2) + "]");
+  if (!(frustum_truncation_tol >= MapperLimits::min_truncation_tol && frustum_truncation_tol < 1.0))
+    throw InvalidInput("config: frustum_truncation_tol must be in [" + g(MapperLimits::min_truncation_tol) + ", 1)");
   if (pixel_stride < 0 || pixel_stride > 64) throw InvalidInput("config: pixel_stride must be in [0, 64] (0 = auto)");
   if (fuse_max_observations < 1) throw InvalidInput("config: fuse_max_observations must be >= 1");
 }

@@ -1,4 +1,5 @@
 // Validation of shapes and scenarios (the Simulator and the JSON parser both rely on it).
+#include <idmp/io/png.hpp>
 #include <idmp/sim/scenario.hpp>
 #include <idmp/types.hpp>
 
@@ -56,8 +57,7 @@ void Scenario::validate() const {
     const SimCamera& c = cameras[i];
     const std::string w = sc + " camera " + std::to_string(i) + " '" + c.name + "'";
     const PinholeIntrinsics& k = c.intrinsics;
-    if (k.width < 1 || k.height < 1 || k.width > 16384 || k.height > 16384)
-      throw InvalidInput(w + ": width/height must be in 1..16384");
+    require_image_size(k.width, k.height, w);  // the readers' limit: idmp run accepts what is written
     require_positive(k.fx, w, "fx");
     require_positive(k.fy, w, "fy");
     if (!std::isfinite(k.cx) || !std::isfinite(k.cy)) throw InvalidInput(w + ": cx/cy must be finite");

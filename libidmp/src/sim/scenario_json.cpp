@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <fstream>
 #include <set>
-#include <sstream>
+
+#include "io/file_check.hpp"
 
 namespace idmp::sim {
 namespace {
@@ -246,11 +246,8 @@ Scenario parse_scenario_json(const std::string& text, const std::string& origin,
 }
 
 Scenario load_scenario_file(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw InvalidInput("cannot read scenario file '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_scenario_json(ss.str(), path, std::filesystem::path(path).parent_path().string());
+  const std::string text = io_detail::read_small_file(path, "scenario file", io_detail::kMaxJsonFileBytes);
+  return parse_scenario_json(text, path, std::filesystem::path(path).parent_path().string());
 }
 
 }  // namespace idmp::sim

@@ -4,11 +4,32 @@
 #include <idmp/camera.hpp>
 #include <idmp/types.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace idmp {
+
+/// Largest image the readers, the writers and the simulator accept, defined once so the simulator can
+/// never write a sequence `idmp run` refuses: sides up to kMaxImageSide pixels and at most
+/// kMaxImagePixels in all (2^27, e.g. 11585 x 11585; such a depth image alone takes 512 MB as floats).
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr std::size_t kMaxImagePixels = std::size_t{1} << 27;
+/// Largest value of a 16-bit depth PNG (0 means "no return").
+inline constexpr double kMaxDepthPngUnits = 65535.0;
+
+/// Throws InvalidInput "WHAT: width = W is outside 1..16384" (or height, or the pixel count) unless the
+/// size is within the limits above.
+void require_image_size(long long width, long long height, const std::string& what);
+
+struct PngSize {
+  int width = 0, height = 0;
+};
+/// Width and height from a PNG's header (signature + IHDR) without decoding any pixel, so a size
+/// mismatch or an absurd header is reported before megabytes are allocated. Throws InvalidInput naming
+/// the file if it is not a PNG or its size is beyond the limits.
+PngSize read_png_size(const std::string& path);
 
 /// Reads a 16-bit single-channel PNG. Pixel value 0 or `invalid_value` -> 0 m (no return), any other
 /// value v -> v / depth_scale metres (depth_scale = PNG units per metre, e.g. 1000 for mm).

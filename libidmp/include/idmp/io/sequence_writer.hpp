@@ -18,6 +18,13 @@ namespace idmp {
 class SequenceWriter {
  public:
   static constexpr double kDefaultDepthScale = 1000.0;  ///< PNG units per metre (1 mm)
+  /// Coarsest depth step accepted (1 cm): a smaller scale would round most depths to 0 (no return).
+  static constexpr double kMinDepthScale = 100.0;
+
+  /// Throws InvalidInput "WHAT: depth_scale S ..." unless depth_scale is finite, at least
+  /// kMinDepthScale, and depth_max_m * depth_scale fits in a 16-bit PNG (else every reading beyond
+  /// 65535 / S metres would be written as 0, i.e. silently lost).
+  static void check_depth_scale(double depth_scale, double depth_max_m, const std::string& what);
 
   /// Creates `dir` (and camK/ subdirectories when num_cameras > 1). Layout files left by an earlier
   /// run (intrinsics.json, poses.txt, depth/NNNNNN.png, camK/...) are removed so the result is never
