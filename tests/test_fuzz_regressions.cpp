@@ -21,7 +21,9 @@ const std::map<std::string, Entry>& entries() {
                                                  {"pose", idmp_fuzz::pose_entry},
                                                  {"intrinsics", idmp_fuzz::intrinsics_entry},
                                                  {"ply", idmp_fuzz::ply_entry},
-                                                 {"config", idmp_fuzz::config_entry}};
+                                                 {"config", idmp_fuzz::config_entry},
+                                                 {"map", idmp_fuzz::map_entry},
+                                                 {"scenario", idmp_fuzz::scenario_entry}};
   return e;
 }
 

@@ -1,11 +1,13 @@
 // JSON scenario parser (format: libidmp/docs/scenario-format.md). Every object is checked against the
 // keys it may hold, so a typo is an error naming the key instead of a silently ignored setting.
 #include <idmp/io/mesh_io.hpp>
+#include <idmp/io/png.hpp>
 #include <idmp/sim/scenario.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <limits>
 #include <set>
 
 #include "io/file_check.hpp"
@@ -173,7 +175,13 @@ class Parser {
     auto integer = [&](const char* key, int dflt) {
       if (!j.contains(key)) return dflt;
       if (!j[key].is_number_integer()) fail(where + "." + key, "must be an integer");
-      return j[key].get<int>();
+      // Range-checked before the narrowing, so 99999999999 is named rather than wrapped to another size.
+      const long long v = j[key].is_number_unsigned() && j[key].get<unsigned long long>() > 1ull << 62
+                              ? std::numeric_limits<long long>::max()
+                              : j[key].get<long long>();
+      if (v < 1 || v > kMaxImageSide)
+        fail(where + "." + key, "must be in 1.." + std::to_string(kMaxImageSide) + ", got " + j[key].dump());
+      return static_cast<int>(v);
     };
     K.width = integer("width", K.width);
     K.height = integer("height", K.height);

@@ -33,6 +33,11 @@ struct CameraTrack {
 /// A sequence on disk. open() parses every text file (poses, intrinsics, file lists) and checks that
 /// each depth file exists; pixels are only read by frame(i), so memory stays at one update's images.
 ///
+/// Nothing on disk is ignored silently: a depth image beyond the last line of poses.txt, a camera
+/// folder after a gap (cam0, cam2 without cam1) and a top-level poses.txt next to cam0/ are errors
+/// naming what would have been dropped. Image sizes are checked against the intrinsics from the PNG
+/// header, before any pixel is decoded, and must be within kMaxImageSide / kMaxImagePixels (png.hpp).
+///
 /// Every malformed input throws idmp::InvalidInput with a one-line message naming the file, and for
 /// text files the line and field, e.g. "SEQ/poses.txt:12: field qw: not a number 'abc'".
 ///
