@@ -166,7 +166,7 @@ TEST(IoSequenceReader, MalformedPosesNameFileLineField) {
   write(poses, "0 0 0 0 0 0 0 1\n0.1 0 0 0 0 0 0 0.5\n");
   EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string()); }).find(poses + ":2: field qx..qw: quaternion norm"),
             std::string::npos);
-  write(poses, "0 0 0 0 0 0 0 1.0005\n");  // within 1e-3: normalised
+  write(poses, "0 0 0 0 0 0 0 1.0005\n0.1 0 0 0 0 0 0 1\n");  // within 1e-3: normalised
   EXPECT_NO_THROW(SequenceReader::open(t.path.string()));
   write(poses, "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1\n");  // 3 poses, 2 depth files
   EXPECT_NE(error_of([&] { SequenceReader::open(t.path.string()); }).find("depth/000002.png: missing"), std::string::npos);

@@ -30,6 +30,9 @@ struct FieldLimits {
   static constexpr double max_margin = 8.0;            // x length_scale_m
   static constexpr double max_length_scale_leaf = 1.0;  // length_scale_m / leaf_size_m: bounds the reach
   static constexpr double min_truncation_tol = 1e-15;  // query radius sqrt(-2 ln tol) l stays <= 8.3 l
+  // noise_var is relative to the kernel amplitude 1: above 1 the noise swamps the surface, below 1e-8
+  // the leaf solves are so ill-conditioned that the alphas (and distances) are round-off.
+  static constexpr double min_noise_var = 1e-8, max_noise_var = 1.0;
 };
 
 std::string num(double v) {
@@ -86,6 +89,8 @@ void FieldConfig::validate() const {
     throw InvalidInput("config: truncation_tol must be in [" + num(FieldLimits::min_truncation_tol) + ", 1)");
   require_resolution(resolution_m);
   using L = FieldLimits;
+  if (!(noise_var >= L::min_noise_var && noise_var <= L::max_noise_var))
+    out_of_range("noise_var", noise_var, "[" + num(L::min_noise_var) + ", " + num(L::max_noise_var) + "]");
   require_ratio("length_scale_m", length_scale_m, resolution_m, "resolution_m", L::min_length_scale, L::max_length_scale);
   require_ratio("leaf_size_m", leaf_size_m, resolution_m, "resolution_m", L::min_leaf_size, L::max_leaf_size);
   require_ratio("min_spacing_m", min_spacing_m, resolution_m, "resolution_m", L::min_min_spacing, L::max_leaf_size);
