@@ -36,7 +36,8 @@ add_library(idmp_fuzz_io STATIC
   ${S}/io/mesh_io.cpp ${S}/io/mesh_io_ply.cpp ${S}/io/sequence_reader_parse.cpp
   ${S}/io/file_check.cpp ${S}/io/atomic_write.cpp ${S}/io/map_file.cpp
   ${S}/sim/scenario_json.cpp ${S}/sim/scenario.cpp ${S}/sim/motion.cpp)
-target_include_directories(idmp_fuzz_io PUBLIC ${IDMP_ROOT}/libidmp/include PRIVATE ${S})
+# ${S}/io too: the clang-14 copy of config_json.cpp lives in the build dir but includes its io/ siblings.
+target_include_directories(idmp_fuzz_io PUBLIC ${IDMP_ROOT}/libidmp/include PRIVATE ${S} ${S}/io)
 target_link_libraries(idmp_fuzz_io PUBLIC Eigen3::Eigen PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
 
 set(SAN -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
