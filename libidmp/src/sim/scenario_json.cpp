@@ -245,6 +245,8 @@ Scenario parse_scenario_json(const std::string& text, const std::string& origin,
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw InvalidInput(origin + ": invalid JSON: " + e.what());
+  } catch (const json::exception& e) {  // out_of_range 406: a number beyond double range (fuzz_scenario)
+    throw InvalidInput(origin + ": invalid JSON value: " + e.what());
   }
   try {
     return Parser(origin, base_dir).scenario(j);
