@@ -20,9 +20,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 // Private reader helpers: the pose / intrinsics parsers are only reachable through them without building
 // a whole sequence directory (with depth images) per input.
@@ -134,8 +136,7 @@ inline void config_entry(const std::uint8_t* data, std::size_t size) {
   fuzz_require(idmp::config_to_json(idmp::config_from_json(once, "roundtrip.json"), -1) == once, "config: round trip");
 }
 
-inline void map_entry(const std::uint8_t* data, std::size_t size) {
-  const std::string path = scratch_file(data, size, "in.idmpmap");
+inline void map_one(const std::string& path) {
   const idmp::LoadedMap m = idmp::load_map(path);
   fuzz_require(m.points_W.rows() == 3 && m.points_W.allFinite(), "map: finite 3xN points");
   fuzz_require(passes([&] { m.config.validate(); }), "map: embedded config is valid");
@@ -145,6 +146,22 @@ inline void map_entry(const std::uint8_t* data, std::size_t size) {
   const idmp::LoadedMap back = idmp::load_map(again);
   fuzz_require(back.points_W == m.points_W, "map: points round trip");
   fuzz_require(idmp::config_to_json(back.config) == idmp::config_to_json(m.config), "map: config round trip");
+}
+
+inline void map_entry(const std::uint8_t* data, std::size_t size) {
+  // 1) The bytes as given: almost every mutation is stopped by the checksum or the header checks.
+  try {
+    map_one(scratch_file(data, size, "in.idmpmap"));
+  } catch (const idmp::InvalidInput&) {
+  }
+  // 2) The same bytes with the trailing FNV-1a hash recomputed (as map_file.cpp does), so mutations of the
+  //    embedded config and the point block reach the parsers behind the checksum.
+  if (size < 16) return;
+  std::vector<std::uint8_t> fixed(data, data + size);
+  std::uint64_t h = 14695981039346656037ull;
+  for (std::size_t i = 0; i + 8 < size; ++i) h = (h ^ fixed[i]) * 1099511628211ull;
+  std::memcpy(fixed.data() + size - 8, &h, 8);
+  map_one(scratch_file(fixed.data(), size, "fixed.idmpmap"));
 }
 
 inline void scenario_entry(const std::uint8_t* data, std::size_t size) {
