@@ -19,7 +19,8 @@ void commit_temp(const std::string& tmp, const std::string& path);
 void discard_temp(const std::string& tmp);
 
 /// Removes "PATH.tmp.<pid>.<tid>" files whose process no longer exists (a save killed before its
-/// rename). Temporaries of live processes, including this one, are in use and kept. Returns the count.
+/// rename). Temporaries of live processes, including this one, are in use and kept (so is one whose pid
+/// has since been reused by an unrelated process, until that one exits). Returns the count.
 std::size_t remove_stale_temps(const std::string& path);
 
 /// Writes `size` bytes to path atomically and durably (temporary sibling, fsync, rename, fsync of the
