@@ -41,13 +41,21 @@ inline void fuzz_require(bool ok, const char* what) {
 }
 
 /// Writes the input to a scratch file named `name` (the extension picks the mesh reader) and returns its path.
+/// The per-process scratch directory, removed again at normal exit (each replayed test is a process).
+struct ScratchDir {
+  std::filesystem::path path;
+  ScratchDir() : path(std::filesystem::temp_directory_path() / ("idmp_fuzz_" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
 inline std::string scratch_file(const std::uint8_t* data, std::size_t size, const std::string& name) {
-  static const std::filesystem::path dir = [] {
-    auto d = std::filesystem::temp_directory_path() / ("idmp_fuzz_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    return d;
-  }();
-  const std::string path = (dir / name).string();
+  static const ScratchDir dir;
+  const std::string path = (dir.path / name).string();
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
                                                                  static_cast<std::streamsize>(size));
   return path;
