@@ -150,9 +150,10 @@ inline void map_one(const std::string& path) {
   fuzz_require(passes([&] { m.config.validate(); }), "map: embedded config is valid");
   // What was accepted must survive its own save / load unchanged (the saved file is what users keep).
   const std::string again = scratch_file(nullptr, 0, "again.idmpmap");
-  idmp::save_map(again, m.config, m.points_W);
+  idmp::save_map(again, m.config, m.points_W, m.normals_W);
   const idmp::LoadedMap back = idmp::load_map(again);
   fuzz_require(back.points_W == m.points_W, "map: points round trip");
+  fuzz_require(back.normals_W == m.normals_W, "map: normals round trip");
   fuzz_require(idmp::config_to_json(back.config) == idmp::config_to_json(m.config), "map: config round trip");
 }
 

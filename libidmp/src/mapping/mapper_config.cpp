@@ -25,6 +25,7 @@ MapperConfig MapperConfig::at_resolution(double res) const {
   c.insert_overlap_m *= s;
   c.insert_tangent_radius_m *= s;
   c.fuse_min_step_m *= s;
+  c.removal_immediate_gap_m *= s;
   return c;
 }
 
@@ -37,6 +38,9 @@ struct MapperLimits {
   static constexpr double max_length = 25.0;  // x field.resolution_m, for every *_m threshold below
   static constexpr double max_depth_noise_m_per_m2 = 0.1;  // sigma 1.6 m at 4 m: no usable sensor is worse
   static constexpr double min_truncation_tol = 1e-15;
+  // The removal rule searches the pixel neighbourhood a point's projection could move by under this
+  // pose error: half a metre of tracking error makes that neighbourhood (and the rule) meaningless.
+  static constexpr double max_pose_tolerance_m = 0.5;
 };
 
 std::string g(double v) {
@@ -56,14 +60,30 @@ void MapperConfig::validate() const {
       throw InvalidInput(std::string("config: ") + name + " = " + g(v) + " m is more than " +
                          g(MapperLimits::max_length) + " x field.resolution_m (" + g(max_m) + " m)");
   };
+  // Thresholds rescaled with the resolution: bounded relative to it.
   length(eta_fuse_m, "eta_fuse_m");
   length(eta_dyn_m, "eta_dyn_m");
   length(visibility_margin_m, "visibility_margin_m");
   length(insert_overlap_m, "insert_overlap_m");
   length(insert_tangent_radius_m, "insert_tangent_radius_m");
   length(fuse_min_step_m, "fuse_min_step_m");
+  length(removal_immediate_gap_m, "removal_immediate_gap_m");
+  // Sensor and tracking properties, not rescaled: bounded in absolute terms.
+  auto nonneg = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) throw InvalidInput(std::string("config: ") + name + " must be >= 0 and finite");
+  };
   if (!(depth_noise_m_per_m2 >= 0.0 && depth_noise_m_per_m2 <= MapperLimits::max_depth_noise_m_per_m2))
     throw InvalidInput("config: depth_noise_m_per_m2 must be in [0, " + g(MapperLimits::max_depth_noise_m_per_m2) + "]");
+  nonneg(depth_edge_ratio, "depth_edge_ratio");
+  nonneg(removal_pose_tolerance_m, "removal_pose_tolerance_m");
+  if (removal_pose_tolerance_m > MapperLimits::max_pose_tolerance_m)
+    throw InvalidInput("config: removal_pose_tolerance_m = " + g(removal_pose_tolerance_m) + " m is more than " +
+                       g(MapperLimits::max_pose_tolerance_m) + " m");
+  nonneg(removal_pose_tolerance_rad, "removal_pose_tolerance_rad");
+  if (removal_pose_tolerance_rad > 0.2) throw InvalidInput("config: removal_pose_tolerance_rad must be <= 0.2 (11 deg)");
+  nonneg(no_return_clear_range_m, "no_return_clear_range_m");
+  if (no_return_clear_frames < 1 || no_return_clear_frames > 255)
+    throw InvalidInput("config: no_return_clear_frames must be in [1, 255]");
   if (!(frustum_truncation_tol >= MapperLimits::min_truncation_tol && frustum_truncation_tol < 1.0))
     throw InvalidInput("config: frustum_truncation_tol must be in [" + g(MapperLimits::min_truncation_tol) + ", 1)");
   if (pixel_stride < 0 || pixel_stride > 64) throw InvalidInput("config: pixel_stride must be in [0, 64] (0 = auto)");
