@@ -51,7 +51,7 @@ TEST(MapperFarOrigin, FarQueriesAreFiniteOnANonEmptyMap) {
     Eigen::Vector3d g;
     const double d = f.snapshot()->query_one({r, 0.0, 1.0}, &g);
     EXPECT_TRUE(std::isfinite(d)) << r;
-    EXPECT_NEAR(d / r, 1.0, 1e-6) << r;
+    EXPECT_NEAR(d / (r - 0.04), 1.0, 1e-6) << r;  // nearest training point at x = 0.04
     EXPECT_NEAR(g.x(), 1.0, 1e-6) << r;
   }
 }
