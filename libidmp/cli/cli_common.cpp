@@ -20,13 +20,14 @@ std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map) {
 }
 
 double answer_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& Q, std::vector<double>& d,
-                      std::vector<double>& g, std::vector<double>& v) {
+                      std::vector<double>& g, std::vector<double>& v, std::vector<double>* sd) {
   const auto n = static_cast<std::size_t>(Q.cols());
   d.assign(n, 0.0);
   g.assign(3 * n, 0.0);
   v.assign(n, 0.0);
+  if (sd) sd->assign(n, 0.0);
   const auto t0 = std::chrono::steady_clock::now();
-  field.query(Q, {d, g, v});
+  field.query(Q, {d, g, v, sd ? std::span<double>(*sd) : std::span<double>()});
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 

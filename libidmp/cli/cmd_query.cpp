@@ -19,9 +19,9 @@ int run_query_command(const std::vector<std::string>& args) {
   // Read the small inputs first so a typo fails before the (slower) map rebuild.
   const Eigen::Matrix3Xd Q = idmp::read_query_csv(queries);
   const auto field = snapshot_from_map(idmp::load_map(a.positional(0)));
-  std::vector<double> d, g, v;
-  const double us = answer_queries(*field, Q, d, g, v);
-  idmp::write_answer_csv(out, Q, d, g, v);
+  std::vector<double> d, g, v, sd;
+  const double us = answer_queries(*field, Q, d, g, v, &sd);
+  idmp::write_answer_csv(out, Q, d, g, v, sd);
   std::cerr << "idmp query: " << Q.cols() << " points in " << us / 1000.0 << " ms ("
             << (Q.cols() ? us / static_cast<double>(Q.cols()) : 0.0) << " us/point), map of "
             << field->num_training_points() << " training points\n";

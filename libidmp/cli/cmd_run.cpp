@@ -128,7 +128,7 @@ int run_run_command(const std::vector<std::string>& args) {
   idmp::Mapper mapper(cfg);
   RunReport report;
   Progress progress(range.end - range.begin, a.has("quiet"));
-  std::vector<double> d, g, v;
+  std::vector<double> d, g, v, sd;
   for (std::size_t i = range.begin; i < range.end; ++i) {
     auto t0 = Clock::now();
     const std::vector<idmp::DepthFrame> frames = reader->frame(i);
@@ -141,9 +141,9 @@ int run_run_command(const std::vector<std::string>& args) {
                << st.inserted << ',' << update_ms << '\n';
     if (queries && query_frames.count(i)) {
       const auto snap = mapper.snapshot();
-      report.query_us += answer_queries(*snap, *queries, d, g, v);
+      report.query_us += answer_queries(*snap, *queries, d, g, v, &sd);
       report.query_points += static_cast<std::size_t>(queries->cols());
-      idmp::write_answer_csv((fs::path(out_dir) / "queries" / frame_name(i)).string(), *queries, d, g, v);
+      idmp::write_answer_csv((fs::path(out_dir) / "queries" / frame_name(i)).string(), *queries, d, g, v, sd);
     }
     progress.tick(st.train_points);
   }

@@ -38,7 +38,8 @@ std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map);
 
 /// Distance, gradient and variance at every query point; returns the wall time in microseconds.
 double answer_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& queries_W, std::vector<double>& distance,
-                      std::vector<double>& gradient, std::vector<double>& variance);
+                      std::vector<double>& gradient, std::vector<double>& variance,
+                      std::vector<double>* signed_distance = nullptr);
 
 /// A plane through the map for a slice image: axis-aligned, at `offset_m` along `axis` (0 x, 1 y, 2 z).
 struct SliceSpec {

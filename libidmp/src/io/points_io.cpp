@@ -42,15 +42,20 @@ double parse_cell(const std::string& tok, const std::string& file, int line, con
 }
 
 // Reads a CSV with an exact header; every row must have header.size() numbers.
-std::vector<std::vector<double>> read_csv(const std::string& path, const std::vector<std::string>& header,
-                                          bool allow_inf) {
+// `optional`: columns that may follow `required`, the present ones in order (interfaces.md section 2).
+std::vector<std::vector<double>> read_csv(const std::string& path, const std::vector<std::string>& required,
+                                          bool allow_inf, const std::vector<std::string>& optional = {}) {
   io_detail::require_regular_file(path, "CSV file");
   std::ifstream in(path);
   if (!in) fail(path, 0, "", "cannot open");
   std::string line;
   std::string expected;
-  for (const auto& h : header) expected += (expected.empty() ? "" : ",") + h;
-  if (!std::getline(in, line) || split_csv(line) != header)
+  for (const auto& h : required) expected += (expected.empty() ? "" : ",") + h;
+  const bool got_line = static_cast<bool>(std::getline(in, line));
+  std::vector<std::string> header = required;
+  const auto cells0 = got_line ? split_csv(line) : std::vector<std::string>{};
+  for (std::size_t k = 0; k < optional.size() && header.size() < cells0.size(); ++k) header.push_back(optional[k]);
+  if (!got_line || cells0 != header)
     fail(path, 1, "", "expected header '" + expected + "', got '" + trim(line) + "'");
   std::vector<std::vector<double>> rows;
   for (int n = 2; std::getline(in, line); ++n) {
@@ -59,7 +64,8 @@ std::vector<std::vector<double>> read_csv(const std::string& path, const std::ve
     if (cells.size() < header.size()) fail(path, n, header[cells.size()], "missing");
     if (cells.size() > header.size()) fail(path, n, "", "extra value '" + cells[header.size()] + "'");
     std::vector<double> r(header.size());
-    for (std::size_t i = 0; i < header.size(); ++i) r[i] = parse_cell(cells[i], path, n, header[i], allow_inf && i == 3);
+    for (std::size_t i = 0; i < header.size(); ++i)
+      r[i] = parse_cell(cells[i], path, n, header[i], allow_inf && (i == 3 || header[i] == "signed_distance"));
     rows.push_back(std::move(r));
   }
   return rows;
@@ -94,26 +100,29 @@ void write_query_csv(const std::string& path, const PointsRef& points_W) {
 }
 
 void write_answer_csv(const std::string& path, const PointsRef& P, std::span<const double> d,
-                      std::span<const double> g, std::span<const double> var) {
+                      std::span<const double> g, std::span<const double> var, std::span<const double> sd) {
   const auto n = static_cast<std::size_t>(P.cols());
-  if (d.size() != n || g.size() != 3 * n || var.size() != n)
+  if (d.size() != n || g.size() != 3 * n || var.size() != n || (!sd.empty() && sd.size() != n))
     throw InvalidInput("write_answer_csv '" + path + "': need N distances, 3N gradients and N variances for N = " +
                        std::to_string(n) + " points");
-  std::string s = "x,y,z,distance,gx,gy,gz,variance\n";
-  s.reserve(s.size() + n * 120);
+  const int cols = sd.empty() ? 8 : 9;
+  std::string s = sd.empty() ? "x,y,z,distance,gx,gy,gz,variance\n" : "x,y,z,distance,gx,gy,gz,variance,signed_distance\n";
+  s.reserve(s.size() + n * 140);
   for (std::size_t i = 0; i < n; ++i) {
-    const double row[8] = {P(0, static_cast<Eigen::Index>(i)), P(1, static_cast<Eigen::Index>(i)),
-                           P(2, static_cast<Eigen::Index>(i)), d[i], g[3 * i], g[3 * i + 1], g[3 * i + 2], var[i]};
-    for (int k = 0; k < 8; ++k) {
+    const double row[9] = {P(0, static_cast<Eigen::Index>(i)), P(1, static_cast<Eigen::Index>(i)),
+                           P(2, static_cast<Eigen::Index>(i)), d[i], g[3 * i], g[3 * i + 1], g[3 * i + 2], var[i],
+                           sd.empty() ? 0.0 : sd[i]};
+    for (int k = 0; k < cols; ++k) {
       append_number(s, row[k]);
-      s += k < 7 ? ',' : '\n';
+      s += k < cols - 1 ? ',' : '\n';
     }
   }
   write_text_atomic(path, s);
 }
 
 AnswerTable read_answer_csv(const std::string& path) {
-  const auto rows = read_csv(path, {"x", "y", "z", "distance", "gx", "gy", "gz", "variance"}, true);
+  const auto rows = read_csv(path, {"x", "y", "z", "distance", "gx", "gy", "gz", "variance"}, true,
+                             {"signed_distance", "observed"});
   AnswerTable t;
   t.points_W.resize(3, static_cast<Eigen::Index>(rows.size()));
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -122,6 +131,7 @@ AnswerTable read_answer_csv(const std::string& path) {
     t.distance.push_back(r[3]);
     t.gradient.insert(t.gradient.end(), {r[4], r[5], r[6]});
     t.variance.push_back(r[7]);
+    if (r.size() > 8) t.signed_distance.push_back(r[8]);
   }
   return t;
 }
