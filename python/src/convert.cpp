@@ -93,6 +93,21 @@ QueryResult make_query_result(Eigen::Index n, bool gradient, bool variance) {
   return r;
 }
 
+py::tuple query_signed(std::shared_ptr<const idmp::FieldSnapshot> snap, const py::handle& points_obj) {
+  PointsView pts = points_view(points_obj, "points");
+  const auto n = static_cast<py::ssize_t>(pts.size());
+  py::array_t<double> sd(n), grad({n, py::ssize_t{3}});
+  {
+    py::gil_scoped_release release;
+    std::vector<double> d(static_cast<std::size_t>(n));
+    std::span<double> s(sd.mutable_data(), static_cast<std::size_t>(n)), g(grad.mutable_data(), 3 * static_cast<std::size_t>(n));
+    snap->query(pts.map(), {d, g, {}, s});
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s[i] < 0.0) g[3 * i] = -g[3 * i], g[3 * i + 1] = -g[3 * i + 1], g[3 * i + 2] = -g[3 * i + 2];
+  }
+  return py::make_tuple(sd, grad);
+}
+
 py::tuple query_snapshot(std::shared_ptr<const idmp::FieldSnapshot> snap, const py::handle& points_obj, bool gradient,
                          bool variance) {
   PointsView pts = points_view(points_obj, "points");

@@ -52,6 +52,14 @@ QueryResult make_query_result(Eigen::Index n, bool gradient, bool variance);
 py::tuple query_snapshot(std::shared_ptr<const idmp::FieldSnapshot> snap, const py::handle& points_obj, bool gradient,
                          bool variance);
 
+/// Signed query: (signed distance (N,), gradient of the signed distance (N,3)), negative inside obstacles,
+/// the gradient pointing out of them (idmp::QueryOutputs::signed_distance gives the sign rule).
+py::tuple query_signed(std::shared_ptr<const idmp::FieldSnapshot> snap, const py::handle& points_obj);
+inline constexpr const char* kQuerySignedDoc =
+    "query_signed(points (N,3)) -> (signed_distance (N,) in m, gradient (N,3)).\nNegative inside an obstacle: "
+    "the sign comes from the orientation (towards the cameras) of the nearest observed surfaces; the "
+    "gradient is that of the signed distance and points out of obstacles. Maps without normals give +distance.";
+
 /// (N,3) float64 copy of 3xN columns.
 py::array_t<double> points_to_numpy(const Eigen::Matrix3Xd& points);
 

@@ -62,18 +62,20 @@ void bind_field(py::module_& m) {
            py::arg("config") = py::none(), "config: FieldConfig, Config (its .field is used) or None (defaults).")
       .def(
           "insert",
-          [](PyField& f, const py::object& points) {
+          [](PyField& f, const py::object& points, const py::object& normals) {
             PointsView pts = points_view(points, "points");
+            std::optional<PointsView> nrm;
+            if (!normals.is_none()) nrm.emplace(points_view(normals, "normals"));
             std::vector<idmp::PointId> ids;
             {
               py::gil_scoped_release release;
               std::lock_guard lock(f.mutation);
-              ids = f.field.insert(pts.map());
+              ids = nrm ? f.field.insert(pts.map(), nrm->map()) : f.field.insert(pts.map());
             }
             return py::array_t<std::uint32_t>(static_cast<py::ssize_t>(ids.size()), ids.data());
           },
-          py::arg("points"),
-          "Inserts (N,3) points; returns their ids (uint32). ValueError naming the first non-finite point, "
+          py::arg("points"), py::arg("normals") = py::none(),
+          "Inserts (N,3) points, optionally with (N,3) unit normals towards the free side (they sign query_signed); returns their ids (uint32). ValueError naming the first non-finite point, "
           "inserting none. Call refit() to see them in queries.")
       .def(
           "remove",
@@ -118,6 +120,9 @@ void bind_field(py::module_& m) {
           "query(points (N,3), gradient=True, variance=True) -> (distance (N,), gradient (N,3) | None, "
           "variance (N,) | None).\nOutputs switched off are None and not computed. Distance is inf on an empty "
           "field. ValueError naming the first non-finite point.")
+      .def(
+          "query_signed", [](PyField& f, const py::object& points) { return query_signed(f.field.snapshot(), points); },
+          py::arg("points"), kQuerySignedDoc)
       .def_property_readonly(
           "num_points",
           [](PyField& f) {

@@ -138,6 +138,9 @@ void bind_mapper(py::module_& m) {
           "variance (N,) | None).\nOutputs switched off are None and not computed. Empty map: distance inf, "
           "gradient 0. Releases the GIL; safe concurrently with update().")
       .def(
+          "query_signed", [](PyMapper& self, const py::object& points) { return query_signed(self.mapper->snapshot(), points); },
+          py::arg("points"), kQuerySignedDoc)
+      .def(
           "reset_points",
           [](PyMapper& self, const py::object& points) {
             PointsView pts = points_view(points, "points");

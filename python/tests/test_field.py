@@ -133,3 +133,32 @@ def test_queries_run_concurrently_with_refit(rng):
         f.refit()
     t.join()
     assert not errors
+
+
+def test_query_signed_box_with_outward_normals():
+    # Faces of a 20 cm cube with outward normals: the centre is inside (negative), the signed
+    # gradient points out; a point 10 cm beyond a face is outside.
+    s = np.arange(-0.1, 0.1001, 0.02)
+    pts, nrm = [], []
+    for a in range(3):
+        for sign in (-1.0, 1.0):
+            for u in s:
+                for v in s:
+                    p = np.zeros(3)
+                    p[a] = 0.1 * sign
+                    p[(a + 1) % 3] = u
+                    p[(a + 2) % 3] = v
+                    n = np.zeros(3)
+                    n[a] = sign
+                    pts.append(p)
+                    nrm.append(n)
+    f = idmp.DistanceField()
+    f.insert(np.array(pts), normals=np.array(nrm))
+    f.refit()
+    sd, g = f.query_signed(np.array([[0.0, 0.0, 0.03], [0.0, 0.0, 0.2]]))
+    d, _, _ = f.query(np.array([[0.0, 0.0, 0.03], [0.0, 0.0, 0.2]]))
+    assert sd[0] < 0 and sd[1] > 0
+    assert np.allclose(np.abs(sd), d)
+    assert g[0, 2] > 0.5  # out through the nearest (+z) face
+    with pytest.raises(ValueError):
+        f.insert(np.zeros((2, 3)), normals=np.zeros((3, 3)))
