@@ -7,7 +7,7 @@ set_target_properties(idmp_plan PROPERTIES EXPORT_NAME plan OUTPUT_NAME idmp_pla
 target_include_directories(idmp_plan PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(idmp_plan PUBLIC idmp ompl::ompl fcl)
+target_link_libraries(idmp_plan PUBLIC idmp ompl::ompl fcl PRIVATE nlohmann_json::nlohmann_json)
 idmp_target_flags(idmp_plan)
 install(TARGETS idmp_plan EXPORT idmpTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -20,3 +20,10 @@ add_executable(eval_replica ${CMAKE_CURRENT_SOURCE_DIR}/eval_replica.cpp)
 target_link_libraries(eval_replica PRIVATE idmp nlohmann_json::nlohmann_json)
 target_compile_definitions(eval_replica PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 idmp_target_flags(eval_replica)
+
+# Workcell planning benchmark (issue 10): plain program, needs libplan and the simulator.
+if(TARGET idmp_plan)
+  add_executable(workcell_bench ${CMAKE_CURRENT_SOURCE_DIR}/workcell_bench.cpp)
+  target_link_libraries(workcell_bench PRIVATE idmp idmp_plan)
+  idmp_target_flags(workcell_bench)
+endif()

@@ -1,11 +1,14 @@
 // `idmp plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect
-//            --start q0,q1,... --goal q0,q1,... [--base x,y,z] --out DIR` (interfaces.md section 3).
+//            --start q0,q1,... --goal q0,q1,... [--base x,y,z[,roll,pitch,yaw]] [--config PLAN.json] --out DIR`
+// (interfaces.md section 3).
 #ifdef IDMP_HAVE_PLAN
 #include <idmp/io/map_file.hpp>
 #include <idmp/io/sequence_reader.hpp>
+#include <idmp/plan/plan_config.hpp>
 #include <idmp/plan/planner.hpp>
 #include <ompl/util/Console.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -47,7 +50,8 @@ void write_outputs(const std::string& dir, const RobotModel& robot, const PlanRe
                       {"planning_ms", r.planning_ms}, {"iterations", r.iterations},
                       {"replans", r.replans},         {"waypoints", r.q_rad.size()},
                       {"robot", robot.name()},        {"spheres", robot.num_spheres()},
-                      {"version", cli::kVersion}};
+                      {"checked_spheres", r.checked_spheres}, {"version", cli::kVersion}};
+  if (!r.success) j["reason"] = r.reason.empty() ? std::string("unknown") : r.reason;
   open_out(dir + "/summary.json") << j.dump(2) << "\n";
   if (!traj || !sph) throw InvalidInput("idmp plan: writing into " + dir + " failed");
 }
@@ -60,10 +64,13 @@ Eigen::VectorXd to_vector(const std::vector<double>& v) {
 int run_plan_command(const std::vector<std::string>& args) {
   using namespace idmp::cli;
   const ParsedArgs a(args, "idmp plan",
-                     {{"map"}, {"seq"}, {"robot"}, {"planner"}, {"start"}, {"goal"}, {"base"}, {"out"}, {"threads"}}, {});
+                     {{"map"}, {"seq"}, {"robot"}, {"planner"}, {"start"}, {"goal"}, {"base"}, {"config"}, {"out"},
+                      {"threads"}},
+                     {});
   if (a.help()) {
     std::cout << "usage: idmp plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect\n"
-                 "                 --start q0,q1,... --goal q0,q1,... [--base x,y,z] --out DIR [--threads N]\n";
+                 "                 --start q0,q1,... --goal q0,q1,... [--base x,y,z[,roll,pitch,yaw]] [--config PLAN.json]\n"
+                 "                 --out DIR [--threads N]\n";
     return 0;
   }
   if (a.has("map") == a.has("seq")) a.fail("exactly one of --map and --seq is required");
@@ -79,13 +86,16 @@ int run_plan_command(const std::vector<std::string>& args) {
   };
   req.start_rad = joints("start");
   req.goal_rad = joints("goal");
-  if (const auto base = a.get_doubles("base", 3)) {
-    Eigen::Isometry3d T_W_B = Eigen::Isometry3d::Identity();
-    T_W_B.translation() = Eigen::Vector3d((*base)[0], (*base)[1], (*base)[2]);
-    robot.set_base(T_W_B);
+  if (const auto base = a.get_doubles("base", 0)) {
+    const std::vector<double>& b = *base;
+    if (b.size() != 3 && b.size() != 6) a.fail("--base: expected x,y,z or x,y,z,roll,pitch,yaw");
+    for (double v : b)
+      if (!std::isfinite(v)) a.fail("--base: values must be finite");
+    robot.set_base(b.size() == 3 ? pose_from_xyz_rpy(b[0], b[1], b[2]) : pose_from_xyz_rpy(b[0], b[1], b[2], b[3], b[4], b[5]));
   }
+  if (const auto cfg = a.get("config")) load_plan_config_file(req, *cfg);
   const auto threads = limit_threads(a.get_int("threads", 1, 4096));
-  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);  // failures are reported in summary.json
 
   PlanResult result;
   if (a.has("map")) {
@@ -103,11 +113,16 @@ int run_plan_command(const std::vector<std::string>& args) {
     // Keep going on the final map until the goal is reached (bounded).
     for (int k = 0; k < 200 && !loop.reached_goal(); ++k) loop.update(mapper.snapshot());
     result = loop.result();
+    result.checked_spheres = robot.checked_spheres();
+    if (!result.success && result.reason.empty())
+      result.reason = loop.reached_goal() ? "the executed trajectory collided on the map of its update"
+                                          : "the goal was not reached within the sequence and 200 more updates";
   }
   write_outputs(out, robot, result);
   std::cerr << "idmp plan: " << to_string(req.planner) << " on " << robot.name() << ": "
             << (result.success ? "success" : "FAILED") << ", min clearance " << result.min_clearance_m << " m, "
-            << result.planning_ms << " ms, " << result.iterations << " iterations, " << result.replans << " replans\n";
+            << result.planning_ms << " ms, " << result.iterations << " iterations, " << result.replans << " replans"
+            << (result.success ? "" : " (" + result.reason + ")") << "\n";
   return 0;  // a plan that fails is a result (summary.json says so), not an error
 }
 #endif  // IDMP_HAVE_PLAN

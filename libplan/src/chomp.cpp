@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "idmp/types.hpp"
+#include "plan_internal.hpp"
 
 namespace idmp::plan {
 namespace {
@@ -38,6 +39,14 @@ void ChompConfig::validate() const {
   if (!(check_step_m > 0)) bad("check_step_m");
   if (!(self_epsilon_m > 0)) bad("self_epsilon_m");
   if (!(self_collision_weight >= 0)) bad("self_collision_weight");
+  if (joint_limit_projection_iterations < 0) bad("joint_limit_projection_iterations");
+  if (initial_guesses < 1) bad("initial_guesses");
+  if (guess_samples < 1) bad("guess_samples");
+  if (guesses_tried < 1) bad("guesses_tried");
+  if (iterations_per_guess < 0) bad("iterations_per_guess");
+  if (stall_iterations < 1) bad("stall_iterations");
+  if (!(stall_progress_m >= 0)) bad("stall_progress_m");
+  if (!(target_clearance_m >= 0)) bad("target_clearance_m");
 }
 
 ChompPlanner::ChompPlanner(RobotModel robot, ChompConfig cfg, std::shared_ptr<const CollisionChecker> checker)
@@ -62,43 +71,44 @@ std::vector<Eigen::VectorXd> ChompPlanner::waypoints() const {
   return w;
 }
 
-ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd& start_rad,
-                               const Eigen::VectorXd& goal_rad) {
-  robot_.check_config(start_rad, "start");
-  robot_.check_config(goal_rad, "goal");
-  if (!robot_.within_limits(start_rad)) throw InvalidInput("start is outside the joint limits");
-  if (!robot_.within_limits(goal_rad)) throw InvalidInput("goal is outside the joint limits");
-  const int N = cfg_.num_waypoints;
-  xi_.resize(N, robot_.dof());
-  for (int i = 0; i < N; ++i) {
-    const double t = static_cast<double>(i) / (N - 1);
-    xi_.row(i) = ((1 - t) * start_rad + t * goal_rad).transpose();
-  }
-  select_self_pairs();
-  return replan(field);
-}
-
 ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations) {
   if (xi_.rows() == 0) throw InvalidInput("replan() called before plan()");
-  const int max_it = max_iterations < 0 ? cfg_.max_iterations : max_iterations;
-  int iterations = 0, free_iterations = 0;
-  double smooth = 0, obs = 0;
+  ChompResult r = optimise(field, max_iterations < 0 ? cfg_.max_iterations : max_iterations, -1);
+  if (!r.success) r.reason = detail::chomp_failure_reason(robot_, r, cfg_);
+  return r;
+}
+
+ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, int stall_iterations) {
+  int iterations = 0, free_iterations = 0, since_progress = 0;
+  double smooth = 0, obs = 0, best_wp = -std::numeric_limits<double>::infinity();
+  ChompResult r;
+  bool have_check = false;
   for (; iterations < max_it; ++iterations) {
-    evaluate(field);
+    evaluate(field);  // the one field query of this iteration
     // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
+    const double wp_min = batch_.min_clearance();
     const double target = std::min({cfg_.target_clearance_m, batch_.min_clearance(0),
                                     batch_.min_clearance(batch_.num_configs - 1)});
-    // Stop before updating, so the returned trajectory is the one just evaluated.
-    // Waypoints are clear; between them the spheres may still cut a corner, so confirm on the
-    // interpolated trajectory (with half the target as slack) before stopping.
-    // Self-collision: half the band as slack, since spheres only approximate the FCL capsules.
+    // Stop before updating, so the returned trajectory is the one just evaluated. Waypoints are clear;
+    // between them the spheres may still cut a corner, so confirm on the interpolated trajectory (with
+    // half the target as slack). Self-collision: half the band as slack (spheres approximate capsules).
     const bool self_clear = min_self_gap_ >= 0.5 * cfg_.self_epsilon_m;
-    if (batch_.min_clearance() >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free &&
-        check(field).min_clearance_m >= 0.5 * target)
+    if (wp_min >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free) {
+      r = check(field);
+      have_check = true;
+      if (r.success && r.min_clearance_m >= 0.5 * target) break;
+      have_check = false;
+    }
+    // Early stopping of a hopeless guess: its worst waypoint stopped improving while still too close.
+    if (wp_min > best_wp + cfg_.stall_progress_m) {
+      best_wp = wp_min;
+      since_progress = 0;
+    } else if (stall_iterations > 0 && ++since_progress >= stall_iterations && wp_min < target) {
       break;
+    }
     obs = update(smooth);
   }
-  ChompResult r = check(field);
+  if (!have_check) r = check(field);
   r.iterations = iterations;
   r.obstacle_cost = obs;
   r.smoothness_cost = smooth;
@@ -251,7 +261,12 @@ ChompResult ChompPlanner::check(const FieldSnapshot& field) {
   const std::vector<Eigen::VectorXd> dense = densify(robot_, waypoints(), cfg_.check_step_m);
   SphereBatch b;
   evaluate_spheres(robot_, field, dense, false, b);
-  r.min_clearance_m = b.min_clearance();
+  r.min_clearance_m = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < b.num_configs; ++k) {
+    int s = -1;
+    const double c = b.min_clearance(k, &s);
+    if (c < r.min_clearance_m) r.min_clearance_m = c, r.worst_sphere = s;
+  }
   bool static_ok = true;
   if (checker_) {
     Eigen::Matrix3Xd c(3, robot_.num_spheres());
@@ -262,6 +277,7 @@ ChompResult ChompPlanner::check(const FieldSnapshot& field) {
                                                                        robot_.num_spheres())) > 0;
     }
   }
+  r.static_collision = !static_ok;
   r.success = r.min_clearance_m > 0 && !r.self_collision && static_ok;
   return r;
 }

@@ -70,7 +70,9 @@ bool CollisionChecker::self_collision(const Kinematics& k) const {
 double CollisionChecker::static_clearance(const Eigen::Matrix3Xd& centers_W) const {
   double best = std::numeric_limits<double>::infinity();
   const auto& spheres = robot_.spheres();
+  const std::vector<bool>& checked = robot_.checked_mask();
   for (Eigen::Index s = 0; s < centers_W.cols(); ++s) {
+    if (!checked[static_cast<std::size_t>(s)]) continue;  // fixed by the mount: touches it by design
     const fcl::Sphered ball(spheres[static_cast<std::size_t>(s)].radius_m);
     fcl::Transform3d T = fcl::Transform3d::Identity();
     T.translation() = centers_W.col(s);

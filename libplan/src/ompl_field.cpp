@@ -85,17 +85,22 @@ bool ClearanceMotionValidator::checkMotion(const ob::State* s1, const ob::State*
   const RobotModel& robot = checker_->robot();
   const Eigen::VectorXd q1 = to_eigen(s1, robot.dof()), dq = to_eigen(s2, robot.dof()) - q1;
   const double rate_m = robot.sphere_speed_bound_m_per_rad().dot(dq.cwiseAbs());  // max centre travel, t: 0 -> 1
+  // A valid state has clearance c > margin. Stepping by max(c - margin, floor) keeps every sphere at
+  // least min(margin, c - floor) > margin - floor > 0 clear in between, and the floor stops the steps
+  // from shrinking to nothing next to a surface the state is only just clear of.
+  const double margin = checker_->safety_margin_m();
+  const double floor_m = std::min(min_step_m_, 0.5 * margin);
   double t = 0, t_valid = 0;
   bool ok = true;
   while (true) {
     double c = 0;
-    if (!checker_->valid(q1 + t * dq, c) || c - checker_->safety_margin_m() < min_step_m_) {
-      ok = t >= 1.0 && checker_->valid(q1 + dq, c);  // the goal state itself may sit right at the margin band
+    if (!checker_->valid(q1 + t * dq, c)) {
+      ok = false;
       break;
     }
     t_valid = t;
     if (t >= 1.0) break;
-    t = rate_m > 0 ? std::min(1.0, t + (c - checker_->safety_margin_m()) / rate_m) : 1.0;
+    t = rate_m > 0 ? std::min(1.0, t + std::max(c - margin, floor_m) / rate_m) : 1.0;
   }
   if (ok) {
     ++valid_;

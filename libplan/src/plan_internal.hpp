@@ -1,11 +1,20 @@
 #pragma once
 // Helpers shared by plan() and InteractivePlanner (private to libplan).
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "idmp/plan/planner.hpp"
 
 namespace idmp::plan::detail {
+
+/// CHOMP initial guesses as polylines (start, [via,] goal), the straight line first; at most count.
+std::vector<std::vector<Eigen::VectorXd>> chomp_initial_guesses(const RobotModel& robot, const Eigen::VectorXd& start,
+                                                                 const Eigen::VectorXd& goal, int count);
+/// Indices of guesses, best first, by penetration below target_m over `samples` states of each (one query).
+std::vector<int> rank_guesses(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
+                              const std::vector<std::vector<Eigen::VectorXd>>& guesses, int samples, double target_m);
+std::string chomp_failure_reason(const RobotModel& robot, const ChompResult& r, const ChompConfig& cfg);
 
 /// Field clearance > 0 at all interpolated states and no self/static collision; min clearance out.
 bool assess(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker& checker,
@@ -15,6 +24,7 @@ bool assess(const RobotModel& robot, const FieldSnapshot& field, const Collision
 /// empty when no exact solution was found in time.
 std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const FieldSnapshot& field,
                                               std::shared_ptr<const CollisionChecker> checker, const Eigen::VectorXd& start,
-                                              const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states);
+                                              const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states,
+                                              std::string* reason = nullptr);
 
 }  // namespace idmp::plan::detail

@@ -9,6 +9,8 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
+#include <cmath>
+#include <sstream>
 #include <mutex>
 
 #include "idmp/plan/ompl_field.hpp"
@@ -66,13 +68,19 @@ bool assess(const RobotModel& robot, const FieldSnapshot& field, const Collision
 
 std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const FieldSnapshot& field,
                                               std::shared_ptr<const CollisionChecker> checker, const Eigen::VectorXd& start,
-                                              const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states) {
+                                              const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states,
+                                              std::string* reason) {
+  cfg.validate();
   static std::once_flag seeded;
   if (cfg.seed != 0) std::call_once(seeded, [&] { ompl::RNG::setSeed(cfg.seed); });
   ob::SpaceInformationPtr si = make_space_information(robot);
+  // A start or goal closer than the margin (but clear) would make the request unsolvable: shrink it.
+  SphereBatch ends;
+  evaluate_spheres(robot, field, {start, goal}, false, ends);
+  const double margin = std::min(cfg.safety_margin_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1)));
   // Non-owning handle: the snapshot outlives this call, which is all the checker needs here.
   std::shared_ptr<const FieldSnapshot> view(std::shared_ptr<const FieldSnapshot>(), &field);
-  auto validity = std::make_shared<FieldValidityChecker>(si, robot, view, cfg.safety_margin_m, std::move(checker));
+  auto validity = std::make_shared<FieldValidityChecker>(si, robot, view, margin, std::move(checker));
   si->setStateValidityChecker(validity);
   si->setMotionValidator(std::make_shared<ClearanceMotionValidator>(si, validity, cfg.min_motion_step_m));
   si->setup();
@@ -82,12 +90,21 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
   from_eigen(goal, g.get());
   pdef->setStartAndGoalStates(s, g);
   auto rrt = std::make_shared<og::RRTConnect>(si);
+  if (cfg.range_rad > 0) rrt->setRange(cfg.range_rad);
   rrt->setProblemDefinition(pdef);
   rrt->setup();
   const ob::PlannerStatus status = rrt->solve(ob::timedPlannerTerminationCondition(cfg.solve_time_s));
-  if (status != ob::PlannerStatus::EXACT_SOLUTION) return {};
+  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+    if (reason) {
+      std::ostringstream os;
+      os << "rrtconnect: solve_time_s (" << cfg.solve_time_s << " s) ran out without a path (safety margin "
+         << margin << " m)";
+      *reason = os.str();
+    }
+    return {};
+  }
   auto& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
-  if (cfg.simplify) og::PathSimplifier(si).simplifyMax(path);
+  if (cfg.simplify) og::PathSimplifier(si).simplify(path, cfg.simplify_time_s);
   path.interpolate(static_cast<unsigned>(std::max<int>(output_states, static_cast<int>(path.getStateCount()))));
   std::vector<Eigen::VectorXd> out;
   for (std::size_t i = 0; i < path.getStateCount(); ++i) out.push_back(to_eigen(path.getState(i), robot.dof()));
@@ -96,19 +113,66 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
 
 }  // namespace detail
 
+std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker& checker,
+                               const Eigen::VectorXd& start_rad, const Eigen::VectorXd& goal_rad) {
+  SphereBatch b;
+  evaluate_spheres(robot, field, {start_rad, goal_rad}, false, b);
+  const char* names[2] = {"start", "goal"};
+  std::ostringstream os;
+  os.precision(3);
+  for (int k = 0; k < 2; ++k) {
+    int s = -1;
+    const double c = b.min_clearance(k, &s);
+    if (s >= 0 && !(c > 0)) {
+      os << names[k] << " in collision: sphere " << s << " (link " << robot.spheres()[static_cast<std::size_t>(s)].link
+         << ") has field clearance " << std::fixed << c << " m";
+      return os.str();
+    }
+    if (checker.self_collision(b.kinematics[static_cast<std::size_t>(k)]))
+      return std::string(names[k]) + " in self-collision (FCL link capsules)";
+    if (!checker.obstacles().empty()) {
+      const double sc = checker.static_clearance(b.centers_W.middleCols(k * robot.num_spheres(), robot.num_spheres()));
+      if (!(sc > 0)) {
+        os << names[k] << " in contact with a static obstacle: clearance " << std::fixed << sc << " m";
+        return os.str();
+      }
+    }
+  }
+  return {};
+}
+
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
   robot.check_config(req.start_rad, "start");
   robot.check_config(req.goal_rad, "goal");
   if (!robot.within_limits(req.start_rad)) throw InvalidInput("start is outside the joint limits");
   if (!robot.within_limits(req.goal_rad)) throw InvalidInput("goal is outside the joint limits");
+  req.chomp.validate();
+  req.reactive.validate();
+  req.ompl.validate();
+  if (req.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps must be >= 0");
   const auto t0 = std::chrono::steady_clock::now();
   auto checker = std::make_shared<const CollisionChecker>(robot, req.obstacles);
   PlanResult r;
+  r.checked_spheres = robot.checked_spheres();
+  auto finish = [&] {
+    r.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  };
+  r.reason = diagnose_endpoints(robot, field, *checker, req.start_rad, req.goal_rad);
+  if (!r.reason.empty()) {  // diagnosed up front: no planner time spent on an impossible request
+    r.q_rad = {req.start_rad};
+    r.t_s = {0.0};
+    detail::assess(robot, field, *checker, r.q_rad, req.chomp.check_step_m, r.min_clearance_m);
+    return finish();
+  }
   bool reached = true;
+  std::string reason;
   switch (req.planner) {
     case PlannerKind::Chomp: {
       ChompPlanner chomp(robot, req.chomp, checker);
-      r.iterations = chomp.plan(field, req.start_rad, req.goal_rad).iterations;
+      const ChompResult cr = chomp.plan(field, req.start_rad, req.goal_rad);
+      r.iterations = cr.iterations;
+      reason = cr.reason;
       r.q_rad = chomp.waypoints();
       r.t_s = time_parametrize(robot, r.q_rad);
       break;
@@ -120,12 +184,19 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
       r.q_rad.push_back(q);
       for (; r.iterations < req.reactive_max_steps && !ctl.reached(q); ++r.iterations) r.q_rad.push_back(q = ctl.step(field, q));
       reached = ctl.reached(q);
+      if (!reached) {
+        std::ostringstream os;
+        os.precision(3);
+        os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out "
+           << (q - req.goal_rad).cwiseAbs().maxCoeff() << " rad from the goal";
+        reason = os.str();
+      }
       for (std::size_t i = 0; i < r.q_rad.size(); ++i) r.t_s.push_back(static_cast<double>(i) * req.reactive.dt_s);
       break;
     }
     case PlannerKind::RRTConnect: {
       r.q_rad = detail::solve_rrtconnect(robot, field, checker, req.start_rad, req.goal_rad, req.ompl,
-                                         req.chomp.num_waypoints);
+                                         req.chomp.num_waypoints, &reason);
       reached = !r.q_rad.empty();
       r.iterations = static_cast<int>(r.q_rad.size());
       if (!reached) r.q_rad = {req.start_rad};
@@ -133,9 +204,27 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
       break;
     }
   }
-  r.success = detail::assess(robot, field, *checker, r.q_rad, req.chomp.check_step_m, r.min_clearance_m) && reached;
-  r.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  return r;
+  const bool clear = detail::assess(robot, field, *checker, r.q_rad, req.chomp.check_step_m, r.min_clearance_m);
+  r.success = clear && reached;
+  if (!r.success) {
+    if (reason.empty()) {
+      std::ostringstream os;
+      os.precision(3);
+      os << to_string(req.planner) << ": the result is not collision-free (field clearance " << r.min_clearance_m << " m)";
+      reason = os.str();
+    }
+    r.reason = reason;
+  }
+  return finish();
+}
+
+void OmplConfig::validate() const {
+  auto bad = [](const char* f) { throw InvalidInput(std::string("OmplConfig.") + f + " is out of range"); };
+  if (!(safety_margin_m >= 0) || !std::isfinite(safety_margin_m)) bad("safety_margin_m");
+  if (!(min_motion_step_m > 0) || !std::isfinite(min_motion_step_m)) bad("min_motion_step_m");
+  if (!(solve_time_s > 0) || !std::isfinite(solve_time_s)) bad("solve_time_s");
+  if (!(range_rad >= 0) || !std::isfinite(range_rad)) bad("range_rad");
+  if (!(simplify_time_s >= 0) || !std::isfinite(simplify_time_s)) bad("simplify_time_s");
 }
 
 }  // namespace idmp::plan

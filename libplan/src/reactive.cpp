@@ -22,6 +22,10 @@ void ReactiveConfig::validate() const {
   if (!(joint_goal_weight >= 0)) bad("joint_goal_weight");
   if (!(goal_tolerance_rad > 0)) bad("goal_tolerance_rad");
   if (!(dt_s > 0)) bad("dt_s");
+  if (!(self_full_repulsion_m >= 0)) bad("self_full_repulsion_m");
+  if (!(self_influence_m > self_full_repulsion_m)) bad("self_influence_m");
+  if (!(joint_limit_margin_rad > 0)) bad("joint_limit_margin_rad");
+  if (!(joint_limit_weight >= 0)) bad("joint_limit_weight");
 }
 
 ReactiveController::ReactiveController(RobotModel robot, ReactiveConfig cfg) : robot_(std::move(robot)), cfg_(cfg) {
@@ -33,6 +37,21 @@ void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad) {
   if (!robot_.within_limits(goal_rad)) throw InvalidInput("goal is outside the joint limits");
   goal_rad_ = goal_rad;
   goal_centers_W_ = robot_.sphere_centers(goal_rad);
+  // Sphere pairs on the link pairs checked for self-collision, unless they are that close at the goal.
+  std::vector<std::pair<int, int>> links;
+  for (const auto& [a, b] : robot_.self_collision_pairs()) {
+    const int la = robot_.capsules()[static_cast<std::size_t>(a)].link, lb = robot_.capsules()[static_cast<std::size_t>(b)].link;
+    links.emplace_back(std::min(la, lb), std::max(la, lb));
+  }
+  const auto& sp = robot_.spheres();
+  self_pairs_.clear();
+  for (int a = 0; a < robot_.num_spheres(); ++a)
+    for (int b = a + 1; b < robot_.num_spheres(); ++b) {
+      const auto key = std::make_pair(std::min(sp[a].link, sp[b].link), std::max(sp[a].link, sp[b].link));
+      if (std::find(links.begin(), links.end(), key) == links.end()) continue;
+      const double gap = (goal_centers_W_.col(a) - goal_centers_W_.col(b)).norm() - sp[a].radius_m - sp[b].radius_m;
+      if (gap > cfg_.self_full_repulsion_m) self_pairs_.emplace_back(a, b);
+    }
 }
 
 double ReactiveController::weight(double d, double goal_clearance_m) const {
@@ -73,6 +92,36 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
     const double row_w = 1.0 + cfg_.repulsion_weight * w;
     H.noalias() += row_w * J.transpose() * J;
     rhs.noalias() += row_w * J.transpose() * v;
+  }
+  // Self-collision rows: the relative velocity of a close pair along their centre line is pushed apart.
+  Eigen::Matrix3Xd Jb(3, D);
+  for (const auto& [a, c] : self_pairs_) {
+    const Eigen::Vector3d xa = b.centers_W.col(a), xc = b.centers_W.col(c);
+    const double dist = (xa - xc).norm();
+    const double gap = dist - robot_.spheres()[static_cast<std::size_t>(a)].radius_m - robot_.spheres()[static_cast<std::size_t>(c)].radius_m;
+    const double w = std::clamp((cfg_.self_influence_m - gap) / (cfg_.self_influence_m - cfg_.self_full_repulsion_m), 0.0, 1.0);
+    if (w <= 0 || dist < 1e-9) continue;
+    const Eigen::Vector3d n = (xa - xc) / dist;
+    robot_.sphere_jacobian(b.kinematics[0], a, xa, J);
+    robot_.sphere_jacobian(b.kinematics[0], c, xc, Jb);
+    const Eigen::RowVectorXd row = n.transpose() * (J - Jb);  // d gap / dq
+    const double row_w = cfg_.repulsion_weight * w;
+    H.noalias() += row_w * row.transpose() * row;
+    rhs.noalias() += row_w * row.transpose() * (2 * cfg_.max_point_speed_m_s * w);
+  }
+  // Joint limits: inside the margin a joint is driven back into range.
+  for (int j = 0; j < D; ++j) {
+    const auto& jt = robot_.joints()[static_cast<std::size_t>(j)];
+    const double to_lo = q_rad[j] - jt.lower_rad, to_hi = jt.upper_rad - q_rad[j];
+    const double m = cfg_.joint_limit_margin_rad;
+    if (std::min(to_lo, to_hi) >= m) continue;
+    // A goal even closer to that limit must stay reachable.
+    const double goal_gap = to_lo < to_hi ? goal_rad_[j] - jt.lower_rad : jt.upper_rad - goal_rad_[j];
+    if (goal_gap < std::min(to_lo, to_hi)) continue;
+    const double w = cfg_.joint_limit_weight * (1.0 - std::max(0.0, std::min(to_lo, to_hi)) / m);
+    const double away = (to_lo < to_hi ? 1.0 : -1.0) * jt.max_velocity_rad_s * 0.25;
+    H(j, j) += w;
+    rhs[j] += w * away;
   }
   Eigen::VectorXd qdot = H.ldlt().solve(rhs);
   // Uniform scaling keeps the direction of the joint motion while respecting every velocity limit.

@@ -32,6 +32,48 @@ void RobotModel::add_sphere(const CollisionSphere& s) {
     throw InvalidInput("robot '" + name_ + "': bad collision sphere on link " + std::to_string(s.link));
   spheres_.push_back(s);
   update_speed_bound();
+  update_checked();
+}
+
+void RobotModel::set_base(const Eigen::Isometry3d& T_W_B) {
+  if (!T_W_B.matrix().allFinite()) throw InvalidInput("robot '" + name_ + "': base pose is not finite");
+  T_W_B_ = T_W_B;
+}
+
+void RobotModel::set_mount(const Mount& mount) {
+  if (!(mount.footprint_radius_m >= 0) || !std::isfinite(mount.footprint_radius_m))
+    throw InvalidInput("robot '" + name_ + "': mount footprint_radius_m must be finite and >= 0");
+  mount_ = mount;
+  update_checked();
+}
+
+void RobotModel::update_checked() {
+  // Walk each sphere down the chain while it lies on the axis of the joint below it: such a joint
+  // only spins it in place, so its position is constant in the next frame down. The distance of a
+  // point fixed in frame j+1 from joint j's axis does not depend on q, so q = 0 decides it.
+  const Kinematics k = forward(Eigen::VectorXd::Zero(dof()));
+  constexpr double kOnAxis_m = 1e-9;
+  checked_.clear();
+  checked_mask_.assign(spheres_.size(), true);
+  for (std::size_t s = 0; s < spheres_.size(); ++s) {
+    const Eigen::Vector3d c_W = k.T_W_L[static_cast<std::size_t>(spheres_[s].link)] * spheres_[s].center_L;
+    int link = spheres_[s].link;
+    auto axis_distance = [&](int j) {
+      const Eigen::Vector3d v = c_W - k.axis_point_W[static_cast<std::size_t>(j)];
+      return (v - v.dot(k.axis_W[static_cast<std::size_t>(j)]) * k.axis_W[static_cast<std::size_t>(j)]).norm();
+    };
+    while (link > 0 && axis_distance(link - 1) < kOnAxis_m) --link;
+    bool fixed = link == 0;
+    if (link == 1) {
+      // Turns about joint 0 only: inside the mount footprint when joint 0 is the base z axis.
+      const Eigen::Vector3d z_B = T_W_B_.linear().col(2);
+      const bool base_axis = (k.axis_W[0] - z_B).norm() < 1e-9 &&
+                             (k.axis_point_W[0] - T_W_B_.translation()).cross(z_B).norm() < 1e-9;
+      fixed = base_axis && axis_distance(0) + spheres_[s].radius_m <= mount_.footprint_radius_m;
+    }
+    checked_mask_[s] = !fixed;
+    if (!fixed) checked_.push_back(static_cast<int>(s));
+  }
 }
 
 void RobotModel::add_capsule(const LinkCapsule& c) {

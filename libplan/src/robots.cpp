@@ -1,5 +1,6 @@
 // The shipped arms. Spheres are placed along the DH "skeleton": the segments joining consecutive frame
 // origins, each rigid in one body frame (standard DH: the later frame; modified DH: the earlier one).
+#include <cmath>
 #include <string>
 
 #include "idmp/plan/robot_model.hpp"
@@ -53,6 +54,7 @@ RobotModel make_ur5() {
   m.add_capsule({6, Eigen::Vector3d(0, 0.03, 0.08), Eigen::Vector3d(0.06, 0, 0.02), 0.025});
   // The three short wrist links cannot reach each other by design: check pairs at least 3 links apart.
   m.compute_self_collision_pairs(Eigen::VectorXd::Zero(6), 3);
+  m.set_mount({0.075});  // UR5 base flange: 149 mm diameter
   return m;
 }
 
@@ -81,7 +83,20 @@ RobotModel make_panda() {
   for (double y : {-0.03, 0.03}) m.add_sphere({7, Eigen::Vector3d(0, y, 0.107 + 0.11), 0.03});
   m.add_capsule({7, Eigen::Vector3d(0, -0.06, 0.157), Eigen::Vector3d(0, 0.06, 0.157), 0.035});
   m.compute_self_collision_pairs(q, 2);
+  m.set_mount({0.11});  // link-0 casting about the base axis
   return m;
+}
+
+Eigen::Isometry3d pose_from_xyz_rpy(double x_m, double y_m, double z_m, double roll_rad, double pitch_rad,
+                                    double yaw_rad) {
+  for (double v : {x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad})
+    if (!std::isfinite(v)) throw InvalidInput("base pose is not finite");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(x_m, y_m, z_m);
+  return T;
 }
 
 RobotModel make_robot(const std::string& name) {

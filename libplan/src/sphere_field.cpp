@@ -13,10 +13,21 @@ double SphereBatch::min_clearance() const {
   return m;
 }
 
-double SphereBatch::min_clearance(int k) const {
+double SphereBatch::min_clearance(int k, int* sphere) const {
   double m = std::numeric_limits<double>::infinity();
-  for (int s = 0; s < num_spheres; ++s) m = std::min(m, clearance_m[static_cast<std::size_t>(k * num_spheres + s)]);
+  for (int s = 0; s < num_spheres; ++s) {
+    const double c = clearance_m[static_cast<std::size_t>(k * num_spheres + s)];
+    if (c < m) {
+      m = c;
+      if (sphere) *sphere = s;
+    }
+  }
   return m;
+}
+
+void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
+                           std::span<double> gradient_W) {
+  field.query(centers_W, {distance_m, gradient_W, {}});
 }
 
 void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const std::vector<Eigen::VectorXd>& q_rad,
@@ -31,12 +42,27 @@ void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const
     out.kinematics[static_cast<std::size_t>(k)] = robot.forward(q_rad[static_cast<std::size_t>(k)]);
     robot.sphere_centers(out.kinematics[static_cast<std::size_t>(k)], out.centers_W.middleCols(k * S, S));
   }
-  out.distance_m.resize(n);
-  out.gradient_W.resize(with_gradient ? 3 * n : 0);
-  field.query(out.centers_W, {out.distance_m, out.gradient_W, {}});
-  out.clearance_m.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
-    out.clearance_m[i] = out.distance_m[i] - robot.spheres()[i % static_cast<std::size_t>(S)].radius_m;
+  // Gather the checked spheres of every configuration into one block: ONE field query for all of them.
+  const std::vector<int>& checked = robot.checked_spheres();
+  const std::size_t C = checked.size(), m = C * static_cast<std::size_t>(K);
+  Eigen::Matrix3Xd pts(3, static_cast<Eigen::Index>(m));
+  for (int k = 0; k < K; ++k)
+    for (std::size_t c = 0; c < C; ++c)
+      pts.col(static_cast<Eigen::Index>(k * C + c)) = out.centers_W.col(k * S + checked[c]);
+  std::vector<double> d(m), g(with_gradient ? 3 * m : 0);
+  if (m > 0) query_clearance_field(field, pts, d, g);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  out.distance_m.assign(n, kInf);
+  out.gradient_W.assign(with_gradient ? 3 * n : 0, 0.0);
+  out.clearance_m.assign(n, kInf);
+  for (int k = 0; k < K; ++k)
+    for (std::size_t c = 0; c < C; ++c) {
+      const std::size_t i = static_cast<std::size_t>(k * S + checked[c]), j = k * C + c;
+      out.distance_m[i] = d[j];
+      out.clearance_m[i] = d[j] - robot.spheres()[static_cast<std::size_t>(checked[c])].radius_m;
+      if (with_gradient)
+        for (int a = 0; a < 3; ++a) out.gradient_W[3 * i + static_cast<std::size_t>(a)] = g[3 * j + static_cast<std::size_t>(a)];
+    }
 }
 
 std::vector<Eigen::VectorXd> densify(const RobotModel& robot, const std::vector<Eigen::VectorXd>& waypoints_rad,

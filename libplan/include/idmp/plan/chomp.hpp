@@ -2,6 +2,7 @@
 // CHOMP (Zucker et al. 2013) on the GP distance field: covariant functional-gradient descent of a
 // joint-space trajectory under smoothness and sphere-clearance obstacle costs.
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "idmp/field_snapshot.hpp"
@@ -16,9 +17,12 @@ namespace idmp::plan {
 /// paper's 110 waypoints. The obstacle term's workspace velocities use normalised time (the trajectory
 /// lasts 1 unit, so it does not depend on N); the smoothness term uses waypoint-index differences.
 struct ChompConfig {
-  int num_waypoints = 110;            ///< N, including the fixed start and goal
-  int max_iterations = 200;
-  int max_iterations_after_collision_free = 5;
+  /// N, including the fixed start and goal. (The paper's 110 costs 3 ms a field query per iteration;
+  /// 48 keeps sphere centres within ~5 cm of each other on a 2 m sweep, and every returned trajectory
+  /// is still checked at check_step_m.)
+  int num_waypoints = 48;
+  int max_iterations = 200;           ///< over all initial guesses of one plan()
+  int max_iterations_after_collision_free = 2;
   double learning_rate = 0.01;        ///< 1/eta of the covariant update
   double smoothness_weight = 0.1;     ///< lambda
   double obstacle_weight = 1.0;
@@ -35,17 +39,57 @@ struct ChompConfig {
   double self_epsilon_m = 0.04;
   double self_collision_weight = 1.0;  ///< 0 disables the term
   int joint_limit_projection_iterations = 10;
+  /// Collision-aware initialisation: up to this many deterministic guesses (the straight line, then
+  /// via points offset from the middle configuration along the proximal joints, and the long way round
+  /// joint 0), ranked by their penetration along guess_samples states in ONE field query.
+  int initial_guesses = 16;
+  int guess_samples = 12;
+  int guesses_tried = 4;               ///< the best-ranked ones are optimised in turn
+  int iterations_per_guess = 60;       ///< budget of one guess
+  /// A guess whose worst waypoint clearance has not grown by stall_progress_m in this many iterations
+  /// is abandoned for the next (early stopping of hopeless local minima).
+  int stall_iterations = 12;
+  double stall_progress_m = 0.002;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
+
+  /// Visits every tunable field as f(name, member&) (config JSON, `idmp plan --config`).
+  template <class F>
+  void for_each_field(F&& f) {
+    f("num_waypoints", num_waypoints);
+    f("max_iterations", max_iterations);
+    f("max_iterations_after_collision_free", max_iterations_after_collision_free);
+    f("learning_rate", learning_rate);
+    f("smoothness_weight", smoothness_weight);
+    f("obstacle_weight", obstacle_weight);
+    f("ridge_factor", ridge_factor);
+    f("epsilon_m", epsilon_m);
+    f("joint_update_limit_rad", joint_update_limit_rad);
+    f("target_clearance_m", target_clearance_m);
+    f("check_step_m", check_step_m);
+    f("self_epsilon_m", self_epsilon_m);
+    f("self_collision_weight", self_collision_weight);
+    f("joint_limit_projection_iterations", joint_limit_projection_iterations);
+    f("initial_guesses", initial_guesses);
+    f("guess_samples", guess_samples);
+    f("guesses_tried", guesses_tried);
+    f("iterations_per_guess", iterations_per_guess);
+    f("stall_iterations", stall_iterations);
+    f("stall_progress_m", stall_progress_m);
+  }
 };
 
 /// Outcome of plan() / replan().
 struct ChompResult {
   bool success = false;          ///< clearance > 0 at all interpolated states, no self/static collision
-  int iterations = 0;            ///< iterations of this call
-  double min_clearance_m = 0;    ///< field clearance over the interpolated trajectory
+  int iterations = 0;            ///< iterations of this call (over all guesses tried)
+  double min_clearance_m = 0;    ///< field clearance of checked spheres over the interpolated trajectory
+  int worst_sphere = -1;         ///< sphere attaining min_clearance_m
   bool self_collision = false;
+  bool static_collision = false;
+  int guesses_tried = 0;         ///< plan(): initial guesses optimised
   double obstacle_cost = 0, smoothness_cost = 0;
+  std::string reason;            ///< empty on success, else one line: what stopped it
 };
 
 /// CHOMP planner holding its current trajectory for warm-started replanning.
@@ -57,7 +101,9 @@ class ChompPlanner {
  public:
   explicit ChompPlanner(RobotModel robot, ChompConfig cfg = {}, std::shared_ptr<const CollisionChecker> checker = {});
 
-  /// Straight-line initial guess from start to goal, then optimisation. Throws InvalidInput on bad q.
+  /// Collision-aware initial guesses (see ChompConfig::initial_guesses), the best-ranked optimised in
+  /// turn until one succeeds; the best result is kept. start == goal returns the standing trajectory
+  /// after one check. Throws InvalidInput on bad q.
   ChompResult plan(const FieldSnapshot& field, const Eigen::VectorXd& start_rad, const Eigen::VectorXd& goal_rad);
   /// Continues from the current trajectory on a new map (warm start); max_iterations < 0: the config's.
   ChompResult replan(const FieldSnapshot& field, int max_iterations = -1);
@@ -78,6 +124,8 @@ class ChompPlanner {
   void select_self_pairs();                    // sphere pairs of the self-collision term
   double add_self_gradient(Eigen::MatrixXd& G);  // adds the self term's gradient; returns its cost
   ChompResult check(const FieldSnapshot& field);
+  ChompResult optimise(const FieldSnapshot& field, int max_iterations, int stall_iterations);
+  void set_polyline(const std::vector<Eigen::VectorXd>& vertices);  // xi_ along it, uniform in joint length
 
   RobotModel robot_;
   ChompConfig cfg_;

@@ -31,8 +31,8 @@ class CollisionChecker {
 
   /// True if any enabled capsule pair (RobotModel::self_collision_pairs) touches.
   bool self_collision(const Kinematics& k) const;
-  /// Smallest distance from any sphere surface to any static obstacle (m, <= 0 in contact;
-  /// +inf without obstacles). centers_W: one column per sphere.
+  /// Smallest distance from any checked sphere's surface (RobotModel::checked_spheres) to any static
+  /// obstacle (m, <= 0 in contact; +inf without obstacles). centers_W: one column per sphere.
   double static_clearance(const Eigen::Matrix3Xd& centers_W) const;
   /// Self-collision or static contact (clearance <= margin_m) at q.
   bool in_collision(const Eigen::VectorXd& q_rad, double margin_m = 0.0) const;

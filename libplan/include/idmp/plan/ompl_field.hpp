@@ -51,17 +51,18 @@ class FieldValidityChecker : public ompl::base::StateValidityChecker {
 };
 
 /// Checks a straight joint-space motion by stepping with the clearance: at a state with clearance c,
-/// no sphere can touch an obstacle before its centre moved c - margin, and a joint step dq moves any
-/// centre by at most sum_j R_j |dq_j| (R = RobotModel::sphere_speed_bound_m_per_rad, the chain length
-/// from joint j's axis to the farthest sphere). So the next check is (c - margin) / (R . |q2 - q1|) further
-/// along. If c - margin < min_step_m the motion is rejected (conservative, avoids Zeno steps).
-/// Self-collision is checked at every visited state only (its clearance is not used for stepping).
+/// no sphere can touch an obstacle before its centre moved c, and a joint step dq moves any centre by at
+/// most sum_j R_j |dq_j| (R = RobotModel::sphere_speed_bound_m_per_rad, the chain length from joint j's
+/// axis to the farthest sphere). The next state is max(c - margin, floor) of sphere travel further,
+/// floor = min(min_step_m, margin / 2): in between every sphere keeps > margin - floor >= margin / 2 of
+/// field clearance, and the step never shrinks to nothing near a state that is only just valid. Every
+/// visited state must be valid (field clearance > margin, self-collision, static obstacles).
 ///
 /// Thread safety: as the validity checker it uses (concurrent calls are safe).
 class ClearanceMotionValidator : public ompl::base::MotionValidator {
  public:
   ClearanceMotionValidator(const ompl::base::SpaceInformationPtr& si, std::shared_ptr<const FieldValidityChecker> checker,
-                           double min_step_m = 0.002);
+                           double min_step_m = 0.01);
   bool checkMotion(const ompl::base::State* s1, const ompl::base::State* s2) const override;
   bool checkMotion(const ompl::base::State* s1, const ompl::base::State* s2,
                    std::pair<ompl::base::State*, double>& last_valid) const override;

@@ -23,17 +23,41 @@ const char* to_string(PlannerKind k);
 
 /// OMPL RRTConnect with the field checker and the clearance motion validator.
 struct OmplConfig {
-  double safety_margin_m = 0.02;    ///< valid states keep every sphere this clear in the field
-  double min_motion_step_m = 0.002; ///< ClearanceMotionValidator's smallest step
+  /// Valid states keep every checked sphere this clear in the field. When the start or goal itself is
+  /// closer (but clear), the margin shrinks to half its clearance, so a valid request stays solvable.
+  double safety_margin_m = 0.02;
+  /// ClearanceMotionValidator's step floor (sphere travel, m): near nearly touching spheres the step
+  /// is never shorter than this; it must stay below the safety margin (the state after a floor step
+  /// keeps clearance > margin - floor > 0).
+  double min_motion_step_m = 0.01;
   double solve_time_s = 5.0;
+  double range_rad = 0.0;           ///< RRTConnect's edge length (0: OMPL's default, 20% of the extent)
   bool simplify = true;             ///< shortcut + smooth the solution (re-validated by the checker)
+  double simplify_time_s = 0.2;     ///< bound on the simplification
   std::uint32_t seed = 1;           ///< OMPL's global RNG seed, set once per process (0: leave unseeded)
+
+  void validate() const;  ///< throws InvalidInput naming the first bad field
+  template <class F>
+  void for_each_field(F&& f) {
+    f("safety_margin_m", safety_margin_m);
+    f("min_motion_step_m", min_motion_step_m);
+    f("solve_time_s", solve_time_s);
+    f("range_rad", range_rad);
+    f("simplify", simplify);
+    f("simplify_time_s", simplify_time_s);
+    f("seed", seed);
+  }
 };
 
 /// Loop helper settings (InteractivePlanner).
 struct InteractiveConfig {
   double update_period_s = 0.1;     ///< robot time that passes between two map updates
   int chomp_iterations_per_update = 20;
+  template <class F>
+  void for_each_field(F&& f) {
+    f("update_period_s", update_period_s);
+    f("chomp_iterations_per_update", chomp_iterations_per_update);
+  }
 };
 
 struct PlanRequest {
@@ -45,6 +69,12 @@ struct PlanRequest {
   InteractiveConfig interactive{};
   int reactive_max_steps = 2000;    ///< plan(): closed-loop steps before giving up
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
+
+  /// Visits the request's own scalar fields (the nested configs have their own visitors).
+  template <class F>
+  void for_each_field(F&& f) {
+    f("reactive_max_steps", reactive_max_steps);
+  }
 };
 
 /// A timed joint trajectory and how it was obtained.
@@ -56,9 +86,20 @@ struct PlanResult {
   double planning_ms = 0;
   int iterations = 0;            ///< CHOMP iterations / controller steps / OMPL: simplified path states
   int replans = 0;
+  std::vector<int> checked_spheres;  ///< spheres checked against the world (RobotModel::checked_spheres)
+  /// Empty on success; otherwise one line: which sphere is in collision at the start or goal and by
+  /// how much, or which limit ran out.
+  std::string reason;
 };
 
-/// Plans on one map. Throws InvalidInput for a bad start/goal (size, NaN, limits).
+/// Why the start or goal cannot be planned from (empty if both are fine): the first checked sphere
+/// with field clearance <= 0 (index, link, clearance), a self-collision, or static-obstacle contact.
+/// Costs one field query of two configurations and the FCL checks of both.
+std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker& checker,
+                               const Eigen::VectorXd& start_rad, const Eigen::VectorXd& goal_rad);
+
+/// Plans on one map. Throws InvalidInput for a bad start/goal (size, NaN, limits). A start or goal in
+/// collision is a failed result with the reason, found before any planner runs.
 /// Thread safety: reentrant (no shared state except OMPL's process-wide RNG seeding).
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& request);
 

@@ -2,6 +2,9 @@
 // Reactive field controller (method.md section 4): every collision sphere is a control point whose
 // desired velocity blends "away from the obstacle" and "toward its goal position"; damped least
 // squares through the stacked sphere Jacobians turns that into joint velocities.
+#include <utility>
+#include <vector>
+
 #include "idmp/field_snapshot.hpp"
 #include "idmp/plan/robot_model.hpp"
 #include "idmp/plan/sphere_field.hpp"
@@ -26,8 +29,37 @@ struct ReactiveConfig {
   double repulsion_weight = 20.0;           ///< extra DLS row weight per unit w: avoidance beats the goal
   double goal_tolerance_rad = 0.01;         ///< reached when every joint is this close to the goal
   double dt_s = 0.02;                       ///< control period used by step()
+  /// Self-collision repulsion: sphere pairs on the link pairs the robot checks for self-collision push
+  /// apart with the same w(d) ramp over their gap, from self_influence_m down to self_full_repulsion_m.
+  /// Pairs already closer than self_full_repulsion_m at the goal are left out (mounting geometry).
+  double self_full_repulsion_m = 0.02;
+  double self_influence_m = 0.06;
+  /// Joint limits: within joint_limit_margin_rad of a limit, a joint-space row pushes the joint back
+  /// (weight joint_limit_weight at the limit, 0 at the margin), on top of the final clamp.
+  double joint_limit_margin_rad = 0.15;
+  double joint_limit_weight = 5.0;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
+
+  /// Visits every tunable field as f(name, member&) (config JSON, `idmp plan --config`).
+  template <class F>
+  void for_each_field(F&& f) {
+    f("safety_distance_m", safety_distance_m);
+    f("full_repulsion_distance_m", full_repulsion_distance_m);
+    f("influence_distance_m", influence_distance_m);
+    f("max_point_speed_m_s", max_point_speed_m_s);
+    f("goal_blend_m", goal_blend_m);
+    f("damping", damping);
+    f("joint_goal_gain", joint_goal_gain);
+    f("joint_goal_weight", joint_goal_weight);
+    f("repulsion_weight", repulsion_weight);
+    f("goal_tolerance_rad", goal_tolerance_rad);
+    f("dt_s", dt_s);
+    f("self_full_repulsion_m", self_full_repulsion_m);
+    f("self_influence_m", self_influence_m);
+    f("joint_limit_margin_rad", joint_limit_margin_rad);
+    f("joint_limit_weight", joint_limit_weight);
+  }
 };
 
 /// Stateless apart from the goal; one instance per robot.
@@ -63,6 +95,7 @@ class ReactiveController {
   ReactiveConfig cfg_;
   Eigen::VectorXd goal_rad_;
   Eigen::Matrix3Xd goal_centers_W_;
+  std::vector<std::pair<int, int>> self_pairs_;  // sphere pairs of the self-repulsion term
 };
 
 }  // namespace idmp::plan

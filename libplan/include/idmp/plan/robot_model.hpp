@@ -35,6 +35,15 @@ struct LinkCapsule {
   double radius_m = 0;
 };
 
+/// What the robot stands on. A sphere whose world position no joint can change (it lies on the axes
+/// of every joint between it and the base), or that only turns about the first joint's axis when that
+/// axis is the base z axis and it stays within footprint_radius_m of it, sweeps the same volume in every
+/// configuration: the mount's. Such spheres touch the table or pedestal by design, so they are not
+/// checked against the world (field or static obstacles); they still take part in self-collision.
+struct Mount {
+  double footprint_radius_m = 0.0;  ///< radius of the mount (base flange) about the base z axis
+};
+
 /// Poses of every body frame and the world-frame axis of every joint at one configuration.
 struct Kinematics {
   std::vector<Eigen::Isometry3d> T_W_L;        ///< dof+1 body frames (index 0 = base)
@@ -53,8 +62,10 @@ class RobotModel {
   /// Throws InvalidInput for a link index outside 0..dof or a non-positive radius.
   void add_sphere(const CollisionSphere& s);
   void add_capsule(const LinkCapsule& c);
-  /// Sets T_W_B, the pose of the base frame in the world.
-  void set_base(const Eigen::Isometry3d& T_W_B) { T_W_B_ = T_W_B; }
+  /// Sets T_W_B, the pose of the base frame in the world. Throws InvalidInput if it is not finite.
+  void set_base(const Eigen::Isometry3d& T_W_B);
+  /// Sets the mount and recomputes checked_spheres(). Throws InvalidInput for a negative/NaN radius.
+  void set_mount(const Mount& mount);
   /// Disables self-collision checks between capsules of links closer than min_link_gap in the chain
   /// and between capsules that already touch at q_home (the mounting geometry), as a setup assistant would.
   void compute_self_collision_pairs(const Eigen::VectorXd& q_home, int min_link_gap = 2);
@@ -68,6 +79,11 @@ class RobotModel {
   const std::vector<std::pair<int, int>>& self_collision_pairs() const { return self_pairs_; }
   const Eigen::Isometry3d& base() const { return T_W_B_; }
   int num_spheres() const { return static_cast<int>(spheres_.size()); }
+  const Mount& mount() const { return mount_; }
+  /// Indices of the spheres checked against the world (all but those fixed by the mount), ascending.
+  const std::vector<int>& checked_spheres() const { return checked_; }
+  /// checked_mask()[s] == true iff sphere s is in checked_spheres().
+  const std::vector<bool>& checked_mask() const { return checked_mask_; }
   Eigen::VectorXd lower_rad() const;
   Eigen::VectorXd upper_rad() const;
   Eigen::VectorXd max_velocity_rad_s() const;
@@ -91,6 +107,7 @@ class RobotModel {
 
  private:
   void update_speed_bound();
+  void update_checked();
 
   std::string name_;
   DhConvention convention_;
@@ -100,12 +117,21 @@ class RobotModel {
   std::vector<std::pair<int, int>> self_pairs_;
   Eigen::Isometry3d T_W_B_ = Eigen::Isometry3d::Identity();
   Eigen::VectorXd speed_bound_;
+  Mount mount_{};
+  std::vector<int> checked_;
+  std::vector<bool> checked_mask_;
 };
 
+/// T_W_B from x, y, z (m) and roll, pitch, yaw (rad; R = Rz(yaw) Ry(pitch) Rx(roll)). Throws InvalidInput
+/// if any value is not finite.
+Eigen::Isometry3d pose_from_xyz_rpy(double x_m, double y_m, double z_m, double roll_rad = 0, double pitch_rad = 0,
+                                    double yaw_rad = 0);
+
 /// 6-DOF UR5-like arm (standard DH, public UR5 parameters), 29 spheres, joint limits +-2 pi
-/// (elbow +-pi), 3.15 rad/s.
+/// (elbow +-pi), 3.15 rad/s. Mount: the 75 mm base flange radius.
 RobotModel make_ur5();
 /// 7-DOF Panda-like arm (modified DH, public Franka parameters and limits), 29 spheres with hand.
+/// Mount: 110 mm about the base axis (the link-0 casting).
 RobotModel make_panda();
 /// "ur5" or "panda"; throws InvalidInput otherwise.
 RobotModel make_robot(const std::string& name);

@@ -1,6 +1,7 @@
 #pragma once
 // Robot spheres against the distance field: one batch query for many configurations at once.
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "idmp/field_snapshot.hpp"
@@ -9,7 +10,9 @@
 namespace idmp::plan {
 
 /// Sphere centres, field distances and (optionally) gradients of K configurations x S spheres.
-/// Sphere s of configuration k is column/index k * S + s.
+/// Sphere s of configuration k is column/index k * S + s. Only the robot's checked spheres
+/// (RobotModel::checked_spheres, i.e. not fixed by the mount) are queried; the others get distance and
+/// clearance +inf and a zero gradient, so every minimum and cost below covers checked spheres only.
 ///
 /// Thread safety: a plain buffer; reuse one per thread to avoid reallocation.
 struct SphereBatch {
@@ -21,9 +24,14 @@ struct SphereBatch {
   int num_configs = 0, num_spheres = 0;
 
   double min_clearance() const;
-  /// Minimum clearance of configuration k.
-  double min_clearance(int k) const;
+  /// Minimum clearance of configuration k; `sphere` (optional) receives the sphere attaining it.
+  double min_clearance(int k, int* sphere = nullptr) const;
 };
+
+/// The one place where planners query the field: distance (and gradient) at the given centres.
+/// Every planner's clearance goes through here, so the choice of unsigned / signed distance is made once.
+void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
+                           std::span<double> gradient_W);
 
 /// Forward kinematics of every configuration, then ONE field query for all their sphere centres.
 void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const std::vector<Eigen::VectorXd>& q_rad,

@@ -1,0 +1,88 @@
+// CHOMP's collision-aware initialisation: start == goal is one check; a straight line blocked by a
+// wide wall (where the straight-line guess alone ends in the wall) is solved from a via-point guess,
+// verified with FCL on the exact box; the guesses are deterministic.
+#include <gtest/gtest.h>
+
+#include <fcl/geometry/shape/box.h>
+
+#include "idmp/distance_field.hpp"
+#include "idmp/plan/chomp.hpp"
+#include "support/scenes.hpp"
+
+using namespace idmp;
+using namespace idmp::plan;
+
+namespace {
+std::shared_ptr<const FieldSnapshot> field_of(const std::vector<Eigen::Vector3d>& pts) {
+  DistanceField f;
+  f.insert(test::to_matrix(pts));
+  f.refit();
+  return f.snapshot();
+}
+
+Eigen::VectorXd ur5_q(double q0) {
+  Eigen::VectorXd q(6);
+  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
+  return q;
+}
+
+double fcl_clearance(const RobotModel& m, const CollisionChecker& exact, const std::vector<Eigen::VectorXd>& wps) {
+  double worst = 1e9;
+  for (const Eigen::VectorXd& q : densify(m, wps, 0.005)) worst = std::min(worst, exact.static_clearance(m.sphere_centers(q)));
+  return worst;
+}
+}  // namespace
+
+TEST(PlanChompInit, StartEqualsGoalIsOneCheck) {
+  const RobotModel m = make_ur5();
+  auto field = field_of(test::sphere_samples({1, 1, 1}, 0.1, 0.02));
+  ChompPlanner chomp(m);
+  const ChompResult r = chomp.plan(*field, ur5_q(0.3), ur5_q(0.3));
+  EXPECT_TRUE(r.success);
+  EXPECT_EQ(r.iterations, 0);
+  for (const Eigen::VectorXd& q : chomp.waypoints()) EXPECT_EQ(q, ur5_q(0.3));
+}
+
+TEST(PlanChompInit, WallAcrossTheStraightLineIsPassedFromAViaGuess) {
+  const RobotModel m = make_ur5();
+  const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
+  // A wall standing where the middle of the straight line sweeps the forearm and wrist: 2 cm thick,
+  // 40 cm wide, from 0.1 m below to 0.25 m above the forearm, leaving room above it.
+  const Eigen::Vector3d fore = m.sphere_centers(ur5_q(0.0)).col(16);
+  const Eigen::Vector3d radial = Eigen::Vector3d(fore.x(), fore.y(), 0).normalized();
+  const Eigen::Vector3d tangent = Eigen::Vector3d::UnitZ().cross(radial);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = radial;
+  T.linear().col(1) = tangent;
+  T.linear().col(2) = Eigen::Vector3d::UnitZ();
+  T.translation() = fore + Eigen::Vector3d(0, 0, 0.075);
+  const Eigen::Vector3d half(0.2, 0.01, 0.175);
+  std::vector<Eigen::Vector3d> pts;
+  for (const Eigen::Vector3d& p : test::box_samples(Eigen::Vector3d::Zero(), half, 0.01)) pts.push_back(T * p);
+  auto field = field_of(pts);
+  const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * half), T}});
+  ASSERT_LT(fcl_clearance(m, exact, {start, goal}), -0.02);
+  ASSERT_GT(fcl_clearance(m, exact, {start}), 0.03);
+  ASSERT_GT(fcl_clearance(m, exact, {goal}), 0.03);
+
+  ChompConfig one;
+  one.initial_guesses = 1;  // the straight line only
+  ChompPlanner straight(m, one);
+  const ChompResult r1 = straight.plan(*field, start, goal);
+  const double exact1 = fcl_clearance(m, exact, straight.waypoints());
+
+  ChompPlanner chomp(m, ChompConfig{}, std::make_shared<CollisionChecker>(m));
+  const ChompResult r = chomp.plan(*field, start, goal);
+  const double exact_c = fcl_clearance(m, exact, chomp.waypoints());
+  std::printf("straight only: success=%d exact=%.3f | guesses: success=%d tried=%d iterations=%d exact=%.3f\n",
+              r1.success, exact1, r.success, r.guesses_tried, r.iterations, exact_c);
+  EXPECT_TRUE(r.success) << r.reason;
+  EXPECT_GT(exact_c, 0.0);
+  EXPECT_FALSE(r1.success && exact1 <= 0);  // never a false success
+  EXPECT_EQ(chomp.waypoints().front(), start);
+  EXPECT_EQ(chomp.waypoints().back(), goal);
+  // Deterministic: the same request gives the same trajectory.
+  ChompPlanner again(m, ChompConfig{}, std::make_shared<CollisionChecker>(m));
+  again.plan(*field, start, goal);
+  EXPECT_EQ(again.trajectory(), chomp.trajectory());
+}
