@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
       st.false_success += r.success && !ok;
       st.ms.push_back(r.planning_ms);
       if (name == "rrtconnect" && r.success) field_rrt_ms = r.planning_ms;
-      std::printf(" %s %s%s %.0f ms", name.c_str(), r.success ? "ok" : "FAIL", r.success && !ok ? "(FALSE)" : "", r.planning_ms);
+      std::printf(" %s %s%s %.0f ms %d it", name.c_str(), r.success ? "ok" : "FAIL", r.success && !ok ? "(FALSE)" : "", r.planning_ms, r.iterations);
       if (out) out << "{\"cell\":" << cell << ",\"robot\":\"" << robot.name() << "\",\"planner\":\"" << name
                    << "\",\"success\":" << r.success << ",\"verified\":" << ok << ",\"planning_ms\":" << r.planning_ms
                    << ",\"iterations\":" << r.iterations << ",\"exact_clearance_m\":" << exact_c << ",\"reason\":\""

@@ -60,7 +60,8 @@ TEST(PlanChomp, ClearsBallOnStraightLine) {
   for (const Eigen::VectorXd& q : chomp.waypoints()) EXPECT_TRUE(m.within_limits(q));
 
   // The ball moves onto the new path: a warm-started replan clears it again.
-  const Eigen::Vector3d ball2 = m.sphere_centers(chomp.waypoints()[80]).col(16);
+  const auto wps = chomp.waypoints();  // the ball moves to 8/11 of the new path
+  const Eigen::Vector3d ball2 = m.sphere_centers(wps[wps.size() * 8 / 11]).col(16);
   const double r2 = 0.07;
   auto field2 = field_of(test::sphere_samples(ball2, r2, 0.02));
   ASSERT_GT(exact_ball_clearance(m, {start}, ball2, r2), 0.03);

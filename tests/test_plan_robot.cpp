@@ -101,3 +101,35 @@ TEST(PlanRobot, BadInputThrows) {
   EXPECT_THROW(m.forward(q), idmp::InvalidInput);
   EXPECT_THROW(make_robot("kuka"), idmp::InvalidInput);
 }
+
+// The closed-form capsule distance used by self_collision() against FCL, on random link poses of
+// both arms (every capsule pair), including touching and parallel cases.
+TEST(PlanRobot, AnalyticCapsuleDistanceMatchesFcl) {
+  std::mt19937 rng(11);
+  int touching = 0, pairs = 0;
+  for (const RobotModel& m : {make_ur5(), make_panda()}) {
+    for (int trial = 0; trial < 30; ++trial) {
+      const Kinematics k = m.forward(random_q(m, rng));
+      const auto& caps = m.capsules();
+      for (std::size_t a = 0; a < caps.size(); ++a)
+        for (std::size_t b = a + 1; b < caps.size(); ++b) {
+          const double fcl_d = capsule_distance(caps[a], k.T_W_L[caps[a].link], caps[b], k.T_W_L[caps[b].link]);
+          const double d = capsule_distance_analytic(caps[a], k.T_W_L[caps[a].link], caps[b], k.T_W_L[caps[b].link]);
+          ++pairs;
+          if (fcl_d > 1e-6) {
+            ASSERT_NEAR(d, fcl_d, 1e-6) << m.name() << " capsules " << a << "," << b;
+          } else {
+            ++touching;
+            ASSERT_LE(d, 1e-6) << m.name() << " capsules " << a << "," << b;  // FCL only says "touching"
+          }
+        }
+    }
+  }
+  EXPECT_GT(touching, 10);  // adjacent links touch at their joints
+  EXPECT_GT(pairs - touching, 1000);
+  // Parallel segments side by side: distance between the lines minus the radii.
+  const LinkCapsule c{0, {0, 0, 0}, {1, 0, 0}, 0.1};
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.5, 0.5, 0);
+  EXPECT_NEAR(capsule_distance_analytic(c, Eigen::Isometry3d::Identity(), c, T), 0.3, 1e-12);
+}

@@ -92,7 +92,7 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, int s
     // Stop before updating, so the returned trajectory is the one just evaluated. Waypoints are clear;
     // between them the spheres may still cut a corner, so confirm on the interpolated trajectory (with
     // half the target as slack). Self-collision: half the band as slack (spheres approximate capsules).
-    const bool self_clear = min_self_gap_ >= 0.5 * cfg_.self_epsilon_m;
+    const bool self_clear = min_self_gap_ >= 0;
     if (wp_min >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free) {
       r = check(field);
       have_check = true;
@@ -123,9 +123,12 @@ void ChompPlanner::evaluate(const FieldSnapshot& field) {
   min_self_gap_ = std::numeric_limits<double>::infinity();
   const int S = robot_.num_spheres();
   for (int i = 1; i < N - 1; ++i)
-    for (const auto& [a, b] : self_sphere_pairs_)
+    for (std::size_t p = 0; p < self_sphere_pairs_.size(); ++p) {
+      const auto [a, b] = self_sphere_pairs_[p];
       min_self_gap_ = std::min(min_self_gap_, (batch_.centers_W.col(i * S + a) - batch_.centers_W.col(i * S + b)).norm() -
-                                                  robot_.spheres()[a].radius_m - robot_.spheres()[b].radius_m);
+                                                  robot_.spheres()[a].radius_m - robot_.spheres()[b].radius_m -
+                                                  self_required_gap_[p]);
+    }
 }
 
 double ChompPlanner::update(double& smooth_cost) {
@@ -179,6 +182,7 @@ double ChompPlanner::update(double& smooth_cost) {
 
 void ChompPlanner::select_self_pairs() {
   self_sphere_pairs_.clear();
+  self_required_gap_.clear();
   if (cfg_.self_collision_weight == 0.0) return;
   std::vector<std::pair<int, int>> links;
   for (const auto& [a, b] : robot_.self_collision_pairs()) {
@@ -193,9 +197,12 @@ void ChompPlanner::select_self_pairs() {
       const auto key = std::make_pair(std::min(sp[a].link, sp[b].link), std::max(sp[a].link, sp[b].link));
       if (std::find(links.begin(), links.end(), key) == links.end()) continue;
       const double r = sp[a].radius_m + sp[b].radius_m;
-      if ((c0.col(a) - c0.col(b)).norm() - r < cfg_.self_epsilon_m || (c1.col(a) - c1.col(b)).norm() - r < cfg_.self_epsilon_m)
-        continue;
+      // Spheres overlapping at an end belong to the design (mounting, adjacent links): left out. A pair
+      // that is merely close at an end still pays the cost; it is "clear" at half its end gap.
+      const double end_gap = std::min((c0.col(a) - c0.col(b)).norm() - r, (c1.col(a) - c1.col(b)).norm() - r);
+      if (end_gap <= 0) continue;
       self_sphere_pairs_.emplace_back(a, b);
+      self_required_gap_.push_back(0.5 * std::min(cfg_.self_epsilon_m, end_gap));
     }
 }
 
@@ -257,28 +264,13 @@ void ChompPlanner::advance(double waypoints) {
 }
 
 ChompResult ChompPlanner::check(const FieldSnapshot& field) {
+  const detail::PathCheck c = detail::check_path(robot_, field, checker_.get(), waypoints(), cfg_.check_step_m);
   ChompResult r;
-  const std::vector<Eigen::VectorXd> dense = densify(robot_, waypoints(), cfg_.check_step_m);
-  SphereBatch b;
-  evaluate_spheres(robot_, field, dense, false, b);
-  r.min_clearance_m = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < b.num_configs; ++k) {
-    int s = -1;
-    const double c = b.min_clearance(k, &s);
-    if (c < r.min_clearance_m) r.min_clearance_m = c, r.worst_sphere = s;
-  }
-  bool static_ok = true;
-  if (checker_) {
-    Eigen::Matrix3Xd c(3, robot_.num_spheres());
-    for (std::size_t k = 0; k < dense.size() && !r.self_collision; ++k) {
-      r.self_collision = checker_->self_collision(b.kinematics[k]);
-      if (!checker_->obstacles().empty()) static_ok = static_ok && checker_->static_clearance(b.centers_W.middleCols(
-                                                                       static_cast<Eigen::Index>(k) * robot_.num_spheres(),
-                                                                       robot_.num_spheres())) > 0;
-    }
-  }
-  r.static_collision = !static_ok;
-  r.success = r.min_clearance_m > 0 && !r.self_collision && static_ok;
+  r.min_clearance_m = c.min_clearance_m;
+  r.worst_sphere = c.worst_sphere;
+  r.self_collision = c.self_collision;
+  r.static_collision = c.static_collision;
+  r.success = c.ok;
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <algorithm>
 #include <limits>
 
 #include "idmp/types.hpp"
@@ -49,6 +50,39 @@ double capsule_distance(const LinkCapsule& a, const Eigen::Isometry3d& T_W_La, c
   return signed_distance(&ca, Ta, &cb, Tb);
 }
 
+double capsule_distance_analytic(const LinkCapsule& a, const Eigen::Isometry3d& T_W_La, const LinkCapsule& b,
+                                 const Eigen::Isometry3d& T_W_Lb) {
+  // Closest points of two segments (clamped parametric minimisation, as in Ericson's Real-Time
+  // Collision Detection, 5.1.9), then the radii.
+  const Eigen::Vector3d p1 = T_W_La * a.p0_L, q1 = T_W_La * a.p1_L, p2 = T_W_Lb * b.p0_L, q2 = T_W_Lb * b.p1_L;
+  const Eigen::Vector3d d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double A = d1.squaredNorm(), E = d2.squaredNorm(), f = d2.dot(r);
+  constexpr double kEps = 1e-18;
+  double s = 0, t = 0;
+  if (A <= kEps && E <= kEps) {
+    s = t = 0;
+  } else if (A <= kEps) {
+    t = std::clamp(f / E, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (E <= kEps) {
+      s = std::clamp(-c / A, 0.0, 1.0);
+    } else {
+      const double bb = d1.dot(d2), denom = A * E - bb * bb;
+      s = denom > kEps ? std::clamp((bb * f - c * E) / denom, 0.0, 1.0) : 0.0;
+      t = (bb * s + f) / E;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / A, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((bb - c) / A, 0.0, 1.0);
+      }
+    }
+  }
+  return ((p1 + s * d1) - (p2 + t * d2)).norm() - a.radius_m - b.radius_m;
+}
+
 CollisionChecker::CollisionChecker(RobotModel robot, std::vector<StaticObstacle> obstacles)
     : robot_(std::move(robot)), obstacles_(std::move(obstacles)) {
   for (const StaticObstacle& o : obstacles_)
@@ -56,12 +90,23 @@ CollisionChecker::CollisionChecker(RobotModel robot, std::vector<StaticObstacle>
   for (StaticObstacle& o : obstacles_) o.geometry->computeLocalAABB();
 }
 
+double CollisionChecker::self_distance(const Kinematics& k) const {
+  const auto& caps = robot_.capsules();
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [a, b] : robot_.self_collision_pairs()) {
+    const LinkCapsule &ca = caps[static_cast<std::size_t>(a)], &cb = caps[static_cast<std::size_t>(b)];
+    best = std::min(best, capsule_distance_analytic(ca, k.T_W_L[static_cast<std::size_t>(ca.link)], cb,
+                                                    k.T_W_L[static_cast<std::size_t>(cb.link)]));
+  }
+  return best;
+}
+
 bool CollisionChecker::self_collision(const Kinematics& k) const {
   const auto& caps = robot_.capsules();
   for (const auto& [a, b] : robot_.self_collision_pairs()) {
     const LinkCapsule &ca = caps[static_cast<std::size_t>(a)], &cb = caps[static_cast<std::size_t>(b)];
-    if (capsule_distance(ca, k.T_W_L[static_cast<std::size_t>(ca.link)], cb,
-                         k.T_W_L[static_cast<std::size_t>(cb.link)]) <= 0)
+    if (capsule_distance_analytic(ca, k.T_W_L[static_cast<std::size_t>(ca.link)], cb,
+                                  k.T_W_L[static_cast<std::size_t>(cb.link)]) <= 0)
       return true;
   }
   return false;

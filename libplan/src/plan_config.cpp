@@ -90,8 +90,13 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
       try {
         apply_object(r, one, source, "");
       } catch (const InvalidInput&) {
-        if (key != "reactive_max_steps")
-          key_error(source, key, "unknown key (known: chomp, reactive, ompl, interactive, reactive_max_steps)");
+        bool known_top = false;
+        PlanRequest probe;
+        probe.for_each_field([&](const char* name, auto&) { known_top = known_top || key == name; });
+        if (!known_top)
+          key_error(source, key,
+                    "unknown key (known: chomp, reactive, ompl, interactive, reactive_max_steps, reactive_via_guess, "
+                    "reactive_subgoal_tolerance_rad)");
         throw;
       }
     }
@@ -103,6 +108,7 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
     if (!(r.interactive.update_period_s > 0)) throw InvalidInput("InteractiveConfig.update_period_s is out of range");
     if (r.interactive.chomp_iterations_per_update < 0) throw InvalidInput("InteractiveConfig.chomp_iterations_per_update is out of range");
     if (r.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps is out of range");
+    if (!(r.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad is out of range");
   } catch (const InvalidInput& e) {
     throw InvalidInput(source + ": " + e.what());
   }

@@ -8,6 +8,19 @@
 
 namespace idmp::plan::detail {
 
+/// Field clearance, self-collision and static contact along a path, at states no more than step_m of
+/// sphere travel apart: coarse states 5 step_m apart first, refined to step_m only where the coarse
+/// states' clearances cannot certify the segment (clearance > half the coarse step at both ends).
+struct PathCheck {
+  bool ok = false;
+  double min_clearance_m = 0;  ///< smallest field clearance of a checked sphere over the visited states
+  int worst_sphere = -1;
+  bool self_collision = false, static_collision = false;
+  int refined_states = 0;
+};
+PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
+                     const std::vector<Eigen::VectorXd>& waypoints, double step_m);
+
 /// CHOMP initial guesses as polylines (start, [via,] goal), the straight line first; at most count.
 std::vector<std::vector<Eigen::VectorXd>> chomp_initial_guesses(const RobotModel& robot, const Eigen::VectorXd& start,
                                                                  const Eigen::VectorXd& goal, int count);

@@ -52,18 +52,9 @@ namespace detail {
 
 bool assess(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker& checker,
             const std::vector<Eigen::VectorXd>& waypoints, double step_m, double& min_clearance_m) {
-  const std::vector<Eigen::VectorXd> dense = densify(robot, waypoints, step_m);
-  SphereBatch b;
-  evaluate_spheres(robot, field, dense, false, b);
-  min_clearance_m = b.min_clearance();
-  bool ok = min_clearance_m > 0;
-  const int S = robot.num_spheres();
-  for (std::size_t k = 0; k < dense.size() && ok; ++k) {
-    ok = !checker.self_collision(b.kinematics[k]);
-    if (ok && !checker.obstacles().empty())
-      ok = checker.static_clearance(b.centers_W.middleCols(static_cast<Eigen::Index>(k) * S, S)) > 0;
-  }
-  return ok;
+  const PathCheck c = check_path(robot, field, &checker, waypoints, step_m);
+  min_clearance_m = c.min_clearance_m;
+  return c.ok;
 }
 
 std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const FieldSnapshot& field,
@@ -150,6 +141,7 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
   req.reactive.validate();
   req.ompl.validate();
   if (req.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps must be >= 0");
+  if (!(req.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad must be positive");
   const auto t0 = std::chrono::steady_clock::now();
   auto checker = std::make_shared<const CollisionChecker>(robot, req.obstacles);
   PlanResult r;
@@ -172,17 +164,34 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
       ChompPlanner chomp(robot, req.chomp, checker);
       const ChompResult cr = chomp.plan(field, req.start_rad, req.goal_rad);
       r.iterations = cr.iterations;
-      reason = cr.reason;
       r.q_rad = chomp.waypoints();
       r.t_s = time_parametrize(robot, r.q_rad);
-      break;
+      // CHOMP's own final check is the assessment below (same step, field, checker): not twice.
+      r.success = cr.success;
+      r.min_clearance_m = cr.min_clearance_m;
+      if (!r.success) r.reason = cr.reason;
+      return finish();
     }
     case PlannerKind::Reactive: {
       ReactiveController ctl(robot, req.reactive);
-      ctl.set_goal(req.goal_rad);
       Eigen::VectorXd q = req.start_rad;
       r.q_rad.push_back(q);
-      for (; r.iterations < req.reactive_max_steps && !ctl.reached(q); ++r.iterations) r.q_rad.push_back(q = ctl.step(field, q));
+      // Sub-goals: the vertices of the best-ranked CHOMP initial guess (one field query), so the
+      // controller is not led straight into the obstacle that blocks the direct line; the last is the goal.
+      std::vector<Eigen::VectorXd> subgoals{req.goal_rad};
+      if (req.reactive_via_guess) {
+        const auto guesses = detail::chomp_initial_guesses(robot, req.start_rad, req.goal_rad, req.chomp.initial_guesses);
+        const auto order = detail::rank_guesses(robot, field, checker.get(), guesses, req.chomp.guess_samples,
+                                                req.chomp.target_clearance_m);
+        const auto& best = guesses[static_cast<std::size_t>(order.front())];
+        subgoals.assign(best.begin() + 1, best.end());
+      }
+      for (std::size_t g = 0; g < subgoals.size(); ++g) {
+        ctl.set_goal(subgoals[g]);
+        const bool last = g + 1 == subgoals.size();
+        auto near = [&] { return last ? ctl.reached(q) : (q - subgoals[g]).cwiseAbs().maxCoeff() <= req.reactive_subgoal_tolerance_rad; };
+        for (; r.iterations < req.reactive_max_steps && !near(); ++r.iterations) r.q_rad.push_back(q = ctl.step(field, q));
+      }
       reached = ctl.reached(q);
       if (!reached) {
         std::ostringstream os;

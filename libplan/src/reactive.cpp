@@ -45,12 +45,13 @@ void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad) {
   }
   const auto& sp = robot_.spheres();
   self_pairs_.clear();
+  self_goal_gap_.clear();
   for (int a = 0; a < robot_.num_spheres(); ++a)
     for (int b = a + 1; b < robot_.num_spheres(); ++b) {
       const auto key = std::make_pair(std::min(sp[a].link, sp[b].link), std::max(sp[a].link, sp[b].link));
       if (std::find(links.begin(), links.end(), key) == links.end()) continue;
       const double gap = (goal_centers_W_.col(a) - goal_centers_W_.col(b)).norm() - sp[a].radius_m - sp[b].radius_m;
-      if (gap > cfg_.self_full_repulsion_m) self_pairs_.emplace_back(a, b);
+      if (gap > 0) self_pairs_.emplace_back(a, b), self_goal_gap_.push_back(gap);
     }
 }
 
@@ -84,22 +85,28 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
     const Eigen::Vector3d g = Eigen::Map<const Eigen::Vector3d>(&b.gradient_W[3 * static_cast<std::size_t>(s)]);
     const double goal_c = b.clearance_m[static_cast<std::size_t>(S + s)];
     const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)], goal_c) : 0.0;
-    const Eigen::Vector3d to_goal = goal_centers_W_.col(s) - x;
+    robot_.sphere_jacobian(b.kinematics[0], s, x, J);
+    // Attraction along the joint-space line to the goal, seen at this sphere (J (q_g - q)); near the
+    // goal it is x_g - x. Pulling each sphere straight at its goal position instead would let the arm
+    // settle in an equivalent pose 2 pi away on a joint (same spheres, different joints).
+    const Eigen::Vector3d to_goal = J * (goal_rad_ - q_rad);
     const Eigen::Vector3d attract = to_goal / std::max(to_goal.norm(), cfg_.goal_blend_m);
     const Eigen::Vector3d away = w > 0 ? Eigen::Vector3d(g / g.norm()) : Eigen::Vector3d::Zero();
     const Eigen::Vector3d v = cfg_.max_point_speed_m_s * (w * away + (1 - w) * attract);
-    robot_.sphere_jacobian(b.kinematics[0], s, x, J);
     const double row_w = 1.0 + cfg_.repulsion_weight * w;
     H.noalias() += row_w * J.transpose() * J;
     rhs.noalias() += row_w * J.transpose() * v;
   }
   // Self-collision rows: the relative velocity of a close pair along their centre line is pushed apart.
   Eigen::Matrix3Xd Jb(3, D);
-  for (const auto& [a, c] : self_pairs_) {
+  for (std::size_t p = 0; p < self_pairs_.size(); ++p) {
+    const auto [a, c] = self_pairs_[p];
     const Eigen::Vector3d xa = b.centers_W.col(a), xc = b.centers_W.col(c);
     const double dist = (xa - xc).norm();
     const double gap = dist - robot_.spheres()[static_cast<std::size_t>(a)].radius_m - robot_.spheres()[static_cast<std::size_t>(c)].radius_m;
-    const double w = std::clamp((cfg_.self_influence_m - gap) / (cfg_.self_influence_m - cfg_.self_full_repulsion_m), 0.0, 1.0);
+    // As for obstacles: a pair that is close at the goal has its band shrunk to end there.
+    const double infl = std::min(cfg_.self_influence_m, self_goal_gap_[p]), full = std::min(cfg_.self_full_repulsion_m, 0.5 * infl);
+    const double w = std::clamp((infl - gap) / (infl - full), 0.0, 1.0);
     if (w <= 0 || dist < 1e-9) continue;
     const Eigen::Vector3d n = (xa - xc) / dist;
     robot_.sphere_jacobian(b.kinematics[0], a, xa, J);

@@ -35,7 +35,7 @@ struct ChompConfig {
   double check_step_m = 0.01;         ///< sphere displacement between interpolated success checks
   /// Self-collision term: sphere pairs on link pairs that the robot checks for self-collision
   /// (RobotModel::self_collision_pairs) pay c(d) on their gap d = |c_a - c_b| - r_a - r_b within this
-  /// band; pairs already closer than it at the start or goal (mounting geometry) are left out.
+  /// band; pairs whose spheres overlap at the start or goal (mounting geometry) are left out.
   double self_epsilon_m = 0.04;
   double self_collision_weight = 1.0;  ///< 0 disables the term
   int joint_limit_projection_iterations = 10;
@@ -135,7 +135,8 @@ class ChompPlanner {
   SphereBatch batch_;
   std::vector<Eigen::VectorXd> q_buf_;
   std::vector<std::pair<int, int>> self_sphere_pairs_;
-  double min_self_gap_ = 0;  // smallest sphere gap of those pairs over the inner waypoints
+  std::vector<double> self_required_gap_;  // per pair: the gap at which it counts as clear
+  double min_self_gap_ = 0;  // smallest (gap - required gap) of those pairs over the inner waypoints
 };
 
 }  // namespace idmp::plan

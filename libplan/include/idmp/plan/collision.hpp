@@ -20,6 +20,11 @@ struct StaticObstacle {
 double capsule_distance(const LinkCapsule& a, const Eigen::Isometry3d& T_W_La, const LinkCapsule& b,
                         const Eigen::Isometry3d& T_W_Lb);
 
+/// The same distance in closed form (segment-segment closest points minus the radii): exact, and ~100x
+/// cheaper than FCL, so self_collision() uses it at every interpolated state.
+double capsule_distance_analytic(const LinkCapsule& a, const Eigen::Isometry3d& T_W_La, const LinkCapsule& b,
+                                 const Eigen::Isometry3d& T_W_Lb);
+
 /// Self-collision and static-obstacle checks of one robot.
 ///
 /// Thread safety: immutable after construction; all const members may run concurrently (each call
@@ -29,8 +34,10 @@ class CollisionChecker {
  public:
   explicit CollisionChecker(RobotModel robot, std::vector<StaticObstacle> obstacles = {});
 
-  /// True if any enabled capsule pair (RobotModel::self_collision_pairs) touches.
+  /// True if any enabled capsule pair (RobotModel::self_collision_pairs) touches (closed-form distance).
   bool self_collision(const Kinematics& k) const;
+  /// Smallest gap between enabled capsule pairs (m, <= 0 touching; +inf without pairs).
+  double self_distance(const Kinematics& k) const;
   /// Smallest distance from any checked sphere's surface (RobotModel::checked_spheres) to any static
   /// obstacle (m, <= 0 in contact; +inf without obstacles). centers_W: one column per sphere.
   double static_clearance(const Eigen::Matrix3Xd& centers_W) const;

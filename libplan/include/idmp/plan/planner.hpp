@@ -68,12 +68,18 @@ struct PlanRequest {
   OmplConfig ompl{};
   InteractiveConfig interactive{};
   int reactive_max_steps = 2000;    ///< plan(): closed-loop steps before giving up
+  /// plan() with the reactive controller: pass through the via point of the best-ranked CHOMP initial
+  /// guess first (switching when every joint is within reactive_subgoal_tolerance_rad of it).
+  bool reactive_via_guess = true;
+  double reactive_subgoal_tolerance_rad = 0.2;
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
 
   /// Visits the request's own scalar fields (the nested configs have their own visitors).
   template <class F>
   void for_each_field(F&& f) {
     f("reactive_max_steps", reactive_max_steps);
+    f("reactive_via_guess", reactive_via_guess);
+    f("reactive_subgoal_tolerance_rad", reactive_subgoal_tolerance_rad);
   }
 };
 

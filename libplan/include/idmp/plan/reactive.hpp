@@ -31,7 +31,8 @@ struct ReactiveConfig {
   double dt_s = 0.02;                       ///< control period used by step()
   /// Self-collision repulsion: sphere pairs on the link pairs the robot checks for self-collision push
   /// apart with the same w(d) ramp over their gap, from self_influence_m down to self_full_repulsion_m.
-  /// Pairs already closer than self_full_repulsion_m at the goal are left out (mounting geometry).
+  /// Pairs whose spheres overlap at the goal are left out (mounting geometry); a pair closer than
+  /// self_influence_m at the goal has its band end at that gap, so the goal stays reachable.
   double self_full_repulsion_m = 0.02;
   double self_influence_m = 0.06;
   /// Joint limits: within joint_limit_margin_rad of a limit, a joint-space row pushes the joint back
@@ -96,6 +97,7 @@ class ReactiveController {
   Eigen::VectorXd goal_rad_;
   Eigen::Matrix3Xd goal_centers_W_;
   std::vector<std::pair<int, int>> self_pairs_;  // sphere pairs of the self-repulsion term
+  std::vector<double> self_goal_gap_;            // their gap at the goal
 };
 
 }  // namespace idmp::plan
