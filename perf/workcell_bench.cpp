@@ -27,7 +27,8 @@ using namespace idmp;
 using namespace idmp::plan;
 namespace ob = ompl::base;
 
-// The field motion validator's stepping rule on the exact FCL clearance (a true lower bound).
+// The field motion validator's stepping rule (ClearanceMotionValidator: step max(c - margin, floor)) on
+// the exact FCL clearance, with the same margin (2 cm) and floor (1 cm) as the field planner.
 class ExactStepValidator : public ob::MotionValidator {
  public:
   ExactStepValidator(const ob::SpaceInformationPtr& si, std::shared_ptr<const CollisionChecker> c, double margin_m)
@@ -43,7 +44,7 @@ class ExactStepValidator : public ob::MotionValidator {
       const double cl = c_->static_clearance(x);
       if (!(cl > margin_m_) || c_->self_collision(k)) return false;
       if (t >= 1.0) return true;
-      t = rate > 0 ? std::min(1.0, t + std::max(cl - margin_m_, 0.5 * margin_m_) / rate) : 1.0;
+      t = rate > 0 ? std::min(1.0, t + std::max(cl - margin_m_, std::min(0.01, 0.5 * margin_m_)) / rate) : 1.0;
     }
   }
   bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>&) const override {
@@ -58,8 +59,9 @@ class ExactStepValidator : public ob::MotionValidator {
 std::vector<Eigen::VectorXd> exact_rrtconnect(const RobotModel& m, std::shared_ptr<const CollisionChecker> c,
                                               const Eigen::VectorXd& a, const Eigen::VectorXd& b, double time_s) {
   auto si = make_space_information(m);
-  si->setStateValidityChecker(std::make_shared<ExactValidityChecker>(si, c, 0.005));
-  si->setMotionValidator(std::make_shared<ExactStepValidator>(si, c, 0.005));
+  const double margin_m = OmplConfig{}.safety_margin_m;
+  si->setStateValidityChecker(std::make_shared<ExactValidityChecker>(si, c, margin_m));
+  si->setMotionValidator(std::make_shared<ExactStepValidator>(si, c, margin_m));
   si->setup();
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
   ob::ScopedState<> s(si->getStateSpace()), g(si->getStateSpace());

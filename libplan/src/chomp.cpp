@@ -46,6 +46,7 @@ void ChompConfig::validate() const {
   if (iterations_per_guess < 0) bad("iterations_per_guess");
   if (stall_iterations < 1) bad("stall_iterations");
   if (!(stall_progress_m >= 0)) bad("stall_progress_m");
+  if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
 }
 
@@ -73,12 +74,12 @@ std::vector<Eigen::VectorXd> ChompPlanner::waypoints() const {
 
 ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations) {
   if (xi_.rows() == 0) throw InvalidInput("replan() called before plan()");
-  ChompResult r = optimise(field, max_iterations < 0 ? cfg_.max_iterations : max_iterations, -1);
+  ChompResult r = optimise(field, max_iterations < 0 ? cfg_.max_iterations : max_iterations, false);
   if (!r.success) r.reason = detail::chomp_failure_reason(robot_, r, cfg_);
   return r;
 }
 
-ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, int stall_iterations) {
+ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool abandon_on_stall) {
   int iterations = 0, free_iterations = 0, since_progress = 0;
   double smooth = 0, obs = 0, best_wp = -std::numeric_limits<double>::infinity();
   ChompResult r;
@@ -99,12 +100,20 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, int s
       if (r.success && r.min_clearance_m >= 0.5 * target) break;
       have_check = false;
     }
-    // Early stopping of a hopeless guess: its worst waypoint stopped improving while still too close.
+    // Early stopping once the worst waypoint clearance stops improving: a trajectory that already
+    // passes the interpolated check is kept as it is; a hopeless guess (abandon_on_stall) is dropped.
     if (wp_min > best_wp + cfg_.stall_progress_m) {
       best_wp = wp_min;
       since_progress = 0;
-    } else if (stall_iterations > 0 && ++since_progress >= stall_iterations && wp_min < target) {
-      break;
+    } else if (++since_progress >= cfg_.stall_iterations) {
+      since_progress = 0;
+      if (wp_min > 0 && self_clear) {
+        r = check(field);
+        have_check = true;
+        if (r.success) break;
+        have_check = false;
+      }
+      if (abandon_on_stall) break;
     }
     obs = update(smooth);
   }

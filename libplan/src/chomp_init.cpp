@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "idmp/plan/chomp.hpp"
+#include "idmp/plan/planner.hpp"
 #include "idmp/types.hpp"
 #include "plan_internal.hpp"
 
@@ -122,7 +123,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
   for (; tried < std::min<int>(cfg_.guesses_tried, static_cast<int>(order.size())) && used < cfg_.max_iterations; ++tried) {
     set_polyline(guesses[static_cast<std::size_t>(order[static_cast<std::size_t>(tried)])]);
     if (tried == 0) select_self_pairs();  // depends on the start and goal only
-    const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), cfg_.stall_iterations);
+    const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), true);
     used += r.iterations;
     const bool better = best_xi.size() == 0 || (r.success && !best.success) ||
                         (r.success == best.success && r.min_clearance_m > best.min_clearance_m);
@@ -130,6 +131,31 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (r.success) {
       ++tried;
       break;
+    }
+  }
+  if (!best.success && cfg_.ompl_seed_time_s > 0 && used < cfg_.max_iterations) {
+    // Last resort: an RRTConnect path on the same field (collision-free with OMPL's margin) as the guess.
+    OmplConfig oc;
+    oc.solve_time_s = cfg_.ompl_seed_time_s;
+    const std::vector<Eigen::VectorXd> seed =
+        detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints);
+    if (!seed.empty()) {
+      // OMPL's interpolation keeps the path's vertices, so N states are taken as they are (resampling
+      // would cut its corners); the path itself is kept if the optimisation only makes it worse.
+      if (static_cast<int>(seed.size()) == cfg_.num_waypoints) {
+        for (int i = 0; i < cfg_.num_waypoints; ++i) xi_.row(i) = seed[static_cast<std::size_t>(i)].transpose();
+      } else {
+        set_polyline(seed);
+      }
+      const Eigen::MatrixXd seed_xi = xi_;
+      const ChompResult r0 = check(field);
+      // A valid seed only needs smoothing: one guess's budget, not all that is left.
+      const int budget = r0.success ? std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used) : cfg_.max_iterations - used;
+      ChompResult r = optimise(field, budget, false);
+      used += r.iterations;
+      ++tried;
+      if (!r.success && r0.success) r = r0, xi_ = seed_xi;
+      if (r.success || r.min_clearance_m > best.min_clearance_m) best = r, best_xi = xi_;
     }
   }
   xi_ = best_xi;

@@ -44,12 +44,16 @@ struct ChompConfig {
   /// joint 0), ranked by their penetration along guess_samples states in ONE field query.
   int initial_guesses = 16;
   int guess_samples = 12;
-  int guesses_tried = 4;               ///< the best-ranked ones are optimised in turn
-  int iterations_per_guess = 60;       ///< budget of one guess
-  /// A guess whose worst waypoint clearance has not grown by stall_progress_m in this many iterations
-  /// is abandoned for the next (early stopping of hopeless local minima).
-  int stall_iterations = 12;
+  int guesses_tried = 3;               ///< the best-ranked ones are optimised in turn
+  int iterations_per_guess = 40;       ///< budget of one guess
+  /// Early stopping: when the worst waypoint clearance has not grown by stall_progress_m in this many
+  /// iterations, a trajectory passing the interpolated check is returned as it is, and an initial
+  /// guess that does not is abandoned for the next (hopeless local minimum).
+  int stall_iterations = 10;
   double stall_progress_m = 0.002;
+  /// If no guess succeeds: an RRTConnect path on the field (default OmplConfig, this time limit) seeds
+  /// one more optimisation with the remaining iterations. 0 disables it.
+  double ompl_seed_time_s = 2.0;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
 
@@ -76,6 +80,7 @@ struct ChompConfig {
     f("iterations_per_guess", iterations_per_guess);
     f("stall_iterations", stall_iterations);
     f("stall_progress_m", stall_progress_m);
+    f("ompl_seed_time_s", ompl_seed_time_s);
   }
 };
 
@@ -124,7 +129,7 @@ class ChompPlanner {
   void select_self_pairs();                    // sphere pairs of the self-collision term
   double add_self_gradient(Eigen::MatrixXd& G);  // adds the self term's gradient; returns its cost
   ChompResult check(const FieldSnapshot& field);
-  ChompResult optimise(const FieldSnapshot& field, int max_iterations, int stall_iterations);
+  ChompResult optimise(const FieldSnapshot& field, int max_iterations, bool abandon_on_stall);
   void set_polyline(const std::vector<Eigen::VectorXd>& vertices);  // xi_ along it, uniform in joint length
 
   RobotModel robot_;
