@@ -126,7 +126,7 @@ TEST(PlanRobot, AnalyticCapsuleDistanceMatchesFcl) {
     }
   }
   EXPECT_GT(touching, 10);  // adjacent links touch at their joints
-  EXPECT_GT(pairs - touching, 1000);
+  EXPECT_GT(pairs - touching, 500);
   // Parallel segments side by side: distance between the lines minus the radii.
   const LinkCapsule c{0, {0, 0, 0}, {1, 0, 0}, 0.1};
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

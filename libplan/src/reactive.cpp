@@ -24,6 +24,7 @@ void ReactiveConfig::validate() const {
   if (!(dt_s > 0)) bad("dt_s");
   if (!(self_full_repulsion_m >= 0)) bad("self_full_repulsion_m");
   if (!(self_influence_m > self_full_repulsion_m)) bad("self_influence_m");
+  if (!(self_repulsion_weight >= 0)) bad("self_repulsion_weight");
   if (!(joint_limit_margin_rad > 0)) bad("joint_limit_margin_rad");
   if (!(joint_limit_weight >= 0)) bad("joint_limit_weight");
 }
@@ -112,7 +113,7 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
     robot_.sphere_jacobian(b.kinematics[0], a, xa, J);
     robot_.sphere_jacobian(b.kinematics[0], c, xc, Jb);
     const Eigen::RowVectorXd row = n.transpose() * (J - Jb);  // d gap / dq
-    const double row_w = cfg_.repulsion_weight * w;
+    const double row_w = cfg_.self_repulsion_weight * w;
     H.noalias() += row_w * row.transpose() * row;
     rhs.noalias() += row_w * row.transpose() * (2 * cfg_.max_point_speed_m_s * w);
   }

@@ -35,6 +35,8 @@ struct ReactiveConfig {
   /// self_influence_m at the goal has its band end at that gap, so the goal stays reachable.
   double self_full_repulsion_m = 0.02;
   double self_influence_m = 0.06;
+  /// DLS row weight per unit w of a self pair: one row must outweigh the 29 attraction rows.
+  double self_repulsion_weight = 500.0;
   /// Joint limits: within joint_limit_margin_rad of a limit, a joint-space row pushes the joint back
   /// (weight joint_limit_weight at the limit, 0 at the margin), on top of the final clamp.
   double joint_limit_margin_rad = 0.15;
@@ -58,6 +60,7 @@ struct ReactiveConfig {
     f("dt_s", dt_s);
     f("self_full_repulsion_m", self_full_repulsion_m);
     f("self_influence_m", self_influence_m);
+    f("self_repulsion_weight", self_repulsion_weight);
     f("joint_limit_margin_rad", joint_limit_margin_rad);
     f("joint_limit_weight", joint_limit_weight);
   }
