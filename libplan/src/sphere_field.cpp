@@ -27,7 +27,17 @@ double SphereBatch::min_clearance(int k, int* sphere) const {
 
 void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
                            std::span<double> gradient_W) {
-  field.query(centers_W, {distance_m, gradient_W, {}});
+  // Signed clearance: a centre inside an obstacle (thin bar, box) gets a negative distance whose
+  // gradient points out of it, so CHOMP and the reactive controller push it out instead of deeper and
+  // the checkers see the penetration. Maps without normals answer +distance (the unsigned field).
+  std::vector<double> sd(distance_m.size());
+  field.query(centers_W, {distance_m, gradient_W, {}, sd});
+  for (std::size_t i = 0; i < sd.size(); ++i) {
+    if (!(sd[i] < 0)) continue;
+    distance_m[i] = sd[i];
+    if (!gradient_W.empty())
+      for (std::size_t a = 0; a < 3; ++a) gradient_W[3 * i + a] = -gradient_W[3 * i + a];
+  }
 }
 
 void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const std::vector<Eigen::VectorXd>& q_rad,

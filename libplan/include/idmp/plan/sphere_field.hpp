@@ -28,8 +28,10 @@ struct SphereBatch {
   double min_clearance(int k, int* sphere = nullptr) const;
 };
 
-/// The one place where planners query the field: distance (and gradient) at the given centres.
-/// Every planner's clearance goes through here, so the choice of unsigned / signed distance is made once.
+/// The one place where planners query the field: SIGNED distance (QueryOutputs::signed_distance;
+/// negative inside an obstacle) and its gradient (pointing out of the obstacle where negative) at the
+/// given centres. Every planner's clearance goes through here (CHOMP cost and gradient, reactive
+/// controller, OMPL validity, clearance and motion validation, path checks).
 void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
                            std::span<double> gradient_W);
 
