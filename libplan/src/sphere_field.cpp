@@ -30,10 +30,15 @@ void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_
   // Signed clearance: a centre inside an obstacle (thin bar, box) gets a negative distance whose
   // gradient points out of it, so CHOMP and the reactive controller push it out instead of deeper and
   // the checkers see the penetration. Maps without normals answer +distance (the unsigned field).
+  // The sign is trusted only within kSignBand_m of the surface: far from it the field's sign is the side
+  // of the nearest tangent plane, and space behind a surface seen from one camera only reads "inside"
+  // (a workcell start 3 cm clear of everything read -0.37 m). Centres inside thin bars, poles and the
+  // walls of boxes are within this band, which is what CHOMP needs to push them out.
+  constexpr double kSignBand_m = 0.06;
   std::vector<double> sd(distance_m.size());
   field.query(centers_W, {distance_m, gradient_W, {}, sd});
   for (std::size_t i = 0; i < sd.size(); ++i) {
-    if (!(sd[i] < 0)) continue;
+    if (!(sd[i] < 0) || distance_m[i] > kSignBand_m) continue;
     distance_m[i] = sd[i];
     if (!gradient_W.empty())
       for (std::size_t a = 0; a < 3; ++a) gradient_W[3 * i + a] = -gradient_W[3 * i + a];

@@ -30,7 +30,8 @@ struct SphereBatch {
 
 /// The one place where planners query the field: SIGNED distance (QueryOutputs::signed_distance;
 /// negative inside an obstacle) and its gradient (pointing out of the obstacle where negative) at the
-/// given centres. Every planner's clearance goes through here (CHOMP cost and gradient, reactive
+/// given centres; the sign is used within 6 cm of the surface only (beyond, +distance: the far-field
+/// sign is unreliable behind surfaces seen from one side). Every planner's clearance goes through here (CHOMP cost and gradient, reactive
 /// controller, OMPL validity, clearance and motion validation, path checks).
 void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
                            std::span<double> gradient_W);
