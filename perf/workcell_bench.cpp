@@ -4,6 +4,7 @@
 // also runs with an exact FCL checker on the same primitives in the same run (time ratio).
 //
 //   workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive] [--jsonl FILE]
+//                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line, default 1 here)
 #include <idmp/plan/ompl_field.hpp>
 #include <idmp/plan/planner.hpp>
 #include <ompl/base/ProblemDefinition.h>
@@ -119,6 +120,7 @@ double percentile(std::vector<double> v, double p) {
 
 int main(int argc, char** argv) {
   int cells = 100, threads = 2;
+  bool attract_joint_line = true;  // the reactive setting measured in RESULTS.md section 10
   unsigned seed0 = 1000;
   std::string planners = "chomp,rrtconnect,reactive", jsonl;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -128,6 +130,7 @@ int main(int argc, char** argv) {
     else if (k == "--threads") threads = std::stoi(v);
     else if (k == "--planners") planners = v;
     else if (k == "--jsonl") jsonl = v;
+    else if (k == "--reactive-joint-line") attract_joint_line = v == "1";
     else { std::fprintf(stderr, "workcell_bench: unknown option %s\n", k.c_str()); return 2; }
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -161,6 +164,7 @@ int main(int argc, char** argv) {
       if (planners.find(name) == std::string::npos) continue;
       PlanRequest req;
       req.planner = planner_from_string(name);
+      req.reactive.attract_along_joint_line = attract_joint_line;
       req.start_rad = start;
       req.goal_rad = goal;
       const PlanResult r = idmp::plan::plan(robot, *field, req);

@@ -87,10 +87,10 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
     const double goal_c = b.clearance_m[static_cast<std::size_t>(S + s)];
     const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)], goal_c) : 0.0;
     robot_.sphere_jacobian(b.kinematics[0], s, x, J);
-    // Attraction along the joint-space line to the goal, seen at this sphere (J (q_g - q)); near the
-    // goal it is x_g - x. Pulling each sphere straight at its goal position instead would let the arm
-    // settle in an equivalent pose 2 pi away on a joint (same spheres, different joints).
-    const Eigen::Vector3d to_goal = J * (goal_rad_ - q_rad);
+    // Attraction: straight at the sphere's goal position, or (attract_along_joint_line) along the
+    // joint-space line to the goal seen at this sphere, J (q_g - q), which near the goal is x_g - x.
+    const Eigen::Vector3d to_goal =
+        cfg_.attract_along_joint_line ? Eigen::Vector3d(J * (goal_rad_ - q_rad)) : Eigen::Vector3d(goal_centers_W_.col(s) - x);
     const Eigen::Vector3d attract = to_goal / std::max(to_goal.norm(), cfg_.goal_blend_m);
     const Eigen::Vector3d away = w > 0 ? Eigen::Vector3d(g / g.norm()) : Eigen::Vector3d::Zero();
     const Eigen::Vector3d v = cfg_.max_point_speed_m_s * (w * away + (1 - w) * attract);

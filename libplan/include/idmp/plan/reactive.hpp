@@ -41,6 +41,12 @@ struct ReactiveConfig {
   /// (weight joint_limit_weight at the limit, 0 at the margin), on top of the final clamp.
   double joint_limit_margin_rad = 0.15;
   double joint_limit_weight = 5.0;
+  /// Attract each sphere along the joint-space line to the goal (J (q_goal - q)) instead of straight at
+  /// its goal position. The straight pull can settle in an equivalent pose 2 pi away on a joint; the
+  /// joint-line pull reached more workcell goals (perf/RESULTS.md section 10) but its 29 agreeing rows
+  /// outvote the repulsion of a ball coming head-on (PlanReactive.AvoidsMovingBallAndReachesGoal), so
+  /// it is off by default.
+  bool attract_along_joint_line = false;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
 
@@ -63,6 +69,7 @@ struct ReactiveConfig {
     f("self_repulsion_weight", self_repulsion_weight);
     f("joint_limit_margin_rad", joint_limit_margin_rad);
     f("joint_limit_weight", joint_limit_weight);
+    f("attract_along_joint_line", attract_along_joint_line);
   }
 };
 
