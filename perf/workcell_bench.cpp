@@ -120,7 +120,7 @@ double percentile(std::vector<double> v, double p) {
 
 int main(int argc, char** argv) {
   int cells = 100, threads = 2;
-  bool attract_joint_line = true;  // the reactive setting measured in RESULTS.md section 10
+  bool attract_joint_line = true;  // the reactive setting measured in RESULTS.md ("Planning in a workcell")
   unsigned seed0 = 1000;
   std::string planners = "chomp,rrtconnect,reactive", jsonl;
   for (int i = 1; i + 1 < argc; i += 2) {

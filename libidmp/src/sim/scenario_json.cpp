@@ -1,14 +1,16 @@
 // JSON scenario parser (format: libidmp/docs/scenario-format.md). Every object is checked against the
 // keys it may hold, so a typo is an error naming the key instead of a silently ignored setting.
 #include <idmp/io/mesh_io.hpp>
+#include <idmp/io/png.hpp>
 #include <idmp/sim/scenario.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <fstream>
+#include <limits>
 #include <set>
-#include <sstream>
+
+#include "io/file_check.hpp"
 
 namespace idmp::sim {
 namespace {
@@ -173,7 +175,13 @@ class Parser {
     auto integer = [&](const char* key, int dflt) {
       if (!j.contains(key)) return dflt;
       if (!j[key].is_number_integer()) fail(where + "." + key, "must be an integer");
-      return j[key].get<int>();
+      // Range-checked before the narrowing, so 99999999999 is named rather than wrapped to another size.
+      const long long v = j[key].is_number_unsigned() && j[key].get<unsigned long long>() > 1ull << 62
+                              ? std::numeric_limits<long long>::max()
+                              : j[key].get<long long>();
+      if (v < 1 || v > kMaxImageSide)
+        fail(where + "." + key, "must be in 1.." + std::to_string(kMaxImageSide) + ", got " + j[key].dump());
+      return static_cast<int>(v);
     };
     K.width = integer("width", K.width);
     K.height = integer("height", K.height);
@@ -237,6 +245,8 @@ Scenario parse_scenario_json(const std::string& text, const std::string& origin,
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw InvalidInput(origin + ": invalid JSON: " + e.what());
+  } catch (const json::exception& e) {  // out_of_range 406: a number beyond double range (fuzz_scenario)
+    throw InvalidInput(origin + ": invalid JSON value: " + e.what());
   }
   try {
     return Parser(origin, base_dir).scenario(j);
@@ -246,11 +256,8 @@ Scenario parse_scenario_json(const std::string& text, const std::string& origin,
 }
 
 Scenario load_scenario_file(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw InvalidInput("cannot read scenario file '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_scenario_json(ss.str(), path, std::filesystem::path(path).parent_path().string());
+  const std::string text = io_detail::read_small_file(path, "scenario file", io_detail::kMaxJsonFileBytes);
+  return parse_scenario_json(text, path, std::filesystem::path(path).parent_path().string());
 }
 
 }  // namespace idmp::sim

@@ -43,7 +43,7 @@ struct ReactiveConfig {
   double joint_limit_weight = 5.0;
   /// Attract each sphere along the joint-space line to the goal (J (q_goal - q)) instead of straight at
   /// its goal position. The straight pull can settle in an equivalent pose 2 pi away on a joint; the
-  /// joint-line pull reached more workcell goals (perf/RESULTS.md section 10) but its 29 agreeing rows
+  /// joint-line pull reached more workcell goals (perf/RESULTS.md, "Planning in a workcell") but its 29 agreeing rows
   /// outvote the repulsion of a ball coming head-on (PlanReactive.AvoidsMovingBallAndReachesGoal), so
   /// it is off by default.
   bool attract_along_joint_line = false;
