@@ -28,3 +28,10 @@ add_executable(eval_real ${CMAKE_CURRENT_SOURCE_DIR}/eval_real.cpp ${CMAKE_CURRE
 target_link_libraries(eval_real PRIVATE idmp nlohmann_json::nlohmann_json nanoflann::nanoflann)
 target_compile_definitions(eval_real PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 idmp_target_flags(eval_real)
+
+# Workcell planning benchmark (issue 10): plain program, needs libplan and the simulator.
+if(TARGET idmp_plan)
+  add_executable(workcell_bench ${CMAKE_CURRENT_SOURCE_DIR}/workcell_bench.cpp)
+  target_link_libraries(workcell_bench PRIVATE idmp idmp_plan)
+  idmp_target_flags(workcell_bench)
+endif()

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "idmp/types.hpp"
+#include "plan_internal.hpp"
 
 namespace idmp::plan {
 namespace {
@@ -38,6 +39,15 @@ void ChompConfig::validate() const {
   if (!(check_step_m > 0)) bad("check_step_m");
   if (!(self_epsilon_m > 0)) bad("self_epsilon_m");
   if (!(self_collision_weight >= 0)) bad("self_collision_weight");
+  if (joint_limit_projection_iterations < 0) bad("joint_limit_projection_iterations");
+  if (initial_guesses < 1) bad("initial_guesses");
+  if (guess_samples < 1) bad("guess_samples");
+  if (guesses_tried < 1) bad("guesses_tried");
+  if (iterations_per_guess < 0) bad("iterations_per_guess");
+  if (stall_iterations < 1) bad("stall_iterations");
+  if (!(stall_progress_m >= 0)) bad("stall_progress_m");
+  if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
+  if (!(target_clearance_m >= 0)) bad("target_clearance_m");
 }
 
 ChompPlanner::ChompPlanner(RobotModel robot, ChompConfig cfg, std::shared_ptr<const CollisionChecker> checker)
@@ -62,43 +72,52 @@ std::vector<Eigen::VectorXd> ChompPlanner::waypoints() const {
   return w;
 }
 
-ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd& start_rad,
-                               const Eigen::VectorXd& goal_rad) {
-  robot_.check_config(start_rad, "start");
-  robot_.check_config(goal_rad, "goal");
-  if (!robot_.within_limits(start_rad)) throw InvalidInput("start is outside the joint limits");
-  if (!robot_.within_limits(goal_rad)) throw InvalidInput("goal is outside the joint limits");
-  const int N = cfg_.num_waypoints;
-  xi_.resize(N, robot_.dof());
-  for (int i = 0; i < N; ++i) {
-    const double t = static_cast<double>(i) / (N - 1);
-    xi_.row(i) = ((1 - t) * start_rad + t * goal_rad).transpose();
-  }
-  select_self_pairs();
-  return replan(field);
-}
-
 ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations) {
   if (xi_.rows() == 0) throw InvalidInput("replan() called before plan()");
-  const int max_it = max_iterations < 0 ? cfg_.max_iterations : max_iterations;
-  int iterations = 0, free_iterations = 0;
-  double smooth = 0, obs = 0;
+  ChompResult r = optimise(field, max_iterations < 0 ? cfg_.max_iterations : max_iterations, false);
+  if (!r.success) r.reason = detail::chomp_failure_reason(robot_, r, cfg_);
+  return r;
+}
+
+ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool abandon_on_stall) {
+  int iterations = 0, free_iterations = 0, since_progress = 0;
+  double smooth = 0, obs = 0, best_wp = -std::numeric_limits<double>::infinity();
+  ChompResult r;
+  bool have_check = false;
   for (; iterations < max_it; ++iterations) {
-    evaluate(field);
+    evaluate(field);  // the one field query of this iteration
     // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
+    const double wp_min = batch_.min_clearance();
     const double target = std::min({cfg_.target_clearance_m, batch_.min_clearance(0),
                                     batch_.min_clearance(batch_.num_configs - 1)});
-    // Stop before updating, so the returned trajectory is the one just evaluated.
-    // Waypoints are clear; between them the spheres may still cut a corner, so confirm on the
-    // interpolated trajectory (with half the target as slack) before stopping.
-    // Self-collision: half the band as slack, since spheres only approximate the FCL capsules.
-    const bool self_clear = min_self_gap_ >= 0.5 * cfg_.self_epsilon_m;
-    if (batch_.min_clearance() >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free &&
-        check(field).min_clearance_m >= 0.5 * target)
-      break;
+    // Stop before updating, so the returned trajectory is the one just evaluated. Waypoints are clear;
+    // between them the spheres may still cut a corner, so confirm on the interpolated trajectory (with
+    // half the target as slack). Self-collision: half the band as slack (spheres approximate capsules).
+    const bool self_clear = min_self_gap_ >= 0;
+    if (wp_min >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free) {
+      r = check(field);
+      have_check = true;
+      if (r.success && r.min_clearance_m >= 0.5 * target) break;
+      have_check = false;
+    }
+    // Early stopping once the worst waypoint clearance stops improving: a trajectory that already
+    // passes the interpolated check is kept as it is; a hopeless guess (abandon_on_stall) is dropped.
+    if (wp_min > best_wp + cfg_.stall_progress_m) {
+      best_wp = wp_min;
+      since_progress = 0;
+    } else if (++since_progress >= cfg_.stall_iterations) {
+      since_progress = 0;
+      if (wp_min > 0 && self_clear) {
+        r = check(field);
+        have_check = true;
+        if (r.success) break;
+        have_check = false;
+      }
+      if (abandon_on_stall) break;
+    }
     obs = update(smooth);
   }
-  ChompResult r = check(field);
+  if (!have_check) r = check(field);
   r.iterations = iterations;
   r.obstacle_cost = obs;
   r.smoothness_cost = smooth;
@@ -113,9 +132,12 @@ void ChompPlanner::evaluate(const FieldSnapshot& field) {
   min_self_gap_ = std::numeric_limits<double>::infinity();
   const int S = robot_.num_spheres();
   for (int i = 1; i < N - 1; ++i)
-    for (const auto& [a, b] : self_sphere_pairs_)
+    for (std::size_t p = 0; p < self_sphere_pairs_.size(); ++p) {
+      const auto [a, b] = self_sphere_pairs_[p];
       min_self_gap_ = std::min(min_self_gap_, (batch_.centers_W.col(i * S + a) - batch_.centers_W.col(i * S + b)).norm() -
-                                                  robot_.spheres()[a].radius_m - robot_.spheres()[b].radius_m);
+                                                  robot_.spheres()[a].radius_m - robot_.spheres()[b].radius_m -
+                                                  self_required_gap_[p]);
+    }
 }
 
 double ChompPlanner::update(double& smooth_cost) {
@@ -169,6 +191,7 @@ double ChompPlanner::update(double& smooth_cost) {
 
 void ChompPlanner::select_self_pairs() {
   self_sphere_pairs_.clear();
+  self_required_gap_.clear();
   if (cfg_.self_collision_weight == 0.0) return;
   std::vector<std::pair<int, int>> links;
   for (const auto& [a, b] : robot_.self_collision_pairs()) {
@@ -183,9 +206,12 @@ void ChompPlanner::select_self_pairs() {
       const auto key = std::make_pair(std::min(sp[a].link, sp[b].link), std::max(sp[a].link, sp[b].link));
       if (std::find(links.begin(), links.end(), key) == links.end()) continue;
       const double r = sp[a].radius_m + sp[b].radius_m;
-      if ((c0.col(a) - c0.col(b)).norm() - r < cfg_.self_epsilon_m || (c1.col(a) - c1.col(b)).norm() - r < cfg_.self_epsilon_m)
-        continue;
+      // Spheres overlapping at an end belong to the design (mounting, adjacent links): left out. A pair
+      // that is merely close at an end still pays the cost; it is "clear" at half its end gap.
+      const double end_gap = std::min((c0.col(a) - c0.col(b)).norm() - r, (c1.col(a) - c1.col(b)).norm() - r);
+      if (end_gap <= 0) continue;
       self_sphere_pairs_.emplace_back(a, b);
+      self_required_gap_.push_back(0.5 * std::min(cfg_.self_epsilon_m, end_gap));
     }
 }
 
@@ -247,22 +273,13 @@ void ChompPlanner::advance(double waypoints) {
 }
 
 ChompResult ChompPlanner::check(const FieldSnapshot& field) {
+  const detail::PathCheck c = detail::check_path(robot_, field, checker_.get(), waypoints(), cfg_.check_step_m);
   ChompResult r;
-  const std::vector<Eigen::VectorXd> dense = densify(robot_, waypoints(), cfg_.check_step_m);
-  SphereBatch b;
-  evaluate_spheres(robot_, field, dense, false, b);
-  r.min_clearance_m = b.min_clearance();
-  bool static_ok = true;
-  if (checker_) {
-    Eigen::Matrix3Xd c(3, robot_.num_spheres());
-    for (std::size_t k = 0; k < dense.size() && !r.self_collision; ++k) {
-      r.self_collision = checker_->self_collision(b.kinematics[k]);
-      if (!checker_->obstacles().empty()) static_ok = static_ok && checker_->static_clearance(b.centers_W.middleCols(
-                                                                       static_cast<Eigen::Index>(k) * robot_.num_spheres(),
-                                                                       robot_.num_spheres())) > 0;
-    }
-  }
-  r.success = r.min_clearance_m > 0 && !r.self_collision && static_ok;
+  r.min_clearance_m = c.min_clearance_m;
+  r.worst_sphere = c.worst_sphere;
+  r.self_collision = c.self_collision;
+  r.static_collision = c.static_collision;
+  r.success = c.ok;
   return r;
 }
 
