@@ -58,17 +58,4 @@ bool in_view(const DepthFrame& f, const Eigen::Vector3d& p_W, double far_pad_m) 
   return z >= f.intrinsics.depth_min_m && z <= f.intrinsics.depth_max_m + far_pad_m;
 }
 
-Visibility classify_point(const DepthFrame& f, const Eigen::Vector3d& p_W, double margin_m) {
-  int u, v;
-  double z;
-  if (!project(f, p_W, &u, &v, &z)) return Visibility::Outside;
-  const auto& K = f.intrinsics;
-  if (z < K.depth_min_m || z > K.depth_max_m) return Visibility::Outside;
-  const double m = f.depth.at(u, v);
-  if (!(m > K.depth_min_m && m < K.depth_max_m)) return Visibility::NoReturn;
-  if (m < z - margin_m) return Visibility::Occluded;
-  if (m > z + margin_m) return Visibility::Behind;
-  return Visibility::Surface;
-}
-
 }  // namespace idmp::detail

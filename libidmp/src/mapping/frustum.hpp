@@ -1,5 +1,5 @@
 #pragma once
-// Camera frustum tests and the per-point visibility evidence used by dynamic removal.
+// Camera frustum tests and point projection (removal.hpp builds its evidence on them).
 #include <Eigen/Geometry>
 #include <array>
 
@@ -24,19 +24,8 @@ class Frustum {
   double radius_ = 0;
 };
 
-enum class Visibility {
-  Outside,   ///< not in this camera's view (off image, behind, or beyond range)
-  NoReturn,  ///< projects onto an invalid pixel: no evidence
-  Occluded,  ///< something nearer hides it: no evidence of motion
-  Surface,   ///< measured depth agrees with the point (within the margin)
-  Behind,    ///< the measurement passed through it: the point's space is seen empty
-};
-
 /// Pixel (u, v) and depth z of p_W in the camera; false if behind the camera or off the image.
 bool project(const DepthFrame& frame, const Eigen::Vector3d& p_W, int* u, int* v, double* z);
-
-/// Classifies p_W against one frame's depth image. margin_m is the visibility margin.
-Visibility classify_point(const DepthFrame& frame, const Eigen::Vector3d& p_W, double margin_m);
 
 /// True if p_W projects inside the image within [depth_min, depth_max + far_pad_m].
 bool in_view(const DepthFrame& frame, const Eigen::Vector3d& p_W, double far_pad_m);

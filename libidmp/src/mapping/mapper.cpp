@@ -142,7 +142,8 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
     bool through = false, immediate = false, no_return = false;
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const DepthFrame& f = frames[c];
-      const double sigma3 = 3.0 * cfg_.depth_noise_m_per_m2 * (p - f.T_W_C.translation()).squaredNorm();
+      const double z = (p - f.T_W_C.translation()).norm();
+      const double sigma3 = 3.0 * cfg_.depth_noise_m_per_m2 * z * z;
       if (!(d[i] > std::max(cfg_.eta_dyn_m, sigma3))) continue;  // within this camera's noise of a surface
       const detail::CameraEvidence e = detail::removal_evidence(f, p, rp, no_return_ok[c] != 0);
       if (e.kind == detail::Evidence::Supported) {
@@ -153,7 +154,6 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
       immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg_.removal_immediate_gap_m);
       // A point a pose error away from a current surface may be its displaced edge: no-return
       // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
-      const double z = (p - f.T_W_C.translation()).norm();
       const double pose_reach = cfg_.removal_pose_tolerance_m + z * cfg_.removal_pose_tolerance_rad;
       no_return = no_return || (e.kind == detail::Evidence::NoReturn && d[i] > cfg_.eta_dyn_m + pose_reach);
     }
