@@ -1,6 +1,7 @@
 // Option parsing for the idmp subcommands (see cli_args.hpp).
 #include "cli_args.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -108,6 +109,15 @@ std::optional<std::vector<double>> ParsedArgs::get_doubles(const std::string& na
   if (count && out.size() != count)
     fail("--" + name + ": expected " + std::to_string(count) + " comma-separated numbers, got '" + *s + "'");
   return out;
+}
+
+std::optional<std::array<double, 6>> get_base_pose(const ParsedArgs& a, const std::string& name) {
+  const auto v = a.get_doubles(name, 0);  // non-finite values fail here (to_double)
+  if (!v) return std::nullopt;
+  if (v->size() != 3 && v->size() != 6) a.fail("--" + name + ": expected x,y,z or x,y,z,roll,pitch,yaw");
+  std::array<double, 6> pose{};
+  std::copy(v->begin(), v->end(), pose.begin());
+  return pose;
 }
 
 }  // namespace idmp::cli

@@ -4,6 +4,7 @@
 // commands never have to validate argument syntax themselves.
 #include <idmp/types.hpp>
 
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
@@ -45,6 +46,10 @@ class ParsedArgs {
   std::map<std::string, std::vector<std::string>> values_;
   bool help_ = false;
 };
+
+/// A robot base pose option "x,y,z[,roll,pitch,yaw]" (metres, radians; the angles default to 0), or
+/// nullopt when the option is absent. Any other count or a non-finite value fails naming the option.
+std::optional<std::array<double, 6>> get_base_pose(const ParsedArgs& a, const std::string& name = "base");
 
 /// Parses a whole decimal number (no trailing text) or returns nullopt.
 std::optional<double> to_double(const std::string& s);

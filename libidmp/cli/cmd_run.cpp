@@ -20,6 +20,7 @@
 #include "cli_args.hpp"
 #include "commands.hpp"
 #include "run_report.hpp"
+#include "run_robot.hpp"
 
 namespace fs = std::filesystem;
 using namespace idmp::cli;
@@ -92,14 +93,19 @@ std::string frame_name(std::size_t i) {
 int run_run_command(const std::vector<std::string>& args) {
   const ParsedArgs a(args, "idmp run",
                      {{"out"}, {"format"}, {"config"}, {"queries"}, {"query-frames"}, {"frames"}, {"threads"},
-                      {"resolution"}, {"save-map"}, {"save-points"}, {"slice", true, true}, {"quiet", false}},
+                      {"resolution"}, {"save-map"}, {"save-points"}, {"slice", true, true}, {"quiet", false}, {"robot"},
+                      {"base"}},
                      {"SEQ"});
   if (a.help()) {
     std::cout << "usage: idmp run SEQ --out DIR [--format auto|idmp|7scenes|replica|tum] [--config FILE.json]\n"
                  "  [--queries Q.csv] [--query-frames all|last|N,M,...] [--frames A:B] [--threads N]\n"
                  "  [--resolution M] [--save-map FILE] [--save-points FILE.ply] [--slice z=H|x=X|y=Y ...] [--quiet]\n"
+                 "  [--robot ur5|panda [--base x,y,z[,roll,pitch,yaw]]]\n"
                  "--resolution M rescales every default derived from the resolution; keys set in --config keep\n"
-                 "their values (see 'idmp config --config FILE --resolution M' for the effective config)\n";
+                 "their values (see 'idmp config --config FILE --resolution M' for the effective config)\n"
+                 "--robot filters the robot out of the map: its collision spheres at each frame's joint state\n"
+                 "(SEQ/joints.txt, one line 'timestamp q0 q1 ...' per frame) plus self_filter_margin_m; --base is\n"
+                 "its base pose in the world (metres, radians; default the origin)\n";
     return 0;
   }
   // 1. Every argument and input file, before any mapping.
@@ -109,6 +115,7 @@ int run_run_command(const std::vector<std::string>& args) {
   const idmp::MapperConfig cfg = idmp::resolve_config(a.get("config"), a.get_double("resolution"));
   const auto reader = idmp::SequenceReader::open(a.positional(0), a.get("format").value_or("auto"));
   const FrameRange range = parse_frames(a, reader->num_frames());
+  const std::unique_ptr<RobotFilter> robot = RobotFilter::from_args(a, *reader);
   std::optional<Eigen::Matrix3Xd> queries;
   if (const auto q = a.get("queries")) queries = idmp::read_query_csv(*q);
   if (!queries && a.has("query-frames")) a.fail("--query-frames needs --queries");
@@ -132,9 +139,10 @@ int run_run_command(const std::vector<std::string>& args) {
   for (std::size_t i = range.begin; i < range.end; ++i) {
     auto t0 = Clock::now();
     const std::vector<idmp::DepthFrame> frames = reader->frame(i);
+    const std::span<const idmp::RobotSphere> robot_W = robot ? robot->spheres_at(i) : std::span<const idmp::RobotSphere>{};
     report.load_ms.push_back(ms_since(t0));
     t0 = Clock::now();
-    const idmp::UpdateStats st = mapper.update(frames);
+    const idmp::UpdateStats st = mapper.update(frames, robot_W);
     const double update_ms = ms_since(t0);
     report.add(st, update_ms);
     frames_csv << i << ',' << st.points_in << ',' << st.train_points << ',' << st.fused << ',' << st.removed << ','
@@ -170,6 +178,7 @@ int run_run_command(const std::vector<std::string>& args) {
                           {"threads", threads},
                           {"version", kVersion},
                           {"config", nlohmann::ordered_json::parse(idmp::config_to_json(cfg))}};
+  if (robot) extra["robot"] = robot->summary();
   report.write_summary((fs::path(out_dir) / "summary.json").string(), points.cols(), extra);
   return 0;
 }

@@ -8,17 +8,10 @@
 
 #include "bindings.hpp"
 #include "convert.hpp"
+#include "py_objects.hpp"
 
 namespace idmp_py {
 namespace {
-
-// Mutations are serialised by a mutex because the C++ field allows only one mutating thread and the
-// GIL is released while they run. Queries read the published snapshot and never take the mutex.
-struct PyField {
-  explicit PyField(const idmp::FieldConfig& cfg) : field((cfg.validate(), cfg)) {}
-  idmp::DistanceField field;
-  std::mutex mutation;
-};
 
 py::dict refit_stats(const idmp::RefitStats& s) {
   py::dict d;

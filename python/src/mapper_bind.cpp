@@ -5,23 +5,17 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <memory>
 #include <mutex>
 
 #include "bindings.hpp"
 #include "convert.hpp"
 #include "frames.hpp"
+#include "py_objects.hpp"
 
 namespace idmp_py {
 namespace {
-
-// The C++ Mapper allows one mutating thread at a time; the GIL is released during updates, so the
-// wrapper serialises mutation itself. Queries go through snapshot(), which is safe at any time.
-struct PyMapper {
-  explicit PyMapper(const idmp::MapperConfig& cfg) : mapper(std::make_unique<idmp::Mapper>(cfg)) {}
-  std::unique_ptr<idmp::Mapper> mapper;
-  std::mutex mutation;
-};
 
 py::dict update_stats(const idmp::UpdateStats& s) {
   py::dict d;
@@ -41,17 +35,42 @@ py::dict update_stats(const idmp::UpdateStats& s) {
   return d;
 }
 
-py::dict run_update(PyMapper& m, const std::vector<idmp::DepthFrame>& frames) {
+// (M, 4) rows x, y, z, radius (world frame, metres) -> the mapper's robot spheres; None = none. Checked
+// here so the error names the Python argument and row.
+std::vector<idmp::RobotSphere> robot_spheres_from_py(const py::object& obj) {
+  if (obj.is_none()) return {};
+  const DoubleArray a = DoubleArray::ensure(obj);
+  if (!a || a.ndim() != 2 || a.shape(1) != 4) {
+    std::string shape = "(";
+    for (py::ssize_t i = 0; a && i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    throw idmp::InvalidInput("robot_spheres: expected an (M, 4) array of rows x, y, z, radius, got " +
+                             (a ? "shape " + shape + (a.ndim() == 1 ? ",)" : ")") : std::string("a non-numeric value")));
+  }
+  std::vector<idmp::RobotSphere> out(static_cast<std::size_t>(a.shape(0)));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
+    const double* r = a.data() + 4 * i;
+    const std::string row = "robot_spheres[" + std::to_string(i) + "]";
+    if (!std::isfinite(r[0]) || !std::isfinite(r[1]) || !std::isfinite(r[2]))
+      throw idmp::InvalidInput(row + ": centre is not finite");
+    if (!std::isfinite(r[3]) || !(r[3] > 0))
+      throw idmp::InvalidInput(row + ": radius " + std::to_string(r[3]) + " is not a positive finite number");
+    out[static_cast<std::size_t>(i)] = {Eigen::Vector3d(r[0], r[1], r[2]), r[3]};
+  }
+  return out;
+}
+
+py::dict run_update(PyMapper& m, const std::vector<idmp::DepthFrame>& frames,
+                    const std::vector<idmp::RobotSphere>& robot_W) {
   idmp::UpdateStats s;
   {
     py::gil_scoped_release release;
     std::lock_guard lock(m.mutation);
-    s = m.mapper->update(frames);
+    s = m.mapper->update(frames, robot_W);
   }
   return update_stats(s);
 }
 
-constexpr const char* kUpdateDoc = R"(update(depth, K, T_W_C, *, depth_scale=None, depth_min_m=None, depth_max_m=None) -> dict
+constexpr const char* kUpdateDoc = R"(update(depth, K, T_W_C, *, depth_scale=None, depth_min_m=None, depth_max_m=None, robot_spheres=None) -> dict
 
 Integrates one multi-camera update (frame i of every camera) and publishes a new snapshot.
   depth: (H, W) image, a stacked (C, H, W) array or a list of C images. float = metres,
@@ -59,6 +78,10 @@ Integrates one multi-camera update (frame i of every camera) and publishes a new
   K:     3x3 [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], one shared by all cameras or (C, 3, 3).
   T_W_C: 4x4 camera(optical)-to-world pose, or (C, 4, 4) for C cameras.
   depth_min_m / depth_max_m: readings outside are dropped; None = the C++ PinholeIntrinsics defaults.
+  robot_spheres: (M, 4) rows x, y, z, radius (world frame, m) of the robot's collision spheres at this
+         update's joint state (idmp.plan.Robot.spheres(q)): depth points within radius +
+         config.self_filter_margin_m of a sphere are dropped before fusion and removal, so a robot in
+         view is not mapped as an obstacle. None = no robot.
 Returns the UpdateStats as a dict. ValueError (nothing changed) naming the camera on bad input.
 Releases the GIL; concurrent update() calls are serialised, query() never waits for them.)";
 
@@ -70,7 +93,8 @@ width x height depth image for K at pose T_W_C: each point goes to its nearest p
 per pixel wins, pixels without a point are 'no return' (so nothing is removed behind them), points
 behind the camera or outside the image are dropped. Lateral positions are therefore quantised to the
 pixel grid (<= half a pixel, i.e. 0.5 z / fx metres): choose K as fine as the cloud.
-  points: (N, 3) in the world frame (frame='world') or the camera optical frame (frame='camera').)";
+  points: (N, 3) in the world frame (frame='world') or the camera optical frame (frame='camera').
+  robot_spheres: as in update().)";
 
 }  // namespace
 
@@ -87,16 +111,20 @@ void bind_mapper(py::module_& m) {
       .def(
           "update",
           [](PyMapper& self, const py::object& depth, const py::object& K, const py::object& T_W_C,
-             const py::object& depth_scale, const py::object& depth_min_m, const py::object& depth_max_m) {
+             const py::object& depth_scale, const py::object& depth_min_m, const py::object& depth_max_m,
+             const py::object& robot_spheres) {
             const auto frames = frames_from_py(depth, K, T_W_C, {depth_scale, depth_min_m, depth_max_m});
-            return run_update(self, frames);
+            return run_update(self, frames, robot_spheres_from_py(robot_spheres));
           },
           py::arg("depth"), py::arg("K"), py::arg("T_W_C"), py::kw_only(), py::arg("depth_scale") = py::none(),
-          py::arg("depth_min_m") = py::none(), py::arg("depth_max_m") = py::none(), kUpdateDoc)
+          py::arg("depth_min_m") = py::none(), py::arg("depth_max_m") = py::none(),
+          py::arg("robot_spheres") = py::none(), kUpdateDoc)
       .def(
           "update_points",
           [](PyMapper& self, const py::object& points, const py::object& T_W_C, const py::object& K, int width, int height,
-             const std::string& frame, const py::object& depth_min_m, const py::object& depth_max_m) {
+             const std::string& frame, const py::object& depth_min_m, const py::object& depth_max_m,
+             const py::object& robot_spheres) {
+            const std::vector<idmp::RobotSphere> robot_W = robot_spheres_from_py(robot_spheres);
             if (frame != "world" && frame != "camera")
               throw idmp::InvalidInput("frame: expected 'world' or 'camera', got '" + frame + "'");
             // Before the width x height image is allocated: 100000 x 100000 is a ValueError, not a bad_alloc.
@@ -123,11 +151,11 @@ void bind_mapper(py::module_& m) {
                 f.depth = render_points(pts.map(), f.intrinsics);
               }
             }
-            return run_update(self, {f});
+            return run_update(self, {f}, robot_W);
           },
           py::arg("points"), py::arg("T_W_C"), py::arg("K"), py::arg("width"), py::arg("height"), py::kw_only(),
           py::arg("frame") = "world", py::arg("depth_min_m") = py::none(), py::arg("depth_max_m") = py::none(),
-          kUpdatePointsDoc)
+          py::arg("robot_spheres") = py::none(), kUpdatePointsDoc)
       .def(
           "query",
           [](PyMapper& self, const py::object& points, bool gradient, bool variance) {

@@ -22,4 +22,8 @@ PYBIND11_MODULE(idmp, m) {
   idmp_py::bind_config(m);
   idmp_py::bind_field(m);
   idmp_py::bind_mapper(m);
+  idmp_py::bind_snapshot(m);
+#ifdef IDMP_HAVE_PLAN
+  idmp_py::bind_plan(m);
+#endif
 }

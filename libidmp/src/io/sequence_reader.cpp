@@ -56,11 +56,20 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir, con
     case SequenceFormat::Tum: cams = io_detail::build_tum(dir); break;
     case SequenceFormat::Auto: break;
   }
-  return std::make_unique<SequenceReader>(dir, f, std::move(cams));
+  // joints.txt belongs to the multi-sensor update: one in a camera folder would be ignored, so say so.
+  for (const CameraTrack& c : cams) {
+    const std::string misplaced = join(join(dir, c.name), "joints.txt");
+    if (f == SequenceFormat::Idmp && is_dir(join(dir, "cam0")) && is_file(misplaced))
+      fail(misplaced, 0, "", "joints.txt belongs in the sequence folder " + dir + ", not in a camera folder");
+  }
+  std::optional<JointTrack> joints;
+  if (const std::string jp = join(dir, "joints.txt"); is_file(jp)) joints = read_joints_txt(jp);
+  return std::make_unique<SequenceReader>(dir, f, std::move(cams), std::move(joints));
 }
 
-SequenceReader::SequenceReader(std::string dir, SequenceFormat format, std::vector<CameraTrack> cameras)
-    : dir_(std::move(dir)), format_(format), cameras_(std::move(cameras)) {
+SequenceReader::SequenceReader(std::string dir, SequenceFormat format, std::vector<CameraTrack> cameras,
+                               std::optional<JointTrack> joints)
+    : dir_(std::move(dir)), format_(format), cameras_(std::move(cameras)), joints_(std::move(joints)) {
   if (cameras_.empty()) fail(dir_, 0, "", "no cameras");
   const CameraTrack& c0 = cameras_.front();
   for (const CameraTrack& c : cameras_) {
@@ -72,6 +81,22 @@ SequenceReader::SequenceReader(std::string dir, SequenceFormat format, std::vect
                std::to_string(c0.depth_paths.size()));
   }
   if (c0.depth_paths.empty()) fail(dir_, 0, "", "sequence has no frames");
+  if (joints_ && joints_->size() != c0.depth_paths.size())
+    fail(joints_->path, 0, "",
+         std::to_string(joints_->size()) + " joint states but the sequence has " + std::to_string(c0.depth_paths.size()) +
+             " frames (one line per update)");
+}
+
+const JointTrack& SequenceReader::joints() const {
+  if (!joints_) fail(dir_, 0, "", "no joints.txt (needed for the robot self-filter)");
+  return *joints_;
+}
+
+const Eigen::VectorXd& SequenceReader::joint_state(std::size_t i) const {
+  const JointTrack& j = joints();
+  if (i >= j.size())
+    fail(j.path, 0, "", "update " + std::to_string(i) + " out of range (" + std::to_string(j.size()) + " joint states)");
+  return j.q_rad[i];
 }
 
 std::vector<DepthFrame> SequenceReader::frame(std::size_t i) const {

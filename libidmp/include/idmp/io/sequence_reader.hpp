@@ -3,10 +3,12 @@
 // per-update lists of DepthFrame, one per camera. Layouts: the native `idmp` one (single camera, or
 // SEQ/cam0, SEQ/cam1, ...), `7scenes`, `replica` and `tum`.
 #include <idmp/camera.hpp>
+#include <idmp/io/joints.hpp>
 #include <idmp/types.hpp>
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,10 @@ struct CameraTrack {
 /// naming what would have been dropped. Image sizes are checked against the intrinsics from the PNG
 /// header, before any pixel is decoded, and must be within kMaxImageSide / kMaxImagePixels (png.hpp).
 ///
+/// SEQ/joints.txt (optional, any layout) is read at open() as well: it must hold exactly one joint
+/// state per update; a joints.txt inside a camera folder (SEQ/cam0/) is an error naming it, since the
+/// joint state belongs to the multi-sensor update, not to one camera.
+///
 /// Every malformed input throws idmp::InvalidInput with a one-line message naming the file, and for
 /// text files the line and field, e.g. "SEQ/poses.txt:12: field qw: not a number 'abc'".
 ///
@@ -48,8 +54,10 @@ class SequenceReader {
   /// Opens `dir` in `format` ("auto" detects the layout from the files present).
   static std::unique_ptr<SequenceReader> open(const std::string& dir, const std::string& format = "auto");
 
-  /// Takes parsed tracks; throws InvalidInput if there are none or their frame counts differ.
-  SequenceReader(std::string dir, SequenceFormat format, std::vector<CameraTrack> cameras);
+  /// Takes parsed tracks; throws InvalidInput if there are none, their frame counts differ, or
+  /// `joints` does not hold one state per frame.
+  SequenceReader(std::string dir, SequenceFormat format, std::vector<CameraTrack> cameras,
+                 std::optional<JointTrack> joints = std::nullopt);
 
   std::size_t num_frames() const { return cameras_.front().depth_paths.size(); }
   int num_cameras() const { return static_cast<int>(cameras_.size()); }
@@ -59,6 +67,13 @@ class SequenceReader {
   /// Timestamp of update i (camera 0's), seconds.
   double timestamp_s(std::size_t i) const { return cameras_.front().timestamps_s.at(i); }
 
+  /// True if the sequence has a joints.txt.
+  bool has_joints() const { return joints_.has_value(); }
+  /// The joints.txt track; throws InvalidInput naming the sequence if it has none.
+  const JointTrack& joints() const;
+  /// Joint state of update i (radians); throws InvalidInput if there is no joints.txt or i is out of range.
+  const Eigen::VectorXd& joint_state(std::size_t i) const;
+
   /// Loads update i: one DepthFrame per camera, in camera order. Throws InvalidInput if i is out of
   /// range or a depth PNG is unreadable or its size differs from the intrinsics.
   std::vector<DepthFrame> frame(std::size_t i) const;
@@ -67,6 +82,7 @@ class SequenceReader {
   std::string dir_;
   SequenceFormat format_;
   std::vector<CameraTrack> cameras_;
+  std::optional<JointTrack> joints_;
 };
 
 }  // namespace idmp

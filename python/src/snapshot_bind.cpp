@@ -1,0 +1,51 @@
+// idmp.Snapshot: an immutable published map, taken from a Mapper or DistanceField at one moment. A
+// planner (or any reader) holding it sees one consistent map however many updates follow.
+#include <idmp/field_snapshot.hpp>
+#include <pybind11/numpy.h>
+
+#include "bindings.hpp"
+#include "convert.hpp"
+#include "py_objects.hpp"
+
+namespace idmp_py {
+
+std::shared_ptr<const idmp::FieldSnapshot> snapshot_of(const py::handle& obj, const char* what) {
+  if (py::isinstance<PySnapshot>(obj)) return obj.cast<PySnapshot&>().snap;
+  if (py::isinstance<PyMapper>(obj)) return obj.cast<PyMapper&>().mapper->snapshot();
+  if (py::isinstance<PyField>(obj)) return obj.cast<PyField&>().field.snapshot();
+  throw idmp::InvalidInput(std::string(what) + ": expected an idmp.Mapper, idmp.DistanceField or idmp.Snapshot, got " +
+                           std::string(py::str(py::type::of(obj).attr("__name__"))));
+}
+
+void bind_snapshot(py::module_& m) {
+  py::class_<PySnapshot>(m, "Snapshot",
+                         "An immutable map published by Mapper.update() or DistanceField.refit() (Mapper.snapshot(),\n"
+                         "DistanceField.snapshot()). Later updates never change it. Thread safety: every method may run\n"
+                         "from any number of threads; queries release the GIL.")
+      .def(
+          "query",
+          [](const PySnapshot& s, const py::object& points, bool gradient, bool variance) {
+            return query_snapshot(s.snap, points, gradient, variance);
+          },
+          py::arg("points"), py::kw_only(), py::arg("gradient") = true, py::arg("variance") = true,
+          "query(points (N,3), gradient=True, variance=True) -> (distance, gradient | None, variance | None), as "
+          "Mapper.query.")
+      .def(
+          "query_signed", [](const PySnapshot& s, const py::object& points) { return query_signed(s.snap, points); },
+          py::arg("points"), kQuerySignedDoc)
+      .def_property_readonly(
+          "num_training_points", [](const PySnapshot& s) { return s.snap->num_training_points(); },
+          "Training points of this map.");
+
+  // Added here rather than in mapper_bind/field_bind so the Snapshot type exists before the methods.
+  py::reinterpret_borrow<py::class_<PyMapper>>(m.attr("Mapper"))
+      .def(
+          "snapshot", [](PyMapper& self) { return PySnapshot{self.mapper->snapshot()}; },
+          "The last published map as an immutable idmp.Snapshot (safe during update()).");
+  py::reinterpret_borrow<py::class_<PyField>>(m.attr("DistanceField"))
+      .def(
+          "snapshot", [](PyField& self) { return PySnapshot{self.field.snapshot()}; },
+          "The map of the last refit() as an immutable idmp.Snapshot.");
+}
+
+}  // namespace idmp_py
