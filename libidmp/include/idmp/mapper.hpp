@@ -67,6 +67,10 @@ struct MapperConfig {
   /// share of valid pixels collapses (covered, blinded, unplugged) clears nothing. 0 = off.
   double no_return_clear_range_m = 2.0;
   int no_return_clear_frames = 2;
+  /// Robot self-filter (update() with robot spheres): readings within a sphere's radius plus this margin
+  /// are not mapped, and map points in that zone are removed (the robot occupies that space). The
+  /// margin covers depth noise, joint-state latency and sphere-model error. A robot property: not rescaled.
+  double self_filter_margin_m = 0.03;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
   int pixel_stride = 0;
@@ -99,6 +103,7 @@ struct MapperConfig {
     f("removal_immediate_gap_m", removal_immediate_gap_m);
     f("no_return_clear_range_m", no_return_clear_range_m);
     f("no_return_clear_frames", no_return_clear_frames);
+    f("self_filter_margin_m", self_filter_margin_m);
     f("pixel_stride", pixel_stride);
     f("fuse_max_observations", fuse_max_observations);
     f("fuse_min_step_m", fuse_min_step_m);
@@ -111,6 +116,12 @@ const char* to_string(CullMethod c);
 CullMethod cull_from_string(const std::string& s);
 
 /// What one update did, with the time of each stage in milliseconds.
+/// One collision sphere of a robot in view, at the joint state of the frame (world frame).
+struct RobotSphere {
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+};
+
 struct UpdateStats {
   std::size_t points_in = 0;  ///< downsampled points of the frame(s)
   std::size_t fused = 0, removed = 0, inserted = 0;
@@ -138,8 +149,11 @@ class Mapper {
   Mapper& operator=(const Mapper&) = delete;
 
   /// Integrates one multi-camera update (frame i of every camera). Throws InvalidInput naming the
-  /// culprit (camera index and problem) before changing anything if a frame is unusable.
-  UpdateStats update(std::span<const DepthFrame> frames);
+  /// culprit (camera index and problem, or robot sphere) before changing anything if an input is unusable.
+  /// robot_W: the robot's collision spheres at the frames' joint state (self-filter). Readings on the
+  /// robot are not mapped, yet still count as surface readings for removal: the space in front of the
+  /// robot is seen free, the space behind it is occluded, as for any object.
+  UpdateStats update(std::span<const DepthFrame> frames, std::span<const RobotSphere> robot_W = {});
 
   /// Seeds or restores the map from training points (e.g. a loaded map file), then refits.
   void reset_points(const PointsRef& points_W);

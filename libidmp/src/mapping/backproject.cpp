@@ -72,6 +72,14 @@ struct PixelGeometry {
   }
 };
 
+bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
+  for (const RobotSphere& s : bp.mask_W) {
+    const double r = s.radius_m + bp.mask_margin_m;
+    if ((p_W - s.center_W).squaredNorm() <= r * r) return true;
+  }
+  return false;
+}
+
 // Rows [v0, v1) of one frame into acc. Neighbouring pixels mostly share a voxel, so a run of equal
 // keys is summed locally and added to the table once.
 void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, int stride, unsigned camera, const KeyFrame& kf,
@@ -98,6 +106,7 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, int strid
         if (n_C.dot(p_C) > 0.0) n_C = -n_C;  // towards the camera
       }
       const Eigen::Vector3d p_W = R * p_C + t;
+      if (on_robot(bp, p_W)) continue;
       const std::uint64_t key = kf.key(p_W, camera);
       if (run.w > 0.0 && key != run_key) {
         acc.add(run_key, run);

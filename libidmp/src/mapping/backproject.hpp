@@ -5,6 +5,7 @@
 #include <span>
 
 #include "idmp/camera.hpp"
+#include "idmp/mapper.hpp"
 
 namespace idmp::detail {
 
@@ -18,6 +19,9 @@ struct BackprojectParams {
   /// Depth jump between neighbouring pixels that marks a depth edge: edge_ratio * z + 4 sigma(z).
   double edge_ratio;
   double noise_m_per_m2;  ///< sigma(z) = noise_m_per_m2 * z^2
+  /// Self-filter: readings within radius + mask_margin_m of one of these spheres are dropped.
+  std::span<const RobotSphere> mask_W{};
+  double mask_margin_m = 0.0;
 };
 
 struct FramePoints {

@@ -62,9 +62,12 @@ void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W)
   field_.refit();
 }
 
-UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
+UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const RobotSphere> robot_W) {
   for (std::size_t c = 0; c < frames.size(); ++c)
     validate_frame(frames[c], ("camera " + std::to_string(c)).c_str());
+  for (std::size_t s = 0; s < robot_W.size(); ++s)
+    if (!robot_W[s].center_W.allFinite() || !(robot_W[s].radius_m >= 0.0) || !std::isfinite(robot_W[s].radius_m))
+      throw InvalidInput("robot sphere " + std::to_string(s) + ": centre and radius must be finite, radius >= 0");
   UpdateStats st;
   const auto t_start = Clock::now();
   auto t0 = t_start;
@@ -72,7 +75,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
 
   // 1. Current points, downsampled to the training resolution.
   const detail::FramePoints fp = detail::backproject_downsample(
-      frames, {res, cfg_.pixel_stride, cfg_.depth_edge_ratio, cfg_.depth_noise_m_per_m2});
+      frames, {res, cfg_.pixel_stride, cfg_.depth_edge_ratio, cfg_.depth_noise_m_per_m2, robot_W, cfg_.self_filter_margin_m});
   const Eigen::Matrix3Xd& P = fp.points_W;
   st.points_in = static_cast<std::size_t>(P.cols());
   st.ms_points = ms_since(t0);
@@ -132,6 +135,13 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
     const Eigen::Vector3d p = X.col(static_cast<Eigen::Index>(i));
     std::uint8_t& votes = clear_votes_[ids[i]];
+    for (const RobotSphere& s : robot_W) {
+      const double r = s.radius_m + cfg_.self_filter_margin_m;  // the zone whose readings are not mapped
+      if ((p - s.center_W).squaredNorm() < r * r) {
+        act[i] = Action::Remove;  // the robot occupies this space: the point is the robot itself
+        return;
+      }
+    }
     if (d[i] <= cfg_.eta_fuse_m) {
       act[i] = Action::Fuse;
       votes = 0;
