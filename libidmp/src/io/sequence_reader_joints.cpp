@@ -26,8 +26,11 @@ JointTrack read_joints_txt(const std::string& path) {
            "has " + std::to_string(dof) + " joint values but the first line has " + std::to_string(t.dof()));
     t.timestamps_s.push_back(io_detail::parse_number(row.tokens[0], path, row.line, "timestamp"));
     Eigen::VectorXd q(static_cast<Eigen::Index>(dof));
-    for (std::size_t j = 0; j < dof; ++j)
-      q[static_cast<Eigen::Index>(j)] = io_detail::parse_number(row.tokens[j + 1], path, row.line, "q" + std::to_string(j));
+    for (std::size_t j = 0; j < dof; ++j) {
+      std::string field = "q";  // not "q" + to_string(j): GCC 12 raises a false -Wrestrict on that
+      field += std::to_string(j);
+      q[static_cast<Eigen::Index>(j)] = io_detail::parse_number(row.tokens[j + 1], path, row.line, field);
+    }
     t.q_rad.push_back(std::move(q));
   }
   if (t.q_rad.empty()) fail(path, 0, "", "no joint states (every line is blank or a comment)");
