@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <set>
@@ -103,6 +104,8 @@ TEST_F(SelfFilterCli, RobotFilterRemovesTheArmAndKeepsTheScene) {
   for (Eigen::Index i = 0; i < on.cols(); ++i) on_static += near_static_scene(on.col(i));
   for (Eigen::Index i = 0; i < off.cols(); ++i) off_static += near_static_scene(off.col(i));
   EXPECT_GE(static_cast<double>(on_static), 0.95 * static_cast<double>(off_static)) << on_static << " vs " << off_static;
+  std::printf("arm surface voxels observed %zu; arm points mapped: %zu without --robot, %zu with; static points %zu / %zu\n",
+              observed, off_arm, on_arm, off_static, on_static);
 
   std::ifstream in(p("on") + "/summary.json");
   const nlohmann::json j = nlohmann::json::parse(in);
