@@ -66,12 +66,12 @@ py::object clearance(const py::object& field, const py::object& robot_obj, const
     py::array_t<double> out({n, S});
     std::copy(batch.clearance_m.begin(), batch.clearance_m.end(), out.mutable_data());
     if (single) return out[py::int_(0)];
-    return std::move(out);
+    return out;
   }
   py::array_t<double> out(n);
   for (py::ssize_t k = 0; k < n; ++k) out.mutable_at(k) = batch.min_clearance(static_cast<int>(k));
   if (single) return py::float_(out.at(0));
-  return std::move(out);
+  return out;
 }
 
 PyPlanResult run_plan(const py::object& field, const py::object& robot_obj, const py::object& start,

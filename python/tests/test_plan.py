@@ -11,7 +11,7 @@ if not hasattr(idmp, "plan"):
 
 START = np.array([-0.9, -1.2, 1.5, -1.9, -1.57, 0.0])
 GOAL = np.array([0.9, -1.2, 1.5, -1.9, -1.57, 0.0])
-BALL_C, BALL_R = np.array([0.0, 0.6, 0.4]), 0.08
+BALL_C, BALL_R = np.array([-0.6, -0.1, 0.3]), 0.08  # on the straight joint line
 TABLE_HALF = 0.8
 
 
@@ -24,7 +24,7 @@ def field_of(points):
 
 @pytest.fixture(scope="module")
 def table_and_ball():
-    """A table top at z = 0 under the base and a ball between START and GOAL (as in the CLI plan test)."""
+    """A table top at z = 0 under the base and a ball where the straight joint path from START to GOAL passes."""
     pts = np.vstack([plane_points(TABLE_HALF, 0.02), sphere_points(BALL_C, BALL_R, 0.02)])
     return field_of(pts)
 
@@ -77,7 +77,7 @@ def test_batch_clearance_matches_exact_distance_to_a_plane(rng):
     checked = robot.checked_spheres
     assert per.shape == (keep.sum(), robot.num_spheres)
     err = per[:, checked] - exact[keep][:, checked]
-    assert np.sqrt(np.mean(err**2)) < 0.005 and np.abs(err).max() < 0.02
+    assert np.sqrt(np.mean(err**2)) < 0.002 and np.abs(err).max() < 0.01
     unchecked = np.setdiff1d(np.arange(robot.num_spheres), checked)
     assert np.all(np.isinf(per[:, unchecked]))
     mins = idmp.plan.clearance(floor, robot, q[keep])
