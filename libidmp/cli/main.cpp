@@ -32,6 +32,7 @@ const char* kUsage =
     "  run SEQ --out DIR [--format auto|idmp|7scenes|replica|tum] [--config FILE.json]\n"
     "          [--queries Q.csv] [--query-frames all|last|N,M,...] [--frames A:B] [--threads N]\n"
     "          [--resolution M] [--save-map FILE] [--save-points FILE.ply] [--slice z=H|x=X|y=Y ...]\n"
+    "          [--robot ur5|panda [--base x,y,z[,roll,pitch,yaw]]]   (self-filter with SEQ/joints.txt)\n"
     "        map a depth sequence; writes frames.csv, queries/frame_NNNNNN.csv, summary.json\n"
     "  query MAPFILE --queries Q.csv --out ANSWERS.csv [--threads N]\n"
     "        answer distance, gradient and variance at the query points of a saved map\n"
