@@ -10,13 +10,13 @@
 //    robot_W), so the arm is not mapped as an obstacle.
 // 3. Plans with CHOMP from the arm's last configuration. Without the filter the start would sit inside
 //    the mapped arm; the example shows that too, with the planner's reason.
+#include <unistd.h>
 #include <idmp/io/joints.hpp>
 #include <idmp/io/sequence_reader.hpp>
 #include <idmp/io/sequence_writer.hpp>
 #include <idmp/mapper.hpp>
 #include <idmp/plan/planner.hpp>
 #include <idmp/sim/simulator.hpp>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -33,21 +33,26 @@ Eigen::Isometry3d at(const Eigen::Vector3d& p) {
 std::vector<idmp::RobotSphere> spheres_W(const idmp::plan::RobotModel& robot, const Eigen::VectorXd& q) {
   const Eigen::Matrix3Xd c = robot.sphere_centers(q);
   std::vector<idmp::RobotSphere> out;
-  for (int s = 0; s < robot.num_spheres(); ++s) out.push_back({c.col(s), robot.spheres()[static_cast<std::size_t>(s)].radius_m});
+  for (int s = 0; s < robot.num_spheres(); ++s)
+    out.push_back({c.col(s), robot.spheres()[static_cast<std::size_t>(s)].radius_m});
   return out;
 }
 
 // Step 1: the floor, a box, the arm's spheres at every frame's joints, one camera; written to `dir`.
-void simulate(const idmp::plan::RobotModel& robot, const std::vector<Eigen::VectorXd>& q, const std::string& dir) {
+void simulate(const idmp::plan::RobotModel& robot, const std::vector<Eigen::VectorXd>& q,
+              const std::string& dir) {
   idmp::sim::Scenario sc;
   sc.frames = static_cast<int>(q.size());
   sc.dt_s = 0.1;
   sc.objects.push_back({"floor", idmp::sim::PlaneShape{2.0, 2.0}, idmp::sim::Motion::fixed(at({0, 0, 0}))});
-  sc.objects.push_back({"box", idmp::sim::BoxShape{{0.1, 0.1, 0.15}}, idmp::sim::Motion::fixed(at({0.55, 0.45, 0.15}))});
+  sc.objects.push_back(
+      {"box", idmp::sim::BoxShape{{0.1, 0.1, 0.15}}, idmp::sim::Motion::fixed(at({0.55, 0.45, 0.15}))});
   for (int s = 0; s < robot.num_spheres(); ++s) {
     std::vector<idmp::sim::Keyframe> keys;
-    for (std::size_t i = 0; i < q.size(); ++i) keys.push_back({static_cast<double>(i) * sc.dt_s, at(robot.sphere_centers(q[i]).col(s))});
-    sc.objects.push_back({"arm" + std::to_string(s), idmp::sim::SphereShape{robot.spheres()[static_cast<std::size_t>(s)].radius_m},
+    for (std::size_t i = 0; i < q.size(); ++i)
+      keys.push_back({static_cast<double>(i) * sc.dt_s, at(robot.sphere_centers(q[i]).col(s))});
+    sc.objects.push_back({"arm" + std::to_string(s),
+                          idmp::sim::SphereShape{robot.spheres()[static_cast<std::size_t>(s)].radius_m},
                           idmp::sim::Motion::keyframed(keys, idmp::sim::Motion::Interpolation::Step)});
   }
   idmp::sim::SimCamera cam;
@@ -67,7 +72,8 @@ void simulate(const idmp::plan::RobotModel& robot, const std::vector<Eigen::Vect
 }
 
 // Step 2: map the sequence, with or without the robot's spheres.
-std::unique_ptr<idmp::Mapper> map_sequence(const std::string& dir, idmp::plan::RobotModel robot, bool filter) {
+std::unique_ptr<idmp::Mapper> map_sequence(const std::string& dir, idmp::plan::RobotModel robot,
+                                           bool filter) {
   const auto reader = idmp::SequenceReader::open(dir);  // reads SEQ/joints.txt too
   auto mapper = std::make_unique<idmp::Mapper>();
   for (std::size_t i = 0; i < reader->num_frames(); ++i) {
@@ -83,9 +89,11 @@ std::unique_ptr<idmp::Mapper> map_sequence(const std::string& dir, idmp::plan::R
 
 int main(int argc, char** argv) {
   const bool temporary = argc < 2;
-  const std::string dir = temporary ? (std::filesystem::temp_directory_path() /
-                                       ("idmp_robot_in_view_" + std::to_string(::getpid()))).string()
-                                    : argv[1];
+  const std::string dir =
+      temporary
+          ? (std::filesystem::temp_directory_path() / ("idmp_robot_in_view_" + std::to_string(::getpid())))
+                .string()
+          : argv[1];
   idmp::plan::RobotModel robot = idmp::plan::make_ur5();
   robot.set_base(idmp::plan::pose_from_xyz_rpy(0.2, -0.1, 0.0));
   Eigen::VectorXd qa(6), qb(6), goal(6);
@@ -106,8 +114,9 @@ int main(int argc, char** argv) {
     const auto mapper = map_sequence(dir, robot, filter);
     const idmp::plan::PlanResult r = idmp::plan::plan(robot, *mapper->snapshot(), req);
     std::printf("self-filter %-3s: %zu map points; plan %s, %zu waypoints, min clearance %.3f m%s%s\n",
-                filter ? "on" : "off", mapper->snapshot()->num_training_points(), r.success ? "succeeded" : "FAILED",
-                r.q_rad.size(), r.min_clearance_m, r.success ? "" : ": ", r.reason.c_str());
+                filter ? "on" : "off", mapper->snapshot()->num_training_points(),
+                r.success ? "succeeded" : "FAILED", r.q_rad.size(), r.min_clearance_m, r.success ? "" : ": ",
+                r.reason.c_str());
     if (filter && !r.success) status = 1;  // with the filter the plan must work
   }
   if (temporary) std::filesystem::remove_all(dir);

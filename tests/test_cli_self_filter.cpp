@@ -2,11 +2,12 @@
 // its joint states in SEQ/joints.txt. `idmp run --robot ur5` leaves <= 0.1% of the arm's observed surface
 // in the map; without --robot most of it is mapped. Plus the one-line errors of --robot / joints.txt.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <idmp/io/points_io.hpp>
 #include <idmp/io/sequence_reader.hpp>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -67,7 +68,8 @@ struct SelfFilterCli : ::testing::Test {
         const double z = f.depth.depth_m[static_cast<std::size_t>(v * f.depth.width + u)];
         if (!(z > 0)) continue;
         const Eigen::Vector3d x = f.T_W_C * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
-        if (std::abs(distance_to_robot(scene.robot, scene.q_rad[i], x)) > 0.003 || near_static_scene(x)) continue;
+        if (std::abs(distance_to_robot(scene.robot, scene.q_rad[i], x)) > 0.003 || near_static_scene(x))
+          continue;
         voxels.insert({std::lround(std::floor(x.x() / res_m)), std::lround(std::floor(x.y() / res_m)),
                        std::lround(std::floor(x.z() / res_m))});
       }
@@ -76,14 +78,17 @@ struct SelfFilterCli : ::testing::Test {
 };
 
 std::string base_arg() {
-  return "--base " + std::to_string(kBase.x()) + "," + std::to_string(kBase.y()) + "," + std::to_string(kBase.z());
+  return "--base " + std::to_string(kBase.x()) + "," + std::to_string(kBase.y()) + "," +
+         std::to_string(kBase.z());
 }
 
 }  // namespace
 
 TEST_F(SelfFilterCli, RobotFilterRemovesTheArmAndKeepsTheScene) {
   ASSERT_TRUE(fs::exists(kBinary)) << kBinary;
-  ASSERT_EQ(run(p("seq") + " --out " + p("on") + " --robot ur5 " + base_arg() + " --save-points " + p("on.ply")), 0);
+  ASSERT_EQ(
+      run(p("seq") + " --out " + p("on") + " --robot ur5 " + base_arg() + " --save-points " + p("on.ply")),
+      0);
   ASSERT_EQ(run(p("seq") + " --out " + p("off") + " --save-points " + p("off.ply")), 0);
   const Eigen::Matrix3Xd on = idmp::read_points_ply(p("on.ply")), off = idmp::read_points_ply(p("off.ply"));
   const double res = idmp::FieldConfig{}.resolution_m;
@@ -93,19 +98,24 @@ TEST_F(SelfFilterCli, RobotFilterRemovesTheArmAndKeepsTheScene) {
 
   // Without the filter the arm at its last pose is mapped as an obstacle.
   const std::size_t off_arm = arm_points(off, scene.q_rad[last]);
-  EXPECT_GE(static_cast<double>(off_arm), 0.5 * static_cast<double>(observed)) << off_arm << " of " << observed;
+  EXPECT_GE(static_cast<double>(off_arm), 0.5 * static_cast<double>(observed))
+      << off_arm << " of " << observed;
   // With it, no pose of the arm along the sequence leaves points behind.
   std::size_t on_arm = 0;
   for (const Eigen::VectorXd& q : scene.q_rad) on_arm = std::max(on_arm, arm_points(on, q));
-  EXPECT_LE(static_cast<double>(on_arm), 0.001 * static_cast<double>(observed)) << on_arm << " of " << observed;
+  EXPECT_LE(static_cast<double>(on_arm), 0.001 * static_cast<double>(observed))
+      << on_arm << " of " << observed;
 
   // The static scene is mapped the same either way.
   std::size_t on_static = 0, off_static = 0;
   for (Eigen::Index i = 0; i < on.cols(); ++i) on_static += near_static_scene(on.col(i));
   for (Eigen::Index i = 0; i < off.cols(); ++i) off_static += near_static_scene(off.col(i));
-  EXPECT_GE(static_cast<double>(on_static), 0.95 * static_cast<double>(off_static)) << on_static << " vs " << off_static;
-  std::printf("arm surface voxels observed %zu; arm points mapped: %zu without --robot, %zu with; static points %zu / %zu\n",
-              observed, off_arm, on_arm, off_static, on_static);
+  EXPECT_GE(static_cast<double>(on_static), 0.95 * static_cast<double>(off_static))
+      << on_static << " vs " << off_static;
+  std::printf(
+      "arm surface voxels observed %zu; arm points mapped: %zu without --robot, %zu with; static points %zu "
+      "/ %zu\n",
+      observed, off_arm, on_arm, off_static, on_static);
 
   std::ifstream in(p("on") + "/summary.json");
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -116,10 +126,13 @@ TEST_F(SelfFilterCli, RobotFilterRemovesTheArmAndKeepsTheScene) {
 
 TEST_F(SelfFilterCli, WrongBaseLeavesTheArmInTheMap) {
   // The filter follows --base: the same joints with the robot placed 7 m away filter nothing of the arm.
-  ASSERT_EQ(run(p("seq") + " --out " + p("far") + " --robot ur5 --base 5,5,0 --frames 8:12 --save-points " + p("far.ply")), 0);
+  ASSERT_EQ(run(p("seq") + " --out " + p("far") + " --robot ur5 --base 5,5,0 --frames 8:12 --save-points " +
+                p("far.ply")),
+            0);
   const Eigen::Matrix3Xd far = idmp::read_points_ply(p("far.ply"));
   const std::size_t observed = arm_voxels(kFrames - 1, idmp::FieldConfig{}.resolution_m);
-  EXPECT_GE(static_cast<double>(arm_points(far, scene.q_rad[kFrames - 1])), 0.5 * static_cast<double>(observed));
+  EXPECT_GE(static_cast<double>(arm_points(far, scene.q_rad[kFrames - 1])),
+            0.5 * static_cast<double>(observed));
 }
 
 TEST_F(SelfFilterCli, BadRobotArgumentsAreOneLineErrors) {

@@ -1,10 +1,10 @@
 // SEQ/joints.txt (interfaces.md section 1): read with the sequence, one state per update, and every
 // malformed file a one-line error naming file and line.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <idmp/io/joints.hpp>
 #include <idmp/io/sequence_reader.hpp>
 #include <idmp/io/sequence_writer.hpp>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -31,7 +31,8 @@ struct Seq : ::testing::Test {
     idmp::DepthFrame f;
     f.intrinsics = {8, 6, 10.0, 10.0, 3.5, 2.5, 0.1, 4.0};
     f.depth = {8, 6, std::vector<float>(48, 1.5f)};
-    for (int i = 0; i < n; ++i) w.write_frame(std::vector<idmp::DepthFrame>(static_cast<std::size_t>(cameras), f), 0.1 * i);
+    for (int i = 0; i < n; ++i)
+      w.write_frame(std::vector<idmp::DepthFrame>(static_cast<std::size_t>(cameras), f), 0.1 * i);
   }
   void text(const std::string& name, const std::string& t) const { std::ofstream(p(name)) << t; }
   std::string open_error() const {
@@ -45,12 +46,14 @@ TEST_F(Seq, JointsAreReadPerUpdateAndRoundTripExactly) {
   write_sequence(3);
   std::vector<Eigen::VectorXd> q(3, Eigen::VectorXd(6));
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 6; ++j) q[static_cast<std::size_t>(i)][j] = 0.1 * i - 0.37 * j + 1e-13 * (i + j);  // full precision
+    for (int j = 0; j < 6; ++j)
+      q[static_cast<std::size_t>(i)][j] = 0.1 * i - 0.37 * j + 1e-13 * (i + j);  // full precision
   idmp::write_joints_txt(p("joints.txt"), {0.0, 0.1, 0.2}, q);
   const auto r = idmp::SequenceReader::open(dir.string());
   ASSERT_TRUE(r->has_joints());
   EXPECT_EQ(r->joints().dof(), 6);
-  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(r->joint_state(i), q[i]) << i;  // exact: shortest round-trip text
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_EQ(r->joint_state(i), q[i]) << i;  // exact: shortest round-trip text
   EXPECT_NE(error_of([&] { r->joint_state(3); }).find("out of range"), std::string::npos);
 }
 
@@ -113,9 +116,17 @@ TEST_F(Seq, WriterRejectsMismatchedOrNonFiniteStates) {
   a << 1, 2;
   b << 1, 2, 3;
   c << 1, std::nan("");
-  EXPECT_NE(error_of([&] { idmp::write_joints_txt(p("j.txt"), {0, 1}, {a, b}); }).find("joint state 1 has 3 values"),
+  EXPECT_NE(error_of([&] {
+              idmp::write_joints_txt(p("j.txt"), {0, 1}, {a, b});
+            }).find("joint state 1 has 3 values"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { idmp::write_joints_txt(p("j.txt"), {0}, {a, a}); }).find("1 timestamps but 2"), std::string::npos);
-  EXPECT_NE(error_of([&] { idmp::write_joints_txt(p("j.txt"), {0, 1}, {a, c}); }).find("not finite"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              idmp::write_joints_txt(p("j.txt"), {0}, {a, a});
+            }).find("1 timestamps but 2"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              idmp::write_joints_txt(p("j.txt"), {0, 1}, {a, c});
+            }).find("not finite"),
+            std::string::npos);
   EXPECT_FALSE(fs::exists(p("j.txt")));
 }

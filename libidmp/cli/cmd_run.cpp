@@ -139,7 +139,8 @@ int run_run_command(const std::vector<std::string>& args) {
   for (std::size_t i = range.begin; i < range.end; ++i) {
     auto t0 = Clock::now();
     const std::vector<idmp::DepthFrame> frames = reader->frame(i);
-    const std::span<const idmp::RobotSphere> robot_W = robot ? robot->spheres_at(i) : std::span<const idmp::RobotSphere>{};
+    const std::span<const idmp::RobotSphere> robot_W =
+        robot ? robot->spheres_at(i) : std::span<const idmp::RobotSphere>{};
     report.load_ms.push_back(ms_since(t0));
     t0 = Clock::now();
     const idmp::UpdateStats st = mapper.update(frames, robot_W);

@@ -32,14 +32,15 @@ std::unique_ptr<RobotFilter> RobotFilter::from_args(const ParsedArgs& a, const S
   (void)reader;
   a.fail("--robot: this idmp was built without libplan (IDMP_BUILD_PLAN=OFF), which has the robot models");
 #else
-  auto impl = std::make_unique<Impl>(Impl{plan::make_robot(*name), &reader, base.value_or(std::array<double, 6>{}), {}});
+  auto impl = std::make_unique<Impl>(
+      Impl{plan::make_robot(*name), &reader, base.value_or(std::array<double, 6>{}), {}});
   if (!reader.has_joints())
     a.fail("--robot " + *name + ": the sequence " + reader.path() +
            " has no joints.txt (one line 'timestamp q0 q1 ...' per frame, radians)");
   const JointTrack& j = reader.joints();
   if (j.dof() != impl->robot.dof())
-    a.fail("--robot " + *name + ": " + j.path + " has " + std::to_string(j.dof()) + " joint values per line but " +
-           *name + " has " + std::to_string(impl->robot.dof()) + " joints");
+    a.fail("--robot " + *name + ": " + j.path + " has " + std::to_string(j.dof()) +
+           " joint values per line but " + *name + " has " + std::to_string(impl->robot.dof()) + " joints");
   const auto& b = impl->base;
   impl->robot.set_base(plan::pose_from_xyz_rpy(b[0], b[1], b[2], b[3], b[4], b[5]));
   impl->spheres.resize(static_cast<std::size_t>(impl->robot.num_spheres()));

@@ -52,8 +52,8 @@ std::vector<idmp::RobotSphere> robot_spheres_from_py(const py::object& obj) {
     const std::string row = "robot_spheres[" + std::to_string(i) + "]";
     if (!std::isfinite(r[0]) || !std::isfinite(r[1]) || !std::isfinite(r[2]))
       throw idmp::InvalidInput(row + ": centre is not finite");
-    if (!std::isfinite(r[3]) || !(r[3] > 0))
-      throw idmp::InvalidInput(row + ": radius " + std::to_string(r[3]) + " is not a positive finite number");
+    if (!std::isfinite(r[3]) || !(r[3] >= 0))  // as Mapper::update: radius 0 still filters the margin
+      throw idmp::InvalidInput(row + ": radius " + std::to_string(r[3]) + " is not a finite number >= 0");
     out[static_cast<std::size_t>(i)] = {Eigen::Vector3d(r[0], r[1], r[2]), r[3]};
   }
   return out;

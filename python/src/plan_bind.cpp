@@ -1,12 +1,12 @@
 // idmp.plan: libplan's robot models, planners and batch clearance with numpy in/out. Planner settings
 // go through libplan's JSON visitor (apply_plan_config_json), so Python sets exactly the keys
 // `idmp plan --config` does, with the same one-line errors for unknown keys and bad values.
-#include <idmp/plan/plan_config.hpp>
-#include <idmp/plan/planner.hpp>
-#include <idmp/plan/sphere_field.hpp>
 #include <ompl/util/Console.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <idmp/plan/plan_config.hpp>
+#include <idmp/plan/planner.hpp>
+#include <idmp/plan/sphere_field.hpp>
 
 #include <cmath>
 #include <limits>
@@ -22,7 +22,8 @@ using idmp::plan::PlanRequest;
 using idmp::plan::PlanResult;
 using idmp::plan::RobotModel;
 
-constexpr const char* kPlanDoc = R"(plan(field, robot, start, goal, *, planner='chomp', config=None, base=None) -> PlanResult
+constexpr const char* kPlanDoc =
+    R"(plan(field, robot, start, goal, *, planner='chomp', config=None, base=None) -> PlanResult
 
 Plans from start to goal (joint vectors, radians) on the map `field` (an idmp.Mapper, idmp.DistanceField
 or idmp.Snapshot; a Mapper or DistanceField is planned on its snapshot at the call).
@@ -47,14 +48,15 @@ struct PyPlanResult {
   int dof = 0;
 };
 
-py::object clearance(const py::object& field, const py::object& robot_obj, const py::object& q_obj, bool per_sphere,
-                     const py::object& base) {
+py::object clearance(const py::object& field, const py::object& robot_obj, const py::object& q_obj,
+                     bool per_sphere, const py::object& base) {
   const auto snap = snapshot_of(field, "field");
   const RobotModel robot = robot_for_call(robot_obj, base);
   const auto arr = DoubleArray::ensure(q_obj);
   const bool single = arr && arr.ndim() == 1;
-  const std::vector<Eigen::VectorXd> qs = single ? std::vector<Eigen::VectorXd>{joint_vector(q_obj, robot, "q")}
-                                                 : configurations(q_obj, robot, "q");
+  const std::vector<Eigen::VectorXd> qs = single
+                                              ? std::vector<Eigen::VectorXd>{joint_vector(q_obj, robot, "q")}
+                                              : configurations(q_obj, robot, "q");
   idmp::plan::SphereBatch batch;
   {
     py::gil_scoped_release release;
@@ -105,41 +107,55 @@ void bind_plan(py::module_& root) {
   ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);
   py::module_ m = root.def_submodule(
       "plan",
-      "libplan from Python: robot models (ur5, panda), CHOMP / reactive / RRTConnect planning on an idmp map,\n"
+      "libplan from Python: robot models (ur5, panda), CHOMP / reactive / RRTConnect planning on an idmp "
+      "map,\n"
       "batch clearance of configurations, and robot spheres for the mapper's self-filter\n"
       "(Mapper.update(..., robot_spheres=robot.spheres(q))). Joint values are radians, lengths metres, the\n"
       "world frame is the map's. Bad input raises ValueError naming the argument.");
   bind_robot(m);
 
-  py::class_<PyPlanResult>(m, "PlanResult", "Outcome of plan(): a timed joint trajectory and how it was obtained.")
-      .def_property_readonly("success", [](const PyPlanResult& p) { return p.r.success; },
-                             "Reached the goal with clearance > 0 everywhere, no self or static collision.")
-      .def_property_readonly("reason", [](const PyPlanResult& p) { return p.r.reason; },
-                             "Empty on success; else one line: which sphere collides at start/goal, or which limit ran out.")
+  py::class_<PyPlanResult>(m, "PlanResult",
+                           "Outcome of plan(): a timed joint trajectory and how it was obtained.")
+      .def_property_readonly(
+          "success", [](const PyPlanResult& p) { return p.r.success; },
+          "Reached the goal with clearance > 0 everywhere, no self or static collision.")
+      .def_property_readonly(
+          "reason", [](const PyPlanResult& p) { return p.r.reason; },
+          "Empty on success; else one line: which sphere collides at start/goal, or which limit ran out.")
       .def_property_readonly("trajectory", &trajectory_array, "(N, dof) joint waypoints, radians.")
       .def_property_readonly(
-          "t_s", [](const PyPlanResult& p) { return py::array_t<double>(static_cast<py::ssize_t>(p.r.t_s.size()), p.r.t_s.data()); },
+          "t_s",
+          [](const PyPlanResult& p) {
+            return py::array_t<double>(static_cast<py::ssize_t>(p.r.t_s.size()), p.r.t_s.data());
+          },
           "(N,) time stamps, seconds (velocity limits respected).")
-      .def_property_readonly("min_clearance_m", [](const PyPlanResult& p) { return p.r.min_clearance_m; },
-                             "Field clearance over the interpolated trajectory (checked spheres).")
+      .def_property_readonly(
+          "min_clearance_m", [](const PyPlanResult& p) { return p.r.min_clearance_m; },
+          "Field clearance over the interpolated trajectory (checked spheres).")
       .def_property_readonly("planning_ms", [](const PyPlanResult& p) { return p.r.planning_ms; })
       .def_property_readonly("iterations", [](const PyPlanResult& p) { return p.r.iterations; })
       .def_property_readonly("replans", [](const PyPlanResult& p) { return p.r.replans; })
       .def_property_readonly("checked_spheres", [](const PyPlanResult& p) { return p.r.checked_spheres; })
       .def("__bool__", [](const PyPlanResult& p) { return p.r.success; })
       .def("__repr__", [](const PyPlanResult& p) {
-        return "idmp.plan.PlanResult(success=" + std::string(p.r.success ? "True" : "False") + ", waypoints=" +
-               std::to_string(p.r.q_rad.size()) + ", min_clearance_m=" + std::to_string(p.r.min_clearance_m) +
+        return "idmp.plan.PlanResult(success=" + std::string(p.r.success ? "True" : "False") +
+               ", waypoints=" + std::to_string(p.r.q_rad.size()) +
+               ", min_clearance_m=" + std::to_string(p.r.min_clearance_m) +
                (p.r.success ? "" : ", reason='" + p.r.reason + "'") + ")";
       });
 
-  m.def("plan", &run_plan, py::arg("field"), py::arg("robot"), py::arg("start"), py::arg("goal"), py::kw_only(),
-        py::arg("planner") = "chomp", py::arg("config") = py::none(), py::arg("base") = py::none(), kPlanDoc);
+  m.def("plan", &run_plan, py::arg("field"), py::arg("robot"), py::arg("start"), py::arg("goal"),
+        py::kw_only(), py::arg("planner") = "chomp", py::arg("config") = py::none(),
+        py::arg("base") = py::none(), kPlanDoc);
   m.def("clearance", &clearance, py::arg("field"), py::arg("robot"), py::arg("q"), py::kw_only(),
         py::arg("per_sphere") = false, py::arg("base") = py::none(), kClearanceDoc);
   m.def(
-      "default_config", [] { return py::module_::import("json").attr("loads")(idmp::plan::plan_config_to_json(PlanRequest{})); },
-      "Every planner key with its C++ default, nested as plan(config=...) and `idmp plan --config` take them.");
+      "default_config",
+      [] {
+        return py::module_::import("json").attr("loads")(idmp::plan::plan_config_to_json(PlanRequest{}));
+      },
+      "Every planner key with its C++ default, nested as plan(config=...) and `idmp plan --config` take "
+      "them.");
   m.def(
       "check_config",
       [](const py::object& config) {

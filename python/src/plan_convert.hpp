@@ -1,8 +1,8 @@
 #pragma once
 // numpy/Python <-> libplan conversions for idmp.plan (plan_bind.cpp, plan_robot.cpp). Every mistake is
 // an idmp::InvalidInput (ValueError) naming the argument. Run with the GIL held.
-#include <idmp/plan/planner.hpp>
 #include <pybind11/pybind11.h>
+#include <idmp/plan/planner.hpp>
 
 #include <vector>
 
@@ -26,7 +26,8 @@ idmp::plan::RobotModel robot_for_call(const py::handle& robot, const py::handle&
 Eigen::VectorXd joint_vector(const py::handle& obj, const idmp::plan::RobotModel& robot, const char* what);
 
 /// An (N, dof) array of configurations, all finite.
-std::vector<Eigen::VectorXd> configurations(const py::handle& obj, const idmp::plan::RobotModel& robot, const char* what);
+std::vector<Eigen::VectorXd> configurations(const py::handle& obj, const idmp::plan::RobotModel& robot,
+                                            const char* what);
 
 /// Applies a dict of planner keys (nested like the `idmp plan --config` JSON) through libplan's visitor.
 void apply_plan_config_dict(idmp::plan::PlanRequest& req, const py::handle& config);

@@ -1,9 +1,9 @@
 #pragma once
 // The C++ objects behind idmp.Mapper and idmp.DistanceField, shared by the binding units that accept
 // either (idmp.plan takes a Mapper, a DistanceField or a Snapshot as its map).
+#include <pybind11/pybind11.h>
 #include <idmp/distance_field.hpp>
 #include <idmp/mapper.hpp>
-#include <pybind11/pybind11.h>
 
 #include <memory>
 #include <mutex>

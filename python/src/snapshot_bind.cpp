@@ -1,7 +1,7 @@
 // idmp.Snapshot: an immutable published map, taken from a Mapper or DistanceField at one moment. A
 // planner (or any reader) holding it sees one consistent map however many updates follow.
-#include <idmp/field_snapshot.hpp>
 #include <pybind11/numpy.h>
+#include <idmp/field_snapshot.hpp>
 
 #include "bindings.hpp"
 #include "convert.hpp"
@@ -13,25 +13,29 @@ std::shared_ptr<const idmp::FieldSnapshot> snapshot_of(const py::handle& obj, co
   if (py::isinstance<PySnapshot>(obj)) return obj.cast<PySnapshot&>().snap;
   if (py::isinstance<PyMapper>(obj)) return obj.cast<PyMapper&>().mapper->snapshot();
   if (py::isinstance<PyField>(obj)) return obj.cast<PyField&>().field.snapshot();
-  throw idmp::InvalidInput(std::string(what) + ": expected an idmp.Mapper, idmp.DistanceField or idmp.Snapshot, got " +
+  throw idmp::InvalidInput(std::string(what) +
+                           ": expected an idmp.Mapper, idmp.DistanceField or idmp.Snapshot, got " +
                            std::string(py::str(py::type::of(obj).attr("__name__"))));
 }
 
 void bind_snapshot(py::module_& m) {
-  py::class_<PySnapshot>(m, "Snapshot",
-                         "An immutable map published by Mapper.update() or DistanceField.refit() (Mapper.snapshot(),\n"
-                         "DistanceField.snapshot()). Later updates never change it. Thread safety: every method may run\n"
-                         "from any number of threads; queries release the GIL.")
+  py::class_<PySnapshot>(
+      m, "Snapshot",
+      "An immutable map published by Mapper.update() or DistanceField.refit() (Mapper.snapshot(),\n"
+      "DistanceField.snapshot()). Later updates never change it. Thread safety: every method may run\n"
+      "from any number of threads; queries release the GIL.")
       .def(
           "query",
           [](const PySnapshot& s, const py::object& points, bool gradient, bool variance) {
             return query_snapshot(s.snap, points, gradient, variance);
           },
           py::arg("points"), py::kw_only(), py::arg("gradient") = true, py::arg("variance") = true,
-          "query(points (N,3), gradient=True, variance=True) -> (distance, gradient | None, variance | None), as "
+          "query(points (N,3), gradient=True, variance=True) -> (distance, gradient | None, variance | "
+          "None), as "
           "Mapper.query.")
       .def(
-          "query_signed", [](const PySnapshot& s, const py::object& points) { return query_signed(s.snap, points); },
+          "query_signed",
+          [](const PySnapshot& s, const py::object& points) { return query_signed(s.snap, points); },
           py::arg("points"), kQuerySignedDoc)
       .def_property_readonly(
           "num_training_points", [](const PySnapshot& s) { return s.snap->num_training_points(); },

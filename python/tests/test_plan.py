@@ -219,6 +219,8 @@ def test_robot_spheres_bad_input():
     bad = np.array([[0, 0, 0.5, 0.1], [0, 0, 0.7, np.nan]])
     with pytest.raises(ValueError, match=r"robot_spheres\[1\]: radius"):
         m.update(depth, K, T, robot_spheres=bad)
+    with pytest.raises(ValueError, match=r"robot_spheres\[0\]: radius -0.1"):
+        m.update(depth, K, T, robot_spheres=np.array([[0, 0, 0.5, -0.1]]))
     with pytest.raises(ValueError, match=r"robot_spheres\[0\]: centre"):
         m.update(depth, K, T, robot_spheres=np.array([[np.inf, 0, 0, 0.1]]))
     assert m.num_training_points == 0  # nothing was integrated

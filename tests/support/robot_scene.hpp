@@ -58,7 +58,8 @@ inline RobotScene make_robot_scene(int frames, const Eigen::Vector3d& base_W = E
   for (const Eigen::VectorXd& q : s.q_rad) centers.push_back(s.robot.sphere_centers(q));
   for (int k = 0; k < s.robot.num_spheres(); ++k) {
     std::vector<sim::Keyframe> keys;
-    for (int i = 0; i < frames; ++i) keys.push_back({i * s.scenario.dt_s, at(centers[static_cast<std::size_t>(i)].col(k))});
+    for (int i = 0; i < frames; ++i)
+      keys.push_back({i * s.scenario.dt_s, at(centers[static_cast<std::size_t>(i)].col(k))});
     s.scenario.objects.push_back({"arm_sphere_" + std::to_string(k),
                                   sim::SphereShape{s.robot.spheres()[static_cast<std::size_t>(k)].radius_m},
                                   sim::Motion::keyframed(keys, sim::Motion::Interpolation::Step)});
@@ -66,7 +67,8 @@ inline RobotScene make_robot_scene(int frames, const Eigen::Vector3d& base_W = E
   sim::SimCamera cam;
   cam.name = "cam0";
   cam.intrinsics = {320, 240, 262.5, 262.5, 159.5, 119.5, 0.1, 4.0};
-  cam.motion = sim::Motion::fixed(sim::look_at(base_W + Eigen::Vector3d(1.7, -1.3, 1.2), base_W + Eigen::Vector3d(0.1, 0.1, 0.35)));
+  cam.motion = sim::Motion::fixed(
+      sim::look_at(base_W + Eigen::Vector3d(1.7, -1.3, 1.2), base_W + Eigen::Vector3d(0.1, 0.1, 0.35)));
   cam.noise_sigma_m = noise_m;
   cam.seed = 7;
   s.scenario.cameras.push_back(cam);
@@ -86,7 +88,8 @@ inline void write_robot_sequence(const RobotScene& s, const std::string& dir) {
 }
 
 /// Distance from p to the surface of the robot's spheres at q (negative inside).
-inline double distance_to_robot(const plan::RobotModel& robot, const Eigen::VectorXd& q, const Eigen::Vector3d& p) {
+inline double distance_to_robot(const plan::RobotModel& robot, const Eigen::VectorXd& q,
+                                const Eigen::Vector3d& p) {
   const Eigen::Matrix3Xd c = robot.sphere_centers(q);
   double d = 1e9;
   for (int k = 0; k < robot.num_spheres(); ++k)

@@ -17,7 +17,8 @@ JointTrack read_joints_txt(const std::string& path) {
   t.path = path;
   for (const io_detail::TextRow& row : io_detail::read_text_rows(path)) {
     if (row.tokens.size() < 2)
-      fail(path, row.line, "", "expected 'timestamp q0 q1 ...', found " + std::to_string(row.tokens.size()) + " value(s)");
+      fail(path, row.line, "",
+           "expected 'timestamp q0 q1 ...', found " + std::to_string(row.tokens.size()) + " value(s)");
     const std::size_t dof = row.tokens.size() - 1;
     // The first line fixes the joint count: a later line with one more or one less value is a
     // truncated or merged line, not a different robot.
@@ -48,14 +49,16 @@ void append_number(std::string& out, double v) {
 void write_joints_txt(const std::string& path, const std::vector<double>& timestamps_s,
                       const std::vector<Eigen::VectorXd>& q_rad) {
   if (timestamps_s.size() != q_rad.size())
-    fail(path, 0, "", std::to_string(timestamps_s.size()) + " timestamps but " + std::to_string(q_rad.size()) +
-                          " joint states");
+    fail(path, 0, "",
+         std::to_string(timestamps_s.size()) + " timestamps but " + std::to_string(q_rad.size()) +
+             " joint states");
   if (q_rad.empty()) fail(path, 0, "", "no joint states to write");
   std::string text = "# timestamp q0 q1 ... (s, rad): the robot's joint state at each update\n";
   for (std::size_t i = 0; i < q_rad.size(); ++i) {
     if (q_rad[i].size() == 0 || q_rad[i].size() != q_rad.front().size())
-      fail(path, 0, "", "joint state " + std::to_string(i) + " has " + std::to_string(q_rad[i].size()) +
-                            " values but the first has " + std::to_string(q_rad.front().size()));
+      fail(path, 0, "",
+           "joint state " + std::to_string(i) + " has " + std::to_string(q_rad[i].size()) +
+               " values but the first has " + std::to_string(q_rad.front().size()));
     if (!std::isfinite(timestamps_s[i]) || !q_rad[i].allFinite())
       fail(path, 0, "", "joint state " + std::to_string(i) + " is not finite");
     append_number(text, timestamps_s[i]);
