@@ -170,7 +170,9 @@ TEST(MapperDynamic, RepeatedNoisyViewsPullPointsOntoTheSurface) {
   sc.objects.push_back({"floor", sim::PlaneShape{0.8, 0.8}, sim::Motion::fixed(at({0, 0, 0}))});
   sc.cameras.push_back(camera({0, -0.2, 1.0}, {0, 0, 0}, 0.006, 9));
   sim::Simulator s(sc);
-  Mapper m;
+  MapperConfig cfg;
+  cfg.depth_noise_m_per_m2 = 0.006;  // the sensor's model: 6 mm at 1 m (the default is a Kinect's 1.5 mm)
+  Mapper m(cfg);
   auto mean_abs_z = [&]() {
     const Eigen::Matrix3Xd P = m.training_points();
     return P.row(2).cwiseAbs().mean();
@@ -183,11 +185,13 @@ TEST(MapperDynamic, RepeatedNoisyViewsPullPointsOntoTheSurface) {
   EXPECT_LT(many, 0.8 * one);
 }
 
-// A static floor 3 m away with range-squared depth noise (sigma ~1.5 cm, close to the 2 cm resolution):
-// frame after frame, new samples must count as the surface already mapped, not as new layers.
+// A static floor 3 m away with range-squared depth noise (sigma ~1.5 cm, close to the 2 cm resolution).
+// The map keeps a point for every observed surface voxel, so noise widens it at first; but samples
+// within 3 sigma along their ray of a mapped point count as that surface, so it stops growing (no layer
+// after layer) and noise removes nothing.
 TEST(MapperDynamic, StaticNoisySurfaceAtRangeDoesNotGrowTheMap) {
   sim::Scenario sc;
-  sc.frames = 20;
+  sc.frames = 30;
   sc.objects.push_back({"floor", sim::PlaneShape{1.5, 1.5}, sim::Motion::fixed(at({0, 0, 0}))});
   sim::SimCamera cam = camera({0, -2.0, 2.2}, {0, 0, 0}, 0.001, 21);
   cam.noise_sigma_per_m2 = 0.0015;
@@ -197,12 +201,17 @@ TEST(MapperDynamic, StaticNoisySurfaceAtRangeDoesNotGrowTheMap) {
   m.update(s.render_all(0));
   const auto first = m.training_points().cols();
   std::size_t removed = 0;
-  for (int f = 1; f < sc.frames; ++f) removed += m.update(s.render_all(f)).removed;
+  Eigen::Index mid = 0;
+  for (int f = 1; f < sc.frames; ++f) {
+    removed += m.update(s.render_all(f)).removed;
+    if (f == 19) mid = m.training_points().cols();
+  }
   const auto last = m.training_points().cols();
-  std::printf("noisy floor at 3 m: %ld training points after 1 frame, %ld after %d, %zu removed\n",
-              static_cast<long>(first), static_cast<long>(last), sc.frames, removed);
-  EXPECT_LT(static_cast<double>(last), 1.15 * static_cast<double>(first));
-  EXPECT_LT(static_cast<double>(removed), 0.02 * static_cast<double>(first));  // noise is not motion
+  std::printf("noisy floor at 3 m: %ld training points after 1 frame, %ld after 20, %ld after %d, %zu removed\n",
+              static_cast<long>(first), static_cast<long>(mid), static_cast<long>(last), sc.frames, removed);
+  EXPECT_LT(static_cast<double>(last), 1.4 * static_cast<double>(first));
+  EXPECT_LT(static_cast<double>(last - mid), 0.05 * static_cast<double>(first));  // saturated: no new layers
+  EXPECT_LT(static_cast<double>(removed), 0.02 * static_cast<double>(first));   // noise is not motion
 }
 
 TEST(MapperDynamic, BrokenPoseOrSizeIsRejectedAndChangesNothing) {

@@ -74,7 +74,7 @@ def test_at_resolution_scales_derived_lengths():
     assert c.field.resolution_m == pytest.approx(2 * base.field.resolution_m)
     for k in ("length_scale_m", "leaf_size_m", "margin_m", "min_spacing_m"):
         assert getattr(c.field, k) == pytest.approx(2 * getattr(base.field, k))
-    for k in ("eta_fuse_m", "eta_dyn_m", "visibility_margin_m", "insert_overlap_m", "insert_tangent_radius_m"):
+    for k in ("eta_fuse_m", "eta_dyn_m", "visibility_margin_m", "insert_tangent_radius_m"):
         assert getattr(c, k) == pytest.approx(2 * getattr(base, k))
     assert c.field.noise_var == base.field.noise_var
     with pytest.raises(ValueError):

@@ -18,8 +18,7 @@ struct MapperRatios {
   static constexpr double eta_fuse = 0.5;        // fusion band, in resolutions
   static constexpr double eta_dyn = 1.0;         // removal threshold on the Frustum Field distance
   static constexpr double visibility_margin = 1.0;  // measured depth must lie this far behind the point
-  static constexpr double insert_overlap = 0.75;  // new points nearer than this to the map are redundant
-  static constexpr double insert_tangent_radius = 0.75;  // ... or within this disc of a map point's tangent plane
+  static constexpr double insert_tangent_radius = 0.75;  // far-range noise match: disc around the ray
   static constexpr double fuse_min_step = 0.05;
 };
 
@@ -28,17 +27,15 @@ struct MapperConfig {
   double eta_fuse_m = MapperRatios::eta_fuse * FieldConfig::kDefaultResolution_m;
   double eta_dyn_m = MapperRatios::eta_dyn * FieldConfig::kDefaultResolution_m;
   double visibility_margin_m = MapperRatios::visibility_margin * FieldConfig::kDefaultResolution_m;
-  double insert_overlap_m = MapperRatios::insert_overlap * FieldConfig::kDefaultResolution_m;
-  /// A new point is also redundant when it lies within eta_fuse_m of the tangent plane of a map point
-  /// on the current surface (normal from the Frustum Field gradient) and within this radius of it
-  /// along the plane. Without it, samples of a surface seen at a different phase or angle each frame
-  /// keep landing just beyond insert_overlap_m and the map grows layer by layer.
+  /// The map keeps one point per observed surface voxel of the training resolution and orientation
+  /// (a voxel union of every frame, fused by a running mean). Where 3 sigma of depth noise exceeds half
+  /// a voxel, a sample first looks along its camera ray within 3 sigma for a point of the same surface
+  /// within this radius of the ray, and fuses into it: noise alone must not stack a far wall into a
+  /// slab of voxels.
   double insert_tangent_radius_m = MapperRatios::insert_tangent_radius * FieldConfig::kDefaultResolution_m;
   /// Depth noise model of the sensors, sigma(range) = depth_noise_m_per_m2 * range^2 (structured
   /// light and stereo grow quadratically; Kinect-class ~0.0015-0.002). Thresholds never go below
-  /// 3 sigma at the point's range: the insertion test accepts normal offsets up to
-  /// max(insert_overlap_m, 3 sigma) (tangential ones stay within insert_tangent_radius_m, so every
-  /// observed surface voxel keeps a point), and removal needs d > max(eta_dyn_m, 3 sigma) and a depth more than max(visibility_margin_m,
+  /// 3 sigma at the point's range: removal needs d > max(eta_dyn_m, 3 sigma) and a depth more than max(visibility_margin_m,
   /// 3 sigma) behind the point. Otherwise noise at 3-4 m keeps adding and removing points every frame.
   /// A sensor property: not rescaled with the resolution; 0 = off.
   double depth_noise_m_per_m2 = 0.0015;
@@ -51,6 +48,10 @@ struct MapperConfig {
   /// when every valid reading within the pixel neighbourhood its projection could move by under this
   /// error lies behind it (by the visibility margin, 3 sigma and the translation error), so pose error,
   /// noise and depth edges do not delete static structure. Sensor/tracking properties: not rescaled.
+  /// Trade-off (perf/RESULTS.md section 14): on 7-Scenes, whose static surfaces reappear several cm
+  /// deeper from later views, 2 cm / 1 deg halves the false removal (4.2% -> 2.0% of inserted points,
+  /// frames 0-249 at 2 cm) but widens the band around current surfaces where no-return evidence cannot
+  /// clear, and arm_workcell then keeps 1% ghosts (0.03% at the defaults). Ghosts clearing wins.
   double removal_pose_tolerance_m = 0.01;
   double removal_pose_tolerance_rad = 0.0087;  // 0.5 deg
   /// Seen-through evidence removes a point when every reading around it lies at least
@@ -72,7 +73,8 @@ struct MapperConfig {
   /// margin covers depth noise, joint-state latency and sphere-model error. A robot property: not rescaled.
   double self_filter_margin_m = 0.03;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
-  /// about one pixel per voxel at 3 m, since a voxel keeps only the centroid anyway).
+  /// about three pixels per voxel side at 3 m: every pixel at 2 cm, every third at 5 cm; sparser
+  /// sampling left voxels at grazing views unobserved and made centroids noisier).
   int pixel_stride = 0;
   /// Fusion moves a point by d / (1 + n) after n earlier fusions (a running mean of the observed
   /// surfaces), with n capped here so the map keeps following slow changes.
@@ -94,7 +96,6 @@ struct MapperConfig {
     f("eta_fuse_m", eta_fuse_m);
     f("eta_dyn_m", eta_dyn_m);
     f("visibility_margin_m", visibility_margin_m);
-    f("insert_overlap_m", insert_overlap_m);
     f("insert_tangent_radius_m", insert_tangent_radius_m);
     f("depth_noise_m_per_m2", depth_noise_m_per_m2);
     f("depth_edge_ratio", depth_edge_ratio);
@@ -139,6 +140,7 @@ struct UpdateStats {
 namespace detail {
 class EmbreeLeafCuller;
 class FrameHealth;
+class SurfaceIndex;
 }
 
 class Mapper {
@@ -175,6 +177,9 @@ class Mapper {
   std::vector<std::uint8_t> clear_votes_;   // per PointId: consecutive updates with removal evidence
   std::vector<detail::FrameHealth> health_;  // per camera index
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
+  std::unique_ptr<detail::SurfaceIndex> index_;  // the point of each observed surface voxel
+
+  void grow_per_point(PointId id);
 };
 
 }  // namespace idmp

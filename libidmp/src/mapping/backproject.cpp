@@ -36,7 +36,7 @@ struct KeyFrame {
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
   const double z_far = std::min(3.0, K.depth_max_m);
   const double px_per_voxel = voxel_m * std::min(K.fx, K.fy) / z_far;
-  return std::clamp(static_cast<int>(px_per_voxel / 1.5), 1, 8);
+  return std::clamp(static_cast<int>(px_per_voxel / 3.0), 1, 8);
 }
 
 namespace {

@@ -9,8 +9,8 @@
 
 namespace idmp::detail {
 
-/// Pixel stride that still gives about one sample per voxel at 3 m (or depth_max if nearer), and more
-/// nearer: finer strides only add hashing work, since all samples of a voxel collapse into one centroid.
+/// Pixel stride that gives about three samples per voxel side at 3 m (or depth_max if nearer), and more
+/// nearer: a voxel's centroid averages them; much finer strides only add hashing work.
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m);
 
 struct BackprojectParams {

@@ -9,9 +9,10 @@
 
 #include "backproject.hpp"
 #include "frustum.hpp"
-#include "insertion.hpp"
+#include "fusion.hpp"
 #include "leaf_cull.hpp"
 #include "removal.hpp"
+#include "surface_index.hpp"
 
 namespace idmp {
 namespace {
@@ -28,7 +29,15 @@ double ms_since(Clock::time_point& t0) {
 enum class Action : std::uint8_t { Keep, Fuse, Snap, Remove };
 }  // namespace
 
-Mapper::Mapper(const MapperConfig& cfg) : cfg_((cfg.validate(), cfg)), field_(cfg.field) {}
+Mapper::Mapper(const MapperConfig& cfg)
+    : cfg_((cfg.validate(), cfg)),
+      field_(cfg.field),
+      index_(std::make_unique<detail::SurfaceIndex>(cfg.field.resolution_m)) {}
+
+void Mapper::grow_per_point(PointId id) {
+  if (observations_.size() <= id) observations_.resize(2 * static_cast<std::size_t>(id) + 16, 0);
+  if (clear_votes_.size() < observations_.size()) clear_votes_.resize(observations_.size(), 0);
+}
 Mapper::~Mapper() = default;
 
 Eigen::Matrix3Xd Mapper::training_points() const {
@@ -57,8 +66,17 @@ void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W)
                        std::to_string(normals_W.cols()) + " normals");
   require_finite(normals_W, "reset_points normals_W");
   field_.remove(field_.points().ids());
-  field_.insert(points_W, normals_W);
+  index_->clear();
   observations_.assign(observations_.size(), 0);
+  const std::vector<PointId> ids = field_.insert(points_W, normals_W);
+  auto normal_of = [this](PointId id) -> const Eigen::Vector3f& { return field_.points().normal(id); };
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    grow_per_point(ids[i]);
+    observations_[ids[i]] = 0;
+    clear_votes_[ids[i]] = 0;
+    index_->claim(ids[i], points_W.col(static_cast<Eigen::Index>(i)), normals_W.col(static_cast<Eigen::Index>(i)),
+                  normal_of);
+  }
   field_.refit();
 }
 
@@ -121,10 +139,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.ms_query = ms_since(t0);
 
   // 5. Fusion, visibility-checked removal, insertion.
-  PointId max_id = 0;
-  for (PointId id : ids) max_id = std::max(max_id, id);
-  if (observations_.size() <= max_id) observations_.resize(2 * static_cast<std::size_t>(max_id) + 16, 0);
-  if (clear_votes_.size() < observations_.size()) clear_votes_.resize(observations_.size(), 0);
+  for (PointId id : ids) grow_per_point(id);
   if (health_.size() < frames.size()) health_.resize(frames.size());
   std::vector<char> no_return_ok(frames.size(), 0);
   for (std::size_t c = 0; c < frames.size(); ++c)
@@ -142,7 +157,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
         return;
       }
     }
-    if (d[i] <= cfg_.eta_fuse_m) {
+    if (d[i] <= cfg_.eta_fuse_m) {  // on a current surface
       act[i] = Action::Fuse;
       votes = 0;
       return;
@@ -190,44 +205,36 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   }
   st.fused = moved.size();
   st.removed = removed.size();
+  for (PointId id : removed) index_->release(id);
+  field_.remove(removed);
   Eigen::Matrix3Xd M(3, static_cast<Eigen::Index>(moved.size()));
   for (std::size_t i = 0; i < moved.size(); ++i) M.col(static_cast<Eigen::Index>(i)) = moved_to[i];
   field_.move(moved, M);
-  field_.remove(removed);
+  // A point fused or snapped out of its voxel takes the voxel it is in now, if that has no point yet.
+  auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
+  for (PointId id : moved) index_->move(id, store.position(id), store.normal(id).cast<double>(), normal_of);
 
-  // Insertion: a new point is redundant if a kept map point (after fusion) represents it.
-  std::vector<detail::MapSample> kept;
-  kept.reserve(ids.size());
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    if (act[i] == Action::Remove) continue;
-    detail::MapSample s{store.position(ids[i])};
-    const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
-    if ((act[i] == Action::Fuse || act[i] == Action::Snap) && grad.norm() > 0.5) {
-      s.normal_W = grad.normalized();
-      s.has_normal = true;
-    } else if (const Eigen::Vector3f& n = store.normal(ids[i]); n.squaredNorm() > 0.25f) {
-      s.normal_W = n.cast<double>().normalized();
-      s.has_normal = true;
-    }
-    kept.push_back(s);
-  }
-  detail::InsertionTest test{cfg_.insert_overlap_m, cfg_.insert_overlap_m, cfg_.insert_tangent_radius_m,
-                             cfg_.depth_noise_m_per_m2, {}};
-  for (const auto& f : frames) test.cameras_W.push_back(f.T_W_C.translation());
-  const std::vector<char> fresh = detail::novel_points(P, kept, test);
+  // Insertion: one point per observed surface voxel (and orientation), unless a point of a neighbouring
+  // voxel already stands for the same surface.
+  std::vector<Eigen::Vector3d> cams;
+  for (const auto& f : frames) cams.push_back(f.T_W_C.translation());
+  const std::vector<char> fresh = detail::novel_samples(
+      fp, store, *index_, cams, {res, cfg_.eta_fuse_m, cfg_.insert_tangent_radius_m, cfg_.depth_noise_m_per_m2});
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
   Eigen::Matrix3Xd I(3, static_cast<Eigen::Index>(ins.size())), N(3, static_cast<Eigen::Index>(ins.size()));
   for (std::size_t i = 0; i < ins.size(); ++i)
     I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]), N.col(static_cast<Eigen::Index>(i)) = fp.normals_W.col(ins[i]);
-  for (PointId id : field_.insert(I, N)) {
-    if (id >= observations_.size()) observations_.resize(2 * id + 16, 0);
-    if (clear_votes_.size() < observations_.size()) clear_votes_.resize(observations_.size(), 0);
+  const std::vector<PointId> new_ids = field_.insert(I, N);
+  for (std::size_t i = 0; i < new_ids.size(); ++i) {
+    const PointId id = new_ids[i];
+    grow_per_point(id);
     observations_[id] = 0;
     clear_votes_[id] = 0;
+    index_->claim(id, I.col(static_cast<Eigen::Index>(i)), N.col(static_cast<Eigen::Index>(i)), normal_of);
   }
-  st.inserted = ins.size();
+  st.inserted = new_ids.size();
   st.ms_rules = ms_since(t0);
 
   // 6. Refit the dirty leaves; this also publishes the new snapshot atomically.

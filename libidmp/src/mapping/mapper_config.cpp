@@ -22,7 +22,6 @@ MapperConfig MapperConfig::at_resolution(double res) const {
   c.eta_fuse_m *= s;
   c.eta_dyn_m *= s;
   c.visibility_margin_m *= s;
-  c.insert_overlap_m *= s;
   c.insert_tangent_radius_m *= s;
   c.fuse_min_step_m *= s;
   c.removal_immediate_gap_m *= s;
@@ -64,7 +63,6 @@ void MapperConfig::validate() const {
   length(eta_fuse_m, "eta_fuse_m");
   length(eta_dyn_m, "eta_dyn_m");
   length(visibility_margin_m, "visibility_margin_m");
-  length(insert_overlap_m, "insert_overlap_m");
   length(insert_tangent_radius_m, "insert_tangent_radius_m");
   length(fuse_min_step_m, "fuse_min_step_m");
   length(removal_immediate_gap_m, "removal_immediate_gap_m");
