@@ -4,8 +4,10 @@
 // also runs with an exact FCL checker on the same primitives in the same run (time ratio).
 //
 //   workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive] [--jsonl FILE]
-//                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line, default 1 here)
+//                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line; default: the library's)
+//                  [--config FILE]               (planner config JSON, as `idmp plan --config`)
 #include <idmp/plan/ompl_field.hpp>
+#include <idmp/plan/plan_config.hpp>
 #include <idmp/plan/planner.hpp>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ScopedState.h>
@@ -120,9 +122,9 @@ double percentile(std::vector<double> v, double p) {
 
 int main(int argc, char** argv) {
   int cells = 100, threads = 2;
-  bool attract_joint_line = true;  // the reactive setting measured in RESULTS.md ("Planning in a workcell")
+  int attract_joint_line = -1;  // -1: the library default
   unsigned seed0 = 1000;
-  std::string planners = "chomp,rrtconnect,reactive", jsonl;
+  std::string planners = "chomp,rrtconnect,reactive", jsonl, config;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--cells") cells = std::stoi(v);
@@ -130,7 +132,8 @@ int main(int argc, char** argv) {
     else if (k == "--threads") threads = std::stoi(v);
     else if (k == "--planners") planners = v;
     else if (k == "--jsonl") jsonl = v;
-    else if (k == "--reactive-joint-line") attract_joint_line = v == "1";
+    else if (k == "--reactive-joint-line") attract_joint_line = v == "1" ? 1 : 0;
+    else if (k == "--config") config = v;
     else { std::fprintf(stderr, "workcell_bench: unknown option %s\n", k.c_str()); return 2; }
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -163,8 +166,9 @@ int main(int argc, char** argv) {
     for (const std::string name : {"chomp", "rrtconnect", "reactive"}) {
       if (planners.find(name) == std::string::npos) continue;
       PlanRequest req;
+      if (!config.empty()) load_plan_config_file(req, config);
       req.planner = planner_from_string(name);
-      req.reactive.attract_along_joint_line = attract_joint_line;
+      if (attract_joint_line >= 0) req.reactive.attract_along_joint_line = attract_joint_line == 1;
       req.start_rad = start;
       req.goal_rad = goal;
       const PlanResult r = idmp::plan::plan(robot, *field, req);

@@ -8,19 +8,15 @@
 
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/chomp.hpp"
+#include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
+using test::field_of;
+using test::ur5_q;
 
 namespace {
-std::shared_ptr<const FieldSnapshot> field_of(const std::vector<Eigen::Vector3d>& pts) {
-  DistanceField f;
-  f.insert(test::to_matrix(pts));
-  f.refit();
-  return f.snapshot();
-}
-
 // Exact clearance of every sphere at every densified state against a ball obstacle.
 double exact_ball_clearance(const RobotModel& m, const std::vector<Eigen::VectorXd>& wps, const Eigen::Vector3d& c,
                             double r) {
@@ -32,11 +28,6 @@ double exact_ball_clearance(const RobotModel& m, const std::vector<Eigen::Vector
   return best;
 }
 
-Eigen::VectorXd ur5_q(double q0) {
-  Eigen::VectorXd q(6);
-  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
-  return q;
-}
 }  // namespace
 
 TEST(PlanChomp, ClearsBallOnStraightLine) {
@@ -118,20 +109,8 @@ TEST(PlanChomp, BadInput) {
 TEST(PlanChomp, SelfCollisionTermBendsAFoldedPathClear) {
   const RobotModel m = make_ur5();
   const CollisionChecker fcl_check(m);
-  auto self_hits = [&](const std::vector<Eigen::VectorXd>& wps) {
-    for (const Eigen::VectorXd& q : densify(m, wps, 0.005))
-      if (fcl_check.self_collision(m.forward(q))) return true;
-    return false;
-  };
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> U(-M_PI, M_PI);
-  Eigen::VectorXd start(6), goal(6);
-  bool found = false;
-  for (int trial = 0; trial < 20000 && !found; ++trial) {
-    for (int j = 0; j < 6; ++j) start[j] = U(rng), goal[j] = U(rng);
-    if (fcl_check.self_collision(m.forward(start)) || fcl_check.self_collision(m.forward(goal))) continue;
-    found = self_hits({0.5 * (start + goal)}) && !self_hits({start}) && !self_hits({goal});
-  }
+  Eigen::VectorXd start, goal;
+  const bool found = test::folded_ur5_line(m, start, goal);
   ASSERT_TRUE(found) << "no folded straight line in the search";
   DistanceField empty;  // no obstacles: only the self term acts
   empty.refit();
@@ -147,6 +126,6 @@ TEST(PlanChomp, SelfCollisionTermBendsAFoldedPathClear) {
               r.iterations, r0.self_collision);
   EXPECT_TRUE(r0.self_collision);
   EXPECT_FALSE(r.self_collision);
-  EXPECT_FALSE(self_hits(with.waypoints()));
+  EXPECT_FALSE(test::self_hits(m, fcl_check, with.waypoints()));
   EXPECT_TRUE(r.success);
 }

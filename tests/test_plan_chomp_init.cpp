@@ -7,31 +7,14 @@
 
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/chomp.hpp"
+#include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
-
-namespace {
-std::shared_ptr<const FieldSnapshot> field_of(const std::vector<Eigen::Vector3d>& pts) {
-  DistanceField f;
-  f.insert(test::to_matrix(pts));
-  f.refit();
-  return f.snapshot();
-}
-
-Eigen::VectorXd ur5_q(double q0) {
-  Eigen::VectorXd q(6);
-  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
-  return q;
-}
-
-double fcl_clearance(const RobotModel& m, const CollisionChecker& exact, const std::vector<Eigen::VectorXd>& wps) {
-  double worst = 1e9;
-  for (const Eigen::VectorXd& q : densify(m, wps, 0.005)) worst = std::min(worst, exact.static_clearance(m.sphere_centers(q)));
-  return worst;
-}
-}  // namespace
+using test::fcl_clearance;
+using test::field_of;
+using test::ur5_q;
 
 TEST(PlanChompInit, StartEqualsGoalIsOneCheck) {
   const RobotModel m = make_ur5();

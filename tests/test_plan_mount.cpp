@@ -10,32 +10,20 @@
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/ompl_field.hpp"
 #include "idmp/plan/planner.hpp"
+#include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
+using test::random_q;
+using test::ur5_q;
 
 namespace {
-Eigen::VectorXd random_q(const RobotModel& m, std::mt19937& rng) {
-  Eigen::VectorXd q(m.dof());
-  for (int j = 0; j < m.dof(); ++j)
-    q[j] = std::uniform_real_distribution<double>(m.joints()[j].lower_rad, m.joints()[j].upper_rad)(rng);
-  return q;
-}
-
 // Table top at z = 0 (the base sits on it), sampled at 2 cm; FCL box of the same slab.
 std::shared_ptr<const FieldSnapshot> table_field() {
-  DistanceField f;
-  f.insert(test::to_matrix(test::box_samples({0, 0, -0.02}, {0.8, 0.8, 0.02}, 0.02)));
-  f.refit();
-  return f.snapshot();
+  return test::field_of(test::box_samples({0, 0, -0.02}, {0.8, 0.8, 0.02}, 0.02));
 }
 
-Eigen::VectorXd ur5_q(double q0) {
-  Eigen::VectorXd q(6);
-  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
-  return q;
-}
 }  // namespace
 
 TEST(PlanMount, FixedSpheresDoNotMoveAndCheckedOnesDo) {

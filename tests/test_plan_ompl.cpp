@@ -12,10 +12,12 @@
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/ompl_field.hpp"
 #include "idmp/plan/planner.hpp"
+#include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
+using test::ur5_q;
 
 namespace {
 struct TableBall {
@@ -39,11 +41,6 @@ TableBall scene(const RobotModel& m, const Eigen::VectorXd& mid) {
   return s;
 }
 
-Eigen::VectorXd ur5_q(double q0) {
-  Eigen::VectorXd q(6);
-  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
-  return q;
-}
 }  // namespace
 
 TEST(PlanOmpl, RrtConnectPathIsValidUnderExactFcl) {

@@ -4,18 +4,14 @@
 
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/reactive.hpp"
+#include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
+using test::ur5_q;
 
 namespace {
-Eigen::VectorXd ur5_q(double q0) {
-  Eigen::VectorXd q(6);
-  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
-  return q;
-}
-
 double exact_clearance(const RobotModel& m, const Eigen::VectorXd& q, const Eigen::Vector3d& c, double r) {
   const Eigen::Matrix3Xd x = m.sphere_centers(q);
   double best = 1e9;

@@ -7,6 +7,7 @@
 
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/planner.hpp"
+#include "support/plan_fixtures.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
@@ -14,20 +15,8 @@ using namespace idmp::plan;
 TEST(PlanReactiveSelf, RepulsionOpensTheGapOfAFoldingLine) {
   const RobotModel m = make_ur5();
   const CollisionChecker fcl_check(m);
-  auto self_hits = [&](const std::vector<Eigen::VectorXd>& wps) {
-    for (const Eigen::VectorXd& q : densify(m, wps, 0.005))
-      if (fcl_check.self_collision(m.forward(q))) return true;
-    return false;
-  };
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> U(-M_PI, M_PI);
-  Eigen::VectorXd start(6), goal(6);
-  bool found = false;
-  for (int trial = 0; trial < 20000 && !found; ++trial) {
-    for (int j = 0; j < 6; ++j) start[j] = U(rng), goal[j] = U(rng);
-    if (fcl_check.self_collision(m.forward(start)) || fcl_check.self_collision(m.forward(goal))) continue;
-    found = self_hits({0.5 * (start + goal)}) && !self_hits({start}) && !self_hits({goal});
-  }
+  Eigen::VectorXd start, goal;
+  const bool found = test::folded_ur5_line(m, start, goal);
   ASSERT_TRUE(found);
   // The first state along the line whose capsule gap is below 1 cm (still apart).
   Eigen::VectorXd q;

@@ -7,18 +7,12 @@
 #include "idmp/plan/collision.hpp"
 #include "idmp/plan/robot_model.hpp"
 #include "idmp/types.hpp"
+#include "support/plan_fixtures.hpp"
 
 using namespace idmp::plan;
+using idmp::test::random_q;
 
 namespace {
-Eigen::VectorXd random_q(const RobotModel& m, std::mt19937& rng) {
-  Eigen::VectorXd q(m.dof());
-  for (int j = 0; j < m.dof(); ++j) {
-    std::uniform_real_distribution<double> u(m.joints()[j].lower_rad, m.joints()[j].upper_rad);
-    q[j] = u(rng);
-  }
-  return q;
-}
 
 void check_jacobians(const RobotModel& m, unsigned seed) {
   std::mt19937 rng(seed);

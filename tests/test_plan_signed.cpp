@@ -7,17 +7,14 @@
 
 #include "idmp/distance_field.hpp"
 #include "idmp/plan/chomp.hpp"
+#include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
+using test::ur5_q;
 
 namespace {
-Eigen::VectorXd ur5_q(double q0) {
-  Eigen::VectorXd q(6);
-  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
-  return q;
-}
 }  // namespace
 
 TEST(PlanSigned, ChompStartedThroughAThinPoleLeavesIt) {
@@ -47,11 +44,7 @@ TEST(PlanSigned, ChompStartedThroughAThinPoleLeavesIt) {
   EXPECT_GT(g[0] / Eigen::Vector3d(g[0], g[1], g[2]).norm(), 0.9);
 
   const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * half), Eigen::Isometry3d(Eigen::Translation3d(c))}});
-  auto fcl_clearance = [&](const std::vector<Eigen::VectorXd>& wps) {
-    double worst = 1e9;
-    for (const Eigen::VectorXd& q : densify(m, wps, 0.005)) worst = std::min(worst, exact.static_clearance(m.sphere_centers(q)));
-    return worst;
-  };
+  auto fcl_clearance = [&](const std::vector<Eigen::VectorXd>& wps) { return test::fcl_clearance(m, exact, wps); };
   ASSERT_LT(fcl_clearance({start, goal}), -0.05);
   ChompConfig cfg;
   cfg.initial_guesses = 1;      // the straight line through the pole only

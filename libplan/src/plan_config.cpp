@@ -91,12 +91,13 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
         apply_object(r, one, source, "");
       } catch (const InvalidInput&) {
         bool known_top = false;
+        std::string known = "chomp, reactive, ompl, interactive";
         PlanRequest probe;
-        probe.for_each_field([&](const char* name, auto&) { known_top = known_top || key == name; });
-        if (!known_top)
-          key_error(source, key,
-                    "unknown key (known: chomp, reactive, ompl, interactive, reactive_max_steps, reactive_via_guess, "
-                    "reactive_subgoal_tolerance_rad)");
+        probe.for_each_field([&](const char* name, auto&) {
+          known_top = known_top || key == name;
+          known += std::string(", ") + name;
+        });
+        if (!known_top) key_error(source, key, "unknown key (known: " + known + ")");
         throw;
       }
     }
@@ -109,6 +110,8 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
     if (r.interactive.chomp_iterations_per_update < 0) throw InvalidInput("InteractiveConfig.chomp_iterations_per_update is out of range");
     if (r.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps is out of range");
     if (!(r.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad is out of range");
+    if (r.reactive_stall_steps < 0) throw InvalidInput("reactive_stall_steps is out of range");
+    if (r.reactive_max_replans < 0) throw InvalidInput("reactive_max_replans is out of range");
   } catch (const InvalidInput& e) {
     throw InvalidInput(source + ": " + e.what());
   }

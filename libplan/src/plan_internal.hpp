@@ -40,4 +40,9 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
                                               const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states,
                                               std::string* reason = nullptr);
 
+/// plan()'s reactive branch: closed-loop controller steps tracking the guide (PlanRequest's reactive_*
+/// fields); fills r.q_rad, r.t_s, r.iterations, r.replans; false with `reason` if the goal was not reached.
+bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
+                  const PlanRequest& req, PlanResult& r, std::string& reason);
+
 }  // namespace idmp::plan::detail

@@ -142,6 +142,8 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
   req.ompl.validate();
   if (req.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps must be >= 0");
   if (!(req.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad must be positive");
+  if (req.reactive_stall_steps < 0) throw InvalidInput("reactive_stall_steps must be >= 0");
+  if (req.reactive_max_replans < 0) throw InvalidInput("reactive_max_replans must be >= 0");
   const auto t0 = std::chrono::steady_clock::now();
   auto checker = std::make_shared<const CollisionChecker>(robot, req.obstacles);
   PlanResult r;
@@ -172,37 +174,9 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
       if (!r.success) r.reason = cr.reason;
       return finish();
     }
-    case PlannerKind::Reactive: {
-      ReactiveController ctl(robot, req.reactive);
-      Eigen::VectorXd q = req.start_rad;
-      r.q_rad.push_back(q);
-      // Sub-goals: the vertices of the best-ranked CHOMP initial guess (one field query), so the
-      // controller is not led straight into the obstacle that blocks the direct line; the last is the goal.
-      std::vector<Eigen::VectorXd> subgoals{req.goal_rad};
-      if (req.reactive_via_guess) {
-        const auto guesses = detail::chomp_initial_guesses(robot, req.start_rad, req.goal_rad, req.chomp.initial_guesses);
-        const auto order = detail::rank_guesses(robot, field, checker.get(), guesses, req.chomp.guess_samples,
-                                                req.chomp.target_clearance_m);
-        const auto& best = guesses[static_cast<std::size_t>(order.front())];
-        subgoals.assign(best.begin() + 1, best.end());
-      }
-      for (std::size_t g = 0; g < subgoals.size(); ++g) {
-        ctl.set_goal(subgoals[g]);
-        const bool last = g + 1 == subgoals.size();
-        auto near = [&] { return last ? ctl.reached(q) : (q - subgoals[g]).cwiseAbs().maxCoeff() <= req.reactive_subgoal_tolerance_rad; };
-        for (; r.iterations < req.reactive_max_steps && !near(); ++r.iterations) r.q_rad.push_back(q = ctl.step(field, q));
-      }
-      reached = ctl.reached(q);
-      if (!reached) {
-        std::ostringstream os;
-        os.precision(3);
-        os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out "
-           << (q - req.goal_rad).cwiseAbs().maxCoeff() << " rad from the goal";
-        reason = os.str();
-      }
-      for (std::size_t i = 0; i < r.q_rad.size(); ++i) r.t_s.push_back(static_cast<double>(i) * req.reactive.dt_s);
+    case PlannerKind::Reactive:
+      reached = detail::run_reactive(robot, field, checker, req, r, reason);
       break;
-    }
     case PlannerKind::RRTConnect: {
       r.q_rad = detail::solve_rrtconnect(robot, field, checker, req.start_rad, req.goal_rad, req.ompl,
                                          req.chomp.num_waypoints, &reason);

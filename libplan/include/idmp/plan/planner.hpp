@@ -68,10 +68,19 @@ struct PlanRequest {
   OmplConfig ompl{};
   InteractiveConfig interactive{};
   int reactive_max_steps = 2000;    ///< plan(): closed-loop steps before giving up
-  /// plan() with the reactive controller: pass through the via point of the best-ranked CHOMP initial
-  /// guess first (switching when every joint is within reactive_subgoal_tolerance_rad of it).
+  /// plan() with the reactive controller: a guide path is tracked as a moving sub-goal (the first guide
+  /// point not yet within reactive_subgoal_tolerance_rad on every joint; the last is the goal), so the
+  /// controller is not led straight into the obstacle that blocks the direct line. The guide is the
+  /// CHOMP plan on the same field (reactive_track_chomp; its best trajectory even when CHOMP fails),
+  /// else the vertices of the best-ranked CHOMP initial guess (reactive_via_guess), else the goal alone.
+  /// The controller still adapts every step to the field; the guide only moves its goal.
+  bool reactive_track_chomp = true;
   bool reactive_via_guess = true;
   double reactive_subgoal_tolerance_rad = 0.2;
+  /// Local minimum: no 1% progress toward the sub-goal in this many steps re-plans the guide from the
+  /// current configuration (at most reactive_max_replans times; 0 steps: never).
+  int reactive_stall_steps = 100;
+  int reactive_max_replans = 2;
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
 
   /// Visits the request's own scalar fields (the nested configs have their own visitors).
@@ -79,7 +88,10 @@ struct PlanRequest {
   void for_each_field(F&& f) {
     f("reactive_max_steps", reactive_max_steps);
     f("reactive_via_guess", reactive_via_guess);
+    f("reactive_track_chomp", reactive_track_chomp);
     f("reactive_subgoal_tolerance_rad", reactive_subgoal_tolerance_rad);
+    f("reactive_stall_steps", reactive_stall_steps);
+    f("reactive_max_replans", reactive_max_replans);
   }
 };
 
@@ -91,7 +103,7 @@ struct PlanResult {
   double min_clearance_m = 0;    ///< field clearance over the interpolated trajectory
   double planning_ms = 0;
   int iterations = 0;            ///< CHOMP iterations / controller steps / OMPL: simplified path states
-  int replans = 0;
+  int replans = 0;               ///< InteractivePlanner: replans; plan() reactive: guide re-plans when stuck
   std::vector<int> checked_spheres;  ///< spheres checked against the world (RobotModel::checked_spheres)
   /// Empty on success; otherwise one line: which sphere is in collision at the start or goal and by
   /// how much, or which limit ran out.

@@ -1,0 +1,77 @@
+#pragma once
+// Shared setup of the planning tests (tests/test_plan_*.cpp): the UR5 reference configuration, fields
+// built from surface samples, seeded random configurations, exact FCL clearance along a path, and the
+// seeded search for a straight joint-space line that folds the UR5 into itself.
+#include <algorithm>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "idmp/distance_field.hpp"
+#include "idmp/plan/collision.hpp"
+#include "idmp/plan/robot_model.hpp"
+#include "idmp/plan/sphere_field.hpp"
+#include "support/scenes.hpp"
+
+namespace idmp::test {
+
+/// The UR5 arm bent forward over the table, turned to q0 about the base: the tests sweep q0.
+inline Eigen::VectorXd ur5_q(double q0) {
+  Eigen::VectorXd q(6);
+  q << q0, -1.2, 1.5, -1.9, -1.57, 0.0;
+  return q;
+}
+
+/// A fitted field of the given surface samples (unsigned: no normals).
+inline std::shared_ptr<const FieldSnapshot> field_of(const std::vector<Eigen::Vector3d>& pts) {
+  DistanceField f;
+  f.insert(to_matrix(pts));
+  f.refit();
+  return f.snapshot();
+}
+
+/// Uniform within the joint limits.
+inline Eigen::VectorXd random_q(const plan::RobotModel& m, std::mt19937& rng) {
+  Eigen::VectorXd q(m.dof());
+  for (int j = 0; j < m.dof(); ++j)
+    q[j] = std::uniform_real_distribution<double>(m.joints()[static_cast<std::size_t>(j)].lower_rad,
+                                                  m.joints()[static_cast<std::size_t>(j)].upper_rad)(rng);
+  return q;
+}
+
+/// Smallest exact (FCL) clearance of the checker's static obstacles over the path densified at 5 mm.
+inline double fcl_clearance(const plan::RobotModel& m, const plan::CollisionChecker& exact,
+                            const std::vector<Eigen::VectorXd>& wps) {
+  double worst = 1e9;
+  for (const Eigen::VectorXd& q : plan::densify(m, wps, 0.005))
+    worst = std::min(worst, exact.static_clearance(m.sphere_centers(q)));
+  return worst;
+}
+
+/// Whether any state of the path densified at 5 mm self-collides (FCL link capsules).
+inline bool self_hits(const plan::RobotModel& m, const plan::CollisionChecker& fcl_check,
+                      const std::vector<Eigen::VectorXd>& wps) {
+  for (const Eigen::VectorXd& q : plan::densify(m, wps, 0.005))
+    if (fcl_check.self_collision(m.forward(q))) return true;
+  return false;
+}
+
+/// A UR5 start and goal, both free of self-collision, whose straight-line midpoint folds the arm into
+/// itself (seeded search, rng 7). False if the search found none.
+inline bool folded_ur5_line(const plan::RobotModel& m, Eigen::VectorXd& start, Eigen::VectorXd& goal) {
+  const plan::CollisionChecker fcl_check(m);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-M_PI, M_PI);
+  start.resize(6);
+  goal.resize(6);
+  for (int trial = 0; trial < 20000; ++trial) {
+    for (int j = 0; j < 6; ++j) start[j] = U(rng), goal[j] = U(rng);
+    if (fcl_check.self_collision(m.forward(start)) || fcl_check.self_collision(m.forward(goal))) continue;
+    if (self_hits(m, fcl_check, {0.5 * (start + goal)}) && !self_hits(m, fcl_check, {start}) &&
+        !self_hits(m, fcl_check, {goal}))
+      return true;
+  }
+  return false;
+}
+
+}  // namespace idmp::test
