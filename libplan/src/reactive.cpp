@@ -33,10 +33,11 @@ ReactiveController::ReactiveController(RobotModel robot, ReactiveConfig cfg) : r
   cfg_.validate();
 }
 
-void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad) {
+void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad, bool final_goal) {
   robot_.check_config(goal_rad, "goal");
   if (!robot_.within_limits(goal_rad)) throw InvalidInput("goal is outside the joint limits");
   goal_rad_ = goal_rad;
+  final_goal_ = final_goal;
   goal_centers_W_ = robot_.sphere_centers(goal_rad);
   // Sphere pairs on the link pairs checked for self-collision, unless they are that close at the goal.
   std::vector<std::pair<int, int>> links;
@@ -56,13 +57,18 @@ void ReactiveController::set_goal(const Eigen::VectorXd& goal_rad) {
     }
 }
 
-double ReactiveController::weight(double d, double goal_clearance_m) const {
+double ReactiveController::weight(double d, double goal_clearance_m, bool final_goal) const {
   // A goal that itself lies inside the repulsion band would never be reached: shrink the band of this
-  // sphere to end at its goal clearance (but never below the safety distance).
+  // sphere to end at its goal clearance, full repulsion halfway to the safety distance. A goal closer
+  // than the safety distance gets w = 0 at its own clearance too (else the controller settles where
+  // repulsion balances attraction, short of the goal), full repulsion at half that clearance.
+  // An intermediate sub-goal is passed, not reached: its band never shrinks below the safety distance.
   double influence = cfg_.influence_distance_m, full = cfg_.full_repulsion_distance_m;
   if (goal_clearance_m < influence) {
-    influence = std::max(goal_clearance_m, cfg_.safety_distance_m + 1e-3);
-    full = std::min(full, std::max(cfg_.safety_distance_m, influence - 0.5 * (influence - cfg_.safety_distance_m)));
+    influence = std::max(goal_clearance_m, final_goal ? 1e-3 : cfg_.safety_distance_m + 1e-3);
+    full = influence > cfg_.safety_distance_m
+               ? std::min(full, influence - 0.5 * (influence - cfg_.safety_distance_m))
+               : 0.5 * influence;
   }
   const double w = (influence - d) / (influence - full);
   return std::clamp(w, 0.0, 1.0);  // unclamped, a linear w goes negative far away and attracts
@@ -85,7 +91,7 @@ Eigen::VectorXd ReactiveController::velocity(const FieldSnapshot& field, const E
     const Eigen::Vector3d x = b.centers_W.col(s);
     const Eigen::Vector3d g = Eigen::Map<const Eigen::Vector3d>(&b.gradient_W[3 * static_cast<std::size_t>(s)]);
     const double goal_c = b.clearance_m[static_cast<std::size_t>(S + s)];
-    const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)], goal_c) : 0.0;
+    const double w = g.norm() > 1e-9 ? weight(b.clearance_m[static_cast<std::size_t>(s)], goal_c, final_goal_) : 0.0;
     robot_.sphere_jacobian(b.kinematics[0], s, x, J);
     // Attraction: straight at the sphere's goal position, or (attract_along_joint_line) along the
     // joint-space line to the goal seen at this sphere, J (q_g - q), which near the goal is x_g - x.

@@ -43,7 +43,7 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
   std::vector<Eigen::VectorXd> guide = guide_path(robot, field, checker, req, q);
   const double tol = req.reactive_subgoal_tolerance_rad;
   std::size_t idx = 0;
-  ctl.set_goal(guide[0]);
+  ctl.set_goal(guide[0], guide.size() == 1);
   // Stall: the distance to the current sub-goal has not shrunk by 1% in reactive_stall_steps.
   double best_d = (q - guide[0]).norm();
   int since_progress = 0;
@@ -53,7 +53,7 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
     while (k + 1 < guide.size() && (q - guide[k]).cwiseAbs().maxCoeff() <= tol) ++k;
     if (k != idx) {
       idx = k;
-      ctl.set_goal(guide[idx]);
+      ctl.set_goal(guide[idx], idx + 1 == guide.size());
       best_d = (q - guide[idx]).norm();
       since_progress = 0;
     }
@@ -68,7 +68,7 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
       ++r.replans;
       guide = guide_path(robot, field, checker, req, q);
       idx = 0;
-      ctl.set_goal(guide[0]);
+      ctl.set_goal(guide[0], guide.size() == 1);
       best_d = (q - guide[0]).norm();
       since_progress = 0;
     }

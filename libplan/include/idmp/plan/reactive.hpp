@@ -82,7 +82,8 @@ class ReactiveController {
   explicit ReactiveController(RobotModel robot, ReactiveConfig cfg = {});
 
   /// Throws InvalidInput for a wrong-sized / non-finite goal or one outside the joint limits.
-  void set_goal(const Eigen::VectorXd& goal_rad);
+  /// final_goal = false: an intermediate sub-goal of a tracked path (see weight()).
+  void set_goal(const Eigen::VectorXd& goal_rad, bool final_goal = true);
 
   /// Joint velocities (rad/s) at q, within the joint velocity limits. min_clearance_m (optional):
   /// smallest field clearance of any sphere at q.
@@ -94,8 +95,10 @@ class ReactiveController {
 
   /// The weight w(d) of the obstacle term at clearance d, for a sphere whose clearance at the goal is
   /// goal_clearance_m: if the goal lies inside the repulsion band, the band shrinks to end there
-  /// (never below safety_distance_m), otherwise the goal could not be reached.
-  double weight(double clearance_m, double goal_clearance_m = 1e9) const;
+  /// (full repulsion halfway to safety_distance_m, or at half the goal clearance when that is below
+  /// it), otherwise the goal could not be reached. For an intermediate sub-goal (final_goal false) the
+  /// band never ends below safety_distance_m: it is passed at a tolerance, not reached.
+  double weight(double clearance_m, double goal_clearance_m = 1e9, bool final_goal = true) const;
 
   const RobotModel& robot() const { return robot_; }
   const ReactiveConfig& config() const { return cfg_; }
@@ -105,6 +108,7 @@ class ReactiveController {
   RobotModel robot_;
   ReactiveConfig cfg_;
   Eigen::VectorXd goal_rad_;
+  bool final_goal_ = true;
   Eigen::Matrix3Xd goal_centers_W_;
   std::vector<std::pair<int, int>> self_pairs_;  // sphere pairs of the self-repulsion term
   std::vector<double> self_goal_gap_;            // their gap at the goal
