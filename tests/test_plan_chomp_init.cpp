@@ -29,21 +29,10 @@ TEST(PlanChompInit, StartEqualsGoalIsOneCheck) {
 TEST(PlanChompInit, WallAcrossTheStraightLineIsPassedFromAViaGuess) {
   const RobotModel m = make_ur5();
   const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
-  // A wall standing where the middle of the straight line sweeps the forearm and wrist: 2 cm thick,
-  // 40 cm wide, from 0.1 m below to 0.25 m above the forearm, leaving room above it.
-  const Eigen::Vector3d fore = m.sphere_centers(ur5_q(0.0)).col(16);
-  const Eigen::Vector3d radial = Eigen::Vector3d(fore.x(), fore.y(), 0).normalized();
-  const Eigen::Vector3d tangent = Eigen::Vector3d::UnitZ().cross(radial);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = radial;
-  T.linear().col(1) = tangent;
-  T.linear().col(2) = Eigen::Vector3d::UnitZ();
-  T.translation() = fore + Eigen::Vector3d(0, 0, 0.075);
-  const Eigen::Vector3d half(0.2, 0.01, 0.175);
-  std::vector<Eigen::Vector3d> pts;
-  for (const Eigen::Vector3d& p : test::box_samples(Eigen::Vector3d::Zero(), half, 0.01)) pts.push_back(T * p);
-  auto field = field_of(pts);
-  const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * half), T}});
+  // A wall standing where the middle of the straight line sweeps the forearm and wrist (room above it).
+  const test::Wall wall = test::wall_across_ur5_line(m);
+  auto field = field_of(wall.samples_W);
+  const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * wall.half_m), wall.T_W_wall}});
   ASSERT_LT(fcl_clearance(m, exact, {start, goal}), -0.02);
   ASSERT_GT(fcl_clearance(m, exact, {start}), 0.03);
   ASSERT_GT(fcl_clearance(m, exact, {goal}), 0.03);

@@ -40,6 +40,18 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
                                               const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states,
                                               std::string* reason = nullptr);
 
+/// Closed-loop reactive steps from q along a guide path (the last point is the goal): the sub-goal is
+/// the first guide point not yet within tolerance_rad of q on every joint. Stops when the goal is
+/// reached, after max_steps, or when the distance to the sub-goal has not shrunk by 1% in stall_steps
+/// (0: never). Appends every new state to `states`; q ends at the last one.
+struct TrackResult {
+  bool reached = false, stalled = false;
+  int steps = 0;
+};
+TrackResult track_guide(const FieldSnapshot& field, ReactiveController& ctl, const std::vector<Eigen::VectorXd>& guide,
+                        double tolerance_rad, int max_steps, int stall_steps, Eigen::VectorXd& q,
+                        std::vector<Eigen::VectorXd>& states);
+
 /// plan()'s reactive branch: closed-loop controller steps tracking the guide (PlanRequest's reactive_*
 /// fields); fills r.q_rad, r.t_s, r.iterations, r.replans; false with `reason` if the goal was not reached.
 bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,

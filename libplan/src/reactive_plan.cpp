@@ -35,44 +35,55 @@ std::vector<Eigen::VectorXd> guide_path(const RobotModel& robot, const FieldSnap
 
 }  // namespace
 
-bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
-                  const PlanRequest& req, PlanResult& r, std::string& reason) {
-  ReactiveController ctl(robot, req.reactive);
-  Eigen::VectorXd q = req.start_rad;
-  r.q_rad.push_back(q);
-  std::vector<Eigen::VectorXd> guide = guide_path(robot, field, checker, req, q);
-  const double tol = req.reactive_subgoal_tolerance_rad;
+TrackResult track_guide(const FieldSnapshot& field, ReactiveController& ctl, const std::vector<Eigen::VectorXd>& guide,
+                        double tolerance_rad, int max_steps, int stall_steps, Eigen::VectorXd& q,
+                        std::vector<Eigen::VectorXd>& states) {
+  TrackResult out;
+  if (guide.empty()) return out;
   std::size_t idx = 0;
   ctl.set_goal(guide[0], guide.size() == 1);
-  // Stall: the distance to the current sub-goal has not shrunk by 1% in reactive_stall_steps.
+  // Stall: the distance to the current sub-goal has not shrunk by 1% in stall_steps.
   double best_d = (q - guide[0]).norm();
   int since_progress = 0;
-  for (; r.iterations < req.reactive_max_steps; ++r.iterations) {
-    // Carrot: the sub-goal is the first guide point not yet within tol of q (the last is the goal itself).
+  for (; out.steps < max_steps; ++out.steps) {
+    // Carrot: the sub-goal is the first guide point not yet within tolerance of q (the last is the goal).
     std::size_t k = idx;
-    while (k + 1 < guide.size() && (q - guide[k]).cwiseAbs().maxCoeff() <= tol) ++k;
+    while (k + 1 < guide.size() && (q - guide[k]).cwiseAbs().maxCoeff() <= tolerance_rad) ++k;
     if (k != idx) {
       idx = k;
       ctl.set_goal(guide[idx], idx + 1 == guide.size());
       best_d = (q - guide[idx]).norm();
       since_progress = 0;
     }
-    if (idx + 1 == guide.size() && ctl.reached(q)) break;
+    if (idx + 1 == guide.size() && ctl.reached(q)) {
+      out.reached = true;
+      break;
+    }
     const double d = (q - guide[idx]).norm();
     if (d < 0.99 * best_d) {
       best_d = d;
       since_progress = 0;
-    } else if (req.reactive_stall_steps > 0 && ++since_progress >= req.reactive_stall_steps && r.replans < req.reactive_max_replans) {
-      // A local minimum of the field terms (repulsion balancing attraction): plan a new guide from
-      // where the arm is, on the field it now sees.
-      ++r.replans;
-      guide = guide_path(robot, field, checker, req, q);
-      idx = 0;
-      ctl.set_goal(guide[0], guide.size() == 1);
-      best_d = (q - guide[0]).norm();
-      since_progress = 0;
+    } else if (stall_steps > 0 && ++since_progress >= stall_steps) {
+      out.stalled = true;  // a local minimum of the field terms: repulsion balances attraction
+      break;
     }
-    r.q_rad.push_back(q = ctl.step(field, q));
+    states.push_back(q = ctl.step(field, q));
+  }
+  return out;
+}
+
+bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
+                  const PlanRequest& req, PlanResult& r, std::string& reason) {
+  ReactiveController ctl(robot, req.reactive);
+  Eigen::VectorXd q = req.start_rad;
+  r.q_rad.push_back(q);
+  while (true) {
+    const std::vector<Eigen::VectorXd> guide = guide_path(robot, field, checker, req, q);
+    const TrackResult t = track_guide(field, ctl, guide, req.reactive_subgoal_tolerance_rad,
+                                      req.reactive_max_steps - r.iterations, req.reactive_stall_steps, q, r.q_rad);
+    r.iterations += t.steps;
+    if (!t.stalled || r.replans >= req.reactive_max_replans) break;
+    ++r.replans;  // stuck: plan a new guide from where the arm is, on the field it now sees
   }
   ctl.set_goal(req.goal_rad);
   const bool reached = ctl.reached(q);

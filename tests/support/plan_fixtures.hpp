@@ -74,4 +74,23 @@ inline bool folded_ur5_line(const plan::RobotModel& m, Eigen::VectorXd& start, E
   return false;
 }
 
+/// A 2 cm wall, 40 cm wide, from 0.1 m below to 0.25 m above the UR5 forearm at ur5_q(0), across the
+/// path the forearm and wrist sweep on the straight line ur5_q(-0.9) -> ur5_q(0.9); room above it.
+struct Wall {
+  Eigen::Isometry3d T_W_wall = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d half_m{0.2, 0.01, 0.175};
+  std::vector<Eigen::Vector3d> samples_W;  ///< surface samples at 1 cm
+};
+inline Wall wall_across_ur5_line(const plan::RobotModel& m) {
+  Wall w;
+  const Eigen::Vector3d fore = m.sphere_centers(ur5_q(0.0)).col(16);
+  const Eigen::Vector3d radial = Eigen::Vector3d(fore.x(), fore.y(), 0).normalized();
+  w.T_W_wall.linear().col(0) = radial;
+  w.T_W_wall.linear().col(1) = Eigen::Vector3d::UnitZ().cross(radial);
+  w.T_W_wall.linear().col(2) = Eigen::Vector3d::UnitZ();
+  w.T_W_wall.translation() = fore + Eigen::Vector3d(0, 0, 0.075);
+  for (const Eigen::Vector3d& p : box_samples(Eigen::Vector3d::Zero(), w.half_m, 0.01)) w.samples_W.push_back(w.T_W_wall * p);
+  return w;
+}
+
 }  // namespace idmp::test
