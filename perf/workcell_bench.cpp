@@ -185,7 +185,7 @@ int main(int argc, char** argv) {
       std::printf(" %s %s%s %.0f ms %d it", name.c_str(), r.success ? "ok" : "FAIL", r.success && !ok ? "(FALSE)" : "", r.planning_ms, r.iterations);
       if (out) out << "{\"cell\":" << cell << ",\"robot\":\"" << robot.name() << "\",\"planner\":\"" << name
                    << "\",\"success\":" << r.success << ",\"verified\":" << ok << ",\"planning_ms\":" << r.planning_ms
-                   << ",\"iterations\":" << r.iterations << ",\"exact_clearance_m\":" << exact_c << ",\"reason\":\""
+                   << ",\"iterations\":" << r.iterations << ",\"replans\":" << r.replans << ",\"exact_clearance_m\":" << exact_c << ",\"reason\":\""
                    << r.reason << "\"}\n";
       if (!r.success) std::printf(" [%s]", r.reason.c_str());
     }

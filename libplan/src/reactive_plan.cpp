@@ -77,9 +77,10 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
   ReactiveController ctl(robot, req.reactive);
   Eigen::VectorXd q = req.start_rad;
   r.q_rad.push_back(q);
+  TrackResult t;
   while (true) {
     const std::vector<Eigen::VectorXd> guide = guide_path(robot, field, checker, req, q);
-    const TrackResult t = track_guide(field, ctl, guide, req.reactive_subgoal_tolerance_rad,
+    t = track_guide(field, ctl, guide, req.reactive_subgoal_tolerance_rad,
                                       req.reactive_max_steps - r.iterations, req.reactive_stall_steps, q, r.q_rad);
     r.iterations += t.steps;
     if (!t.stalled || r.replans >= req.reactive_max_replans) break;
@@ -90,8 +91,12 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
   if (!reached) {
     std::ostringstream os;
     os.precision(3);
-    os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out "
-       << (q - req.goal_rad).cwiseAbs().maxCoeff() << " rad from the goal (" << r.replans << " guide re-plans)";
+    if (t.stalled)
+      os << "reactive: stuck (no progress in reactive_stall_steps = " << req.reactive_stall_steps << ") ";
+    else
+      os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out ";
+    os << (q - req.goal_rad).cwiseAbs().maxCoeff() << " rad from the goal after " << r.iterations << " steps and "
+       << r.replans << " guide re-plans (reactive_max_replans " << req.reactive_max_replans << ")";
     reason = os.str();
   }
   for (std::size_t i = 0; i < r.q_rad.size(); ++i) r.t_s.push_back(static_cast<double>(i) * req.reactive.dt_s);
