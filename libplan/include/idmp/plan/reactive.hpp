@@ -42,10 +42,10 @@ struct ReactiveConfig {
   double joint_limit_margin_rad = 0.15;
   double joint_limit_weight = 5.0;
   /// Attract each sphere along the joint-space line to the goal (J (q_goal - q)) instead of straight at
-  /// its goal position. The straight pull can settle in an equivalent pose 2 pi away on a joint; the
-  /// joint-line pull reached more workcell goals (perf/RESULTS.md, "Planning in a workcell") but its 29 agreeing rows
-  /// outvote the repulsion of a ball coming head-on (PlanReactive.AvoidsMovingBallAndReachesGoal), so
-  /// it is off by default.
+  /// its goal position. The straight pull can settle in an equivalent pose 2 pi away on a joint. But
+  /// the 29 agreeing rows of the joint-line pull outvote the repulsion of a ball coming head-on
+  /// (PlanReactive.AvoidsMovingBallAndReachesGoal). In the workcell benchmark, with plan() tracking a
+  /// guide, both reach 97/100 (perf/RESULTS.md, "Planning in a workcell"). So it is off by default.
   bool attract_along_joint_line = false;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
