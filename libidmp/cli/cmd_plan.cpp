@@ -99,7 +99,11 @@ int run_plan_command(const std::vector<std::string>& args) {
 
   PlanResult result;
   if (a.has("map")) {
-    const auto field = snapshot_from_map(load_map(*a.get("map")));
+    const idmp::LoadedMap map = load_map(*a.get("map"));
+    const auto field = snapshot_from_map(map);
+    if (map.observed->has_record()) req.observed = map.observed;  // unobserved_as_occupied (unknown_space.hpp)
+    else if (req.unobserved_as_occupied)
+      std::cerr << "idmp plan: warning: " << *a.get("map") << " has no observed-space record: unobserved space is not checked\n";
     result = idmp::plan::plan(robot, *field, req);
   } else {
     // Build the map frame by frame and adapt the plan after every update: the files hold what ran.

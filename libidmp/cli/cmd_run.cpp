@@ -143,7 +143,9 @@ int run_run_command(const std::vector<std::string>& args) {
       const auto snap = mapper.snapshot();
       report.query_us += answer_queries(*snap, *queries, d, g, v, &sd);
       report.query_points += static_cast<std::size_t>(queries->cols());
-      idmp::write_answer_csv((fs::path(out_dir) / "queries" / frame_name(i)).string(), *queries, d, g, v, sd);
+      std::vector<std::uint8_t> observed(static_cast<std::size_t>(queries->cols()));
+      mapper.observed()->observed(*queries, observed);
+      idmp::write_answer_csv((fs::path(out_dir) / "queries" / frame_name(i)).string(), *queries, d, g, v, sd, observed);
     }
     progress.tick(st.train_points);
   }
@@ -155,7 +157,7 @@ int run_run_command(const std::vector<std::string>& args) {
   const auto snap = mapper.snapshot();
   const Eigen::Matrix3Xd points = mapper.training_points();
   if (!queries) report.measure_sample_queries(*snap, points);
-  if (const auto p = a.get("save-map")) idmp::save_map(*p, cfg, points, mapper.training_normals());
+  if (const auto p = a.get("save-map")) idmp::save_map(*p, cfg, points, mapper.training_normals(), mapper.observed().get());
   if (const auto p = a.get("save-points")) idmp::write_points_ply(*p, points);
   for (const SliceSpec& s : slices) {
     char name[64];
@@ -169,7 +171,11 @@ int run_run_command(const std::vector<std::string>& args) {
                           {"first_frame", range.begin},
                           {"threads", threads},
                           {"version", kVersion},
-                          {"config", nlohmann::ordered_json::parse(idmp::config_to_json(cfg))}};
+                          {"config", nlohmann::ordered_json::parse(idmp::config_to_json(cfg))},
+                          {"observed", {{"voxel_m", mapper.observed()->voxel_m()},
+                                        {"voxels", mapper.observed()->num_observed_voxels()},
+                                        {"bricks", mapper.observed()->num_bricks()},
+                                        {"bytes", mapper.observed()->memory_bytes()}}}};
   report.write_summary((fs::path(out_dir) / "summary.json").string(), points.cols(), extra);
   return 0;
 }

@@ -14,6 +14,7 @@
 #include <mutex>
 
 #include "idmp/plan/ompl_field.hpp"
+#include "idmp/plan/unknown_space.hpp"
 #include "plan_internal.hpp"
 #include "idmp/types.hpp"
 
@@ -133,6 +134,8 @@ std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& fie
 }
 
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
+  // Unobserved space as occupied: the same request with it as static obstacles (unknown_space.cpp).
+  if (req.unobserved_as_occupied && req.observed) return plan(robot, field, with_unobserved_as_occupied(robot, req));
   robot.check_config(req.start_rad, "start");
   robot.check_config(req.goal_rad, "goal");
   if (!robot.within_limits(req.start_rad)) throw InvalidInput("start is outside the joint limits");

@@ -141,6 +141,25 @@ void bind_mapper(py::module_& m) {
           "query_signed", [](PyMapper& self, const py::object& points) { return query_signed(self.mapper->snapshot(), points); },
           py::arg("points"), kQuerySignedDoc)
       .def(
+          "observed",
+          [](PyMapper& self, const py::object& points) {
+            PointsView pts = points_view(points, "points");
+            const auto snap = self.mapper->observed();
+            const auto n = static_cast<std::size_t>(pts.map().cols());
+            py::array_t<std::uint8_t> out(static_cast<py::ssize_t>(n));
+            std::uint8_t* o = out.mutable_data();
+            {
+              py::gil_scoped_release release;
+              snap->observed(pts.map(), std::span<std::uint8_t>(o, n));
+            }
+            return out;
+          },
+          py::arg("points"),
+          "observed(points (N,3)) -> (N,) uint8: 1 where a camera has seen the space at the point (free or "
+          "surface), 0 in unknown space (occluded, outside every view, beyond the no-return clearing range). "
+          "A map loaded from a file without an observed record answers 0 everywhere. Safe concurrently with "
+          "update().")
+      .def(
           "reset_points",
           [](PyMapper& self, const py::object& points) {
             PointsView pts = points_view(points, "points");
@@ -166,9 +185,10 @@ void bind_mapper(py::module_& m) {
           [](PyMapper& self, const std::string& path) {
             py::gil_scoped_release release;
             std::lock_guard lock(self.mutation);
-            idmp::save_map(path, self.mapper->config(), self.mapper->training_points(), self.mapper->training_normals());
+            idmp::save_map(path, self.mapper->config(), self.mapper->training_points(), self.mapper->training_normals(),
+                           self.mapper->observed().get());
           },
-          py::arg("path"), "Writes config + training points as an idmp map file (atomic; io/map_file).")
+          py::arg("path"), "Writes config + training points + observed record as an idmp map file (atomic; io/map_file).")
       .def_static(
           "load",
           [](const std::string& path) {
@@ -181,6 +201,7 @@ void bind_mapper(py::module_& m) {
             {
               py::gil_scoped_release release;
               self->mapper->reset_points(loaded.points_W, loaded.normals_W);  // deterministic refit: same answers as saved
+              self->mapper->reset_observed(loaded.observed);  // no record in the file: observed 0 everywhere
             }
             return self;
           },

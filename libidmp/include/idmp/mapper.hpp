@@ -8,6 +8,7 @@
 #include "idmp/camera.hpp"
 #include "idmp/config.hpp"
 #include "idmp/distance_field.hpp"
+#include "idmp/observed_space.hpp"
 
 namespace idmp {
 
@@ -153,6 +154,10 @@ class Mapper {
   Eigen::Matrix3Xd training_points() const;
   /// Their normals in the same order (zero columns where unknown).
   Eigen::Matrix3Xd training_normals() const;
+  /// The space the cameras have observed so far (see ObservedSnapshot); readable from any thread.
+  std::shared_ptr<const ObservedSnapshot> observed() const { return observed_.snapshot(); }
+  /// Restores the observed record (e.g. from a map file); a record-less snapshot restarts it empty.
+  void reset_observed(std::shared_ptr<const ObservedSnapshot> s) { observed_.reset(std::move(s)); }
 
  private:
   MapperConfig cfg_;
@@ -161,6 +166,7 @@ class Mapper {
   std::vector<std::uint8_t> clear_votes_;   // per PointId: consecutive updates with removal evidence
   std::vector<detail::FrameHealth> health_;  // per camera index
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
+  ObservedSpace observed_{ObservedConfig::at_resolution(cfg_.field.resolution_m, cfg_.no_return_clear_range_m)};
 };
 
 }  // namespace idmp

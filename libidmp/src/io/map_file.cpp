@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <vector>
@@ -40,6 +41,51 @@ T get(const std::vector<unsigned char>& buf, std::size_t at) {
   return v;
 }
 
+constexpr std::size_t kObservedHeaderBytes = 24;  // flag + reserved + voxel + brick count
+constexpr std::size_t kBrickBytes = 12 + 8 * ObservedBrick::kSide;
+
+void put_observed(std::vector<unsigned char>& buf, const ObservedSnapshot* obs) {
+  put(buf, std::uint32_t{obs ? 1u : 0u});
+  put(buf, std::uint32_t{0});
+  put(buf, obs ? obs->voxel_m() : 0.0);
+  put(buf, static_cast<std::uint64_t>(obs ? obs->num_bricks() : 0));
+  if (!obs) return;
+  // Sorted by key: the same record always gives the same bytes (hash-map order is not stable).
+  std::vector<std::pair<CellKey, const ObservedBrick*>> bricks;
+  for (const auto& [k, b] : obs->bricks()) bricks.emplace_back(k, b.get());
+  std::sort(bricks.begin(), bricks.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [k, b] : bricks) {
+    put(buf, k.x), put(buf, k.y), put(buf, k.z);
+    for (std::uint64_t w : b->bits) put(buf, w);
+  }
+}
+
+// Parses the record at [at, end); throws via bad() on an inconsistent section.
+template <class Bad>
+std::shared_ptr<const ObservedSnapshot> get_observed(const std::vector<unsigned char>& buf, std::size_t at, std::size_t end,
+                                                     double default_voxel_m, Bad bad) {
+  if (end - at < kObservedHeaderBytes) throw bad("truncated map file (observed record)");
+  const auto flag = get<std::uint32_t>(buf, at);
+  const auto voxel_m = get<double>(buf, at + 8);
+  const auto n = get<std::uint64_t>(buf, at + 16);
+  if (flag > 1) throw bad("observed record flag " + std::to_string(flag) + " is invalid (corrupted)");
+  if (n > (end - at - kObservedHeaderBytes) / kBrickBytes || kObservedHeaderBytes + n * kBrickBytes != end - at)
+    throw bad("truncated map file (observed record)");
+  if (flag == 0) {
+    if (n != 0) throw bad("observed record: bricks without a record (corrupted)");
+    return std::make_shared<const ObservedSnapshot>(default_voxel_m, ObservedSnapshot::BrickMap{}, false);
+  }
+  if (!(voxel_m > 0) || !std::isfinite(voxel_m)) throw bad("observed record: voxel size " + std::to_string(voxel_m) + " is invalid");
+  ObservedSnapshot::BrickMap bricks;
+  for (std::size_t i = 0, p = at + kObservedHeaderBytes; i < n; ++i, p += kBrickBytes) {
+    const CellKey k{get<std::int32_t>(buf, p), get<std::int32_t>(buf, p + 4), get<std::int32_t>(buf, p + 8)};
+    auto b = std::make_shared<ObservedBrick>();
+    for (int w = 0; w < ObservedBrick::kSide; ++w) b->bits[static_cast<std::size_t>(w)] = get<std::uint64_t>(buf, p + 12 + 8 * w);
+    if (!bricks.emplace(k, std::move(b)).second) throw bad("observed record: duplicate brick (corrupted)");
+  }
+  return std::make_shared<const ObservedSnapshot>(voxel_m, std::move(bricks), true);
+}
+
 }  // namespace
 
 void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W) {
@@ -48,6 +94,11 @@ void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Mat
 
 void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W,
               const Eigen::Matrix3Xd& normals_W) {
+  save_map(path, cfg, points_W, normals_W, nullptr);
+}
+
+void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W,
+              const Eigen::Matrix3Xd& normals_W, const ObservedSnapshot* observed) {
   require_finite(points_W, "save_map: points_W");
   if (normals_W.cols() != points_W.cols())
     throw InvalidInput("save_map: " + std::to_string(points_W.cols()) + " points but " +
@@ -67,6 +118,7 @@ void save_map(const std::string& path, const MapperConfig& cfg, const Eigen::Mat
   const Eigen::Matrix3Xf nf = normals_W.cast<float>();
   const auto* nrm = reinterpret_cast<const unsigned char*>(nf.data());
   buf.insert(buf.end(), nrm, nrm + 12 * static_cast<std::size_t>(nf.cols()));
+  put_observed(buf, observed && observed->has_record() ? observed : nullptr);
   put(buf, fnv1a64(buf.data(), buf.size()));
 
   io_detail::write_bytes_atomic(path, buf.data(), buf.size());
@@ -84,7 +136,7 @@ LoadedMap load_map(const std::string& path) {
   if (buf.size() < 8 || std::memcmp(buf.data(), kMagic, 8) != 0) throw bad("not an idmp map file (bad magic)");
   if (buf.size() < kHeaderBytes) throw bad("truncated map file (header)");
   const auto version = get<std::uint32_t>(buf, 8);
-  if (version != 1 && version != kMapFileVersion)
+  if (version < 1 || version > kMapFileVersion)
     throw bad("unsupported map file version " + std::to_string(version) + " (this build reads 1 to " +
               std::to_string(kMapFileVersion) + ")");
   const std::size_t per_point = version >= 2 ? 36 : 24;
@@ -99,13 +151,23 @@ LoadedMap load_map(const std::string& path) {
   const auto n = get<std::uint64_t>(buf, n_at);
   const std::size_t remaining = buf.size() - n_at - 8;
   if (n > remaining / per_point || per_point * n + 8 > remaining) throw bad("truncated map file (points)");
-  const std::size_t end = n_at + 8 + per_point * n;
+  const std::size_t rec_at = n_at + 8 + per_point * n;
+  std::size_t end = rec_at;
+  if (version >= 3) {  // the record's length, from its brick count (bounded by the file before use)
+    if (buf.size() < rec_at + kObservedHeaderBytes + 8) throw bad("truncated map file (observed record)");
+    const auto bricks = get<std::uint64_t>(buf, rec_at + 16);
+    if (bricks > (buf.size() - rec_at - kObservedHeaderBytes - 8) / kBrickBytes) throw bad("truncated map file (observed record)");
+    end = rec_at + kObservedHeaderBytes + static_cast<std::size_t>(bricks) * kBrickBytes;
+  }
   if (end + 8 != buf.size()) throw bad("trailing bytes after the map (corrupted)");
   if (get<std::uint64_t>(buf, end) != fnv1a64(buf.data(), end)) throw bad("checksum mismatch (corrupted map file)");
 
   LoadedMap m;
   const std::string json(reinterpret_cast<const char*>(buf.data() + kHeaderBytes), json_len);
   m.config = config_from_json(json, path + " (embedded config)");
+  const double default_voxel_m = ObservedConfig::kVoxelRatio * m.config.field.resolution_m;
+  m.observed = version >= 3 ? get_observed(buf, rec_at, end, default_voxel_m, bad)
+                            : std::make_shared<const ObservedSnapshot>(default_voxel_m, ObservedSnapshot::BrickMap{}, false);
   m.points_W.resize(3, static_cast<Eigen::Index>(n));
   if (n > 0) std::memcpy(m.points_W.data(), buf.data() + n_at + 8, 24 * n);
   require_finite(m.points_W, (path + ": points").c_str());

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -54,7 +55,12 @@ std::vector<std::vector<double>> read_csv(const std::string& path, const std::ve
   const bool got_line = static_cast<bool>(std::getline(in, line));
   std::vector<std::string> header = required;
   const auto cells0 = got_line ? split_csv(line) : std::vector<std::string>{};
-  for (std::size_t k = 0; k < optional.size() && header.size() < cells0.size(); ++k) header.push_back(optional[k]);
+  // Optional columns are matched by name, so any of them may be absent (the present ones in order).
+  for (std::size_t i = header.size(), k = 0; i < cells0.size(); ++i, ++k) {
+    while (k < optional.size() && optional[k] != cells0[i]) ++k;
+    if (k == optional.size()) break;  // not an optional column: the header check below names it
+    header.push_back(optional[k]);
+  }
   if (!got_line || cells0 != header)
     fail(path, 1, "", "expected header '" + expected + "', got '" + trim(line) + "'");
   std::vector<std::vector<double>> rows;
@@ -100,13 +106,18 @@ void write_query_csv(const std::string& path, const PointsRef& points_W) {
 }
 
 void write_answer_csv(const std::string& path, const PointsRef& P, std::span<const double> d,
-                      std::span<const double> g, std::span<const double> var, std::span<const double> sd) {
+                      std::span<const double> g, std::span<const double> var, std::span<const double> sd,
+                      std::span<const std::uint8_t> observed) {
   const auto n = static_cast<std::size_t>(P.cols());
-  if (d.size() != n || g.size() != 3 * n || var.size() != n || (!sd.empty() && sd.size() != n))
-    throw InvalidInput("write_answer_csv '" + path + "': need N distances, 3N gradients and N variances for N = " +
-                       std::to_string(n) + " points");
+  if (d.size() != n || g.size() != 3 * n || var.size() != n || (!sd.empty() && sd.size() != n) ||
+      (!observed.empty() && observed.size() != n))
+    throw InvalidInput("write_answer_csv '" + path + "': need N distances, 3N gradients and N variances (and N " +
+                       "signed distances / observed flags if given) for N = " + std::to_string(n) + " points");
   const int cols = sd.empty() ? 8 : 9;
-  std::string s = sd.empty() ? "x,y,z,distance,gx,gy,gz,variance\n" : "x,y,z,distance,gx,gy,gz,variance,signed_distance\n";
+  std::string s = "x,y,z,distance,gx,gy,gz,variance";
+  if (!sd.empty()) s += ",signed_distance";
+  if (!observed.empty()) s += ",observed";
+  s += '\n';
   s.reserve(s.size() + n * 140);
   for (std::size_t i = 0; i < n; ++i) {
     const double row[9] = {P(0, static_cast<Eigen::Index>(i)), P(1, static_cast<Eigen::Index>(i)),
@@ -116,6 +127,10 @@ void write_answer_csv(const std::string& path, const PointsRef& P, std::span<con
       append_number(s, row[k]);
       s += k < cols - 1 ? ',' : '\n';
     }
+    if (!observed.empty()) {
+      s.back() = ',';
+      s += observed[i] ? "1\n" : "0\n";
+    }
   }
   write_text_atomic(path, s);
 }
@@ -123,6 +138,18 @@ void write_answer_csv(const std::string& path, const PointsRef& P, std::span<con
 AnswerTable read_answer_csv(const std::string& path) {
   const auto rows = read_csv(path, {"x", "y", "z", "distance", "gx", "gy", "gz", "variance"}, true,
                              {"signed_distance", "observed"});
+  // Which optional columns are present: read the header names again (rows are only numbers).
+  std::optional<std::size_t> col_sd, col_obs;
+  {
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);
+    const auto names = split_csv(line);
+    for (std::size_t i = 8; i < names.size(); ++i) {
+      if (names[i] == "signed_distance") col_sd = i;
+      if (names[i] == "observed") col_obs = i;
+    }
+  }
   AnswerTable t;
   t.points_W.resize(3, static_cast<Eigen::Index>(rows.size()));
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -131,7 +158,12 @@ AnswerTable read_answer_csv(const std::string& path) {
     t.distance.push_back(r[3]);
     t.gradient.insert(t.gradient.end(), {r[4], r[5], r[6]});
     t.variance.push_back(r[7]);
-    if (r.size() > 8) t.signed_distance.push_back(r[8]);
+    if (col_sd) t.signed_distance.push_back(r[*col_sd]);
+    if (col_obs) {
+      if (r[*col_obs] != 0.0 && r[*col_obs] != 1.0)
+        throw InvalidInput(path + ": answer row " + std::to_string(i + 1) + ": observed must be 0 or 1");
+      t.observed.push_back(r[*col_obs] != 0.0 ? 1 : 0);
+    }
   }
   return t;
 }

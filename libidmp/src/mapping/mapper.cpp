@@ -126,6 +126,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames) {
   std::vector<char> no_return_ok(frames.size(), 0);
   for (std::size_t c = 0; c < frames.size(); ++c)
     no_return_ok[c] = cfg_.no_return_clear_range_m > 0.0 && health_[c].admit(detail::valid_share(frames[c]));
+  observed_.integrate(frames, no_return_ok);  // observed space, under the same health guard
   const detail::RemovalParams rp{cfg_.visibility_margin_m, cfg_.depth_noise_m_per_m2, cfg_.removal_pose_tolerance_m,
                                  cfg_.removal_pose_tolerance_rad, cfg_.no_return_clear_range_m};
   std::vector<Action> act(ids.size(), Action::Keep);

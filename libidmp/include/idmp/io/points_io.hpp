@@ -17,20 +17,22 @@ Eigen::Matrix3Xd read_query_csv(const std::string& path);
 /// Writes a query CSV (header `x,y,z`); used by tests and tools that generate query sets.
 void write_query_csv(const std::string& path, const PointsRef& points_W);
 
-/// Writes an answer CSV: header `x,y,z,distance,gx,gy,gz,variance` (plus `signed_distance` when given),
-/// one row per point in order.
+/// Writes an answer CSV: header `x,y,z,distance,gx,gy,gz,variance` (plus `signed_distance` and then
+/// `observed` (0/1, ObservedSnapshot) when given), one row per point in order.
 /// distance/variance hold N values, gradient 3N (x,y,z per point). Numbers are written in the shortest
 /// form that reads back exactly; an infinite distance (empty map) is written as `inf`.
 /// Throws InvalidInput on a size mismatch or an unwritable path.
 void write_answer_csv(const std::string& path, const PointsRef& points_W, std::span<const double> distance,
                       std::span<const double> gradient, std::span<const double> variance,
-                      std::span<const double> signed_distance = {});
+                      std::span<const double> signed_distance = {},
+                      std::span<const std::uint8_t> observed = {});
 
 /// One parsed answer file (for tests and tools).
 struct AnswerTable {
   Eigen::Matrix3Xd points_W;
   std::vector<double> distance, gradient, variance;  ///< N, 3N, N
   std::vector<double> signed_distance;                ///< N, or empty when the file has no such column
+  std::vector<std::uint8_t> observed;                 ///< N (0/1), or empty when the file has no such column
 };
 AnswerTable read_answer_csv(const std::string& path);
 

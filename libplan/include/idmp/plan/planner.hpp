@@ -73,6 +73,11 @@ struct PlanRequest {
   bool reactive_via_guess = true;
   double reactive_subgoal_tolerance_rad = 0.2;
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
+  /// Space no camera has seen counts as occupied (plan/unknown_space.hpp). On by default: unseen space
+  /// behind a box or outside every view may hold anything. Applies when `observed` is given (a map
+  /// without a record plans as before; `idmp plan` warns); off plans through unseen space.
+  bool unobserved_as_occupied = true;
+  std::shared_ptr<const ObservedSnapshot> observed;  ///< the map's record (Mapper::observed()), or null
 
   /// Visits the request's own scalar fields (the nested configs have their own visitors).
   template <class F>
@@ -80,6 +85,7 @@ struct PlanRequest {
     f("reactive_max_steps", reactive_max_steps);
     f("reactive_via_guess", reactive_via_guess);
     f("reactive_subgoal_tolerance_rad", reactive_subgoal_tolerance_rad);
+    f("unobserved_as_occupied", unobserved_as_occupied);
   }
 };
 
