@@ -78,10 +78,11 @@ TEST_F(Cli, RunWritesTheContractFiles) {
   for (std::string l; std::getline(frames, l);) ++rows;
   EXPECT_EQ(rows, 4);
   EXPECT_FALSE(fs::exists(p("out/queries/frame_000000.csv")));
-  EXPECT_EQ(first_line(p("out/queries/frame_000001.csv")), "x,y,z,distance,gx,gy,gz,variance,signed_distance");
+  EXPECT_EQ(first_line(p("out/queries/frame_000001.csv")), "x,y,z,distance,gx,gy,gz,variance,signed_distance,observed");
   const auto answers = idmp::read_answer_csv(p("out/queries/frame_000003.csv"));
   ASSERT_EQ(answers.distance.size(), 3u);
   EXPECT_NEAR(answers.distance[0], 1.0, 0.05);  // the wall is at z = 2
+  EXPECT_EQ(answers.observed, (std::vector<std::uint8_t>{1, 1, 0}));  // in front of the wall, in front, behind it
   EXPECT_TRUE(fs::exists(p("out/slice_z_1.5.png")));
 
   std::ifstream sj(p("out/summary.json"));
@@ -104,6 +105,7 @@ TEST_F(Cli, RunWritesTheContractFiles) {
   EXPECT_EQ(again.gradient, answers.gradient);
   EXPECT_EQ(again.variance, answers.variance);
   EXPECT_EQ(again.signed_distance, answers.signed_distance);
+  EXPECT_EQ(again.observed, answers.observed);  // the map file stores the observed record
   ASSERT_EQ(answers.signed_distance.size(), answers.distance.size());
   for (std::size_t i = 0; i < answers.distance.size(); ++i)
     EXPECT_EQ(std::abs(answers.signed_distance[i]), answers.distance[i]);

@@ -235,6 +235,9 @@ TEST(ObservedSpace, BadInput) {
   c.voxel_m = -1;
   EXPECT_THROW(ObservedSpace{c}, InvalidInput);
   EXPECT_THROW(obs.reset(nullptr), InvalidInput);
-  const DepthFrame f;
+  DepthFrame f = test::ObservedScene{}.render(test::ObservedScene::pose({0, 0, 0}));
+  const char ok = 1;
   EXPECT_THROW(obs.integrate(std::span<const DepthFrame>(&f, 1), {}), InvalidInput);
+  f.depth.depth_m.pop_back();  // image smaller than the intrinsics
+  EXPECT_THROW(obs.integrate(std::span<const DepthFrame>(&f, 1), std::span<const char>(&ok, 1)), InvalidInput);
 }

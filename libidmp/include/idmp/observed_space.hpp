@@ -93,7 +93,7 @@ class ObservedSpace {
   /// Marks what the frames saw. no_return_ok[c]: camera c's frame passed the health guard, so its
   /// no-return pixels may mark free space up to clear_range_m; otherwise only measured rays count
   /// (a covered or blinded camera marks nothing beyond what it measured). Publishes a new snapshot
-  /// only if a voxel changed. Frames must be valid (validate_frame).
+  /// only if a voxel changed. Throws InvalidInput (validate_frame) for an unusable frame.
   void integrate(std::span<const DepthFrame> frames, std::span<const char> no_return_ok);
 
   /// Replaces the record (e.g. one loaded from a map file). Throws InvalidInput on a null snapshot.

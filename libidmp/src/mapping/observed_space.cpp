@@ -191,6 +191,7 @@ void ObservedSpace::integrate(std::span<const DepthFrame> frames, std::span<cons
   if (no_return_ok.size() != frames.size())
     throw InvalidInput("ObservedSpace::integrate: " + std::to_string(no_return_ok.size()) + " health flags for " +
                        std::to_string(frames.size()) + " frames");
+  for (std::size_t c = 0; c < frames.size(); ++c) validate_frame(frames[c], ("observed space: camera " + std::to_string(c)).c_str());
   const std::shared_ptr<const ObservedSnapshot> cur = snapshot();
   const double v = cfg_.voxel_m, brick_m = v * kSide;
   // Bricks changed by this update (old bits included); published together at the end.
