@@ -143,7 +143,7 @@ TEST(PlanUnknownSpace, TheRobotsOwnOccludedVolumeDoesNotInvalidateTheStart) {
   req.goal_rad = ur5_q(0.0);
   const PlanResult g = idmp::plan::plan(m, *table(), req);
   EXPECT_FALSE(g.success);
-  EXPECT_NE(g.reason.find("goal"), std::string::npos) << g.reason;
+  EXPECT_EQ(g.reason.rfind("goal in unobserved space: sphere ", 0), 0u) << g.reason;
 }
 
 TEST(PlanUnknownSpace, ConfigKeyIsVisitedAndOnByDefault) {

@@ -32,7 +32,9 @@ double signed_distance(const fcl::CollisionGeometryd* a, const fcl::Transform3d&
   req.enable_nearest_points = false;
   fcl::DistanceResultd res;
   const double d = fcl::distance(a, Ta, b, Tb, req, res);
-  if (d > 0) return d;
+  // FCL's sphere-mesh distance returns a denormal (e.g. 1.8e-320) instead of 0 for a sphere cutting a
+  // triangle: below a nanometre is contact, decided by the boolean test.
+  if (d > 1e-9) return d;
   // Contact: FCL's sign convention for penetration differs between shape pairs; the boolean test is
   // reliable, and callers only need "touching" (<= 0).
   fcl::CollisionRequestd creq;

@@ -134,8 +134,8 @@ std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& fie
 }
 
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
-  // Unobserved space as occupied: the same request with it as static obstacles (unknown_space.cpp).
-  if (req.unobserved_as_occupied && req.observed) return plan(robot, field, with_unobserved_as_occupied(robot, req));
+  // Unobserved space as occupied: the same request with it as a static obstacle (unknown_space.cpp).
+  if (req.unobserved_as_occupied && req.observed) return plan_unobserved_as_occupied(robot, field, req);
   robot.check_config(req.start_rad, "start");
   robot.check_config(req.goal_rad, "goal");
   if (!robot.within_limits(req.start_rad)) throw InvalidInput("start is outside the joint limits");

@@ -1,14 +1,69 @@
-// Unobserved space as static obstacles (see idmp/plan/unknown_space.hpp).
+// Unobserved space as a static obstacle (see idmp/plan/unknown_space.hpp).
 #include "idmp/plan/unknown_space.hpp"
 
-#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/math/bv/OBBRSS.h>
 
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
+#include <sstream>
 
 #include "idmp/types.hpp"
 
 namespace idmp::plan {
+namespace {
+
+// The unseen voxels of the record's grid within the reach ball's box, minus the start's own volume.
+struct UnseenGrid {
+  CellKey lo{};
+  int nx = 0, ny = 0, nz = 0;
+  double v = 0;
+  std::vector<char> occ;
+  std::size_t at(int x, int y, int z) const {
+    return static_cast<std::size_t>(x) + static_cast<std::size_t>(nx) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(z));
+  }
+  bool inside(int x, int y, int z) const { return x >= 0 && y >= 0 && z >= 0 && x < nx && y < ny && z < nz; }
+  Eigen::Vector3d corner(int x, int y, int z) const { return Eigen::Vector3d((lo.x + x) * v, (lo.y + y) * v, (lo.z + z) * v); }
+};
+
+UnseenGrid unseen_grid(const RobotModel& robot, const ObservedSnapshot& observed, const Eigen::VectorXd& start_rad) {
+  robot.check_config(start_rad, "start");
+  UnseenGrid g;
+  g.v = observed.voxel_m();
+  const double reach = reach_bound_m(robot);
+  const Eigen::Vector3d base = robot.base().translation();
+  g.lo = observed.voxel_of(base - Eigen::Vector3d::Constant(reach));
+  const CellKey hi = observed.voxel_of(base + Eigen::Vector3d::Constant(reach));
+  g.nx = hi.x - g.lo.x + 1, g.ny = hi.y - g.lo.y + 1, g.nz = hi.z - g.lo.z + 1;
+  g.occ.assign(static_cast<std::size_t>(g.nx) * g.ny * g.nz, 0);
+  Eigen::Matrix3Xd centres(3, static_cast<Eigen::Index>(g.occ.size()));
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x)
+        centres.col(static_cast<Eigen::Index>(g.at(x, y, z))) = g.corner(x, y, z) + Eigen::Vector3d::Constant(0.5 * g.v);
+  std::vector<std::uint8_t> seen(g.occ.size());
+  observed.observed(centres, seen);
+  for (std::size_t i = 0; i < g.occ.size(); ++i) g.occ[i] = !seen[i];
+  // The robot's own volume at the start: hidden behind its surface, so free.
+  const Eigen::Matrix3Xd c_start = robot.sphere_centers(start_rad);
+  for (Eigen::Index s = 0; s < c_start.cols(); ++s) {
+    const double r = robot.spheres()[static_cast<std::size_t>(s)].radius_m + kStartPad_m;
+    const Eigen::Vector3d c = c_start.col(s);
+    const CellKey a = observed.voxel_of(c - Eigen::Vector3d::Constant(r)), b = observed.voxel_of(c + Eigen::Vector3d::Constant(r));
+    for (int z = std::max(a.z, g.lo.z); z <= std::min(b.z, hi.z); ++z)
+      for (int y = std::max(a.y, g.lo.y); y <= std::min(b.y, hi.y); ++y)
+        for (int x = std::max(a.x, g.lo.x); x <= std::min(b.x, hi.x); ++x) {
+          const Eigen::Vector3d bl = g.corner(x - g.lo.x, y - g.lo.y, z - g.lo.z);
+          const Eigen::Vector3d q = c.cwiseMax(bl).cwiseMin(bl + Eigen::Vector3d::Constant(g.v));  // nearest box point
+          if ((q - c).norm() <= r) g.occ[g.at(x - g.lo.x, y - g.lo.y, z - g.lo.z)] = 0;
+        }
+  }
+  return g;
+}
+
+}  // namespace
 
 double reach_bound_m(const RobotModel& robot) {
   double chain = 0, extent = 0;
@@ -19,80 +74,88 @@ double reach_bound_m(const RobotModel& robot) {
 
 std::vector<StaticObstacle> unobserved_obstacles(const RobotModel& robot, const ObservedSnapshot& observed,
                                                  const Eigen::VectorXd& start_rad) {
-  robot.check_config(start_rad, "start");
-  const double v = observed.voxel_m(), reach = reach_bound_m(robot);
-  const Eigen::Vector3d base = robot.base().translation();
-  // The voxels of the record's grid that cover the reach ball's box.
-  const CellKey lo = observed.voxel_of(base - Eigen::Vector3d::Constant(reach));
-  const CellKey hi = observed.voxel_of(base + Eigen::Vector3d::Constant(reach));
-  const int nx = hi.x - lo.x + 1, ny = hi.y - lo.y + 1, nz = hi.z - lo.z + 1;
-  auto at = [&](int x, int y, int z) {
-    return static_cast<std::size_t>(x) + static_cast<std::size_t>(nx) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(z));
-  };
-  auto corner = [&](int x, int y, int z) { return Eigen::Vector3d((lo.x + x) * v, (lo.y + y) * v, (lo.z + z) * v); };
-  std::vector<char> occ(static_cast<std::size_t>(nx) * ny * nz, 0);
-  Eigen::Matrix3Xd centres(3, static_cast<Eigen::Index>(occ.size()));
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y)
-      for (int x = 0; x < nx; ++x) centres.col(static_cast<Eigen::Index>(at(x, y, z))) = corner(x, y, z) + Eigen::Vector3d::Constant(0.5 * v);
-  std::vector<std::uint8_t> seen(occ.size());
-  observed.observed(centres, seen);
-  for (std::size_t i = 0; i < occ.size(); ++i) occ[i] = !seen[i];
-  // The robot's own volume at the start: hidden behind its surface, so free.
-  const Eigen::Matrix3Xd c_start = robot.sphere_centers(start_rad);
-  for (Eigen::Index s = 0; s < c_start.cols(); ++s) {
-    const double r = robot.spheres()[static_cast<std::size_t>(s)].radius_m + kStartPad_m;
-    const Eigen::Vector3d c = c_start.col(s);
-    const CellKey a = observed.voxel_of(c - Eigen::Vector3d::Constant(r)), b = observed.voxel_of(c + Eigen::Vector3d::Constant(r));
-    for (int z = std::max(a.z, lo.z); z <= std::min(b.z, hi.z); ++z)
-      for (int y = std::max(a.y, lo.y); y <= std::min(b.y, hi.y); ++y)
-        for (int x = std::max(a.x, lo.x); x <= std::min(b.x, hi.x); ++x) {
-          const Eigen::Vector3d bl = corner(x - lo.x, y - lo.y, z - lo.z);
-          const Eigen::Vector3d q = c.cwiseMax(bl).cwiseMin(bl + Eigen::Vector3d::Constant(v));  // nearest box point
-          if ((q - c).norm() <= r) occ[at(x - lo.x, y - lo.y, z - lo.z)] = 0;
+  const UnseenGrid g = unseen_grid(robot, observed, start_rad);
+  // The faces between unseen and seen (or start-exempt) voxels, as one triangle mesh under FCL's BVH: a
+  // sphere costs a few bounding-volume tests near it (749 merged solid boxes in the simulated workcell
+  // made static_clearance 6 ms per configuration, an FCL octree 5.5 ms). Faces towards the outside of
+  // the reach box are left out: no sphere gets there.
+  static const std::array<std::array<int, 3>, 6> kDirs = {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
+  auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  model->beginModel();
+  std::size_t faces = 0;
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        if (!g.occ[g.at(x, y, z)]) continue;
+        for (const auto& d : kDirs) {
+          const int X = x + d[0], Y = y + d[1], Z = z + d[2];
+          if (!g.inside(X, Y, Z) || g.occ[g.at(X, Y, Z)]) continue;
+          // The face's corners: the shared plane at the side of d, spanned by the two other axes.
+          const int axis = d[0] ? 0 : d[1] ? 1 : 2, u = (axis + 1) % 3, w = (axis + 2) % 3;
+          Eigen::Vector3d o = g.corner(x, y, z);
+          if (d[axis] > 0) o[axis] += g.v;
+          Eigen::Vector3d eu = Eigen::Vector3d::Zero(), ew = Eigen::Vector3d::Zero();
+          eu[u] = g.v, ew[w] = g.v;
+          model->addTriangle(o, o + eu, o + eu + ew);
+          model->addTriangle(o, o + eu + ew, o + ew);
+          ++faces;
         }
-  }
-  // Greedy merge into boxes (x runs, then whole rows in y, then whole rectangles in z): few obstacles
-  // for the checker, and their union is exactly the unobserved voxels.
-  std::vector<StaticObstacle> out;
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y)
-      for (int x = 0; x < nx; ++x) {
-        if (!occ[at(x, y, z)]) continue;
-        int x1 = x, y1 = y, z1 = z;
-        while (x1 + 1 < nx && occ[at(x1 + 1, y, z)]) ++x1;
-        auto row_free = [&](int yy, int zz) {
-          for (int xx = x; xx <= x1; ++xx)
-            if (!occ[at(xx, yy, zz)]) return false;
-          return true;
-        };
-        while (y1 + 1 < ny && row_free(y1 + 1, z)) ++y1;
-        auto rect_free = [&](int zz) {
-          for (int yy = y; yy <= y1; ++yy)
-            if (!row_free(yy, zz)) return false;
-          return true;
-        };
-        while (z1 + 1 < nz && rect_free(z1 + 1)) ++z1;
-        for (int zz = z; zz <= z1; ++zz)
-          for (int yy = y; yy <= y1; ++yy)
-            for (int xx = x; xx <= x1; ++xx) occ[at(xx, yy, zz)] = 0;
-        const Eigen::Vector3d b0 = corner(x, y, z), b1 = corner(x1 + 1, y1 + 1, z1 + 1);
-        StaticObstacle o;
-        const Eigen::Vector3d size = b1 - b0;
-        o.geometry = std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z());
-        o.T_W_O.translation() = 0.5 * (b0 + b1);
-        out.push_back(std::move(o));
       }
-  return out;
+  model->endModel();
+  if (faces == 0) return {};
+  StaticObstacle obstacle;
+  obstacle.geometry = model;
+  return {obstacle};
 }
 
-PlanRequest with_unobserved_as_occupied(const RobotModel& robot, const PlanRequest& req) {
+std::string unobserved_endpoint(const RobotModel& robot, const ObservedSnapshot& observed, const Eigen::VectorXd& start_rad,
+                                const Eigen::VectorXd& goal_rad) {
+  const UnseenGrid g = unseen_grid(robot, observed, start_rad);
+  robot.check_config(goal_rad, "goal");
+  const Eigen::Matrix3Xd c = robot.sphere_centers(goal_rad);
+  for (int s : robot.checked_spheres()) {
+    // Deepest reach of the sphere into an unseen voxel (brute force over the voxels it can touch).
+    const double r = robot.spheres()[static_cast<std::size_t>(s)].radius_m;
+    const Eigen::Vector3d p = c.col(s);
+    const CellKey a = observed.voxel_of(p - Eigen::Vector3d::Constant(r)), b = observed.voxel_of(p + Eigen::Vector3d::Constant(r));
+    double depth = 0;
+    for (int z = a.z; z <= b.z; ++z)
+      for (int y = a.y; y <= b.y; ++y)
+        for (int x = a.x; x <= b.x; ++x) {
+          const int X = x - g.lo.x, Y = y - g.lo.y, Z = z - g.lo.z;
+          if (!g.inside(X, Y, Z) || !g.occ[g.at(X, Y, Z)]) continue;
+          const Eigen::Vector3d lo = g.corner(X, Y, Z);
+          depth = std::max(depth, r - (p.cwiseMax(lo).cwiseMin(lo + Eigen::Vector3d::Constant(g.v)) - p).norm());
+        }
+    if (!(depth > 0)) continue;
+    std::ostringstream os;
+    os.precision(3);
+    os << "goal in unobserved space: sphere " << s << " (link " << robot.spheres()[static_cast<std::size_t>(s)].link
+       << ") reaches " << std::fixed << depth << " m into space no camera has seen (unobserved_as_occupied)";
+    return os.str();
+  }
+  return {};
+}
+
+PlanResult plan_unobserved_as_occupied(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
+  const auto t0 = std::chrono::steady_clock::now();
   PlanRequest out = req;
   out.observed.reset();
-  if (!req.observed) return out;
+  if (!req.observed) return plan(robot, field, out);
+  if (std::string why = unobserved_endpoint(robot, *req.observed, req.start_rad, req.goal_rad); !why.empty()) {
+    PlanResult r;
+    r.q_rad = {req.start_rad};
+    r.t_s = {0.0};
+    r.checked_spheres = robot.checked_spheres();
+    r.reason = std::move(why);
+    r.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
   std::vector<StaticObstacle> unseen = unobserved_obstacles(robot, *req.observed, req.start_rad);
   out.obstacles.insert(out.obstacles.end(), unseen.begin(), unseen.end());
-  return out;
+  PlanResult r = plan(robot, field, out);
+  r.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();  // with the mesh
+  return r;
 }
 
 }  // namespace idmp::plan

@@ -1,12 +1,15 @@
 #pragma once
 // Unobserved space as an obstacle (PlanRequest::unobserved_as_occupied): the voxels no camera has seen
-// (idmp/observed_space.hpp) within the robot's reach become static obstacles, checked exactly by the
-// CollisionChecker like any known geometry, so every planner's endpoint diagnosis, validity checks and
-// final path check refuse to cross unseen space. (CHOMP and the reactive controller get no gradient
-// from it: they are refused by the checks, RRTConnect plans around it.)
+// (idmp/observed_space.hpp) within the robot's reach become one static obstacle, the surface between
+// unseen and seen space as an FCL mesh, checked by the CollisionChecker like any known geometry. So
+// every planner's endpoint diagnosis, validity checks and final path check (which certifies that no
+// sphere crosses a surface between checked states) refuse to enter unseen space; a goal inside it is
+// refused up front with its own reason. CHOMP and the reactive controller get no gradient from it:
+// the checks and CHOMP's ranked initial guesses steer them; RRTConnect plans around it.
 //
 // The robot's own volume is hidden from the cameras behind its surface, so unobserved space within
 // the start configuration's spheres (plus kStartPad_m) counts as free: the start stays valid.
+#include <string>
 #include <vector>
 
 #include "idmp/observed_space.hpp"
@@ -23,13 +26,19 @@ inline constexpr double kStartPad_m = 0.02;
 /// DH offsets plus the farthest sphere extent in its link frame).
 double reach_bound_m(const RobotModel& robot);
 
-/// The unobserved voxels within the reach bound, minus those within kStartPad_m of a sphere at start_rad,
-/// merged greedily into axis-aligned boxes (FCL). Throws InvalidInput for a start of the wrong size.
+/// The unobserved voxels within the reach bound, minus those within kStartPad_m of a sphere at start_rad:
+/// the faces between them and seen space as one FCL triangle-mesh obstacle (none if every voxel there
+/// was seen). Throws InvalidInput for a start of the wrong size.
 std::vector<StaticObstacle> unobserved_obstacles(const RobotModel& robot, const ObservedSnapshot& observed,
                                                  const Eigen::VectorXd& start_rad);
 
-/// What plan() runs when req.unobserved_as_occupied is set and req.observed is given: the request with
-/// unobserved_obstacles() appended to its obstacles (and observed cleared).
-PlanRequest with_unobserved_as_occupied(const RobotModel& robot, const PlanRequest& req);
+/// Empty, or why the goal cannot be planned to: a checked sphere that reaches into an unseen voxel.
+std::string unobserved_endpoint(const RobotModel& robot, const ObservedSnapshot& observed, const Eigen::VectorXd& start_rad,
+                                const Eigen::VectorXd& goal_rad);
+
+/// What plan() runs when req.unobserved_as_occupied is set and req.observed is given: a goal in unseen
+/// space fails with that reason; otherwise plan() on the request with unobserved_obstacles() appended
+/// to its obstacles (and observed cleared).
+PlanResult plan_unobserved_as_occupied(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req);
 
 }  // namespace idmp::plan
