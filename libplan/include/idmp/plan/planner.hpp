@@ -74,8 +74,9 @@ struct PlanRequest {
   double reactive_subgoal_tolerance_rad = 0.2;
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
   /// Space no camera has seen counts as occupied (plan/unknown_space.hpp). On by default: unseen space
-  /// behind a box or outside every view may hold anything. Applies when `observed` is given (a map
-  /// without a record plans as before; `idmp plan` warns); off plans through unseen space.
+  /// behind a box or outside every view may hold anything. Applies in plan() when `observed` is given
+  /// (a map without a record plans as before, and `idmp plan --map` warns; InteractivePlanner does not
+  /// apply it yet); off plans through unseen space.
   bool unobserved_as_occupied = true;
   std::shared_ptr<const ObservedSnapshot> observed;  ///< the map's record (Mapper::observed()), or null
 
