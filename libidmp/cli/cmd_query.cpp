@@ -11,7 +11,9 @@ int run_query_command(const std::vector<std::string>& args) {
   using namespace idmp::cli;
   const ParsedArgs a(args, "idmp query", {{"queries"}, {"out"}, {"threads"}}, {"MAPFILE"});
   if (a.help()) {
-    std::cout << "usage: idmp query MAPFILE --queries Q.csv --out ANSWERS.csv [--threads N]\n";
+    std::cout << "usage: idmp query MAPFILE --queries Q.csv --out ANSWERS.csv [--threads N]\n"
+                 "  ANSWERS.csv ends with signed_distance and observed (1 = seen by a camera, 0 = unknown;\n"
+                 "  0 everywhere for a map without an observed-space record)\n";
     return 0;
   }
   const std::string queries = a.require("queries"), out = a.require("out");
