@@ -82,6 +82,12 @@ struct PlanRequest {
   int reactive_stall_steps = 100;
   int reactive_max_replans = 2;
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
+  /// Space no camera has seen counts as occupied (plan/unknown_space.hpp). On by default: unseen space
+  /// behind a box or outside every view may hold anything. Applies in plan() when `observed` is given
+  /// (a map without a record plans as before, and `idmp plan --map` warns; InteractivePlanner does not
+  /// apply it yet); off plans through unseen space.
+  bool unobserved_as_occupied = true;
+  std::shared_ptr<const ObservedSnapshot> observed;  ///< the map's record (Mapper::observed()), or null
 
   /// Visits the request's own scalar fields (the nested configs have their own visitors).
   template <class F>
@@ -92,6 +98,7 @@ struct PlanRequest {
     f("reactive_subgoal_tolerance_rad", reactive_subgoal_tolerance_rad);
     f("reactive_stall_steps", reactive_stall_steps);
     f("reactive_max_replans", reactive_max_replans);
+    f("unobserved_as_occupied", unobserved_as_occupied);
   }
 };
 
