@@ -209,7 +209,7 @@ TEST(MapperDynamic, StaticNoisySurfaceAtRangeDoesNotGrowTheMap) {
   const auto last = m.training_points().cols();
   std::printf("noisy floor at 3 m: %ld training points after 1 frame, %ld after 20, %ld after %d, %zu removed\n",
               static_cast<long>(first), static_cast<long>(mid), static_cast<long>(last), sc.frames, removed);
-  EXPECT_LT(static_cast<double>(last), 1.4 * static_cast<double>(first));
+  EXPECT_LT(static_cast<double>(last), 1.15 * static_cast<double>(first));
   EXPECT_LT(static_cast<double>(last - mid), 0.05 * static_cast<double>(first));  // saturated: no new layers
   EXPECT_LT(static_cast<double>(removed), 0.02 * static_cast<double>(first));   // noise is not motion
 }

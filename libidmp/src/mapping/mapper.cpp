@@ -211,9 +211,16 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   Eigen::Matrix3Xd M(3, static_cast<Eigen::Index>(moved.size()));
   for (std::size_t i = 0; i < moved.size(); ++i) M.col(static_cast<Eigen::Index>(i)) = moved_to[i];
   field_.move(moved, M);
-  // A point fused or snapped out of its voxel takes the voxel it is in now, if that has no point yet.
+  // A point fused out of its voxel takes the voxel it is in now if that has room, else keeps its own;
+  // a snapped one always gives its old voxel up.
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
-  for (PointId id : moved) index_->move(id, store.position(id), store.normal(id).cast<double>(), normal_of);
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (act[i] != Action::Fuse && act[i] != Action::Snap) continue;
+    const PointId id = ids[i];
+    const Eigen::Vector3d n = store.normal(id).cast<double>();
+    if (act[i] == Action::Snap) index_->release(id);  // it left its surface: the voxel is free again
+    index_->move(id, store.position(id), n, normal_of);
+  }
 
   // Insertion: one point per observed surface voxel (and orientation), unless a point of a neighbouring
   // voxel already stands for the same surface.

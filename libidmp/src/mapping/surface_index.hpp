@@ -50,11 +50,18 @@ class SurfaceIndex {
     return true;
   }
 
-  /// After id moved to p: it owns p's voxel if it did not own that already and the voxel has room.
+  /// After id moved to p: it takes p's voxel if that has room for it, and otherwise keeps the voxel it
+  /// had (it still stands for it: fusion moves points by at most the fusion band). Releasing the old
+  /// voxel there would let the next sample of it add a second point for the same surface.
   template <class Normals>
   void move(PointId id, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, const Normals& normals) {
     CellKey k;
-    if (id < owned_.size() && owned_[id].x != kUnowned && key(p_W, k) && k == owned_[id]) return;
+    const bool owns = id < owned_.size() && owned_[id].x != kUnowned;
+    if (!key(p_W, k) || (owns && k == owned_[id])) return;
+    const auto it = voxels_.find(k);
+    const bool room = it == voxels_.end() || (find(p_W, n_W, normals) == kNone &&
+                                              (it->second.ids[0] == kNone || it->second.ids[1] == kNone));
+    if (!room && owns) return;
     release(id);
     claim(id, p_W, n_W, normals);
   }
