@@ -150,7 +150,11 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
       bands.push_back({&f, static_cast<unsigned>(c), stride, rows * b / kBands * stride, rows * (b + 1) / kBands * stride});
     expected += f.depth.depth_m.size() / (static_cast<std::size_t>(stride) * stride * 4);
   }
-  std::vector<VoxelAccumulator> acc(bands.size(), VoxelAccumulator(expected / std::max<std::size_t>(1, kBands) + 16));
+  // Sized for the voxels a band can hold, not its pixels: at fine strides many pixels share a voxel,
+  // and tables sized by pixels (16 MB per frame at stride 1) cost more in page faults than the
+  // back-projection itself. They grow by doubling when a scene has more.
+  constexpr std::size_t kBandVoxels = 4096;
+  std::vector<VoxelAccumulator> acc(bands.size(), VoxelAccumulator(std::min(expected / kBands + 16, kBandVoxels)));
   tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
     const Band& b = bands[i];
     accumulate_rows(*b.frame, bp, b.stride, b.camera, kf, b.v0, b.v1, acc[i]);
