@@ -42,7 +42,10 @@ std::vector<idmp::RobotSphere> robot_spheres_from_py(const py::object& obj) {
   const DoubleArray a = DoubleArray::ensure(obj);
   if (!a || a.ndim() != 2 || a.shape(1) != 4) {
     std::string shape = "(";
-    for (py::ssize_t i = 0; a && i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    for (py::ssize_t i = 0; a && i < a.ndim(); ++i) {
+      if (i) shape.append(", ");  // append, not "" + string: GCC 12's LTO warns falsely on the latter
+      shape.append(std::to_string(a.shape(i)));
+    }
     throw idmp::InvalidInput("robot_spheres: expected an (M, 4) array of rows x, y, z, radius, got " +
                              (a ? "shape " + shape + (a.ndim() == 1 ? ",)" : ")") : std::string("a non-numeric value")));
   }
