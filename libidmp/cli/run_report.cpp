@@ -51,6 +51,25 @@ void RunReport::add(const UpdateStats& st, double wall_ms) {
   stage_sum.ms_rules += st.ms_rules;
   stage_sum.ms_refit += st.ms_refit;
   stage_sum.ms_total += st.ms_total;
+  stage_frames.push_back(st);
+}
+
+// Medians per stage: a profile reader compares stages frame by frame, and the first frames (empty map)
+// or a single slow frame would pull a mean away from the typical frame.
+nlohmann::ordered_json RunReport::stage_medians() const {
+  auto med = [this](double UpdateStats::*ms) {
+    std::vector<double> v;
+    v.reserve(stage_frames.size());
+    for (const auto& st : stage_frames) v.push_back(st.*ms);
+    return median(std::move(v));
+  };
+  return {{"points", med(&UpdateStats::ms_points)},
+          {"frustum_field", med(&UpdateStats::ms_frustum_field)},
+          {"cull", med(&UpdateStats::ms_cull)},
+          {"query", med(&UpdateStats::ms_query)},
+          {"rules", med(&UpdateStats::ms_rules)},
+          {"refit", med(&UpdateStats::ms_refit)},
+          {"total", med(&UpdateStats::ms_total)}};
 }
 
 void RunReport::measure_sample_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& P) {
@@ -87,6 +106,7 @@ void RunReport::write_summary(const std::string& path, Eigen::Index train_points
         {"rules", stage_sum.ms_rules / n},
         {"refit", stage_sum.ms_refit / n},
         {"total", stage_sum.ms_total / n}}},
+      {"stages_ms_median", stage_medians()},
       {"query_us_per_point", query_points ? query_us / static_cast<double>(query_points) : 0.0},
       {"query_points", query_points},
       {"query_source", query_source},

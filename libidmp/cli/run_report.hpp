@@ -13,11 +13,14 @@ namespace idmp::cli {
 struct RunReport {
   std::vector<double> update_ms, load_ms;
   UpdateStats stage_sum;  ///< per-stage milliseconds summed over frames (counts unused)
+  std::vector<UpdateStats> stage_frames;  ///< per-frame stage times, kept for the medians (a few KB per 100 frames)
   double query_us = 0.0;  ///< wall time of the timed batch queries
   std::size_t query_points = 0;
   std::string query_source = "queries";  ///< or "bbox_sample" when no --queries was given
 
   void add(const UpdateStats& st, double wall_ms);
+  /// Median milliseconds per stage over the frames (summary.json "stages_ms_median").
+  nlohmann::ordered_json stage_medians() const;
   /// Without --queries, query_us_per_point is measured on 10000 seeded uniform points in the map's box
   /// (grown by 0.5 m), so summary.json always reports a query cost.
   void measure_sample_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& points_W);
