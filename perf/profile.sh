@@ -51,7 +51,7 @@ echo "profile.sh: perf record -F $PERF_FREQ -e $PERF_EVENT ${cg[*]:-} -- $IDMP_B
 perf record -q -F "$PERF_FREQ" -e "$PERF_EVENT" "${cg[@]}" -o "$PROFILE_DIR/perf.data" -- \
   "$IDMP_BIN" run "$SEQ" --out "$PROFILE_DIR/run" --quiet "$@"
 
-perf report -i "$PROFILE_DIR/perf.data" --no-children --sort symbol --stdio --percent-limit 0.05 2>/dev/null \
+perf report -i "$PROFILE_DIR/perf.data" --no-children --sort dso,symbol --stdio --percent-limit 0.05 2>/dev/null \
   > "$PROFILE_DIR/symbols.txt"
 /usr/bin/python3 "$HERE/tools/profile_report.py" "$PROFILE_DIR/symbols.txt" "$PROFILE_DIR/run/summary.json" \
   --top "$TOP" --event "$PERF_EVENT" | tee "$PROFILE_DIR/report.txt"

@@ -16,10 +16,11 @@ import sys
 # (group, UpdateStats stages it covers, regex on the demangled symbol); first match wins.
 STAGES = [
     ("kernel", "-", r"^\[k\]"),
-    ("load (frame I/O, outside update)", "-", r"read_depth_png|png_|inflate|adler32|crc32|SequenceReader|zlib"),
+    ("load (frame I/O, outside update)", "-", r"read_depth_png|libpng|libz\.|SequenceReader"),
     ("points", "ms_points", r"backproject|VoxelAccumulator|downsample|depth_edge|FramePoints"),
     ("cull", "ms_cull", r"LeafCuller|leaf_cull|rtc|embree|Embree|frustum_contains|Frustum::"),
     ("fit (frustum_field + refit)", "ms_frustum_field + ms_refit", r"build_snapshot_index"),  # publish after refit
+    ("frustum projection (cull + removal in rules)", "ms_cull + ms_rules", r"idmp::detail::project$|in_frustum"),
     ("query", "ms_query", r"accumulate_field|field_query|FieldSnapshot|SnapshotIndex|LeafBvh|leaf_bvh|query"),
     ("rules (fusion, removal, insertion, observed space)", "ms_rules",
      r"SurfaceIndex|fusion|fuse|removal|remov|ObservedSpace|mark_brick|grow_per_point|Mapper::update"),
@@ -30,7 +31,8 @@ STAGES = [
     ("threads (TBB scheduling)", "-", r"tbb|sched_yield|futex|pthread"),
 ]
 STAGE_KEYS = ["points", "frustum_field", "cull", "query", "rules", "refit", "total"]
-LINE = re.compile(r"^\s*([0-9.]+)%\s+(\[[^\]]+\])\s+(.*?)\s*(?:-\s+-\s*)?$")
+# "  16.00%  idmp   [.] idmp::detail::accumulate_field" (perf report --sort dso,symbol)
+LINE = re.compile(r"^\s*([0-9.]+)%\s+(\S+)\s+(\[[^\]]+\])\s+(.*?)\s*(?:-\s+-\s*)?$")
 
 
 def parse_symbols(path):
@@ -41,7 +43,8 @@ def parse_symbols(path):
                 continue
             m = LINE.match(line)
             if m:
-                rows.append((float(m.group(1)), m.group(2), m.group(3).strip()))
+                kind = m.group(3) if m.group(3) == "[k]" else f"{m.group(3)} {m.group(2)}:"
+                rows.append((float(m.group(1)), kind, m.group(4).strip()))
     samples = 0
     with open(path, encoding="utf-8", errors="replace") as f:
         for line in f:
@@ -90,7 +93,7 @@ def main():
         total = sum(p for p, _, _ in items)
         print(f"{total:6.2f}%  {name}  [{covers.get(name, '-')}]")
         for pct, kind, sym in items[: a.per_group]:
-            print(f"          {pct:6.2f}%  {short(sym, 90)}")
+            print(f"          {pct:6.2f}%  {short(sym, 90)}" + ("" if "idmp:" in kind else f"  ({kind.split()[-1].rstrip(':')})"))
 
     with open(a.summary, encoding="utf-8") as f:
         s = json.load(f)
