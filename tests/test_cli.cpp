@@ -123,6 +123,14 @@ TEST_F(Cli, FramesRangeAndResolution) {
   EXPECT_EQ(s["frames"], 2);
   EXPECT_DOUBLE_EQ(s["config"]["field"]["resolution_m"].get<double>(), 0.05);
   EXPECT_EQ(s["query_source"], "bbox_sample");
+  // Over two frames the median of each stage is the mean of the two, so stages_ms_median (extra key for
+  // perf/profile.sh) must equal stage_ms_mean exactly; a median taken over the wrong values would not.
+  for (const char* k : {"points", "frustum_field", "cull", "query", "rules", "refit", "total"}) {
+    ASSERT_TRUE(s["stages_ms_median"].contains(k)) << k;
+    EXPECT_DOUBLE_EQ(s["stages_ms_median"][k].get<double>(), s["stage_ms_mean"][k].get<double>()) << k;
+    EXPECT_GE(s["stages_ms_median"][k].get<double>(), 0.0) << k;
+  }
+  EXPECT_GT(s["stages_ms_median"]["total"].get<double>(), 0.0);
   std::ifstream f(p("o2/frames.csv"));
   std::string l;
   std::getline(f, l);
