@@ -8,7 +8,6 @@
 #include <idmp/plan/planner.hpp>
 #include <ompl/util/Console.h>
 
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -86,13 +85,8 @@ int run_plan_command(const std::vector<std::string>& args) {
   };
   req.start_rad = joints("start");
   req.goal_rad = joints("goal");
-  if (const auto base = a.get_doubles("base", 0)) {
-    const std::vector<double>& b = *base;
-    if (b.size() != 3 && b.size() != 6) a.fail("--base: expected x,y,z or x,y,z,roll,pitch,yaw");
-    for (double v : b)
-      if (!std::isfinite(v)) a.fail("--base: values must be finite");
-    robot.set_base(b.size() == 3 ? pose_from_xyz_rpy(b[0], b[1], b[2]) : pose_from_xyz_rpy(b[0], b[1], b[2], b[3], b[4], b[5]));
-  }
+  if (const auto b = get_base_pose(a))  // one-line errors naming --base (cli_args.hpp), as `idmp run`
+    robot.set_base(pose_from_xyz_rpy((*b)[0], (*b)[1], (*b)[2], (*b)[3], (*b)[4], (*b)[5]));
   if (const auto cfg = a.get("config")) load_plan_config_file(req, *cfg);
   const auto threads = limit_threads(a.get_int("threads", 1, 4096));
   ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);  // failures are reported in summary.json
@@ -106,7 +100,9 @@ int run_plan_command(const std::vector<std::string>& args) {
       std::cerr << "idmp plan: warning: " << *a.get("map") << " has no observed-space record: unobserved space is not checked\n";
     result = idmp::plan::plan(robot, *field, req);
   } else {
-    // Build the map frame by frame and adapt the plan after every update: the files hold what ran.
+    // Build the map frame by frame and adapt the plan after every update: the files hold what ran. The
+    // planner filters the robot out of the frames at its executed configuration (interactive.self_filter)
+    // and applies unobserved_as_occupied to the mapper's observed record of each update.
     const auto reader = SequenceReader::open(*a.get("seq"));
     Mapper mapper;
     InteractivePlanner loop(robot, req);

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "idmp/plan/planner.hpp"
+#include "idmp/plan/unknown_space.hpp"
 #include "idmp/types.hpp"
 #include "plan_internal.hpp"
 
@@ -16,6 +17,7 @@ InteractivePlanner::InteractivePlanner(RobotModel robot, PlanRequest request)
     throw InvalidInput("start or goal is outside the joint limits");
   if (!(req_.interactive.update_period_s > 0)) throw InvalidInput("InteractiveConfig.update_period_s must be positive");
   checker_ = std::make_shared<const CollisionChecker>(robot_, req_.obstacles);
+  observed_ = req_.observed;
   q_ = req_.start_rad;
   executed_.q_rad = {q_};
   executed_.t_s = {0.0};
@@ -25,16 +27,84 @@ bool InteractivePlanner::reached_goal() const {
   return (q_ - req_.goal_rad).cwiseAbs().maxCoeff() <= req_.reactive.goal_tolerance_rad;
 }
 
-void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field) {
+UpdateStats InteractivePlanner::update(Mapper& mapper, std::span<const DepthFrame> frames) {
+  const UpdateStats st = req_.interactive.self_filter ? mapper.update(frames, self_filter_spheres_W()) : mapper.update(frames);
+  update(mapper.snapshot(), mapper.observed());
+  return st;
+}
+
+const std::vector<RobotSphere>& InteractivePlanner::self_filter_spheres_W() {
+  // Every sphere, the mount's too: the cameras see the base as much as the arm (as `idmp run --robot`).
+  const Eigen::Matrix3Xd c = robot_.sphere_centers(q_);
+  spheres_W_.resize(static_cast<std::size_t>(robot_.num_spheres()));
+  for (std::size_t s = 0; s < spheres_W_.size(); ++s)
+    spheres_W_[s] = {c.col(static_cast<Eigen::Index>(s)), robot_.spheres()[s].radius_m};
+  return spheres_W_;
+}
+
+void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field) { update(std::move(field), observed_); }
+
+void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field, std::shared_ptr<const ObservedSnapshot> observed) {
   if (!field) throw InvalidInput("InteractivePlanner::update: null snapshot");
   field_ = std::move(field);
+  observed_ = std::move(observed);
   if (reached_goal()) return;
   const auto t0 = std::chrono::steady_clock::now();
+  auto finish = [&] {
+    executed_.planning_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
   const std::size_t first_new = executed_.q_rad.size() - 1;
+  reason_.clear();
+  // Unseen space as occupied: this update's record becomes a static obstacle, as in plan().
+  const bool unseen = req_.unobserved_as_occupied && observed_;
+  std::shared_ptr<const CollisionChecker> checker = checker_;
+  if (unseen) {
+    reason_ = unobserved_endpoint(robot_, *observed_, q_, req_.goal_rad);
+    if (!reason_.empty()) {  // wait: the goal's space may be seen in a later update
+      hold();
+      return finish();
+    }
+    std::vector<StaticObstacle> obstacles = req_.obstacles;
+    const std::vector<StaticObstacle> unseen_mesh = unobserved_obstacles(robot_, *observed_, q_);
+    obstacles.insert(obstacles.end(), unseen_mesh.begin(), unseen_mesh.end());
+    checker = std::make_shared<const CollisionChecker>(robot_, std::move(obstacles));
+  }
+  step(checker);
+  std::vector<Eigen::VectorXd> moved(executed_.q_rad.begin() + static_cast<std::ptrdiff_t>(first_new), executed_.q_rad.end());
+  if (unseen && moved.size() > 1 && detail::check_path(robot_, *field_, checker.get(), moved, req_.chomp.check_step_m).static_collision) {
+    // CHOMP and the reactive controller get no gradient from unseen space: take back this period's
+    // motion, stand still, and let CHOMP plan afresh (its ranked guesses see the mesh) next update.
+    executed_.q_rad.resize(first_new + 1);
+    executed_.t_s.resize(first_new + 1);
+    q_ = executed_.q_rad.back();
+    time_s_ = executed_.t_s.back();
+    chomp_.reset();
+    path_.clear();
+    reason_ = std::string(to_string(req_.planner)) +
+              ": the next motion enters unobserved space or touches a static obstacle (unobserved_as_occupied); holding";
+    hold();
+    moved = {q_, q_};
+  }
+  // Judge what was executed during this period on the map of this period (the obstacle may move later).
+  double c = 0;
+  collided_ = !detail::assess(robot_, *field_, *checker, moved, req_.chomp.check_step_m, c) || collided_;
+  min_clearance_m_ = std::min(min_clearance_m_, c);
+  finish();
+}
+
+void InteractivePlanner::hold() {
+  // The robot stands still for one update period: the record keeps the wait.
+  time_s_ += req_.interactive.update_period_s;
+  executed_.q_rad.push_back(q_);
+  executed_.t_s.push_back(time_s_);
+}
+
+void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& checker) {
+  // Adapt the plan to field_ and execute one update period of it.
   switch (req_.planner) {
     case PlannerKind::Chomp: {
       if (!chomp_) {
-        chomp_ = std::make_unique<ChompPlanner>(robot_, req_.chomp, checker_);
+        chomp_ = std::make_unique<ChompPlanner>(robot_, req_.chomp, checker);
         executed_.iterations += chomp_->plan(*field_, q_, req_.goal_rad).iterations;
       } else {
         executed_.iterations += chomp_->replan(*field_, req_.interactive.chomp_iterations_per_update).iterations;
@@ -64,9 +134,9 @@ void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field) {
     }
     case PlannerKind::RRTConnect: {
       double c = 0;
-      if (path_.empty() || !detail::assess(robot_, *field_, *checker_, path_, req_.chomp.check_step_m, c) ||
+      if (path_.empty() || !detail::assess(robot_, *field_, *checker, path_, req_.chomp.check_step_m, c) ||
           c <= req_.ompl.safety_margin_m) {
-        path_ = detail::solve_rrtconnect(robot_, *field_, checker_, q_, req_.goal_rad, req_.ompl, req_.chomp.num_waypoints);
+        path_ = detail::solve_rrtconnect(robot_, *field_, checker, q_, req_.goal_rad, req_.ompl, req_.chomp.num_waypoints);
         ++executed_.replans;
       }
       if (path_.empty()) break;  // no path on this map: wait for the next update
@@ -79,13 +149,6 @@ void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field) {
       break;
     }
   }
-  // Judge what was executed during this period on the map of this period (the obstacle may move later).
-  const std::vector<Eigen::VectorXd> moved(executed_.q_rad.begin() + static_cast<std::ptrdiff_t>(first_new),
-                                           executed_.q_rad.end());
-  double c = 0;
-  collided_ = !detail::assess(robot_, *field_, *checker_, moved, req_.chomp.check_step_m, c) || collided_;
-  min_clearance_m_ = std::min(min_clearance_m_, c);
-  executed_.planning_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void InteractivePlanner::execute(const std::vector<Eigen::VectorXd>& path, const std::vector<double>& t_s) {
@@ -111,6 +174,7 @@ PlanResult InteractivePlanner::result() const {
   PlanResult r = executed_;
   r.min_clearance_m = min_clearance_m_;
   r.success = field_ && !collided_ && reached_goal();
+  if (!r.success && !reason_.empty()) r.reason = reason_;
   return r;
 }
 

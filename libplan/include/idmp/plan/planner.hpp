@@ -53,10 +53,15 @@ struct OmplConfig {
 struct InteractiveConfig {
   double update_period_s = 0.1;     ///< robot time that passes between two map updates
   int chomp_iterations_per_update = 20;
+  /// update(Mapper&, frames) passes every collision sphere of the robot (the mount's too) at the
+  /// executed configuration to Mapper::update, so the arm the cameras see is not mapped as an obstacle
+  /// that the plan then avoids. Off: the frames are mapped as they are (a robot out of view).
+  bool self_filter = true;
   template <class F>
   void for_each_field(F&& f) {
     f("update_period_s", update_period_s);
     f("chomp_iterations_per_update", chomp_iterations_per_update);
+    f("self_filter", self_filter);
   }
 };
 
@@ -84,8 +89,8 @@ struct PlanRequest {
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
   /// Space no camera has seen counts as occupied (plan/unknown_space.hpp). On by default: unseen space
   /// behind a box or outside every view may hold anything. Applies in plan() when `observed` is given
-  /// (a map without a record plans as before, and `idmp plan --map` warns; InteractivePlanner does not
-  /// apply it yet); off plans through unseen space.
+  /// (a map without a record plans as before, and `idmp plan --map` warns). InteractivePlanner applies
+  /// it to the record of each update (see there); off plans through unseen space.
   bool unobserved_as_occupied = true;
   std::shared_ptr<const ObservedSnapshot> observed;  ///< the map's record (Mapper::observed()), or null
 
@@ -135,20 +140,28 @@ std::vector<double> time_parametrize(const RobotModel& robot, const std::vector<
 /// started replan; reactive: control steps; RRTConnect: replan when the rest of the path became
 /// invalid) and moves the robot by update_period_s along it. result() holds the executed trajectory.
 ///
+/// Unobserved space (PlanRequest::unobserved_as_occupied with an observed record): each update takes
+/// the unseen space of its record as a static obstacle (unknown_space.hpp, the robot's volume at the
+/// current configuration exempt). A goal in unseen space, or a period whose motion would enter it,
+/// holds the robot still for that period (the space may be seen later) and leaves the reason for
+/// result(); CHOMP then plans afresh on the next update.
+///
 /// Thread safety: one thread; the Mapper overload calls Mapper::update, so the mapper must not be
 /// updated elsewhere meanwhile. Lifetime: holds only snapshots; the Mapper is used during the call only.
 class InteractivePlanner {
  public:
   InteractivePlanner(RobotModel robot, PlanRequest request);
 
-  /// The map changed: adapt the plan and execute one update period.
+  /// The map changed: adapt the plan and execute one update period. Keeps the last observed record
+  /// (initially PlanRequest::observed).
   void update(std::shared_ptr<const FieldSnapshot> field);
-  /// Integrates frames into the mapper, then update(mapper.snapshot()).
-  UpdateStats update(Mapper& mapper, std::span<const DepthFrame> frames) {
-    const UpdateStats st = mapper.update(frames);
-    update(mapper.snapshot());
-    return st;
-  }
+  /// The same with the map's observed record (null: none).
+  void update(std::shared_ptr<const FieldSnapshot> field, std::shared_ptr<const ObservedSnapshot> observed);
+  /// Integrates frames into the mapper (with the robot self-filter at the executed configuration
+  /// unless InteractiveConfig::self_filter is off), then update(mapper.snapshot(), mapper.observed()).
+  UpdateStats update(Mapper& mapper, std::span<const DepthFrame> frames);
+  /// The spheres update(Mapper&, frames) passes to the mapper: every sphere at current().
+  const std::vector<RobotSphere>& self_filter_spheres_W();
 
   bool reached_goal() const;
   const Eigen::VectorXd& current() const { return q_; }
@@ -164,7 +177,13 @@ class InteractivePlanner {
   std::unique_ptr<ChompPlanner> chomp_;
   std::unique_ptr<ReactiveController> reactive_;
   std::vector<Eigen::VectorXd> path_;  // RRTConnect: remaining path
+  void step(const std::shared_ptr<const CollisionChecker>& checker);
+  void hold();
+
   std::shared_ptr<const FieldSnapshot> field_;
+  std::shared_ptr<const ObservedSnapshot> observed_;
+  std::vector<RobotSphere> spheres_W_;  // self-filter spheres at q_ (reused buffer)
+  std::string reason_;                  // why the last update held the robot (unseen space), or empty
   Eigen::VectorXd q_;
   PlanResult executed_;
   double time_s_ = 0;
