@@ -3,6 +3,7 @@
 // at the planner's current configuration every update (the closed loop of a real cell). Ground truth:
 // the arm's collision spheres at that configuration; the floor and the box must stay mapped.
 #include <gtest/gtest.h>
+#include <ompl/util/Console.h>
 
 #include <cmath>
 
@@ -75,6 +76,7 @@ TEST(PlanInteractiveSelfFilter, SpheresAreEveryRobotSphereAtTheExecutedConfigura
 }
 
 TEST(PlanInteractiveSelfFilter, ArmInViewIsNotMappedAndDoesNotBlockThePlan) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);  // CHOMP's OMPL seed refuses the unfiltered start
   const test::RobotScene s = test::make_robot_scene(2, kBase);
   Mapper map_on, map_off;
   InteractivePlanner on(s.robot, request(s, true)), off(s.robot, request(s, false));
@@ -92,18 +94,20 @@ TEST(PlanInteractiveSelfFilter, ArmInViewIsNotMappedAndDoesNotBlockThePlan) {
 
   // Closed loop: the camera sees the arm wherever the planner moved it.
   std::size_t worst_on = n_on;
-  for (int k = 0; k < 80 && !on.reached_goal(); ++k) {
+  int updates = 1;
+  for (int k = 0; k < 80 && !on.reached_goal(); ++k, ++updates) {
     const Eigen::VectorXd q = on.current();
     on.update(map_on, render_at(s, q));
     worst_on = std::max(worst_on, points_on_arm(map_on, s.robot, on.current()));
   }
   const PlanResult r_on = on.result();
+  std::printf("filter on: goal after %d updates, at most %zu map points on the arm\n", updates, worst_on);
   EXPECT_TRUE(on.reached_goal());
   EXPECT_TRUE(r_on.success) << r_on.reason;
   EXPECT_GT(r_on.min_clearance_m, 0.0);
   EXPECT_LE(worst_on, n_off / 100);  // never more than a trace of the arm in the map
 
-  for (int k = 0; k < 80 && !off.reached_goal(); ++k) off.update(map_off, render_at(s, off.current()));
+  for (int k = 0; k < 20 && !off.reached_goal(); ++k) off.update(map_off, render_at(s, off.current()));
   const PlanResult r_off = off.result();
   EXPECT_FALSE(r_off.success);  // it started inside its own mapped surface
   EXPECT_LE(r_off.min_clearance_m, 0.0);

@@ -3,6 +3,7 @@
 // seen is refused with unknown_space's reason and the robot holds still; with the option off the
 // same request moves. The reference is unobserved_endpoint() on the same record.
 #include <gtest/gtest.h>
+#include <ompl/util/Console.h>
 
 #include <cmath>
 
@@ -18,6 +19,7 @@ const Eigen::Vector3d kBase(0.2, -0.1, 0.0);
 }  // namespace
 
 TEST(PlanInteractiveUnknownSpace, GoalInUnseenSpaceIsRefusedWithTheReason) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   const test::RobotScene s = test::make_robot_scene(1, kBase);
   sim::Simulator sim(s.scenario);
   const std::vector<DepthFrame> frames = sim.render_all(0);
@@ -39,6 +41,7 @@ TEST(PlanInteractiveUnknownSpace, GoalInUnseenSpaceIsRefusedWithTheReason) {
     if (!why.empty()) unseen_goal = g, expected = why;
   }
   ASSERT_FALSE(expected.empty()) << "no candidate goal reaches into unseen space";
+  std::printf("goal q0 = %.2f rad: %s\n", unseen_goal[0], expected.c_str());
   EXPECT_NE(expected.find("unobserved space"), std::string::npos) << expected;
 
   PlanRequest req;
