@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "support/robot_scene.hpp"
 
@@ -31,9 +32,10 @@ struct PlanInteractiveCli : ::testing::Test {
   void TearDown() override { fs::remove_all(dir); }
   std::string p(const std::string& s) const { return (dir / s).string(); }
   static std::string csv(const Eigen::VectorXd& q) {
-    std::string s;
-    for (Eigen::Index i = 0; i < q.size(); ++i) s += (i ? "," : "") + std::to_string(q[i]);
-    return s;
+    std::ostringstream s;
+    s.precision(17);
+    for (Eigen::Index i = 0; i < q.size(); ++i) s << (i ? "," : "") << q[i];
+    return s.str();
   }
   int run(const std::string& args, std::string* err = nullptr) const {
     const int st = std::system((kBinary + " plan --seq " + p("seq") + " --robot ur5 " + args + " >/dev/null 2>" + p("err.txt")).c_str());
@@ -69,9 +71,9 @@ TEST_F(PlanInteractiveCli, ArmInViewIsFilteredByDefault) {
 
 TEST_F(PlanInteractiveCli, BadBaseIsOneLineNamingTheOption) {
   const std::string q = "--planner chomp --start " + csv(scene.q_rad.front()) + " --goal " + csv(scene.q_rad.front());
-  for (const std::string base : {"0,0", "0,0,nan", "0,0,0,1", "a,b,c"}) {
+  for (const char* base : {"0,0", "0,0,nan", "0,0,0,1", "a,b,c"}) {
     std::string err;
-    EXPECT_EQ(run(q + " --base " + base + " --out " + p("e"), &err), 2) << base;
+    EXPECT_EQ(run(q + " --base " + std::string(base) + " --out " + p("e"), &err), 2) << base;
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << base << ": " << err;
     EXPECT_NE(err.find("--base"), std::string::npos) << base << ": " << err;
   }
