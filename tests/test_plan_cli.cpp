@@ -1,6 +1,8 @@
 // `idmp plan` end to end (interfaces.md section 3): summary.json keys, checked_spheres, a start in
 // collision reported with the sphere, --base with a full pose, --config, and one-line errors (exit 2).
 #include <gtest/gtest.h>
+
+#include "support/cli_run.hpp"
 #include <idmp/io/map_file.hpp>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -32,17 +34,9 @@ struct PlanCli : ::testing::Test {
   void TearDown() override { fs::remove_all(dir); }
   std::string p(const std::string& s) const { return (dir / s).string(); }
   int run(const std::string& args, std::string* err = nullptr) const {
-    const int st = std::system((kBinary + " plan --map " + p("map.idmp") + " " + args + " >/dev/null 2>" + p("err.txt")).c_str());
-    if (err) {
-      std::ifstream in(p("err.txt"));
-      *err = std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return idmp::test::run_capturing_stderr(kBinary + " plan --map " + p("map.idmp") + " " + args, p("err.txt"), err);
   }
-  nlohmann::json summary(const std::string& out) const {
-    std::ifstream in(p(out) + "/summary.json");
-    return nlohmann::json::parse(in);
-  }
+  nlohmann::json summary(const std::string& out) const { return idmp::test::read_json(p(out) + "/summary.json"); }
 };
 const std::string kStart = "--start -0.9,-1.2,1.5,-1.9,-1.57,0", kGoal = "--goal 0.9,-1.2,1.5,-1.9,-1.57,0";
 }  // namespace

@@ -2,6 +2,8 @@
 // (interactive.self_filter, on by default), so the plan is not blocked by the arm's own points; with the
 // key off it starts inside them. --base goes through the shared parser: one-line errors naming it.
 #include <gtest/gtest.h>
+
+#include "support/cli_run.hpp"
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
@@ -38,17 +40,9 @@ struct PlanInteractiveCli : ::testing::Test {
     return s.str();
   }
   int run(const std::string& args, std::string* err = nullptr) const {
-    const int st = std::system((kBinary + " plan --seq " + p("seq") + " --robot ur5 " + args + " >/dev/null 2>" + p("err.txt")).c_str());
-    if (err) {
-      std::ifstream in(p("err.txt"));
-      *err = std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return idmp::test::run_capturing_stderr(kBinary + " plan --seq " + p("seq") + " --robot ur5 " + args, p("err.txt"), err);
   }
-  nlohmann::json summary(const std::string& out) const {
-    std::ifstream in(p(out) + "/summary.json");
-    return nlohmann::json::parse(in);
-  }
+  nlohmann::json summary(const std::string& out) const { return idmp::test::read_json(p(out) + "/summary.json"); }
 };
 }  // namespace
 
