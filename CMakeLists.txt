@@ -34,7 +34,7 @@ add_subdirectory(libidmp)
 if(IDMP_BUILD_PLAN)
   add_subdirectory(libplan)
 endif()
-add_subdirectory(libidmp/cli)
+add_subdirectory(apps/idmp)
 
 if(IDMP_BUILD_TESTS)
   enable_testing()
@@ -50,7 +50,7 @@ if(IDMP_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.tx
   add_subdirectory(python)
 endif()
 
-# Package export: find_package(idmp) -> idmp::idmp, idmp::plan
+# Package export: find_package(idmp) -> idmp::idmp (umbrella), idmp::core, idmp::io, idmp::sim, idmp::plan
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/idmpConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/idmpConfig.cmake

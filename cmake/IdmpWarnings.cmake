@@ -15,3 +15,20 @@ elseif(IDMP_SANITIZE STREQUAL "thread")
 elseif(NOT IDMP_SANITIZE STREQUAL "")
   message(FATAL_ERROR "IDMP_SANITIZE must be '', 'address' or 'thread', got '${IDMP_SANITIZE}'")
 endif()
+
+# Drops from the list named `var` the sources that need libplan when it is not built: a source needs
+# it when it includes an idmp/plan/ header or a test/perf fixture built on one. One rule for tests,
+# examples and benchmarks, so a plan-off build never tries to compile them.
+function(idmp_filter_plan_sources var)
+  if(IDMP_BUILD_PLAN)
+    return()
+  endif()
+  set(kept "")
+  foreach(src ${${var}})
+    file(STRINGS ${src} hits REGEX "#include [<\"](idmp/plan/|support/plan_fixtures|support/robot_scene|workcell_scene)")
+    if(NOT hits)
+      list(APPEND kept ${src})
+    endif()
+  endforeach()
+  set(${var} ${kept} PARENT_SCOPE)
+endfunction()

@@ -1,5 +1,6 @@
 find_package(benchmark REQUIRED)
 file(GLOB IDMP_BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+idmp_filter_plan_sources(IDMP_BENCH_SRC)
 foreach(src ${IDMP_BENCH_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -7,8 +8,8 @@ foreach(src ${IDMP_BENCH_SRC})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libidmp/src ${PROJECT_SOURCE_DIR}/libidmp/src/mapping
                                              ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-  if(TARGET idmp_plan)
-    target_link_libraries(${name} PRIVATE idmp_plan)
+  if(IDMP_BUILD_PLAN)
+    target_link_libraries(${name} PRIVATE idmp::plan)
   endif()
   idmp_target_flags(${name})
 endforeach()
@@ -30,8 +31,8 @@ target_compile_definitions(eval_real PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOU
 idmp_target_flags(eval_real)
 
 # Workcell planning benchmark (issue 10): plain program, needs libplan and the simulator.
-if(TARGET idmp_plan)
+if(IDMP_BUILD_PLAN)
   add_executable(workcell_bench ${CMAKE_CURRENT_SOURCE_DIR}/workcell_bench.cpp)
-  target_link_libraries(workcell_bench PRIVATE idmp idmp_plan)
+  target_link_libraries(workcell_bench PRIVATE idmp idmp::plan)
   idmp_target_flags(workcell_bench)
 endif()

@@ -9,7 +9,6 @@
 
 #include "bench_support.hpp"
 #include "idmp/distance_field.hpp"
-#include "kernel_block.hpp"
 
 using namespace idmp;
 
@@ -116,34 +115,6 @@ void BM_FitAll(benchmark::State& state) {
                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-// Kernel-sum block alone, float vs double, 64 points per block (a leaf).
-void BM_KernelBlockFloat(benchmark::State& state) {
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> u(-0.06f, 0.06f);
-  std::vector<float> x(64), y(64), z(64), a(64, 0.1f);
-  for (int i = 0; i < 64; ++i) x[i] = u(rng), y[i] = u(rng), z[i] = u(rng);
-  detail::BlockQuery q{0.01f, 0.02f, 0.05f, 1250.f, 86.6f};
-  for (auto _ : state) {
-    detail::RunningSum acc{INFINITY, INFINITY, 0.0, {0.0, 0.0, 0.0}, {0.f, 0.f, 0.f}};
-    detail::accumulate_block(false, x.data(), y.data(), z.data(), a.data(), 64, q, 0.02, &acc);
-    benchmark::DoNotOptimize(acc.S);
-  }
-  state.counters["ns_per_kernel"] = benchmark::Counter(64.0 * state.iterations() / 1e9,
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-}
-void BM_KernelBlockDouble(benchmark::State& state) {
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> u(-0.06, 0.06);
-  std::vector<double> x(64), y(64), z(64), a(64, 0.1);
-  for (int i = 0; i < 64; ++i) x[i] = u(rng), y[i] = u(rng), z[i] = u(rng);
-  for (auto _ : state) {
-    double S = 0, G[3] = {0, 0, 0};
-    detail::block_se_double(x.data(), y.data(), z.data(), a.data(), 64, 0.01, 0.02, 0.05, 1250.0, 0.0, &S, G);
-    benchmark::DoNotOptimize(S);
-  }
-  state.counters["ns_per_kernel"] = benchmark::Counter(64.0 * state.iterations() / 1e9,
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-}
 }  // namespace
 
 // Arguments: threads (the kd-tree runs on one), then 0 = queries in the room volume, 1 = queries at
@@ -152,6 +123,4 @@ BENCHMARK(BM_KdTree1NN)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecon
 BENCHMARK(BM_QueryDistGrad)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGradVar)->Args({1, 0})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
-BENCHMARK(BM_KernelBlockFloat);
-BENCHMARK(BM_KernelBlockDouble);
 BENCHMARK_MAIN();

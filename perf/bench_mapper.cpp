@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "field/field_access.hpp"
 #include "backproject.hpp"
 #include "bench_support.hpp"
 #include "frustum.hpp"
@@ -111,9 +112,9 @@ void BM_CullOctree(benchmark::State& state) {
   std::vector<detail::Frustum> fr;
   for (const auto& f : ball_frames()[30]) fr.emplace_back(f, 0.02);
   std::size_t n = 0;
-  for (auto _ : state) n = detail::cull_leaves_octree(m.field().points(), fr).size();
+  for (auto _ : state) n = detail::cull_leaves_octree(idmp::detail::FieldAccess::store(m.field()), fr).size();
   state.counters["leaves_in"] = static_cast<double>(n);
-  state.counters["leaves"] = static_cast<double>(m.field().points().leaves().size());
+  state.counters["leaves"] = static_cast<double>(idmp::detail::FieldAccess::store(m.field()).leaves().size());
 }
 void BM_CullEmbree(benchmark::State& state) {
   const Mapper& m = ball_map();
@@ -121,7 +122,7 @@ void BM_CullEmbree(benchmark::State& state) {
   for (const auto& f : ball_frames()[30]) fr.emplace_back(f, 0.02);
   detail::EmbreeLeafCuller culler;
   std::size_t n = 0;
-  for (auto _ : state) n = culler.cull(m.field().points(), fr).size();
+  for (auto _ : state) n = culler.cull(idmp::detail::FieldAccess::store(m.field()), fr).size();
   state.counters["leaves_in"] = static_cast<double>(n);
 }
 

@@ -242,8 +242,11 @@ int main(int argc, char** argv) try {
 
     // libidmp: default mapper at this resolution, one update per frame.
     t0 = Clock::now();
-    const idmp::MapperConfig cfg =
-        a.config.empty() ? idmp::MapperConfig{}.at_resolution(res) : idmp::resolve_config(a.config, res);
+    // The CLI's rule for --config with --resolution: file keys on top of the defaults at res.
+    idmp::MapperConfig cfg = idmp::MapperConfig{}.at_resolution(res);
+    if (!a.config.empty()) cfg = idmp::config_from_file(a.config, cfg);
+    cfg.field.resolution_m = res;
+    cfg.validate();
     idmp::Mapper mapper(cfg);
     std::vector<double> ms;
     std::size_t inserted = 0, removed = 0, fused = 0, points_in = 0, dropped = 0;

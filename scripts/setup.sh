@@ -6,7 +6,7 @@ PKGS=(build-essential cmake ninja-build pkg-config git
       libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
       libpng-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
       pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
-      liboctomap-dev libdynamicedt3d-dev clang libclang-rt-14-dev)
+      liboctomap-dev libdynamicedt3d-dev clang libclang-rt-14-dev ccache)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

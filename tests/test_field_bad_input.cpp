@@ -18,7 +18,7 @@ TEST(FieldBadInput, NonFiniteInsertNamesIndexAndInsertsNothing) {
     } catch (const InvalidInput& e) {
       EXPECT_NE(std::string(e.what()).find("[13]"), std::string::npos) << e.what();
     }
-    EXPECT_EQ(f.points().size(), 0u);
+    EXPECT_EQ(f.num_points(), 0u);
   }
 }
 
@@ -44,10 +44,10 @@ TEST(FieldBadInput, BadIdsRejectedAtomically) {
   auto ids = f.insert(Eigen::Matrix3Xd::Random(3, 10));
   std::vector<PointId> rm = {ids[0], 12345};
   EXPECT_THROW(f.remove(rm), InvalidInput);
-  EXPECT_EQ(f.points().size(), 10u);
+  EXPECT_EQ(f.num_points(), 10u);
   std::vector<PointId> dup = {ids[1], ids[1]};
   EXPECT_THROW(f.remove(dup), InvalidInput);
-  EXPECT_EQ(f.points().size(), 10u);
+  EXPECT_EQ(f.num_points(), 10u);
 }
 
 TEST(FieldBadInput, EmptyCloudOnePointAndManyDuplicates) {

@@ -92,7 +92,7 @@ TEST(FieldProperties, ContinuousAcrossLeafBorders) {
   f.insert(mixed_scene());
   f.refit();
   auto snap = f.snapshot();
-  const double L = f.points().leaf_size_m();
+  const double L = f.leaf_size_m();
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.6, 0.6);
   double worst = 0;

@@ -1,13 +1,10 @@
-// Config JSON: round trip through every visited key, unknown keys and wrong types, --resolution rules.
+// Config JSON: round trip through every visited key, unknown keys and wrong types.
 #include "support/errors.hpp"
 #include <gtest/gtest.h>
 #include <idmp/io/config_json.hpp>
 #include <nlohmann/json.hpp>
 
-#include <filesystem>
-#include <fstream>
 #include <functional>
-#include <unistd.h>
 
 namespace {
 
@@ -81,33 +78,6 @@ TEST(IoConfigJson, ErrorsNameTheKey) {
   EXPECT_NE(error_of([] { idmp::config_from_file("/nonexistent/cfg.json"); }).find("/nonexistent/cfg.json"), std::string::npos);
 }
 
-TEST(IoConfigJson, ResolutionMovesDerivedKeysAndKeepsExplicitOnes) {
-  const double M = 0.05;
-  const idmp::MapperConfig expected = idmp::MapperConfig{}.at_resolution(M);
-  // No file: exactly at_resolution of the defaults.
-  const auto a = idmp::resolve_config(std::nullopt, M);
-  EXPECT_EQ(idmp::config_to_json(a), idmp::config_to_json(expected));
-  EXPECT_DOUBLE_EQ(a.field.length_scale_m, idmp::FieldConfig{}.length_scale_m * M / idmp::FieldConfig::kDefaultResolution_m);
-
-  // A file that pins leaf_size_m and names another resolution: the leaf size is kept, the flag wins
-  // for the resolution, everything the file omits is derived from M.
-  const auto path = std::filesystem::temp_directory_path() / ("idmp_cfg_" + std::to_string(::getpid()) + ".json");
-  std::ofstream(path) << R"({"field": {"leaf_size_m": 0.15, "resolution_m": 0.01}, "eta_dyn_m": 0.2})";
-  const auto b = idmp::resolve_config(path.string(), M);
-  EXPECT_EQ(b.field.resolution_m, M);
-  EXPECT_EQ(b.field.leaf_size_m, 0.15);
-  EXPECT_EQ(b.eta_dyn_m, 0.2);
-  EXPECT_EQ(b.field.length_scale_m, expected.field.length_scale_m);
-  EXPECT_EQ(b.field.margin_m, expected.field.margin_m);
-  EXPECT_EQ(b.eta_fuse_m, expected.eta_fuse_m);
-  // Without --resolution the file applies to the plain defaults.
-  const auto c = idmp::resolve_config(path.string(), std::nullopt);
-  EXPECT_EQ(c.field.resolution_m, 0.01);
-  EXPECT_EQ(c.field.length_scale_m, idmp::FieldConfig{}.length_scale_m);
-  std::filesystem::remove(path);
-  EXPECT_NE(error_of([] { idmp::resolve_config(std::nullopt, -1.0); }).find("--resolution"), std::string::npos);
-}
-
 // Issue 14, items 2 and 3: insane or cost-exploding lengths are refused with the key named, while the
 // defaults stay valid across the whole supported resolution range.
 TEST(IoConfigJson, LengthsOutsideSaneBoundsNameTheKey) {
@@ -136,10 +106,3 @@ TEST(IoConfigJson, LengthsOutsideSaneBoundsNameTheKey) {
     EXPECT_NO_THROW(idmp::config_from_json(std::string(R"({"field": {"resolution_m": )") + res + "}}", "r.json")) << res;
 }
 
-TEST(IoConfigJson, ResolutionFlagOutsideBoundsNamesTheFlag) {
-  for (double res : {1e9, 1e-9, 2.0}) {
-    const std::string e = error_of([&] { idmp::resolve_config(std::nullopt, res); });
-    EXPECT_EQ(e.rfind("--resolution: ", 0), 0u) << e;
-    EXPECT_NE(e.find("outside the supported resolutions [0.001, 1] m"), std::string::npos) << e;
-  }
-}

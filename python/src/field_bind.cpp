@@ -120,13 +120,13 @@ void bind_field(py::module_& m) {
           "num_points",
           [](PyField& f) {
             std::lock_guard lock(f.mutation);
-            return f.field.points().size();
+            return f.field.num_points();
           },
           "Live points (including ones not yet refitted).")
       .def_property_readonly("config", [](PyField& f) { return f.field.config(); }, "A copy of the FieldConfig.")
       .def("__len__", [](PyField& f) {
         std::lock_guard lock(f.mutation);
-        return f.field.points().size();
+        return f.field.num_points();
       });
 }
 

@@ -1,18 +1,23 @@
-// A downstream user's program: map a few points of a plane and query one distance.
-#include <idmp/distance_field.hpp>
+// A downstream user's program on the umbrella target: simulate a plane, map it, save and reload the
+// map through io, and query one distance.
+#include <idmp/idmp.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 int main() {
-  idmp::DistanceField field;
+  idmp::Mapper mapper;
   Eigen::Matrix3Xd pts(3, 121);
   int k = 0;
   for (int i = 0; i < 11; ++i)
     for (int j = 0; j < 11; ++j) pts.col(k++) = Eigen::Vector3d(0.02 * i - 0.1, 0.02 * j - 0.1, 0.0);
-  field.insert(pts);
-  field.refit();
-  const double d = field.snapshot()->query_one(Eigen::Vector3d(0, 0, 0.05));
-  std::printf("distance %.4f\n", d);
+  mapper.reset_points(pts);
+  const auto path = (std::filesystem::temp_directory_path() / "idmp_consumer.idmpmap").string();
+  idmp::save_map(path, mapper.config(), mapper.training_points());
+  const auto field = idmp::map_snapshot(idmp::load_map(path));
+  std::filesystem::remove(path);
+  const double d = field->query_one(Eigen::Vector3d(0, 0, 0.05));
+  std::printf("idmp %s: distance %.4f\n", IDMP_VERSION_STRING, d);
   return std::abs(d - 0.05) < 0.005 ? 0 : 1;
 }

@@ -1,21 +1,16 @@
 #pragma once
 // The updatable GP distance field: training points in, fitted immutable snapshots out.
 #include <memory>
-#include <unordered_map>
+#include <span>
 #include <vector>
 
 #include "idmp/config.hpp"
 #include "idmp/field_snapshot.hpp"
-#include "idmp/point_store.hpp"
 
 namespace idmp {
 namespace detail {
-struct ThinnedLeaf {
-  std::vector<Eigen::Vector3d> points_W;
-  std::vector<Eigen::Vector3f> normals_W;  // per point, zero where unknown
-  std::vector<double> rowsum;
-};
-}  // namespace detail
+struct FieldAccess;
+}
 
 /// Statistics of one refit().
 struct RefitStats {
@@ -35,9 +30,15 @@ struct RefitStats {
 /// Thread safety: mutation (insert, remove, move, refit) must come from one thread at a time.
 /// snapshot() and query() may be called from any number of threads, also while another thread
 /// mutates or refits: they read the last published snapshot, which is swapped atomically.
+/// Lifetime: movable, not copyable; snapshots outlive the field that published them.
 class DistanceField {
  public:
   explicit DistanceField(const FieldConfig& cfg = {});
+  ~DistanceField();
+  DistanceField(DistanceField&&) noexcept;
+  DistanceField& operator=(DistanceField&&) noexcept;
+  DistanceField(const DistanceField&) = delete;
+  DistanceField& operator=(const DistanceField&) = delete;
 
   /// Inserts points (columns). Throws InvalidInput naming the first non-finite column, inserting none.
   std::vector<PointId> insert(const PointsRef& points_W);
@@ -58,21 +59,16 @@ class DistanceField {
   /// Queries the last published snapshot (see FieldSnapshot::query).
   void query(const PointsRef& points_W, const QueryOutputs& out) const { snapshot()->query(points_W, out); }
 
-  const PointStore& points() const { return store_; }
-  const FieldConfig& config() const { return cfg_; }
+  /// Live training points (inserted, not removed; before thinning to one per voxel).
+  std::size_t num_points() const;
+  /// Edge of the octree leaves that carry the local GPs, metres.
+  double leaf_size_m() const;
+  const FieldConfig& config() const;
 
  private:
-  void thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const;
-
-  FieldConfig cfg_;
-  KernelParams kp_;
-  PointStore store_;
-  int margin_leaves_ = 1;
-  double reach_m_ = 0.0;
-  // Thinned training points (one per voxel) of each leaf with cached row sums (src/leaf_fit.hpp).
-  std::unordered_map<CellKey, detail::ThinnedLeaf, CellKeyHash> thinned_;
-  std::unordered_map<CellKey, std::shared_ptr<const LeafModel>, CellKeyHash> models_;
-  std::shared_ptr<const FieldSnapshot> snapshot_;
+  friend struct detail::FieldAccess;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace idmp

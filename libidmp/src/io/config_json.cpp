@@ -118,23 +118,4 @@ MapperConfig config_from_file(const std::string& path, const MapperConfig& base)
   return config_from_json(io_detail::read_small_file(path, "config file", io_detail::kMaxJsonFileBytes), path, base);
 }
 
-MapperConfig resolve_config(const std::optional<std::string>& config_path, std::optional<double> resolution_m) {
-  MapperConfig cfg{};
-  if (resolution_m) {
-    try {
-      cfg = cfg.at_resolution(*resolution_m);
-    } catch (const InvalidInput& e) {
-      throw InvalidInput(std::string("--resolution: ") + e.what());
-    }
-  }
-  if (config_path) cfg = config_from_file(*config_path, cfg);
-  if (resolution_m) cfg.field.resolution_m = *resolution_m;
-  try {
-    cfg.validate();
-  } catch (const InvalidInput& e) {  // only a --resolution / --config combination gets here
-    throw InvalidInput("--resolution with " + config_path.value_or("the defaults") + ": " + e.what());
-  }
-  return cfg;
-}
-
 }  // namespace idmp

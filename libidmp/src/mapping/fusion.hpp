@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "backproject.hpp"
-#include "idmp/point_store.hpp"
+#include "field/point_store.hpp"
 #include "surface_index.hpp"
 
 namespace idmp::detail {

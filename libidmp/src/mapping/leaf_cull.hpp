@@ -5,7 +5,7 @@
 
 #include "frustum.hpp"
 #include "idmp/mapper.hpp"
-#include "idmp/point_store.hpp"
+#include "field/point_store.hpp"
 
 namespace idmp::detail {
 

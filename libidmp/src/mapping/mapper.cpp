@@ -8,6 +8,7 @@
 #include <string>
 
 #include "backproject.hpp"
+#include "field/field_access.hpp"
 #include "frustum.hpp"
 #include "fusion.hpp"
 #include "leaf_cull.hpp"
@@ -41,17 +42,17 @@ void Mapper::grow_per_point(PointId id) {
 Mapper::~Mapper() = default;
 
 Eigen::Matrix3Xd Mapper::training_points() const {
-  const auto ids = field_.points().ids();
+  const auto ids = detail::FieldAccess::store(field_).ids();
   Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(ids.size()));
-  for (std::size_t i = 0; i < ids.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = field_.points().position(ids[i]);
+  for (std::size_t i = 0; i < ids.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = detail::FieldAccess::store(field_).position(ids[i]);
   return out;
 }
 
 Eigen::Matrix3Xd Mapper::training_normals() const {
-  const auto ids = field_.points().ids();
+  const auto ids = detail::FieldAccess::store(field_).ids();
   Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(ids.size()));
   for (std::size_t i = 0; i < ids.size(); ++i)
-    out.col(static_cast<Eigen::Index>(i)) = field_.points().normal(ids[i]).cast<double>();
+    out.col(static_cast<Eigen::Index>(i)) = detail::FieldAccess::store(field_).normal(ids[i]).cast<double>();
   return out;
 }
 
@@ -65,11 +66,11 @@ void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W)
     throw InvalidInput("reset_points: " + std::to_string(points_W.cols()) + " points but " +
                        std::to_string(normals_W.cols()) + " normals");
   require_finite(normals_W, "reset_points normals_W");
-  field_.remove(field_.points().ids());
+  field_.remove(detail::FieldAccess::store(field_).ids());
   index_->clear();
   observations_.assign(observations_.size(), 0);
   const std::vector<PointId> ids = field_.insert(points_W, normals_W);
-  auto normal_of = [this](PointId id) -> const Eigen::Vector3f& { return field_.points().normal(id); };
+  auto normal_of = [this](PointId id) -> const Eigen::Vector3f& { return detail::FieldAccess::store(field_).normal(id); };
   for (std::size_t i = 0; i < ids.size(); ++i) {
     grow_per_point(ids[i]);
     observations_[ids[i]] = 0;
@@ -113,11 +114,11 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   std::vector<CellKey> leaves;
   if (cfg_.cull == CullMethod::Embree) {
     if (!embree_) embree_ = std::make_unique<detail::EmbreeLeafCuller>();
-    leaves = embree_->cull(field_.points(), frustums);
+    leaves = embree_->cull(detail::FieldAccess::store(field_), frustums);
   } else {
-    leaves = detail::cull_leaves_octree(field_.points(), frustums);
+    leaves = detail::cull_leaves_octree(detail::FieldAccess::store(field_), frustums);
   }
-  const PointStore& store = field_.points();
+  const PointStore& store = detail::FieldAccess::store(field_);
   std::vector<PointId> cand;
   for (const auto& k : leaves)
     for (PointId id : store.leaf_points(k)) cand.push_back(id);
@@ -247,7 +248,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
 
   // 6. Refit the dirty leaves; this also publishes the new snapshot atomically.
   const RefitStats rs = field_.refit();
-  st.train_points = field_.points().size();
+  st.train_points = detail::FieldAccess::store(field_).size();
   st.ms_refit = ms_since(t0);
   st.ms_total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
   st.refit_leaves = rs.fitted_leaves;

@@ -56,4 +56,8 @@ struct LoadedMap {
 /// corrupted (checksum), wrong-magic or wrong-version file, or an invalid embedded config.
 LoadedMap load_map(const std::string& path);
 
+/// The field of a loaded map, rebuilt exactly as the mapper had it (Mapper::reset_points + refit): the
+/// same answers as before saving. Self-contained: it outlives `map`.
+std::shared_ptr<const FieldSnapshot> map_snapshot(const LoadedMap& map);
+
 }  // namespace idmp

@@ -1,14 +1,12 @@
 #pragma once
-// Triangle-mesh readers for the simulator: Wavefront OBJ, PLY (ASCII, binary little/big endian) and
+// Triangle-mesh readers (used by the simulator and tools): Wavefront OBJ, PLY (ASCII, binary little/big endian) and
 // OFF, chosen by file extension. Free functions without shared state: safe to call concurrently.
-#include <idmp/sim/shapes.hpp>
+#include <idmp/mesh.hpp>
 #include <idmp/types.hpp>
 
 #include <string>
 
 namespace idmp {
-
-using sim::TriangleMesh;
 
 /// Loads a mesh; polygons are fan-triangulated, attributes other than positions are ignored.
 /// OBJ: `v x y z`, `f` with 1-based or negative (relative) indices in the forms a, a/b, a//c, a/b/c.

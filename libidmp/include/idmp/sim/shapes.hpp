@@ -2,18 +2,15 @@
 // Shapes the simulator can place in a scene. Every shape is defined in its own object frame O; a
 // Motion (motion.hpp) gives T_W_O over time. Plain value types: no thread-safety concerns.
 #include <Eigen/Core>
+#include <idmp/mesh.hpp>
 
 #include <string>
 #include <variant>
 
 namespace idmp::sim {
 
-/// Triangle soup/mesh in the object frame: one vertex per column (metres), one face per column
-/// (three 0-based vertex indices). Winding does not matter (surfaces are two-sided).
-struct TriangleMesh {
-  Eigen::Matrix3Xf vertices;
-  Eigen::Matrix3Xi faces;
-};
+/// A mesh shape in the object frame (idmp/mesh.hpp).
+using TriangleMesh = idmp::TriangleMesh;
 
 /// Solid axis-aligned box centred at the object origin.
 struct BoxShape {

@@ -13,12 +13,6 @@ std::unique_ptr<tbb::global_control> limit_threads(std::optional<long> n) {
                                                static_cast<std::size_t>(*n));
 }
 
-std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map) {
-  Mapper mapper(map.config);
-  mapper.reset_points(map.points_W, map.normals_W);
-  return mapper.snapshot();  // immutable and self-contained: outlives the mapper
-}
-
 double answer_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& Q, std::vector<double>& d,
                       std::vector<double>& g, std::vector<double>& v, std::vector<double>* sd) {
   const auto n = static_cast<std::size_t>(Q.cols());

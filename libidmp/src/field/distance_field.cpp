@@ -1,6 +1,8 @@
 #include "idmp/distance_field.hpp"
 
-#include "leaf_fit.hpp"
+#include "field/field_access.hpp"
+#include "field/leaf_fit.hpp"
+#include "field/snapshot_state.hpp"
 
 #include <tbb/parallel_for.h>
 
@@ -20,24 +22,47 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::lround(c.leaf_size_m / c.min_spacing_m))); }
+std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves) {
+  return std::make_shared<const FieldSnapshot>(std::make_shared<const detail::SnapshotState>(cfg, std::move(leaves)));
+}
 }  // namespace
 
-DistanceField::DistanceField(const FieldConfig& cfg) : cfg_(cfg), store_((cfg.validate(), cfg.min_spacing_m), leaf_cells(cfg)) {
-  kp_ = {cfg_.kernel, cfg_.length_scale_m, cfg_.noise_var};
+struct DistanceField::Impl {
+  explicit Impl(const FieldConfig& cfg);
+  std::vector<PointId> insert(const PointsRef& points_W);
+  std::vector<PointId> insert(const PointsRef& points_W, const PointsRef& normals_W);
+  void remove(std::span<const PointId> ids);
+  void move(std::span<const PointId> ids, const PointsRef& new_points_W);
+  RefitStats refit();
+  void thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const;
+
+  FieldConfig cfg_;
+  KernelParams kp_;
+  PointStore store_;
+  int margin_leaves_ = 1;
+  double reach_m_ = 0.0;
+  // Thinned training points (one per voxel) of each leaf with cached row sums (leaf_fit.hpp).
+  std::unordered_map<CellKey, detail::ThinnedLeaf, CellKeyHash> thinned_;
+  std::unordered_map<CellKey, std::shared_ptr<const LeafModel>, CellKeyHash> models_;
+  std::shared_ptr<const FieldSnapshot> snapshot_;
+};
+
+DistanceField::Impl::Impl(const FieldConfig& cfg)
+    : cfg_(cfg), kp_((cfg.validate(), cfg)), store_(cfg.min_spacing_m, leaf_cells(cfg)) {
   // Row sums reach kernel values down to 1e-4 (SE: 4.3 l; Matern decays slower: 7.3 l).
   reach_m_ = (cfg_.kernel == KernelType::SquaredExponential ? std::sqrt(2.0 * std::log(1e4)) : 7.3) * cfg_.length_scale_m;
   margin_leaves_ = std::max(1, static_cast<int>(std::ceil((cfg_.margin_m + reach_m_) / store_.leaf_size_m())));
-  std::atomic_store(&snapshot_, std::make_shared<const FieldSnapshot>(cfg_, std::vector<std::shared_ptr<const LeafModel>>{}));
+  std::atomic_store(&snapshot_, make_snapshot(cfg_, {}));
 }
 
-std::vector<PointId> DistanceField::insert(const PointsRef& points_W) {
+std::vector<PointId> DistanceField::Impl::insert(const PointsRef& points_W) {
   require_finite(points_W, "insert points_W");
   std::vector<PointId> ids(static_cast<std::size_t>(points_W.cols()));
   for (Eigen::Index i = 0; i < points_W.cols(); ++i) ids[i] = store_.insert(points_W.col(i));
   return ids;
 }
 
-std::vector<PointId> DistanceField::insert(const PointsRef& points_W, const PointsRef& normals_W) {
+std::vector<PointId> DistanceField::Impl::insert(const PointsRef& points_W, const PointsRef& normals_W) {
   if (normals_W.cols() != points_W.cols())
     throw InvalidInput("insert: " + std::to_string(points_W.cols()) + " points but " + std::to_string(normals_W.cols()) +
                        " normals");
@@ -49,7 +74,7 @@ std::vector<PointId> DistanceField::insert(const PointsRef& points_W, const Poin
   return ids;
 }
 
-void DistanceField::remove(std::span<const PointId> ids) {
+void DistanceField::Impl::remove(std::span<const PointId> ids) {
   std::unordered_set<PointId> seen;
   for (std::size_t i = 0; i < ids.size(); ++i)
     if (!store_.alive(ids[i]) || !seen.insert(ids[i]).second)
@@ -58,7 +83,7 @@ void DistanceField::remove(std::span<const PointId> ids) {
   for (PointId id : ids) store_.remove(id);
 }
 
-void DistanceField::move(std::span<const PointId> ids, const PointsRef& new_points_W) {
+void DistanceField::Impl::move(std::span<const PointId> ids, const PointsRef& new_points_W) {
   if (static_cast<Eigen::Index>(ids.size()) != new_points_W.cols())
     throw InvalidInput("move: " + std::to_string(ids.size()) + " ids but " + std::to_string(new_points_W.cols()) + " points");
   require_finite(new_points_W, "move new_points_W");
@@ -70,7 +95,7 @@ void DistanceField::move(std::span<const PointId> ids, const PointsRef& new_poin
 
 // One training point per voxel: the one nearest the voxel centre (ties broken by coordinates), so the
 // choice depends only on the positions present, never on insertion order or ids.
-void DistanceField::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const {
+void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const {
   const auto ids = store_.leaf_points(key);
   struct Cand {
     CellKey voxel;
@@ -97,7 +122,7 @@ void DistanceField::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) cons
     if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
 }
 
-RefitStats DistanceField::refit() {
+RefitStats DistanceField::Impl::refit() {
   RefitStats st;
   auto t0 = std::chrono::steady_clock::now();
   const std::vector<CellKey> dirty = store_.take_dirty();
@@ -175,13 +200,29 @@ RefitStats DistanceField::refit() {
   for (const auto& kv : models_) all.push_back(kv.second);
   // Deterministic leaf order keeps the BVH, and so every query, independent of hash-map history.
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a->key < b->key; });
-  auto snap = std::make_shared<const FieldSnapshot>(cfg_, std::move(all));
+  auto snap = make_snapshot(cfg_, std::move(all));
   st.train_points = snap->num_training_points();
   std::atomic_store(&snapshot_, std::shared_ptr<const FieldSnapshot>(std::move(snap)));
   st.index_ms = ms_since(t0);
   return st;
 }
 
-std::shared_ptr<const FieldSnapshot> DistanceField::snapshot() const { return std::atomic_load(&snapshot_); }
+DistanceField::DistanceField(const FieldConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
+DistanceField::~DistanceField() = default;
+DistanceField::DistanceField(DistanceField&&) noexcept = default;
+DistanceField& DistanceField::operator=(DistanceField&&) noexcept = default;
+std::vector<PointId> DistanceField::insert(const PointsRef& points_W) { return impl_->insert(points_W); }
+std::vector<PointId> DistanceField::insert(const PointsRef& points_W, const PointsRef& normals_W) {
+  return impl_->insert(points_W, normals_W);
+}
+void DistanceField::remove(std::span<const PointId> ids) { impl_->remove(ids); }
+void DistanceField::move(std::span<const PointId> ids, const PointsRef& new_points_W) { impl_->move(ids, new_points_W); }
+RefitStats DistanceField::refit() { return impl_->refit(); }
+std::shared_ptr<const FieldSnapshot> DistanceField::snapshot() const { return std::atomic_load(&impl_->snapshot_); }
+std::size_t DistanceField::num_points() const { return impl_->store_.size(); }
+double DistanceField::leaf_size_m() const { return impl_->store_.leaf_size_m(); }
+const FieldConfig& DistanceField::config() const { return impl_->cfg_; }
+
+const PointStore& detail::FieldAccess::store(const DistanceField& f) { return f.impl_->store_; }
 
 }  // namespace idmp

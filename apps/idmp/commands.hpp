@@ -3,9 +3,8 @@
 // returns the process exit code; errors are thrown as idmp::InvalidInput (one line naming the
 // culprit), which main() prints on stderr with a non-zero exit.
 //
-// run / query / config / slice live in cmd_<name>.cpp next to this file. simulate (cmd_simulate.cpp)
-// and plan (cmd_plan.cpp, built with IDMP_HAVE_PLAN) belong to other components; main.cpp carries weak
-// fallbacks so the executable links before they exist.
+// Each command lives in cmd_<name>.cpp next to this file. A build without libplan compiles
+// without_plan.cpp instead of cmd_plan.cpp and run_robot.cpp.
 #include <idmp/version.hpp>
 #include <idmp/field_snapshot.hpp>
 #include <idmp/io/map_file.hpp>
@@ -32,9 +31,6 @@ inline constexpr const char* kVersion = IDMP_VERSION_STRING;  // from project(VE
 /// `--threads N`: bounds all TBB work of the command while the returned object lives (null = no bound).
 /// Scoped here in the CLI on purpose: the library never sets process-wide thread limits itself.
 std::unique_ptr<tbb::global_control> limit_threads(std::optional<long> n);
-
-/// Rebuilds a saved map's field exactly as the mapper had it (Mapper::reset_points + refit).
-std::shared_ptr<const FieldSnapshot> snapshot_from_map(const LoadedMap& map);
 
 /// Distance, gradient and variance at every query point; returns the wall time in microseconds.
 double answer_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& queries_W, std::vector<double>& distance,

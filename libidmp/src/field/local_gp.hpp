@@ -3,7 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "idmp/kernel.hpp"
+#include "field/kernel.hpp"
 
 namespace idmp {
 
@@ -37,7 +37,7 @@ class LocalGP {
   double occupancy(const Eigen::Vector3d& x) const;
 
  private:
-  KernelParams params_{};
+  KernelParams params_{FieldConfig{}};
   Eigen::Matrix3Xd train_;
   Eigen::VectorXd alpha_;
   Eigen::MatrixXd chol_L_;  // lower triangular factor of K + (s^2 + jitter) I

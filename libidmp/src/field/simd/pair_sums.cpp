@@ -1,8 +1,8 @@
-#include "pair_sums.hpp"
+#include "field/pair_sums.hpp"
 
 #include <cmath>
 
-#include "fast_exp.hpp"
+#include "field/fast_exp.hpp"
 
 namespace idmp::detail {
 namespace {

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli_args.hpp"
+#include "cli_config.hpp"
 #include "commands.hpp"
 
 int run_config_command(const std::vector<std::string>& args) {
@@ -16,7 +17,7 @@ int run_config_command(const std::vector<std::string>& args) {
                  "'idmp run --config FILE --resolution M') as JSON on stdout\n";
     return 0;
   }
-  const auto cfg = idmp::resolve_config(a.get("config"), a.get_double("resolution"));
+  const auto cfg = idmp::cli::resolve_config(a.get("config"), a.get_double("resolution"));
   std::cout << idmp::config_to_json(cfg, 2) << "\n";
   return 0;
 }

@@ -1,16 +1,18 @@
 #pragma once
 // Covariance kernels and their reverting functions (occupancy -> distance), scalar reference forms.
-// The vectorised batch forms used by queries live in src/kernel_sum.hpp and are tested against these.
+// The vectorised batch forms used by queries live in field/simd/ and are tested against these.
 #include <cmath>
 
 #include "idmp/config.hpp"
 
 namespace idmp {
 
+/// The kernel part of a FieldConfig; built from one so that the defaults live in FieldConfig only.
 struct KernelParams {
-  KernelType type = KernelType::SquaredExponential;
-  double length_scale_m = 0.02;
-  double noise_var = 1e-4;
+  explicit KernelParams(const FieldConfig& c) : type(c.kernel), length_scale_m(c.length_scale_m), noise_var(c.noise_var) {}
+  KernelType type;
+  double length_scale_m;
+  double noise_var;
 };
 
 /// k(r) for squared distance r2 (amplitude 1).

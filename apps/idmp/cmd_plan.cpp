@@ -1,7 +1,6 @@
 // `idmp plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect
 //            --start q0,q1,... --goal q0,q1,... [--base x,y,z[,roll,pitch,yaw]] [--config PLAN.json] --out DIR`
 // (interfaces.md section 3).
-#ifdef IDMP_HAVE_PLAN
 #include <idmp/io/map_file.hpp>
 #include <idmp/io/sequence_reader.hpp>
 #include <idmp/plan/plan_config.hpp>
@@ -94,7 +93,7 @@ int run_plan_command(const std::vector<std::string>& args) {
   PlanResult result;
   if (a.has("map")) {
     const idmp::LoadedMap map = load_map(*a.get("map"));
-    const auto field = snapshot_from_map(map);
+    const auto field = idmp::map_snapshot(map);
     if (map.observed->has_record()) req.observed = map.observed;  // unobserved_as_occupied (unknown_space.hpp)
     else if (req.unobserved_as_occupied)
       std::cerr << "idmp plan: warning: " << *a.get("map") << " has no observed-space record: unobserved space is not checked\n";
@@ -125,4 +124,3 @@ int run_plan_command(const std::vector<std::string>& args) {
             << (result.success ? "" : " (" + result.reason + ")") << "\n";
   return 0;  // a plan that fails is a result (summary.json says so), not an error
 }
-#endif  // IDMP_HAVE_PLAN

@@ -87,7 +87,7 @@ int run_slice_command(const std::vector<std::string>& args) {
   if (spec.res_m && !(*spec.res_m > 0)) a.fail("--res: must be positive");
   const auto threads = limit_threads(a.get_int("threads", 1, 4096));
   const idmp::LoadedMap map = idmp::load_map(a.positional(0));
-  const auto field = snapshot_from_map(map);
+  const auto field = idmp::map_snapshot(map);
   const std::string size = render_slice(*field, map.points_W, spec, out);
   std::cerr << "idmp slice: wrote " << out << " (" << size << ")\n";
   return 0;

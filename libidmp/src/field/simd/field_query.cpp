@@ -6,7 +6,7 @@
 #include <limits>
 #include <utility>
 
-#include "snapshot_index.hpp"
+#include "field/snapshot_index.hpp"
 #include "vec8.hpp"
 
 namespace idmp::detail {

@@ -21,7 +21,7 @@ int run_query_command(const std::vector<std::string>& args) {
   // Read the small inputs first so a typo fails before the (slower) map rebuild.
   const Eigen::Matrix3Xd Q = idmp::read_query_csv(queries);
   const idmp::LoadedMap map = idmp::load_map(a.positional(0));
-  const auto field = snapshot_from_map(map);
+  const auto field = idmp::map_snapshot(map);
   std::vector<double> d, g, v, sd;
   const double us = answer_queries(*field, Q, d, g, v, &sd);
   // A map without a record does not know what was seen: observed = 0 everywhere (unknown, the safe side).

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "idmp/field_snapshot.hpp"
+#include "field/leaf_model.hpp"
 
 namespace idmp::detail {
 namespace {

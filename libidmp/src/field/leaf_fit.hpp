@@ -4,14 +4,18 @@
 #include <unordered_map>
 #include <vector>
 
-#include "idmp/distance_field.hpp"
-#include "idmp/kernel.hpp"
+#include "field/kernel.hpp"
+#include "field/leaf_model.hpp"
 
 namespace idmp::detail {
 
-// ThinnedLeaf (declared in distance_field.hpp): one leaf's thinned training points (one per voxel)
-// and their cached kernel row sums (sum_k k(x_j, x_k) + s^2 over all thinned points in reach),
-// which give neighbours their fixed alphas.
+/// One leaf's thinned training points (one per voxel) and their cached kernel row sums
+/// (sum_k k(x_j, x_k) + s^2 over all thinned points in reach), which give neighbours their fixed alphas.
+struct ThinnedLeaf {
+  std::vector<Eigen::Vector3d> points_W;
+  std::vector<Eigen::Vector3f> normals_W;  // per point, zero where unknown
+  std::vector<double> rowsum;
+};
 using ThinnedMap = std::unordered_map<CellKey, ThinnedLeaf, CellKeyHash>;
 
 struct LeafFitContext {

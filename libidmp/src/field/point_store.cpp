@@ -1,4 +1,4 @@
-#include "idmp/point_store.hpp"
+#include "field/point_store.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,18 +1,14 @@
 // RobotFilter (run_robot.hpp): libplan's robot models for `idmp run --robot`.
 #include "run_robot.hpp"
 
-#ifdef IDMP_HAVE_PLAN
 #include <idmp/plan/robot_model.hpp>
-#endif
 
 #include <vector>
 
 namespace idmp::cli {
 
 struct RobotFilter::Impl {
-#ifdef IDMP_HAVE_PLAN
   plan::RobotModel robot;
-#endif
   const SequenceReader* reader = nullptr;
   std::array<double, 6> base{};
   std::vector<RobotSphere> spheres;
@@ -28,10 +24,6 @@ std::unique_ptr<RobotFilter> RobotFilter::from_args(const ParsedArgs& a, const S
     if (base) a.fail("--base needs --robot (it places the robot whose spheres are filtered out)");
     return nullptr;
   }
-#ifndef IDMP_HAVE_PLAN
-  (void)reader;
-  a.fail("--robot: this idmp was built without libplan (IDMP_BUILD_PLAN=OFF), which has the robot models");
-#else
   auto impl = std::make_unique<Impl>(
       Impl{plan::make_robot(*name), &reader, base.value_or(std::array<double, 6>{}), {}});
   if (!reader.has_joints())
@@ -45,29 +37,22 @@ std::unique_ptr<RobotFilter> RobotFilter::from_args(const ParsedArgs& a, const S
   impl->robot.set_base(plan::pose_from_xyz_rpy(b[0], b[1], b[2], b[3], b[4], b[5]));
   impl->spheres.resize(static_cast<std::size_t>(impl->robot.num_spheres()));
   return std::unique_ptr<RobotFilter>(new RobotFilter(std::move(impl)));
-#endif
 }
 
 std::span<const RobotSphere> RobotFilter::spheres_at(std::size_t i) {
-#ifdef IDMP_HAVE_PLAN
   // Every sphere, the mount's too: the camera sees the base as much as the arm.
   const Eigen::Matrix3Xd c = impl_->robot.sphere_centers(impl_->reader->joint_state(i));
   for (std::size_t s = 0; s < impl_->spheres.size(); ++s)
     impl_->spheres[s] = {c.col(static_cast<Eigen::Index>(s)), impl_->robot.spheres()[s].radius_m};
-#else
-  (void)i;
-#endif
   return impl_->spheres;
 }
 
 nlohmann::ordered_json RobotFilter::summary() const {
   nlohmann::ordered_json j;
-#ifdef IDMP_HAVE_PLAN
   j["name"] = impl_->robot.name();
   j["base"] = impl_->base;
   j["spheres"] = impl_->robot.num_spheres();
   j["joints_file"] = impl_->reader->joints().path;
-#endif
   return j;
 }
 

@@ -8,44 +8,47 @@
 #include <limits>
 #include <string>
 
-#include "snapshot_index.hpp"
+#include "field/field_access.hpp"
+#include "field/snapshot_index.hpp"
+#include "field/snapshot_state.hpp"
 
 namespace idmp {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
-FieldSnapshot::FieldSnapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves)
-    : cfg_(cfg), leaves_(std::move(leaves)) {
-  kp_ = {cfg.kernel, cfg.length_scale_m, cfg.noise_var};
-  const double l = cfg.length_scale_m;
-  const double c = std::log(1.0 / cfg.truncation_tol);
-  prune_ = cfg.kernel == KernelType::SquaredExponential ? 2.0 * c * l * l : c * l / std::sqrt(3.0);
-  std::erase_if(leaves_, [](const auto& m) { return !m || m->size() == 0; });
-  for (std::size_t i = 0; i < leaves_.size(); ++i) {
-    const LeafModel& m = *leaves_[i];
-    num_points_ += m.size();
-    box_min_W_ = i == 0 ? m.box_min_W : box_min_W_.cwiseMin(m.box_min_W);
-    box_max_W_ = i == 0 ? m.box_max_W : box_max_W_.cwiseMax(m.box_max_W);
+namespace detail {
+
+SnapshotState::SnapshotState(const FieldConfig& c, std::vector<std::shared_ptr<const LeafModel>> fitted)
+    : cfg(c), kp(c), leaves(std::move(fitted)) {
+  const double l = c.length_scale_m;
+  const double lc = std::log(1.0 / c.truncation_tol);
+  prune = c.kernel == KernelType::SquaredExponential ? 2.0 * lc * l * l : lc * l / std::sqrt(3.0);
+  std::erase_if(leaves, [](const auto& m) { return !m || m->size() == 0; });
+  for (std::size_t i = 0; i < leaves.size(); ++i) {
+    const LeafModel& m = *leaves[i];
+    num_points += m.size();
+    box_min_W = i == 0 ? m.box_min_W : box_min_W.cwiseMin(m.box_min_W);
+    box_max_W = i == 0 ? m.box_max_W : box_max_W.cwiseMax(m.box_max_W);
   }
-  index_ = detail::build_snapshot_index(leaves_);
+  index = build_snapshot_index(leaves);
 }
 
-double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const {
-  if (index_->empty()) {
+double SnapshotState::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const {
+  if (index->empty()) {
     if (grad) grad->setZero();
     if (var) *var = 1.0;
     if (signed_d) *signed_d = kInf;
     return kInf;
   }
-  const Eigen::Vector3d out_of_box = (box_min_W_ - x).cwiseMax(x - box_max_W_).cwiseMax(0.0);
+  const Eigen::Vector3d out_of_box = (box_min_W - x).cwiseMax(x - box_max_W).cwiseMax(0.0);
   if (out_of_box.norm() > kFarQuery_m) return evaluate_far(x, grad, var, signed_d);
-  const bool se = kp_.type == KernelType::SquaredExponential;
-  const double l = kp_.length_scale_m;
-  const detail::KernelSetup ks{!se, l, prune_, static_cast<float>(1.0 / (2.0 * l * l)),
+  const bool se = kp.type == KernelType::SquaredExponential;
+  const double l = kp.length_scale_m;
+  const KernelSetup ks{!se, l, prune, static_cast<float>(1.0 / (2.0 * l * l)),
                                static_cast<float>(std::sqrt(3.0) / l)};
-  detail::FieldSum acc;
-  detail::accumulate_field(*index_, ks, x.data(), signed_d != nullptr, &acc);
+  FieldSum acc;
+  accumulate_field(*index, ks, x.data(), signed_d != nullptr, &acc);
   const double r0 = std::sqrt(acc.r0sq);
   double d;
   Eigen::Vector3d g;
@@ -80,17 +83,17 @@ double FieldSnapshot::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, 
   if (grad) *grad = g;
   if (signed_d) *signed_d = acc.side < 0.0 ? -d : d;
   if (var) {
-    const LeafModel* m = acc.nearest_leaf >= 0 ? leaves_[static_cast<std::size_t>(acc.nearest_leaf)].get() : nullptr;
+    const LeafModel* m = acc.nearest_leaf >= 0 ? leaves[static_cast<std::size_t>(acc.nearest_leaf)].get() : nullptr;
     *var = m ? m->gp.variance(x - m->origin_W) : 1.0;
   }
   return d;
 }
 
-double FieldSnapshot::evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
+double SnapshotState::evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
                                    double* signed_d) const {
   double best = kInf;
   Eigen::Vector3d off = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
-  for (const auto& m : leaves_)
+  for (const auto& m : leaves)
     for (std::size_t j = 0; j < m->size(); ++j) {
       const Eigen::Vector3d p = m->origin_W + Eigen::Vector3d(m->x[j], m->y[j], m->z[j]);
       const double r = (x - p).stableNorm();  // no overflow for any finite x
@@ -103,10 +106,22 @@ double FieldSnapshot::evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* gr
   return d;
 }
 
+}  // namespace detail
+
+FieldSnapshot::FieldSnapshot(std::shared_ptr<const detail::SnapshotState> state) : s_(std::move(state)) {}
+FieldSnapshot::~FieldSnapshot() = default;
+std::size_t FieldSnapshot::num_leaves() const { return s_->leaves.size(); }
+std::size_t FieldSnapshot::num_training_points() const { return s_->num_points; }
+const FieldConfig& FieldSnapshot::config() const { return s_->cfg; }
+
+const std::vector<std::shared_ptr<const LeafModel>>& detail::FieldAccess::leaves(const FieldSnapshot& s) {
+  return s.s_->leaves;
+}
+
 double FieldSnapshot::query_one(const Eigen::Vector3d& x_W, Eigen::Vector3d* gradient_W, double* variance,
                                 double* signed_distance) const {
   if (!x_W.allFinite()) throw InvalidInput("query point is not finite");
-  return evaluate(x_W, gradient_W, variance, signed_distance);
+  return s_->evaluate(x_W, gradient_W, variance, signed_distance);
 }
 
 void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) const {
@@ -125,7 +140,7 @@ void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) co
     for (std::size_t i = b; i < e; ++i) {
       Eigen::Vector3d g;
       double v, sd;
-      const double d = evaluate(points_W.col(static_cast<Eigen::Index>(i)), out.gradient.empty() ? nullptr : &g,
+      const double d = s_->evaluate(points_W.col(static_cast<Eigen::Index>(i)), out.gradient.empty() ? nullptr : &g,
                                 out.variance.empty() ? nullptr : &v, out.signed_distance.empty() ? nullptr : &sd);
       if (!out.signed_distance.empty()) out.signed_distance[i] = sd;
       if (!out.distance.empty()) out.distance[i] = d;

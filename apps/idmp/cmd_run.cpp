@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "cli_args.hpp"
+#include "cli_config.hpp"
 #include "commands.hpp"
 #include "run_report.hpp"
 #include "run_robot.hpp"
@@ -112,7 +113,7 @@ int run_run_command(const std::vector<std::string>& args) {
   const std::string out_dir = a.require("out");
   const auto threads_opt = a.get_int("threads", 1, 4096);
   const auto thread_limit = limit_threads(threads_opt);
-  const idmp::MapperConfig cfg = idmp::resolve_config(a.get("config"), a.get_double("resolution"));
+  const idmp::MapperConfig cfg = idmp::cli::resolve_config(a.get("config"), a.get_double("resolution"));
   const auto reader = idmp::SequenceReader::open(a.positional(0), a.get("format").value_or("auto"));
   const FrameRange range = parse_frames(a, reader->num_frames());
   const std::unique_ptr<RobotFilter> robot = RobotFilter::from_args(a, *reader);

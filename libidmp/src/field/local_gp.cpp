@@ -1,4 +1,4 @@
-#include "idmp/local_gp.hpp"
+#include "field/local_gp.hpp"
 
 #include <cmath>
 

@@ -9,21 +9,6 @@
 
 #include "commands.hpp"
 
-// Fallbacks for commands owned by other components. A strong definition in cmd_simulate.cpp /
-// cmd_plan.cpp replaces these at link time, so nothing here needs editing when they land.
-__attribute__((weak)) int run_simulate_command(const std::vector<std::string>&) {
-  std::cerr << "idmp simulate: not built into this executable (cmd_simulate.cpp missing)\n";
-  return 2;
-}
-__attribute__((weak)) int run_plan_command(const std::vector<std::string>&) {
-#ifdef IDMP_HAVE_PLAN
-  std::cerr << "idmp plan: not built into this executable (cmd_plan.cpp missing)\n";
-#else
-  std::cerr << "idmp plan: not built (configure with IDMP_BUILD_PLAN=ON and OMPL/FCL installed)\n";
-#endif
-  return 2;
-}
-
 namespace {
 
 const char* kUsage =

@@ -1,0 +1,33 @@
+#pragma once
+// What a FieldSnapshot holds (internal): the fitted leaves, their query index and the kernel setup.
+#include <memory>
+#include <vector>
+
+#include "field/kernel.hpp"
+#include "field/leaf_model.hpp"
+#include "idmp/config.hpp"
+
+namespace idmp::detail {
+struct SnapshotIndex;
+
+/// Immutable once built; evaluate() is safe from any number of threads.
+struct SnapshotState {
+  SnapshotState(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves);
+
+  double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
+  /// Far from the map (beyond kFarQuery_m of its box) the float kernel sums lose their precision;
+  /// there the field equals the nearest-point distance, found in double over every point.
+  double evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
+  static constexpr double kFarQuery_m = 1.0e3;
+
+  FieldConfig cfg;
+  KernelParams kp;
+  double prune = 0.0;  // SE: extra squared radius C l^2; Matern: extra radius
+  std::vector<std::shared_ptr<const LeafModel>> leaves;
+  // Every leaf's points in one block-padded SoA array under a wide BVH (query-side only).
+  std::shared_ptr<const SnapshotIndex> index;
+  std::size_t num_points = 0;
+  Eigen::Vector3d box_min_W = Eigen::Vector3d::Zero(), box_max_W = Eigen::Vector3d::Zero();
+};
+
+}  // namespace idmp::detail
