@@ -1,4 +1,4 @@
-// The robot self-filter from the command line (interfaces.md sections 1 and 3): a simulated UR5 in view,
+// The robot self-filter from the command line (docs/interfaces.md sections 1 and 3): a simulated UR5 in view,
 // its joint states in SEQ/joints.txt. `idmp run --robot ur5` leaves <= 0.1% of the arm's observed surface
 // in the map; without --robot most of it is mapped. Plus the one-line errors of --robot / joints.txt.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// SEQ/joints.txt (interfaces.md section 1): read with the sequence, one state per update, and every
+// SEQ/joints.txt (docs/interfaces.md section 1): read with the sequence, one state per update, and every
 // malformed file a one-line error naming file and line.
 #include <gtest/gtest.h>
 #include <unistd.h>

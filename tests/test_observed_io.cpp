@@ -1,5 +1,5 @@
 // The observed record through the files: the answer CSV's optional last column `observed`
-// (interfaces.md section 2, found by name), the map file (version 3 stores the record; version 2 files
+// (docs/interfaces.md section 2, found by name), the map file (version 3 stores the record; version 2 files
 // and record-less maps load as "observed unknown" = 0 everywhere), and `idmp query` on both.
 #include <gtest/gtest.h>
 #include <idmp/io/map_file.hpp>

@@ -1,4 +1,4 @@
-// `idmp plan` end to end (interfaces.md section 3): summary.json keys, checked_spheres, a start in
+// `idmp plan` end to end (docs/interfaces.md section 3): summary.json keys, checked_spheres, a start in
 // collision reported with the sphere, --base with a full pose, --config, and one-line errors (exit 2).
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Native sequence writer: exact file layout (interfaces.md section 1), parse-back of intrinsics,
+// Native sequence writer: exact file layout (docs/interfaces.md section 1), parse-back of intrinsics,
 // poses and depth, multi-camera layout, stale-file cleanup, and the `idmp simulate` command.
 #include <gtest/gtest.h>
 #include <idmp/io/png.hpp>

@@ -1,6 +1,6 @@
 // `idmp plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect
 //            --start q0,q1,... --goal q0,q1,... [--base x,y,z[,roll,pitch,yaw]] [--config PLAN.json] --out DIR`
-// (interfaces.md section 3).
+// (docs/interfaces.md section 3).
 #ifdef IDMP_HAVE_PLAN
 #include <idmp/io/map_file.hpp>
 #include <idmp/io/sequence_reader.hpp>

@@ -1,5 +1,5 @@
 // `idmp run SEQ --out DIR ...`: maps a sequence frame by frame and writes frames.csv, the query answers
-// and summary.json (interfaces.md section 3). All inputs are checked before the first update so a typo
+// and summary.json (docs/interfaces.md section 3). All inputs are checked before the first update so a typo
 // fails in milliseconds, not after an hour of mapping.
 #include <idmp/io/config_json.hpp>
 #include <idmp/io/map_file.hpp>

@@ -1,5 +1,5 @@
 // `idmp simulate SCENARIO --out SEQ [--frames N] [--depth-scale S] [--threads N]`: renders a built-in
-// or JSON scenario with the Embree simulator into the native sequence layout (interfaces.md 1).
+// or JSON scenario with the Embree simulator into the native sequence layout (docs/interfaces.md 1).
 #include <idmp/io/sequence_writer.hpp>
 #include <idmp/sim/simulator.hpp>
 
@@ -14,7 +14,7 @@ namespace {
 constexpr const char* kSimulateUsage =
     "usage: idmp simulate SCENARIO --out SEQ [--frames N] [--depth-scale S] [--threads N]\n"
     "  SCENARIO   built-in name (ball_table, ball_table_2cam, arm_workcell) or a scenario .json\n"
-    "             (format: libidmp/docs/scenario-format.md)\n"
+    "             (format: docs/scenario-format.md)\n"
     "  --out      sequence directory (SEQ/ for one camera, SEQ/cam0, SEQ/cam1, ... for several)\n"
     "  --frames   number of frames (default: the scenario's)\n"
     "  --depth-scale  PNG units per metre (default 1000)\n";

@@ -1,5 +1,5 @@
 #pragma once
-// The `idmp` subcommands (interfaces.md section 3). Each takes the arguments after its name and
+// The `idmp` subcommands (docs/interfaces.md section 3). Each takes the arguments after its name and
 // returns the process exit code; errors are thrown as idmp::InvalidInput (one line naming the
 // culprit), which main() prints on stderr with a non-zero exit.
 //

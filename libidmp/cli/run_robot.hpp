@@ -1,6 +1,6 @@
 #pragma once
 // The robot self-filter of `idmp run SEQ --robot ur5|panda [--base x,y,z[,roll,pitch,yaw]]`
-// (interfaces.md sections 1 and 3): the robot's collision spheres (libplan's models) at each update's
+// (docs/interfaces.md sections 1 and 3): the robot's collision spheres (libplan's models) at each update's
 // joint state from SEQ/joints.txt, handed to Mapper::update so the robot is not mapped as an obstacle.
 // Main-thread only (one buffer of spheres, reused per update).
 #include <idmp/io/sequence_reader.hpp>

@@ -11,7 +11,7 @@
 
 namespace idmp::plan {
 namespace {
-// Obstacle cost of a clearance d (method.md section 4) and its derivative dc/dd.
+// Obstacle cost of a clearance d (docs/method.md section 4) and its derivative dc/dd.
 double obstacle_cost(double d, double eps, double& dc) {
   if (d < 0) {
     dc = -1.0;

@@ -43,7 +43,7 @@ double parse_cell(const std::string& tok, const std::string& file, int line, con
 }
 
 // Reads a CSV with an exact header; every row must have header.size() numbers.
-// `optional`: columns that may follow `required`, the present ones in order (interfaces.md section 2).
+// `optional`: columns that may follow `required`, the present ones in order (docs/interfaces.md section 2).
 std::vector<std::vector<double>> read_csv(const std::string& path, const std::vector<std::string>& required,
                                           bool allow_inf, const std::vector<std::string>& optional = {}) {
   io_detail::require_regular_file(path, "CSV file");

@@ -1,4 +1,4 @@
-// Layout builders: turn each on-disk layout of interfaces.md section 1 into CameraTracks. They read
+// Layout builders: turn each on-disk layout of docs/interfaces.md section 1 into CameraTracks. They read
 // every text file and check every depth file exists up front, so a broken sequence fails at open()
 // rather than after an hour of mapping; pixels are loaded later, one update at a time.
 #include <idmp/io/png.hpp>
@@ -59,7 +59,7 @@ CameraTrack idmp_camera(const std::string& dir, const std::string& name) {
     cam.T_W_C.push_back(rows[i].second);
     cam.depth_paths.push_back(png);
   }
-  // One pose per image (interfaces.md 1): depth images beyond the last pose would be dropped silently,
+  // One pose per image (docs/interfaces.md 1): depth images beyond the last pose would be dropped silently,
   // so they are an error naming the first of them. (The writer saves each image before its pose line,
   // so a sequence still being written can show one such image; open it again once the writer is done.)
   const auto images = numbered_files(join(dir, "depth"), "", ".png");

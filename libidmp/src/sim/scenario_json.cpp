@@ -1,4 +1,4 @@
-// JSON scenario parser (format: libidmp/docs/scenario-format.md). Every object is checked against the
+// JSON scenario parser (format: docs/scenario-format.md). Every object is checked against the
 // keys it may hold, so a typo is an error naming the key instead of a silently ignored setting.
 #include <idmp/io/mesh_io.hpp>
 #include <idmp/io/png.hpp>

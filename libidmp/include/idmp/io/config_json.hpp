@@ -1,5 +1,5 @@
 #pragma once
-// MapperConfig <-> JSON (interfaces.md section 4). The key list comes from the for_each_field visitors
+// MapperConfig <-> JSON (docs/interfaces.md section 4). The key list comes from the for_each_field visitors
 // of MapperConfig and FieldConfig, and the defaults from the structs themselves: nothing is repeated here.
 //
 // Shape (nested, mirroring the structs):

@@ -1,5 +1,5 @@
 #pragma once
-// joints.txt of a sequence (interfaces.md section 1): the robot's joint state at each update, for the
+// joints.txt of a sequence (docs/interfaces.md section 1): the robot's joint state at each update, for the
 // robot self-filter. One line per update, "timestamp q0 q1 ..." (seconds, radians); '#' lines are
 // comments. With several cameras the file sits in SEQ/ itself, one line per multi-sensor update.
 // Free functions, no state: safe to call concurrently on different files.

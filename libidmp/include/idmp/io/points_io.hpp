@@ -1,5 +1,5 @@
 #pragma once
-// Point files of interfaces.md section 2: query CSV in, answer CSV out, and PLY for training points.
+// Point files of docs/interfaces.md section 2: query CSV in, answer CSV out, and PLY for training points.
 // Free functions without shared state: safe to call concurrently on different files. Writers are
 // atomic (temporary sibling + rename), so a harness never reads a half-written answer file.
 #include <idmp/types.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// Sequence readers (interfaces.md section 1): a directory of depth images, poses and intrinsics ->
+// Sequence readers (docs/interfaces.md section 1): a directory of depth images, poses and intrinsics ->
 // per-update lists of DepthFrame, one per camera. Layouts: the native `idmp` one (single camera, or
 // SEQ/cam0, SEQ/cam1, ...), `7scenes`, `replica` and `tum`.
 #include <idmp/camera.hpp>

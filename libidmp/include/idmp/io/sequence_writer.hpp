@@ -1,5 +1,5 @@
 #pragma once
-// Writer of the native sequence layout (interfaces.md section 1): intrinsics.json (Open3D form with a
+// Writer of the native sequence layout (docs/interfaces.md section 1): intrinsics.json (Open3D form with a
 // column-major intrinsic_matrix, depth_scale, depth_max_m), poses.txt (TUM order, T_W_C of the optical
 // frame) and depth/NNNNNN.png; several cameras go to SEQ/cam0, SEQ/cam1, ...
 #include <idmp/camera.hpp>

@@ -1,6 +1,6 @@
 #pragma once
 // A simulated scenario: objects (shape + motion), depth cameras and the frame clock. Build one in
-// C++ directly, parse the JSON format (libidmp/docs/scenario-format.md) or take a built-in by name.
+// C++ directly, parse the JSON format (docs/scenario-format.md) or take a built-in by name.
 // Plain value types; the free functions hold no state and are safe to call concurrently.
 #include <idmp/camera.hpp>
 #include <idmp/sim/motion.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// Reactive field controller (method.md section 4): every collision sphere is a control point whose
+// Reactive field controller (docs/method.md section 4): every collision sphere is a control point whose
 // desired velocity blends "away from the obstacle" and "toward its goal position"; damped least
 // squares through the stacked sphere Jacobians turns that into joint velocities.
 #include <utility>
