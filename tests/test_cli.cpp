@@ -1,9 +1,10 @@
 // End-to-end test of the `idmp` executable on a tiny generated sequence: output files and headers of
-// interfaces.md section 3, map save -> query reproducing the run's answers, and one-line errors.
+// docs/interfaces.md section 3, map save -> query reproducing the run's answers, and one-line errors.
 #include <gtest/gtest.h>
 #include <idmp/io/map_file.hpp>
 #include <idmp/io/png.hpp>
 #include <idmp/io/points_io.hpp>
+#include <idmp/version.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstdlib>
@@ -144,9 +145,16 @@ TEST_F(Cli, ConfigPrintsValidJsonOnly) {
   EXPECT_TRUE(r.err.empty());
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_TRUE(j["field"].contains("length_scale_m"));
-  const auto v = run("--version");
-  EXPECT_EQ(v.rc, 0);
-  EXPECT_EQ(v.out.rfind("idmp ", 0), 0u);
+}
+
+// --version and -V print the generated version header's string (project(VERSION)), exactly, on stdout.
+TEST_F(Cli, VersionPrintsTheGeneratedVersion) {
+  for (const char* flag : {"--version", "-V", "version"}) {
+    const auto v = run(flag);
+    EXPECT_EQ(v.rc, 0) << flag;
+    EXPECT_EQ(v.out, std::string("idmp ") + IDMP_VERSION_STRING + "\n") << flag;
+    EXPECT_TRUE(v.err.empty()) << flag;
+  }
 }
 
 TEST_F(Cli, BadArgumentsGiveOneLineAndNonZeroExit) {

@@ -32,10 +32,21 @@ SliceRenderOptions xz_slice() {
   o.pixel_m = 0.01;
   o.arrow_step_px = 0;
   o.legend = false;
+  o.axes = false;
   return o;
 }
 
 double luma(const Rgb8& c) { return 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2]; }
+
+constexpr Rgb8 kMarginBg{40, 40, 40};  // the renderer's margin colour
+
+// Pixels in [x0, x1) x [y0, y1) of the image that differ from the margin background.
+int ink_in(const SliceImage& img, int x0, int y0, int x1, int y1) {
+  int n = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) n += img.at(x, y) != kMarginBg;
+  return n;
+}
 
 }  // namespace
 
@@ -138,7 +149,79 @@ TEST(SliceRender, WritesPng) {
   const auto path = std::filesystem::temp_directory_path() / "idmp_test_slice_render.png";
   auto o = SliceRenderOptions::at_height(0.1, {-0.5, 0.5, -0.5, 0.5}, 0.01);
   const SliceImage img = write_slice_png(path.string(), *f, o);
-  EXPECT_EQ(img.height, 100);
+  EXPECT_EQ(img.field_height, 100);
+  EXPECT_GT(img.height, img.field_height);  // axes and title by default
   EXPECT_GT(std::filesystem::file_size(path), 100u);
   std::filesystem::remove(path);
+}
+
+TEST(SliceRender, TitleNamesFramePlaneAndHeight) {
+  EXPECT_EQ(slice_title(SliceRenderOptions::at_height(0.5, {-1, 1, -1, 1}, 0.01)), "W frame, z = 0.50 m, distance");
+  auto o = xz_slice();
+  EXPECT_EQ(slice_title(o), "W frame, y = 0.00 m, distance");
+  o.axis = 0;
+  o.offset_m = -0.125;
+  EXPECT_EQ(slice_title(o), "W frame, x = -0.125 m, distance");
+}
+
+TEST(SliceRender, AxesAndTitleSurroundTheUnchangedField) {
+  const auto f = plane_field();
+  auto o = xz_slice();
+  o.legend = true;
+  o.arrow_step_px = 20;
+  const SliceImage plain = render_slice_image(*f, o);
+  o.axes = true;
+  const SliceImage img = render_slice_image(*f, o);
+  ASSERT_GT(img.field_x0, 0);
+  ASSERT_GT(img.field_y0, 0);
+  EXPECT_EQ(img.field_width, 80);
+  EXPECT_EQ(img.field_height, 60);
+  EXPECT_GT(img.height, img.field_y0 + img.field_height);  // a band below for the horizontal axis
+  EXPECT_GE(img.width, img.field_x0 + img.field_width + SliceRenderOptions::kLegendWidth_px);
+  EXPECT_EQ(img.rgb.size(), static_cast<std::size_t>(img.width) * img.height * 3);
+  // Every field pixel (heat map and arrows) is where the plain render has it, shifted by the margins.
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 80; ++x) ASSERT_EQ(img.at(img.field_x0 + x, img.field_y0 + y), plain.at(x, y)) << x << "," << y;
+  const int fx1 = img.field_x0 + img.field_width, fy1 = img.field_y0 + img.field_height;
+  EXPECT_GT(ink_in(img, 0, 0, img.width, img.field_y0 - 1), 50);  // title and the vertical axis name
+  EXPECT_GT(ink_in(img, 0, img.field_y0, img.field_x0 - 1, fy1), 20);  // vertical tick labels
+  EXPECT_GT(ink_in(img, img.field_x0, fy1 + 1, fx1, img.height), 30);  // horizontal ticks, labels, name
+  // Axis lines hug the field: the column left of it and the row below it are drawn over their length.
+  EXPECT_EQ(ink_in(img, img.field_x0 - 1, img.field_y0, img.field_x0, fy1), img.field_height);
+  EXPECT_EQ(ink_in(img, img.field_x0, fy1, fx1, fy1 + 1), img.field_width);
+  // The colour bar's unit sits just above it, in the legend column (below the title's row).
+  EXPECT_GT(ink_in(img, fx1, img.field_y0 - 10, fx1 + SliceRenderOptions::kLegendWidth_px, img.field_y0 - 1), 10);
+}
+
+TEST(SliceRender, TitleFollowsTheOffset) {
+  const auto f = plane_field();
+  auto o = xz_slice();
+  o.axes = true;
+  const SliceImage a = render_slice_image(*f, o);
+  o.offset_m = 0.25;  // another plane: only the title band is compared
+  const SliceImage b = render_slice_image(*f, o);
+  ASSERT_EQ(a.width, b.width);
+  ASSERT_EQ(a.field_y0, b.field_y0);
+  int differ = 0;
+  for (int y = 0; y < a.field_y0; ++y)
+    for (int x = 0; x < a.width; ++x) differ += a.at(x, y) != b.at(x, y);
+  EXPECT_GT(differ, 5);
+}
+
+TEST(SliceRender, AnnotatedMapPixelsMatchTheField) {
+  const auto f = plane_field();
+  auto o = xz_slice();
+  o.axes = true;
+  o.legend = true;
+  o.range_m = std::array<double, 2>{0.0, 0.5};
+  const SliceImage img = render_slice_image(*f, o);
+  // Each field pixel is the colormap of the field's own answer at that pixel's centre.
+  Eigen::Matrix3Xd Q(3, 80 * 60);
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 80; ++x) Q.col(y * 80 + x) = slice_pixel_centre_W(o, x, y);
+  std::vector<double> d(80 * 60);
+  f->query(Q, {d, {}, {}});
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 80; ++x)
+      ASSERT_EQ(img.at(img.field_x0 + x, img.field_y0 + y), slice_colormap(d[static_cast<std::size_t>(y * 80 + x)] / 0.5)) << x << "," << y;
 }

@@ -43,7 +43,7 @@ const char* kUsage =
     "        print every configuration key with its (effective) value as JSON\n"
     "  simulate SCENARIO --out SEQ      render a sequence with the built-in simulator\n"
     "  plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect ...\n"
-    "  help | --help, --version\n";
+    "  help | --help, --version | -V\n";
 
 std::string one_line(std::string s) {
   for (char& c : s)
@@ -62,7 +62,7 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
     std::cout << kUsage;
     return 0;
   }
-  if (cmd == "--version" || cmd == "version") {
+  if (cmd == "--version" || cmd == "-V" || cmd == "version") {
     std::cout << "idmp " << idmp::cli::kVersion << "\n";
     return 0;
   }

@@ -1,4 +1,5 @@
-// Slice renderer: heat map + gradient arrows + overlays + legend, see idmp/io/slice_render.hpp.
+// Slice renderer: heat map + gradient arrows + overlays, then legend and axes (slice_axes.cpp) around
+// them; see idmp/io/slice_render.hpp.
 #include <idmp/io/png.hpp>
 #include <idmp/io/slice_render.hpp>
 
@@ -7,8 +8,12 @@
 #include <cstdio>
 #include <numbers>
 
+#include "slice_canvas.hpp"
+
 namespace idmp {
 namespace {
+
+using slice_detail::Canvas;
 
 // In-plane axes (u right, v up) of the plane normal to `axis`, right-handed where possible.
 std::array<int, 2> plane_axes(int axis) {
@@ -17,53 +22,6 @@ std::array<int, 2> plane_axes(int axis) {
 
 // Image size from extent and pixel edge. The epsilon keeps 2.0 / 0.01 at 200 columns, not 201.
 int side_px(double lo, double hi, double pixel_m) { return std::max(1, static_cast<int>(std::ceil((hi - lo) / pixel_m - 1e-9))); }
-
-struct Canvas {
-  int w, h;
-  std::vector<std::uint8_t> rgb;
-  std::uint8_t* px(int x, int y) { return rgb.data() + 3 * (static_cast<std::size_t>(y) * w + x); }
-  void set(int x, int y, const Rgb8& c) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    std::copy(c.begin(), c.end(), px(x, y));
-  }
-  void line(double x0, double y0, double x1, double y1, const Rgb8& c) {
-    const int n = static_cast<int>(std::ceil(std::max(std::abs(x1 - x0), std::abs(y1 - y0)))) + 1;
-    for (int i = 0; i <= n; ++i) {
-      const double t = static_cast<double>(i) / n;
-      set(static_cast<int>(std::lround(x0 + t * (x1 - x0))), static_cast<int>(std::lround(y0 + t * (y1 - y0))), c);
-    }
-  }
-};
-
-// 3x5 bitmap glyphs (rows top to bottom, 3 bits each, MSB = left) for the legend's numeric labels.
-const std::array<std::uint8_t, 5>* glyph(char ch) {
-  static const std::array<std::uint8_t, 5> digits[10] = {
-      {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
-      {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7}};
-  static const std::array<std::uint8_t, 5> dot{0, 0, 0, 0, 2}, minus{0, 0, 7, 0, 0};
-  if (ch >= '0' && ch <= '9') return &digits[ch - '0'];
-  if (ch == '.') return &dot;
-  if (ch == '-') return &minus;
-  return nullptr;
-}
-
-void text(Canvas& c, int x, int y, const std::string& s, int scale, const Rgb8& col) {
-  for (char ch : s) {
-    if (const auto* g = glyph(ch))
-      for (int r = 0; r < 5; ++r)
-        for (int b = 0; b < 3; ++b)
-          if (((*g)[static_cast<std::size_t>(r)] >> (2 - b)) & 1)
-            for (int dy = 0; dy < scale; ++dy)
-              for (int dx = 0; dx < scale; ++dx) c.set(x + b * scale + dx, y + r * scale + dy, col);
-    x += 4 * scale;
-  }
-}
-
-std::string label(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, std::abs(v) >= 10 ? "%.1f" : "%.2f", v);
-  return buf;
-}
 
 // Black on light backgrounds, white on dark ones (Rec. 601 luma), so arrows stay visible everywhere.
 Rgb8 ink_for(const std::uint8_t* bg) {
@@ -101,27 +59,6 @@ void draw_overlay(Canvas& c, int fw, const SliceRenderOptions& o, const SliceOve
       for (long dx = -ov.radius_px; dx <= ov.radius_px; ++dx)
         if (x + dx >= 0 && x + dx < fw) c.set(static_cast<int>(x + dx), static_cast<int>(y + dy), ov.colour);
   }
-}
-
-void draw_legend(Canvas& c, int fw, double lo, double hi) {
-  constexpr Rgb8 bg{40, 40, 40}, fg{235, 235, 235};
-  for (int y = 0; y < c.h; ++y)
-    for (int x = fw; x < c.w; ++x) c.set(x, y, bg);
-  const int top = 8, bottom = c.h - 9, x0 = fw + 5, x1 = x0 + 10;
-  if (bottom <= top) return;
-  for (int y = top; y <= bottom; ++y) {
-    const Rgb8 col = slice_colormap(static_cast<double>(bottom - y) / (bottom - top));
-    for (int x = x0; x < x1; ++x) c.set(x, y, col);
-  }
-  // Labels at the ends (and the middle when there is room), 2x-scaled 3x5 glyphs: 10 px high.
-  const int scale = c.h >= 60 ? 2 : 1, gh = 5 * scale;
-  auto tick = [&](int y, double v) {
-    c.line(x1, y, x1 + 3, y, fg);
-    text(c, x1 + 5, std::clamp(y - gh / 2, 0, c.h - gh), label(v), scale, fg);
-  };
-  tick(top, hi);
-  tick(bottom, lo);
-  if (bottom - top > 6 * gh) tick((top + bottom) / 2, 0.5 * (lo + hi));
 }
 
 }  // namespace
@@ -186,7 +123,7 @@ Rgb8 slice_colormap(double t) {
 SliceImage render_slice_image(const FieldSnapshot& field, const SliceRenderOptions& o) {
   o.validate();
   const int fw = side_px(o.extent_m[0], o.extent_m[1], o.pixel_m), h = side_px(o.extent_m[2], o.extent_m[3], o.pixel_m);
-  Canvas c{fw + (o.legend ? SliceRenderOptions::kLegendWidth_px : 0), h, {}};
+  Canvas c{fw, h, {}};
   c.rgb.assign(static_cast<std::size_t>(c.w) * h * 3, 0);
 
   // One batch query for every pixel centre of the field area.
@@ -213,8 +150,32 @@ SliceImage render_slice_image(const FieldSnapshot& field, const SliceRenderOptio
     }
   if (o.arrow_step_px > 0) draw_arrows(c, fw, d, g, o.arrow_step_px, plane_axes(o.axis));
   for (const auto& ov : o.overlays) draw_overlay(c, fw, o, ov);
-  if (o.legend) draw_legend(c, fw, lo, hi);
-  return {c.w, h, fw, lo, hi, std::move(c.rgb)};
+  SliceImage img;
+  img.field_width = fw;
+  img.field_height = h;
+  img.range_lo_m = lo;
+  img.range_hi_m = hi;
+  if (!o.legend && !o.axes) {
+    img.width = fw;
+    img.height = h;
+    img.rgb = std::move(c.rgb);
+    return img;
+  }
+  // The field is drawn on its own canvas first so arrows and overlays clip at its border, and the
+  // margins never change a field pixel.
+  const slice_detail::Layout l = slice_detail::slice_layout(o, fw, h);
+  Canvas out{l.w, l.h, {}};
+  out.rgb.resize(static_cast<std::size_t>(l.w) * l.h * 3);
+  out.fill(0, 0, l.w, l.h, slice_detail::kMarginBg);
+  for (int y = 0; y < h; ++y) std::copy_n(c.px(0, y), 3 * static_cast<std::size_t>(fw), out.px(l.x0, l.y0 + y));
+  if (o.legend) slice_detail::draw_legend(out, l, o.axes, lo, hi);
+  if (o.axes) slice_detail::draw_axes(out, l, o);
+  img.width = l.w;
+  img.height = l.h;
+  img.field_x0 = l.x0;
+  img.field_y0 = l.y0;
+  img.rgb = std::move(out.rgb);
+  return img;
 }
 
 SliceImage write_slice_png(const std::string& path, const FieldSnapshot& field, const SliceRenderOptions& opt) {

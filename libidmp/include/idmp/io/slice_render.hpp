@@ -1,8 +1,9 @@
 #pragma once
 // Slice pictures of a distance field (the IDMP paper's Figs. 1-2): the distance on an axis-aligned plane
 // as a perceptual heat map, gradient arrows on a coarser grid, optional point overlays (ground-truth
-// surfaces, training points near the plane) and a legend bar. Free functions, no shared state: safe to
-// call concurrently (the field query itself runs in parallel on TBB).
+// surfaces, training points near the plane), a colour bar with its unit (m) and, by default, a title
+// (frame, plane, height) and axes with tick labels in metres around the field. Free functions, no shared
+// state: safe to call concurrently (the field query itself runs in parallel on TBB).
 #include <idmp/field_snapshot.hpp>
 #include <idmp/types.hpp>
 
@@ -34,7 +35,10 @@ struct SliceRenderOptions {
   /// Distance mapped to the colormap's ends; default [0, largest finite distance on the slice].
   std::optional<std::array<double, 2>> range_m;
   int arrow_step_px = 20;  ///< gradient arrow grid spacing; 0 = no arrows
-  bool legend = true;      ///< adds kLegendWidth_px columns on the right: colour bar with range labels
+  bool legend = true;      ///< adds kLegendWidth_px columns right of the field: colour bar, range labels, unit
+  /// Adds a title band above the field (slice_title) and axes with metre tick labels left of and below
+  /// it; the field's pixels then start at (SliceImage::field_x0, field_y0) and are otherwise unchanged.
+  bool axes = true;
   std::vector<SliceOverlay> overlays;
 
   static constexpr int kLegendWidth_px = 56;
@@ -47,14 +51,22 @@ struct SliceRenderOptions {
   void validate() const;
 };
 
-/// A rendered slice: rgb is width * height * 3 bytes, row-major, row 0 at v = vmax.
+/// A rendered slice: rgb is width * height * 3 bytes, row-major. Field pixel (x, y) of
+/// slice_pixel_centre_W is image pixel (field_x0 + x, field_y0 + y); field row 0 is at v = vmax.
+/// Without axes the field starts at (0, 0) and height = field_height.
 struct SliceImage {
-  int width = 0, height = 0;  ///< height = field rows; width = field columns (+ legend)
-  int field_width = 0;        ///< columns showing the field (pixel x < field_width)
+  int width = 0, height = 0;  ///< whole image: field + legend (+ axes and title margins)
+  int field_width = 0;        ///< columns showing the field
   double range_lo_m = 0, range_hi_m = 0;  ///< distances at the colormap's ends
   std::vector<std::uint8_t> rgb;
+  int field_x0 = 0, field_y0 = 0;  ///< top-left pixel of the field in the image
+  int field_height = 0;            ///< rows showing the field
   Rgb8 at(int x, int y) const;
 };
+
+/// The title drawn above an annotated slice: frame, plane and quantity, e.g.
+/// "W frame, z = 0.50 m, distance" (the offset with the fewest of 2..6 decimals that is exact).
+std::string slice_title(const SliceRenderOptions& opt);
 
 /// World point of the centre of pixel (x, y) on the plane (x, y may be fractional).
 Eigen::Vector3d slice_pixel_centre_W(const SliceRenderOptions& opt, double x, double y);
