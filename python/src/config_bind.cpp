@@ -7,6 +7,7 @@
 #include <string>
 
 #include "bindings.hpp"
+#include "convert.hpp"
 
 namespace idmp_py {
 namespace {
@@ -27,7 +28,7 @@ const char* type_name(CullMethod) { return "str ('octree' | 'embree')"; }
 
 [[noreturn]] void wrong_type(const std::string& key, const char* expected, const py::handle& v) {
   throw py::type_error("config key '" + key + "': expected " + expected + ", got " +
-                       std::string(py::str(py::type::of(v).attr("__name__"))));
+                       py_type_name(v));
 }
 
 // bool is an int subclass in Python; accepting it for a length would hide mistakes like `noise_var=True`.
@@ -131,8 +132,10 @@ bool fields_equal(S a, S b) {
 
 void bind_config(py::module_& m) {
   auto fc = py::class_<FieldConfig>(m, "FieldConfig",
-                                    "GP field parameters (C++ idmp::FieldConfig). Plain value object: not shared "
-                                    "between threads by the library; copy before mutating from several threads.");
+                                    "GP field parameters (C++ idmp::FieldConfig). Units are in the key names: *_m metres "
+                                    "(lengths in the world frame W), *_s seconds, *_rad radians; others are dimensionless.\n"
+                                    "Plain value object: not shared between threads by the library; copy before mutating "
+                                    "from several threads.");
   fc.def(py::init<>())
       .def("to_dict", [](FieldConfig& f) { return fields_dict(f); }, "All keys with their current values.")
       .def_static(
@@ -156,7 +159,9 @@ void bind_config(py::module_& m) {
 
   auto mc = py::class_<MapperConfig>(m, "Config",
                                      "Mapper parameters (C++ idmp::MapperConfig) with the nested field config as "
-                                     "`.field`. Defaults are the C++ ones. Plain value object (not thread safe).");
+                                     "`.field`. Defaults are the C++ ones. Units are in the key names: *_m metres "
+                                     "(world frame W), *_s seconds, *_rad radians, *_m_per_m2 metres of depth noise "
+                                     "per squared metre of range.\nPlain value object (not thread safe).");
   mc.def(py::init([](const py::kwargs& kw) {
            MapperConfig c;
            apply_config_dict(c, kw);

@@ -4,7 +4,6 @@
 #include <sstream>
 
 namespace idmp_py {
-namespace {
 
 std::string shape_str(const py::array& a) {
   std::ostringstream s;
@@ -13,6 +12,10 @@ std::string shape_str(const py::array& a) {
   s << (a.ndim() == 1 ? ",)" : ")");
   return s.str();
 }
+
+std::string py_type_name(const py::handle& obj) { return py::str(py::type::of(obj).attr("__name__")); }
+
+namespace {
 
 // Caller mistakes are reported as idmp::InvalidInput so they reach Python as ValueError through the
 // same translator as the library's own errors.

@@ -56,9 +56,27 @@ py::tuple query_snapshot(std::shared_ptr<const idmp::FieldSnapshot> snap, const 
 /// the gradient pointing out of them (idmp::QueryOutputs::signed_distance gives the sign rule).
 py::tuple query_signed(std::shared_ptr<const idmp::FieldSnapshot> snap, const py::handle& points_obj);
 inline constexpr const char* kQuerySignedDoc =
-    "query_signed(points (N,3)) -> (signed_distance (N,) in m, gradient (N,3)).\nNegative inside an obstacle: "
+    "query_signed(points (N,3)) -> (signed_distance (N,) in m, gradient (N,3)).\npoints: metres, world frame W "
+    "(points_W); the gradient is in the world frame too.\nNegative inside an obstacle: "
     "the sign comes from the orientation (towards the cameras) of the nearest observed surfaces; the "
     "gradient is that of the signed distance and points out of obstacles. Maps without normals give +distance.";
+
+/// "(3,)" / "(N, 3)": an array's shape as Python prints it, for error messages.
+std::string shape_str(const py::array& a);
+/// The Python type name of obj (e.g. "str"), for "expected ..., got <type>" messages.
+std::string py_type_name(const py::handle& obj);
+
+/// query() of Mapper, DistanceField and Snapshot: one text, so the units and frames are stated once.
+inline constexpr const char* kQueryDoc =
+    "query(points (N,3), gradient=True, variance=True) -> (distance (N,), gradient (N,3) | None, variance (N,) | None)\n\n"
+    "points: float64 (N,3), metres, in the world frame W (points_W).\n"
+    "distance: unsigned Euclidean distance in metres (m) to the nearest mapped surface, finite at any range;\n"
+    "  inf on an empty map (gradient 0 there).\n"
+    "gradient: d distance / d points_W in the world frame (dimensionless, |g| close to 1), pointing away from\n"
+    "  the nearest surface.\n"
+    "variance: GP predictive variance (dimensionless; larger = less certain).\n"
+    "Outputs switched off are None and not computed. ValueError naming the first non-finite point.\n"
+    "Releases the GIL; safe from any thread, also while the map updates (it reads the last snapshot).";
 
 /// (N,3) float64 copy of 3xN columns.
 py::array_t<double> points_to_numpy(const Eigen::Matrix3Xd& points);

@@ -45,7 +45,9 @@ void bind_field(py::module_& m) {
                       "Changes take effect at refit(), which retrains only the changed leaves and publishes a new\n"
                       "immutable snapshot. Thread safety: query() may run from any number of threads, also while\n"
                       "another thread mutates or refits (it reads the last published snapshot); mutations are\n"
-                      "serialised internally. Both release the GIL.")
+                      "serialised internally. Both release the GIL.\n\n"
+                      "Units and frames: points and normals are (N,3) float64 in metres in the world frame W\n"
+                      "(points_W); distances are metres; gradients are in the world frame.")
       .def(py::init([](const py::object& cfg) {
              if (cfg.is_none()) return std::make_unique<PyField>(idmp::FieldConfig{});
              if (py::isinstance<idmp::MapperConfig>(cfg))
@@ -68,7 +70,7 @@ void bind_field(py::module_& m) {
             return py::array_t<std::uint32_t>(static_cast<py::ssize_t>(ids.size()), ids.data());
           },
           py::arg("points"), py::arg("normals") = py::none(),
-          "Inserts (N,3) points, optionally with (N,3) unit normals towards the free side (they sign query_signed); returns their ids (uint32). ValueError naming the first non-finite point, "
+          "Inserts (N,3) points (metres, world frame), optionally with (N,3) unit normals towards the free side (they sign query_signed); returns their ids (uint32). ValueError naming the first non-finite point, "
           "inserting none. Call refit() to see them in queries.")
       .def(
           "remove",
@@ -110,9 +112,7 @@ void bind_field(py::module_& m) {
             return query_snapshot(f.field.snapshot(), points, gradient, variance);
           },
           py::arg("points"), py::kw_only(), py::arg("gradient") = true, py::arg("variance") = true,
-          "query(points (N,3), gradient=True, variance=True) -> (distance (N,), gradient (N,3) | None, "
-          "variance (N,) | None).\nOutputs switched off are None and not computed. Distance is inf on an empty "
-          "field. ValueError naming the first non-finite point.")
+          kQueryDoc)
       .def(
           "query_signed", [](PyField& f, const py::object& points) { return query_signed(f.field.snapshot(), points); },
           py::arg("points"), kQuerySignedDoc)

@@ -106,7 +106,10 @@ void bind_mapper(py::module_& m) {
                        "Incremental IDMP mapper over one or several depth cameras.\n\n"
                        "Thread safety: update()/update_points()/reset_points() are serialised internally and release\n"
                        "the GIL; query() reads the last published snapshot and may run from any thread at any time,\n"
-                       "also during an update (it then answers from the previous complete map).")
+                       "also during an update (it then answers from the previous complete map).\n\n"
+                       "Units and frames: points are (N,3) float64 in metres in the world frame W (points_W);\n"
+                       "T_W_C is the 4x4 camera(optical: x right, y down, z forward)-to-world pose; depth is metres\n"
+                       "(float) or depth_scale units per metre (integer); distances are metres.")
       .def(py::init([](const py::object& cfg) {
              return std::make_unique<PyMapper>(cfg.is_none() ? idmp::MapperConfig{} : cfg.cast<idmp::MapperConfig>());
            }),
@@ -165,9 +168,7 @@ void bind_mapper(py::module_& m) {
             return query_snapshot(self.mapper->snapshot(), points, gradient, variance);
           },
           py::arg("points"), py::kw_only(), py::arg("gradient") = true, py::arg("variance") = true,
-          "query(points (N,3), gradient=True, variance=True) -> (distance (N,), gradient (N,3) | None, "
-          "variance (N,) | None).\nOutputs switched off are None and not computed. Empty map: distance inf, "
-          "gradient 0. Releases the GIL; safe concurrently with update().")
+          kQueryDoc)
       .def(
           "query_signed", [](PyMapper& self, const py::object& points) { return query_signed(self.mapper->snapshot(), points); },
           py::arg("points"), kQuerySignedDoc)
@@ -198,7 +199,7 @@ void bind_mapper(py::module_& m) {
             std::lock_guard lock(self.mutation);
             self.mapper->reset_points(pts.map());
           },
-          py::arg("points"), "Replaces the map by these (N,3) training points and refits.")
+          py::arg("points"), "Replaces the map by these (N,3) training points (metres, world frame) and refits.")
       .def(
           "training_points",
           [](PyMapper& self) {
@@ -210,7 +211,7 @@ void bind_mapper(py::module_& m) {
             }
             return points_to_numpy(p);
           },
-          "All training points as an (N,3) array, in id order.")
+          "All training points as an (N,3) array (metres, world frame W), in id order.")
       .def(
           "save",
           [](PyMapper& self, const std::string& path) {

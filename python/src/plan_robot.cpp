@@ -15,14 +15,6 @@ using idmp::plan::RobotModel;
 
 [[noreturn]] void bad(const std::string& msg) { throw idmp::InvalidInput(msg); }
 
-std::string shape_of(const py::array& a) {
-  std::ostringstream s;
-  s << "(";
-  for (py::ssize_t i = 0; i < a.ndim(); ++i) s << (i ? ", " : "") << a.shape(i);
-  s << (a.ndim() == 1 ? ",)" : ")");
-  return s.str();
-}
-
 // Sphere centres of one configuration or of each row of an (N, dof) array: (S, 3 or 4) / (N, S, 3 or 4),
 // with the radius as 4th column when asked (the layout Mapper.update(robot_spheres=...) takes).
 py::array_t<double> spheres_array(const RobotModel& robot, const py::object& q_obj, bool with_radius) {
@@ -68,7 +60,7 @@ Eigen::Isometry3d base_pose(const py::handle& obj, const char* what) {
   }
   if (a.ndim() != 1 || (a.shape(0) != 3 && a.shape(0) != 6))
     bad(std::string(what) +
-        ": expected (x, y, z), (x, y, z, roll, pitch, yaw) or a 4x4 transform, got shape " + shape_of(a));
+        ": expected (x, y, z), (x, y, z, roll, pitch, yaw) or a 4x4 transform, got shape " + shape_str(a));
   const double* v = a.data();
   for (py::ssize_t i = 0; i < a.shape(0); ++i)
     if (!std::isfinite(v[i])) bad(std::string(what) + "[" + std::to_string(i) + "] is not finite");
@@ -81,7 +73,7 @@ RobotModel robot_for_call(const py::handle& robot, const py::handle& base) {
     if (py::isinstance<PyRobot>(robot)) return robot.cast<const PyRobot&>().model;
     if (py::isinstance<py::str>(robot)) return idmp::plan::make_robot(robot.cast<std::string>());
     bad("robot: expected an idmp.plan.Robot or a model name ('ur5', 'panda'), got " +
-        std::string(py::str(py::type::of(robot).attr("__name__"))));
+        py_type_name(robot));
   }();
   if (!base.is_none()) model.set_base(base_pose(base, "base"));
   return model;
@@ -91,7 +83,7 @@ Eigen::VectorXd joint_vector(const py::handle& obj, const RobotModel& robot, con
   const auto a = DoubleArray::ensure(obj);
   if (!a || a.ndim() != 1 || a.shape(0) != robot.dof())
     bad(std::string(what) + ": expected " + std::to_string(robot.dof()) + " joint values for " +
-        robot.name() + (a ? ", got shape " + shape_of(a) : std::string(", got a non-numeric value")));
+        robot.name() + (a ? ", got shape " + shape_str(a) : std::string(", got a non-numeric value")));
   Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(a.data(), robot.dof());
   robot.check_config(q, what);  // names the first non-finite joint
   return q;
@@ -103,7 +95,7 @@ std::vector<Eigen::VectorXd> configurations(const py::handle& obj, const RobotMo
   if (!a || a.ndim() != 2 || a.shape(1) != robot.dof())
     bad(std::string(what) + ": expected an (N, " + std::to_string(robot.dof()) + ") array of " +
         robot.name() + " configurations" +
-        (a ? ", got shape " + shape_of(a) : std::string(", got a non-numeric value")));
+        (a ? ", got shape " + shape_str(a) : std::string(", got a non-numeric value")));
   std::vector<Eigen::VectorXd> qs(static_cast<std::size_t>(a.shape(0)));
   for (py::ssize_t i = 0; i < a.shape(0); ++i) {
     qs[static_cast<std::size_t>(i)] =
@@ -128,12 +120,18 @@ void apply_plan_config_dict(idmp::plan::PlanRequest& req, const py::handle& conf
   idmp::plan::apply_plan_config_json(req, text, "config");
 }
 
+namespace {
+
+constexpr const char* kRobotDoc = R"(A libplan robot model ('ur5': 6-DOF UR5-like, 'panda': 7-DOF Panda-like).
+
+It holds its collision spheres and its base pose T_W_B (robot base to world frame W). Joint values are
+radians, sphere centres and radii metres in the world frame. Plain value object: copy it for another
+base; mutate (set base) from one thread at a time.)";
+
+}  // namespace
+
 void bind_robot(py::module_& m) {
-  py::class_<PyRobot>(
-      m, "Robot",
-      "A libplan robot model ('ur5': 6-DOF UR5-like, 'panda': 7-DOF Panda-like) with its collision\n"
-      "spheres and base pose. Plain value object: copy it for another base; mutate (set base) from\n"
-      "one thread at a time.")
+  py::class_<PyRobot>(m, "Robot", kRobotDoc)
       .def(py::init([](const std::string& name, const py::object& base) {
              return PyRobot{robot_for_call(py::str(name), base)};
            }),

@@ -13,26 +13,28 @@ std::shared_ptr<const idmp::FieldSnapshot> snapshot_of(const py::handle& obj, co
   if (py::isinstance<PySnapshot>(obj)) return obj.cast<PySnapshot&>().snap;
   if (py::isinstance<PyMapper>(obj)) return obj.cast<PyMapper&>().mapper->snapshot();
   if (py::isinstance<PyField>(obj)) return obj.cast<PyField&>().field.snapshot();
-  throw idmp::InvalidInput(std::string(what) +
-                           ": expected an idmp.Mapper, idmp.DistanceField or idmp.Snapshot, got " +
-                           std::string(py::str(py::type::of(obj).attr("__name__"))));
+  throw idmp::InvalidInput(std::string(what) + ": expected an idmp.Mapper, idmp.DistanceField or idmp.Snapshot, got " +
+                           py_type_name(obj));
 }
 
+namespace {
+constexpr const char* kSnapshotDoc = R"(An immutable map published by Mapper.update() or DistanceField.refit().
+
+Taken with Mapper.snapshot() or DistanceField.snapshot(); later updates never change it, so a planner
+holding it sees one consistent map. Points are (N,3) in metres in the world frame W (points_W); distances
+are metres, gradients are in the world frame. Thread safety: every method may run from any number of
+threads; queries release the GIL.)";
+}  // namespace
+
 void bind_snapshot(py::module_& m) {
-  py::class_<PySnapshot>(
-      m, "Snapshot",
-      "An immutable map published by Mapper.update() or DistanceField.refit() (Mapper.snapshot(),\n"
-      "DistanceField.snapshot()). Later updates never change it. Thread safety: every method may run\n"
-      "from any number of threads; queries release the GIL.")
+  py::class_<PySnapshot>(m, "Snapshot", kSnapshotDoc)
       .def(
           "query",
           [](const PySnapshot& s, const py::object& points, bool gradient, bool variance) {
             return query_snapshot(s.snap, points, gradient, variance);
           },
           py::arg("points"), py::kw_only(), py::arg("gradient") = true, py::arg("variance") = true,
-          "query(points (N,3), gradient=True, variance=True) -> (distance, gradient | None, variance | "
-          "None), as "
-          "Mapper.query.")
+          kQueryDoc)
       .def(
           "query_signed",
           [](const PySnapshot& s, const py::object& points) { return query_signed(s.snap, points); },
