@@ -59,6 +59,7 @@ class CMakeBuild(build_ext):
 setup(
     version=project_version(),
     ext_modules=[CMakeExtension("idmp")],
+    packages=[],  # the module is the extension alone; stops setuptools reading src/ as a package tree
     cmdclass={"build_ext": CMakeBuild},
     zip_safe=False,
 )
