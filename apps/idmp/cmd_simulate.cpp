@@ -29,7 +29,7 @@ int simulate(const std::vector<std::string>& args) {
   const auto threads = limit_threads(a.get_int("threads", 1, 4096));
   idmp::sim::Scenario scenario = idmp::sim::resolve_scenario(a.positional(0));
   if (const auto n = a.get_int("frames", 1, 10'000'000)) scenario.frames = static_cast<int>(*n);
-  const double depth_scale = a.get_double("depth-scale").value_or(idmp::SequenceWriter::kDefaultDepthScale);
+  const double depth_scale = a.get_double("depth-scale").value_or(idmp::kDefaultDepthScale);
   // Checked against every camera's range before rendering: an overflowing scale would write all-zero depth.
   for (std::size_t c = 0; c < scenario.cameras.size(); ++c)
     idmp::SequenceWriter::check_depth_scale(depth_scale, scenario.cameras[c].intrinsics.depth_max_m,

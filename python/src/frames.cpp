@@ -46,7 +46,7 @@ idmp::DepthImage depth_image(const py::array& a, const py::object& depth_scale, 
     std::copy(f.data(), f.data() + f.size(), img.depth_m.begin());
   } else if (kind == 'u' || kind == 'i') {
     // Integer images are sensor units (uint16 PNG style): v / depth_scale metres, v <= 0 = no return.
-    const double scale = depth_scale.is_none() ? 1000.0 : depth_scale.cast<double>();
+    const double scale = depth_scale.is_none() ? idmp::kDefaultDepthScale : depth_scale.cast<double>();
     if (!(scale > 0.0) || !std::isfinite(scale)) bad(what + ": depth_scale must be positive and finite");
     auto v = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
     for (py::ssize_t i = 0; i < v.size(); ++i)

@@ -49,7 +49,7 @@ CameraTrack idmp_camera(const std::string& dir, const std::string& name) {
   cam.intrinsics_file = join(dir, "intrinsics.json");
   const IntrinsicsFile K = read_intrinsics_json(cam.intrinsics_file);
   cam.intrinsics = K.K;
-  cam.depth_scale = K.depth_scale.value_or(1000.0);
+  cam.depth_scale = K.depth_scale.value_or(kDefaultDepthScale);
   const std::string poses = join(dir, "poses.txt");
   const auto rows = read_tum_poses(poses);
   for (std::size_t i = 0; i < rows.size(); ++i) {

@@ -11,6 +11,9 @@
 
 namespace idmp {
 
+/// Depth PNG units per metre when a sequence does not say (1 unit = 1 mm), for reading and writing.
+inline constexpr double kDefaultDepthScale = 1000.0;
+
 /// Largest image the readers, the writers and the simulator accept, defined once so the simulator can
 /// never write a sequence `idmp run` refuses: sides up to kMaxImageSide pixels and at most
 /// kMaxImagePixels in all (2^27, e.g. 11585 x 11585; such a depth image alone takes 512 MB as floats).

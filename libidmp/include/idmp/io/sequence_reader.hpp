@@ -4,6 +4,7 @@
 // SEQ/cam0, SEQ/cam1, ...), `7scenes`, `replica` and `tum`.
 #include <idmp/camera.hpp>
 #include <idmp/io/joints.hpp>
+#include <idmp/io/png.hpp>
 #include <idmp/types.hpp>
 
 #include <cstdint>
@@ -25,7 +26,7 @@ struct CameraTrack {
   std::string name;              ///< "cam0", ... (or the sequence folder name for single-camera layouts)
   std::string intrinsics_file;   ///< where the intrinsics came from (named in size-mismatch errors)
   PinholeIntrinsics intrinsics;  ///< width/height/fx/fy/cx/cy plus the depth range kept
-  double depth_scale = 1000.0;   ///< PNG units per metre
+  double depth_scale = kDefaultDepthScale;  ///< PNG units per metre
   std::uint16_t invalid_value = 0;  ///< PNG value meaning "no return" besides 0 (7scenes: 65535)
   std::vector<double> timestamps_s;
   std::vector<Eigen::Isometry3d> T_W_C;  ///< camera optical frame -> world, orthonormalised

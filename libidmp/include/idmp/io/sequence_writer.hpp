@@ -3,6 +3,7 @@
 // column-major intrinsic_matrix, depth_scale, depth_max_m), poses.txt (TUM order, T_W_C of the optical
 // frame) and depth/NNNNNN.png; several cameras go to SEQ/cam0, SEQ/cam1, ...
 #include <idmp/camera.hpp>
+#include <idmp/io/png.hpp>
 #include <idmp/types.hpp>
 
 #include <string>
@@ -17,7 +18,6 @@ namespace idmp {
 /// Thread-safety: none (one writer per directory, calls from one thread at a time).
 class SequenceWriter {
  public:
-  static constexpr double kDefaultDepthScale = 1000.0;  ///< PNG units per metre (1 mm)
   /// Coarsest depth step accepted (1 cm): a smaller scale would round most depths to 0 (no return).
   static constexpr double kMinDepthScale = 100.0;
 
