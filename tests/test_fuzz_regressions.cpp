@@ -1,5 +1,5 @@
 // Replays every file in tests/fuzz_regressions/<target>/ through the same parser entry points the libFuzzer
-// targets use (perf/fuzz/fuzz_entry.hpp): each input must parse or throw idmp::InvalidInput, never crash
+// targets use (tests/fuzz/fuzz_entry.hpp): each input must parse or throw idmp::InvalidInput, never crash
 // or throw anything else. New reproducers: drop the file into the folder (run_fuzzers.sh IDMP_FUZZ_COLLECT=1).
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <map>
 #include <vector>
 
-#include "../perf/fuzz/fuzz_entry.hpp"
+#include "fuzz/fuzz_entry.hpp"
 
 namespace fs = std::filesystem;
 

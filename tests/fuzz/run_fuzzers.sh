@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, ASan+UBSan) in their own build dir and runs each for a bounded time.
-#   perf/fuzz/run_fuzzers.sh [SECONDS_PER_TARGET=60] [TARGET...]      targets: png pose intrinsics ply config map scenario
+#   tests/fuzz/run_fuzzers.sh [SECONDS_PER_TARGET=60] [TARGET...]      targets: png pose intrinsics ply config map scenario
 # Env: IDMP_FUZZ_BUILD_DIR (default build-fuzz), IDMP_JOBS (default 2), IDMP_FUZZ_COLLECT=1 copies crash
 # inputs into tests/fuzz_regressions/<target>/ (then add them to the regression test, see its header),
 # IDMP_FUZZ_KEEP_GOING=1 keeps fuzzing after a crash (-fork=1 -ignore_crashes=1) to find further ones.
@@ -14,7 +14,7 @@ TARGETS=("$@")
 BUILD=${IDMP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
 
 "$ROOT/scripts/setup.sh" >/dev/null
-cmake -S "$ROOT/perf/fuzz" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+cmake -S "$ROOT/tests/fuzz" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ >/dev/null
 cmake --build "$BUILD" -j "${IDMP_JOBS:-2}"
 rm -rf "$BUILD/seeds"
 "$BUILD/make_seeds" "$BUILD/seeds"
@@ -26,7 +26,7 @@ for t in "${TARGETS[@]}"; do
   mkdir -p "$corpus" "$artifacts" "$BUILD/logs"
   args=(-max_total_time="$SECS" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1
         -artifact_prefix="$artifacts/")
-  [ -n "${DICT[$t]:-}" ] && args+=(-dict="$ROOT/perf/fuzz/${DICT[$t]}")
+  [ -n "${DICT[$t]:-}" ] && args+=(-dict="$ROOT/tests/fuzz/${DICT[$t]}")
   [ "${IDMP_FUZZ_KEEP_GOING:-0}" = 1 ] && args+=(-fork=1 -ignore_crashes=1)
   echo "fuzz_$t: ${SECS}s"
   # The corpus dir comes first so new inputs accumulate there across runs; seeds are read only.
