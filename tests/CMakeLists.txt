@@ -9,7 +9,9 @@ foreach(src ${IDMP_TEST_SRC})
   if(TARGET idmp_plan)
     target_link_libraries(${name} PRIVATE idmp_plan)
   endif()
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The src folders for the fast-path tests that pin internals (leaf culling) against brute force.
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libidmp/src
+                                             ${PROJECT_SOURCE_DIR}/libidmp/src/mapping)
   target_compile_definitions(${name} PRIVATE IDMP_TEST_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                                 IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   idmp_target_flags(${name})

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 #include <idmp/sim/simulator.hpp>
 
-#include <chrono>
 #include <cmath>
 
 using namespace idmp::sim;

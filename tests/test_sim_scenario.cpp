@@ -1,10 +1,8 @@
-// Scenario JSON format (every field, strict keys, one-line errors), built-in scenarios, and the
-// 640x480 render time of ball_table.
+// Scenario JSON format (every field, strict keys, one-line errors) and built-in scenarios (the
+// 640x480 render time of ball_table is perf/bench_sim.cpp).
 #include <gtest/gtest.h>
 #include <idmp/sim/simulator.hpp>
 
-#include <chrono>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -145,17 +143,4 @@ TEST(SimScenario, BuiltinsRenderSensibly) {
   const auto gap = [&](int f) { return (arm.object_pose(hand, f).translation() - arm.object_pose(box, f).translation()).norm(); };
   EXPECT_LT(gap(arm.frame_count() / 2), gap(0) - 0.2);
   EXPECT_LT(gap(arm.frame_count() / 2), gap(arm.frame_count() - 1) - 0.2);
-}
-
-TEST(SimScenario, RenderTime640x480) {
-  Simulator sim(builtin_scenario("ball_table"));
-  sim.render(0, 0);  // warm-up
-  const int n = 20;
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::clock_t c0 = std::clock();
-  for (int i = 0; i < n; ++i) sim.render(0, i);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / n;
-  const double cpu_ms = 1e3 * double(std::clock() - c0) / CLOCKS_PER_SEC / n;  // summed over threads
-  std::printf("ball_table 640x480 render: %.2f ms/frame wall, %.2f ms/frame CPU\n", ms, cpu_ms);
-  EXPECT_LT(ms, 500.0);  // sanity only (shared machine); the printed value is the measurement
 }

@@ -1,15 +1,18 @@
 // Ground-truth distances: against brute force over every triangle (an independent closest-point
 // routine: plane projection + edge segments), against the primitives' closed forms, moving objects,
-// and throughput on a 50k-triangle mesh.
+// and moving objects. (The 50k-triangle throughput lives in perf/bench_sim.cpp.)
 #include <gtest/gtest.h>
 #include <idmp/sim/simulator.hpp>
 
-#include <chrono>
 #include <cmath>
 #include <random>
 
+#include "support/sim_objects.hpp"
+
 using namespace idmp::sim;
 using Eigen::Vector3d;
+using idmp::test::sheet;
+using idmp::test::with_objects;
 
 namespace {
 
@@ -32,34 +35,6 @@ double tri_dist(const Vector3d& p, const Vector3d& a, const Vector3d& b, const V
   const bool inside = n.dot((b - a).cross(q - a)) >= 0 && n.dot((c - b).cross(q - b)) >= 0 && n.dot((a - c).cross(q - c)) >= 0;
   if (inside) return (p - q).norm();
   return std::min({seg_dist(p, a, b), seg_dist(p, b, c), seg_dist(p, c, a)});
-}
-
-// Wavy height-field sheet (a x a cells, 2 triangles each) in the object frame.
-TriangleMesh sheet(int cells, double size) {
-  TriangleMesh m;
-  const int n = cells + 1;
-  m.vertices.resize(3, n * n);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      const double x = size * i / cells - size / 2, y = size * j / cells - size / 2;
-      m.vertices.col(i * n + j) = Eigen::Vector3f(float(x), float(y), float(0.1 * std::sin(6 * x) * std::cos(5 * y)));
-    }
-  m.faces.resize(3, 2 * cells * cells);
-  int f = 0;
-  for (int i = 0; i < cells; ++i)
-    for (int j = 0; j < cells; ++j) {
-      const int v = i * n + j;
-      m.faces.col(f++) << v, v + n, v + 1;
-      m.faces.col(f++) << v + 1, v + n, v + n + 1;
-    }
-  return m;
-}
-
-Scenario with_objects(std::vector<SimObject> objs) {
-  Scenario sc;
-  sc.objects = std::move(objs);
-  sc.cameras.push_back(SimCamera{});
-  return sc;
 }
 
 Eigen::Matrix3Xd random_points(int n, double half, unsigned seed) {
@@ -164,15 +139,3 @@ TEST(SimTruth, MovingMeshAndBadArguments) {
   EXPECT_TRUE(std::isinf(d[0]));
 }
 
-TEST(SimTruth, ThroughputOn50kTriangles) {
-  const TriangleMesh m = sheet(158, 2.0);  // 49,928 triangles
-  Simulator sim(with_objects({{"sheet", m, Motion::fixed(Eigen::Isometry3d::Identity())}}));
-  const Eigen::Matrix3Xd q = random_points(100000, 1.0, 9);
-  std::vector<double> d(100000), g(300000);
-  const auto t0 = std::chrono::steady_clock::now();
-  sim.ground_truth(0, q, d, g);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("ground truth: %ld triangles, 100k queries in %.1f ms (%.2f M queries/s)\n", long(m.faces.cols()), s * 1e3,
-              0.1 / s);
-  EXPECT_LT(s, 30.0);  // sanity only: the machine may be shared; the printed rate is the measurement
-}
