@@ -18,8 +18,6 @@ using namespace idmp;
 using namespace idmp::test;
 
 namespace {
-constexpr double kSafety = 4.0;  // the bounds are first order and sum magnitudes; 4x covers second order
-
 // Points on a few random spheres and planes patches plus a loose scatter, over many leaves.
 Eigen::Matrix3Xd random_map(unsigned seed) {
   std::mt19937 rng(seed);
@@ -63,33 +61,6 @@ std::vector<Eigen::Vector3d> random_queries(const FieldSnapshot& s, unsigned see
   return q;
 }
 
-struct Tol {
-  double d, g;
-  bool grad_checked;
-};
-
-// Maps the reference's error bounds on S and G to distance and gradient.
-Tol tolerance(const RefResult& r, const FieldConfig& cfg) {
-  const double l = cfg.length_scale_m;
-  const double dlog = kSafety * (r.err_S + r.truncated) / r.S;  // on ln S
-  double td;
-  if (cfg.kernel == KernelType::SquaredExponential) {
-    const double dd2 = 2.0 * l * l * dlog;  // d^2 = r0^2 - 2 l^2 ln S
-    td = dd2 / std::max(r.d, std::sqrt(dd2));
-  } else {
-    const double U = std::sqrt(3.0) * r.d / l;  // dU/dc = (1 + U) / U; near 0, U ~ sqrt(2 c)
-    td = l / std::sqrt(3.0) * (1.0 + U) * dlog / std::max(U, std::sqrt(dlog));
-  }
-  td += 1e-12;
-  const bool grad_checked = r.d > 0.25 * l;
-  // grad d = -factor * G / S with factor 1 / d (SE) or (sqrt3 / l) (1 + U) / U (Matern).
-  const double U = std::sqrt(3.0) * r.d / l;
-  const double factor = cfg.kernel == KernelType::SquaredExponential ? 1.0 / r.d : std::sqrt(3.0) / l * (1.0 + U) / U;
-  const double tg =
-      grad_checked ? kSafety * (r.err_G + r.truncated_G) / r.S * factor + r.grad.norm() * (dlog + td / r.d) : 0.0;
-  return {td, tg, grad_checked};
-}
-
 void check_against_reference(const FieldConfig& cfg, unsigned seed) {
   DistanceField f(cfg);
   f.insert(random_map(seed));
@@ -102,15 +73,24 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
   for (std::size_t i = 0; i < q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = q[i];
   std::vector<double> d(q.size()), g(3 * q.size()), v(q.size());
   snap->query(Q, {d, g, v});
-  int checked = 0, grads = 0, vars = 0;
+  int checked = 0, grads = 0, vars = 0, far = 0;
   double worst_ratio = 0.0;
   for (std::size_t i = 0; i < q.size(); ++i) {
     const RefResult r = reference_query(pts, cfg, q[i]);
     // Where negative alphas nearly cancel the sum, its sign (and so the branch) is not decided by the
     // float path's precision; those points are few and checked against nothing.
-    if (!(r.S > 2.0 * kSafety * (r.err_S + r.truncated))) continue;
+    if (q[i].norm() > 1.0e3) {
+      // Kilometres out the snapshot answers with the nearest point in double (its far branch): that is
+      // the method's field to within l^2 |ln S| / r0 (d^2 = r0^2 - 2 l^2 ln S).
+      const double l = cfg.length_scale_m;
+      EXPECT_NEAR(d[i], r.r0, 1e-9 * r.r0) << "far query " << i;
+      EXPECT_NEAR(d[i], r.d, l * l * std::abs(std::log(r.S)) / r.r0 + 1e-9 * r.r0) << "far query " << i;
+      ++far;
+      continue;
+    }
+    if (!reference_decided(r)) continue;
     ++checked;
-    const Tol t = tolerance(r, cfg);
+    const RefTolerance t = reference_tolerance(r, cfg);
     EXPECT_NEAR(d[i], r.d, t.d) << "query " << i << " at " << q[i].transpose();
     worst_ratio = std::max(worst_ratio, std::abs(d[i] - r.d) / t.d);
     if (t.grad_checked) {
@@ -120,7 +100,7 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
                                            << r.grad.transpose();
     }
     // Variance: the nearest leaf's GP, unless another leaf's point is (float-)equally near.
-    if (q[i].norm() < 100.0 && r.r1_other_leaf - r.r0 > 1e-5) {
+    if (r.r1_other_leaf - r.r0 > 1e-5) {
       ++vars;
       const double rv = reference_variance(*snap->leaves()[r.nearest_leaf], cfg, q[i]);
       // The library factors a float-built Gram matrix: 1e-5 absolute covers cond(K + s^2 I) ~ 1e2
@@ -130,6 +110,7 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
   }
   std::printf("seed %u: %d of %zu queries checked, %d gradients, %d variances, worst |err|/tol %.3f\n", seed,
               checked, q.size(), grads, vars, worst_ratio);
+  EXPECT_EQ(far, 10);
   EXPECT_GT(checked, static_cast<int>(0.9 * static_cast<double>(q.size())));
   EXPECT_GT(grads, 300);
   EXPECT_GT(vars, 300);

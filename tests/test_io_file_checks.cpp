@@ -11,6 +11,7 @@
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using idmp::test::error_of;
@@ -18,14 +19,9 @@ using idmp::test::error_of;
 namespace {
 
 struct IoFileChecks : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("idmp_test_filechecks_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string p(const std::string& name) const { return (dir / name).string(); }
+  idmp::test::TempDir tmp{"filechecks"};
+  const fs::path dir = tmp.path;
+  std::string p(const std::string& name) const { return tmp / name; }
 };
 
 long peak_rss_kb() {

@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "support/errors.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using idmp::test::error_of;
@@ -17,13 +18,9 @@ using idmp::test::error_of;
 namespace {
 
 struct Seq : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("idmp_test_joints_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string p(const std::string& s) const { return (dir / s).string(); }
+  idmp::test::TempDir tmp{"joints", false};  // the sequence writer creates it
+  const fs::path dir = tmp.path;
+  std::string p(const std::string& s) const { return tmp / s; }
 
   // n frames of a tiny camera (one sequence per call, cameras > 1 gives SEQ/cam0, SEQ/cam1).
   void write_sequence(int n, int cameras = 1) {

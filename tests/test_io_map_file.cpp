@@ -7,20 +7,19 @@
 #include <fstream>
 #include <random>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
 struct IoMapFile : ::testing::Test {
-  fs::path dir;
-  std::string path;
+  idmp::test::TempDir tmp{"map"};
+  const fs::path dir = tmp.path;
+  std::string path = tmp / "m.idmpmap";
   Eigen::Matrix3Xd points;
   idmp::MapperConfig cfg;
   void SetUp() override {
-    dir = fs::temp_directory_path() / ("idmp_test_map_" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-    path = (dir / "m.idmpmap").string();
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(-3, 3);
     points.resize(3, 500);
@@ -28,7 +27,6 @@ struct IoMapFile : ::testing::Test {
     cfg.field.kernel = idmp::KernelType::Matern32;
     cfg.eta_dyn_m = 0.0123;
   }
-  void TearDown() override { fs::remove_all(dir); }
 
   std::vector<char> bytes() const {
     std::ifstream in(path, std::ios::binary);

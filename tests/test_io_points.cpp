@@ -8,19 +8,16 @@
 #include <functional>
 #include <random>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
 struct IoPoints : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("idmp_test_points_" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string file(const std::string& n) const { return (dir / n).string(); }
+  idmp::test::TempDir tmp{"points"};
+  const fs::path dir = tmp.path;
+  std::string file(const std::string& n) const { return tmp / n; }
   static Eigen::Matrix3Xd random_points(int n) {
     std::mt19937 rng(42);
     std::uniform_real_distribution<double> u(-10, 10);

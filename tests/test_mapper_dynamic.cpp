@@ -10,6 +10,7 @@
 
 #include "idmp/mapper.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/field_reference.hpp"
 #include "support/sim_scenes.hpp"
 
 using namespace idmp;
@@ -235,7 +236,8 @@ TEST(MapperDynamic, BrokenPoseOrSizeIsRejectedAndChangesNothing) {
   EXPECT_EQ(m.training_points().cols(), n);
 }
 
-// Planner threads query while the map updates: every query sees one complete, unchanging snapshot.
+// Planner threads query while the map updates: every answer is that of one complete snapshot, checked
+// afterwards against a naive double sum over the held snapshot's own training points.
 TEST(MapperDynamic, QueriesDuringUpdatesSeeOnlyCompleteSnapshots) {
 #if defined(__SANITIZE_THREAD__)
   // Debian's oneTBB is not TSan-instrumented, so its internal synchronisation is invisible and every
@@ -251,15 +253,16 @@ TEST(MapperDynamic, QueriesDuringUpdatesSeeOnlyCompleteSnapshots) {
   Mapper m;
   std::atomic<bool> done{false};
   std::atomic<long> queries{0}, bad{0};
+  Eigen::Matrix3Xd q(3, 16);
+  for (int i = 0; i < 16; ++i) q.col(i) = Eigen::Vector3d(-0.6 + 0.08 * i, 0.1, 1.0);
+  // What the planner saw, checked afterwards against a naive sum over the held snapshot's own points.
+  std::vector<std::pair<std::shared_ptr<const FieldSnapshot>, std::vector<double>>> seen;
   std::thread planner([&] {
-    Eigen::Matrix3Xd q(3, 16);
-    for (int i = 0; i < 16; ++i) q.col(i) = Eigen::Vector3d(-0.6 + 0.08 * i, 0.1, 1.0);
-    std::vector<double> d1(16), d2(16);
+    std::vector<double> d(16);
     while (!done.load()) {
       const auto snap = m.snapshot();
-      snap->query(q, {d1, {}, {}});
-      snap->query(q, {d2, {}, {}});  // the same snapshot must answer identically
-      if (d1 != d2) bad.fetch_add(1);
+      snap->query(q, {d, {}, {}});
+      if (seen.size() < 48 && (seen.empty() || seen.back().first != snap)) seen.emplace_back(snap, d);
       queries.fetch_add(1);
     }
   });
@@ -270,8 +273,21 @@ TEST(MapperDynamic, QueriesDuringUpdatesSeeOnlyCompleteSnapshots) {
   }
   done = true;
   planner.join();
-  EXPECT_EQ(bad.load(), 0);
   EXPECT_GT(queries.load(), 0);
+  ASSERT_FALSE(seen.empty());
+  for (const auto& [snap, d] : seen) {
+    const auto pts = test::reference_points(*snap);
+    for (int i = 0; i < 16; ++i) {
+      if (pts.empty()) {
+        EXPECT_TRUE(std::isinf(d[static_cast<std::size_t>(i)]));
+        continue;
+      }
+      const test::RefResult r = test::reference_query(pts, snap->config(), q.col(i));
+      if (!test::reference_decided(r)) continue;
+      if (std::abs(d[static_cast<std::size_t>(i)] - r.d) > test::reference_tolerance(r, snap->config()).d) bad.fetch_add(1);
+    }
+  }
+  EXPECT_EQ(bad.load(), 0);
   // Each published snapshot is whole: it holds exactly the map's points of its update.
   EXPECT_EQ(published.back()->num_training_points(), m.snapshot()->num_training_points());
 }

@@ -14,20 +14,16 @@
 #include "idmp/observed_space.hpp"
 #include "support/errors.hpp"
 #include "support/observed_scene.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace idmp;
 
 namespace {
 struct ObservedIo : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("idmp_test_observed_io_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string p(const std::string& s) const { return (dir / s).string(); }
+  idmp::test::TempDir tmp{"observed_io"};
+  const fs::path dir = tmp.path;
+  std::string p(const std::string& s) const { return tmp / s; }
   static std::vector<char> bytes(const std::string& f) {
     std::ifstream in(f, std::ios::binary);
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};

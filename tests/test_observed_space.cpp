@@ -90,8 +90,7 @@ TEST(ObservedSpace, EveryVoxelMatchesTheExactGeometry) {
   const Eigen::Isometry3d T = ObservedScene::pose({0, 0, 0});
   ObservedSpace obs(config());
   const DepthFrame f = scene.render(T);
-  const char ok = 1;
-  obs.integrate(std::span<const DepthFrame>(&f, 1), std::span<const char>(&ok, 1));
+  test::integrate_one(obs, f);
   const auto snap = obs.snapshot();
   const auto q = grid_centres();
   const auto got = answers(*snap, q);
@@ -117,8 +116,7 @@ TEST(ObservedSpace, NamedRegions) {
   const ObservedScene scene;
   ObservedSpace obs(config());
   const DepthFrame f = scene.render(ObservedScene::pose({0, 0, 0}));
-  const char ok = 1;
-  obs.integrate(std::span<const DepthFrame>(&f, 1), std::span<const char>(&ok, 1));
+  test::integrate_one(obs, f);
   const auto s = obs.snapshot();
   EXPECT_TRUE(s->observed(Eigen::Vector3d(0.8, 0.02, 0.02)));    // in front of the box
   EXPECT_TRUE(s->observed(Eigen::Vector3d(1.21, 0.02, 0.02)));   // the box's visible face
@@ -132,8 +130,7 @@ TEST(ObservedSpace, NamedRegions) {
   EXPECT_FALSE(s->observed(Eigen::Vector3d(3.3, -0.8, 0.02)));   // behind the wall
   // Without the health guard's consent, no-return pixels mark nothing.
   ObservedSpace guarded(config());
-  const char no = 0;
-  guarded.integrate(std::span<const DepthFrame>(&f, 1), std::span<const char>(&no, 1));
+  test::integrate_one(guarded, f, false);
   EXPECT_FALSE(guarded.snapshot()->observed(Eigen::Vector3d(1.8, 0.8, 0.02)));
   EXPECT_TRUE(guarded.snapshot()->observed(Eigen::Vector3d(2.6, -0.8, 0.02)));
 }
@@ -163,8 +160,7 @@ TEST(ObservedSpace, BlindedCameraMarksNothingBeyondWhatItMeasured) {
   EXPECT_LT(after->num_observed_voxels() - before->num_observed_voxels(), 100u);
   // The same frame from a healthy camera would have cleared the open side: the guard is what stops it.
   ObservedSpace healthy(config());
-  const char ok = 1;
-  healthy.integrate(std::span<const DepthFrame>(&patch, 1), std::span<const char>(&ok, 1));
+  test::integrate_one(healthy, patch);
   EXPECT_TRUE(healthy.snapshot()->observed(open_side));
 }
 
@@ -206,8 +202,7 @@ TEST(ObservedSpace, MemoryHoldsOnlyObservedBricks) {
   const ObservedScene scene;
   ObservedSpace obs(config());
   const DepthFrame f = scene.render(ObservedScene::pose({0, 0, 0}));
-  const char ok = 1;
-  obs.integrate(std::span<const DepthFrame>(&f, 1), std::span<const char>(&ok, 1));
+  test::integrate_one(obs, f);
   const auto s = obs.snapshot();
   std::size_t total = 0;
   for (const auto& [k, b] : s->bricks()) {

@@ -141,4 +141,39 @@ inline double reference_variance(const LeafModel& m, const FieldConfig& cfg, con
   return std::max(0.0, 1.0 - ks.dot(A.llt().solve(ks)));
 }
 
+/// The bounds are first order and add magnitudes; 4x covers the second-order rest.
+constexpr double kSafety = 4.0;
+
+/// False where negative alphas nearly cancel the sum: its sign (and so the branch taken) is then not
+/// decided at the float path's precision, and the query is compared with nothing.
+inline bool reference_decided(const RefResult& r) { return r.S > 2.0 * kSafety * (r.err_S + r.truncated); }
+
+/// How far the float fast path may be from the reference at one query (grad only where d > l / 4).
+struct RefTolerance {
+  double d, g;
+  bool grad_checked;
+};
+
+/// Maps the reference's error bounds on S and G to distance and gradient.
+inline RefTolerance reference_tolerance(const RefResult& r, const FieldConfig& cfg) {
+  const double l = cfg.length_scale_m;
+  const double dlog = kSafety * (r.err_S + r.truncated) / r.S;  // on ln S
+  double td;
+  if (cfg.kernel == KernelType::SquaredExponential) {
+    const double dd2 = 2.0 * l * l * dlog;  // d^2 = r0^2 - 2 l^2 ln S
+    td = dd2 / std::max(r.d, std::sqrt(dd2));
+  } else {
+    const double U = std::sqrt(3.0) * r.d / l;  // dU/dc = (1 + U) / U; near 0, U ~ sqrt(2 c)
+    td = l / std::sqrt(3.0) * (1.0 + U) * dlog / std::max(U, std::sqrt(dlog));
+  }
+  td += 1e-12;
+  const bool grad_checked = r.d > 0.25 * l;
+  // grad d = -factor * G / S with factor 1 / d (SE) or (sqrt3 / l) (1 + U) / U (Matern).
+  const double U = std::sqrt(3.0) * r.d / l;
+  const double factor = cfg.kernel == KernelType::SquaredExponential ? 1.0 / r.d : std::sqrt(3.0) / l * (1.0 + U) / U;
+  const double tg =
+      grad_checked ? kSafety * (r.err_G + r.truncated_G) / r.S * factor + r.grad.norm() * (dlog + td / r.d) : 0.0;
+  return {td, tg, grad_checked};
+}
+
 }  // namespace idmp::test

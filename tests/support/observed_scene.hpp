@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "idmp/camera.hpp"
+#include "idmp/observed_space.hpp"
 
 namespace idmp::test {
 
@@ -69,5 +70,11 @@ struct ObservedScene {
     return f;
   }
 };
+
+/// One frame into obs, with the health guard's verdict for its camera (false: no-return pixels mark nothing).
+inline void integrate_one(ObservedSpace& obs, const DepthFrame& f, bool camera_healthy = true) {
+  const char ok = camera_healthy ? 1 : 0;
+  obs.integrate(std::span<const DepthFrame>(&f, 1), std::span<const char>(&ok, 1));
+}
 
 }  // namespace idmp::test
