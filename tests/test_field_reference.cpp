@@ -9,6 +9,8 @@
 // (float round-off of every term, plus whatever the truncation may drop), times a safety factor.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <random>
 
 #include "idmp/distance_field.hpp"
@@ -74,17 +76,21 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
   std::vector<double> d(q.size()), g(3 * q.size()), v(q.size());
   snap->query(Q, {d, g, v});
   int checked = 0, grads = 0, vars = 0, far = 0;
-  double worst_ratio = 0.0;
+  double worst_ratio = 0.0, worst_g_ratio = 0.0, worst_var = 0.0;
   for (std::size_t i = 0; i < q.size(); ++i) {
     const RefResult r = reference_query(pts, cfg, q[i]);
     // Where negative alphas nearly cancel the sum, its sign (and so the branch) is not decided by the
     // float path's precision; those points are few and checked against nothing.
     if (q[i].norm() > 1.0e3) {
-      // Kilometres out the snapshot answers with the nearest point in double (its far branch): that is
-      // the method's field to within l^2 |ln S| / r0 (d^2 = r0^2 - 2 l^2 ln S).
+      // Kilometres out the snapshot answers with the nearest point in double (its far branch). That is
+      // the SE field to within l^2 |ln S| / r0 (d^2 = r0^2 - 2 l^2 ln S); the Matern field lies
+      // (l / sqrt3)(ln(1 + u0) - ln S) nearer (from u - ln(1 + u) = u0 - ln S).
       const double l = cfg.length_scale_m;
       EXPECT_NEAR(d[i], r.r0, 1e-9 * r.r0) << "far query " << i;
-      EXPECT_NEAR(d[i], r.d, l * l * std::abs(std::log(r.S)) / r.r0 + 1e-9 * r.r0) << "far query " << i;
+      const double gap = cfg.kernel == KernelType::SquaredExponential
+                             ? l * l * std::abs(std::log(r.S)) / r.r0
+                             : l / std::sqrt(3.0) * (std::log1p(std::sqrt(3.0) * r.r0 / l) + std::abs(std::log(r.S)));
+      EXPECT_NEAR(d[i], r.d, gap + 1e-9 * r.r0) << "far query " << i;
       ++far;
       continue;
     }
@@ -96,6 +102,7 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
     if (t.grad_checked) {
       ++grads;
       const Eigen::Vector3d gi(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
+      worst_g_ratio = std::max(worst_g_ratio, (gi - r.grad).norm() / t.g);
       EXPECT_LE((gi - r.grad).norm(), t.g) << "query " << i << " gradient " << gi.transpose() << " vs "
                                            << r.grad.transpose();
     }
@@ -106,10 +113,11 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
       // The library factors a float-built Gram matrix: 1e-5 absolute covers cond(K + s^2 I) ~ 1e2
       // (s^2 = 3e-2, leaf sizes here) times float round-off.
       EXPECT_NEAR(v[i], rv, 1e-5) << "query " << i;
+      worst_var = std::max(worst_var, std::abs(v[i] - rv));
     }
   }
-  std::printf("seed %u: %d of %zu queries checked, %d gradients, %d variances, worst |err|/tol %.3f\n", seed,
-              checked, q.size(), grads, vars, worst_ratio);
+  std::printf("seed %u: %d of %zu checked, %d gradients, %d variances; worst |err|/tol: distance %.3f, gradient %.3f;"
+              " worst variance error %.1e\n", seed, checked, q.size(), grads, vars, worst_ratio, worst_g_ratio, worst_var);
   EXPECT_EQ(far, 10);
   EXPECT_GT(checked, static_cast<int>(0.9 * static_cast<double>(q.size())));
   EXPECT_GT(grads, 300);

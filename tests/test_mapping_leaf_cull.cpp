@@ -118,11 +118,15 @@ void check(const Case& cs, const std::vector<CellKey>& got_sorted, const char* w
     const Eigen::Vector3d lo(k.x * kLeaf_m, k.y * kLeaf_m, k.z * kLeaf_m), hi = lo + Eigen::Vector3d::Constant(kLeaf_m);
     int want = -1;
     for (const auto& c : cs.cams) want = std::max(want, box_vs_cam(c, lo, hi));
-    if (want != 0) EXPECT_EQ(got.count(k) == 1, want == 1) << which << ": leaf " << k.x << " " << k.y << " " << k.z;
+    if (want != 0) {
+      EXPECT_EQ(got.count(k) == 1, want == 1) << which << ": leaf " << k.x << " " << k.y << " " << k.z;
+    }
     bool has_inside = false, has_outside = false;
     for (PointId id : cs.store.leaf_points(k))
       for (const auto& c : cs.cams) (c.contains(cs.store.position(id)) ? has_inside : has_outside) = true;
-    if (has_inside) EXPECT_EQ(got.count(k), 1u) << which << ": leaf with a point in view dropped";
+    if (has_inside) {
+      EXPECT_EQ(got.count(k), 1u) << which << ": leaf with a point in view dropped";
+    }
     if (has_inside && has_outside) ++*straddling;
   }
   for (const auto& k : got) EXPECT_TRUE(cs.store.leaves().count(k)) << which << ": leaf not in the store";
