@@ -110,9 +110,9 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
     if (r.r1_other_leaf - r.r0 > 1e-5) {
       ++vars;
       const double rv = reference_variance(*snap->leaves()[r.nearest_leaf], cfg, q[i]);
-      // The library factors a float-built Gram matrix: 1e-5 absolute covers cond(K + s^2 I) ~ 1e2
-      // (s^2 = 3e-2, leaf sizes here) times float round-off.
-      EXPECT_NEAR(v[i], rv, 1e-5) << "query " << i;
+      // The library factors a float-built Gram matrix (entries off by ~1e-7): seen up to 1.3e-7 over
+      // these seeds; 1e-6 leaves room for cond(K + s^2 I) ~ 1e1-1e2 at s^2 = 3e-2.
+      EXPECT_NEAR(v[i], rv, 1e-6) << "query " << i;
       worst_var = std::max(worst_var, std::abs(v[i] - rv));
     }
   }
