@@ -15,6 +15,9 @@ foreach(src ${IDMP_TEST_SRC})
   target_compile_definitions(${name} PRIVATE IDMP_TEST_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                                 IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   idmp_target_flags(${name})
+  if(name STREQUAL "test_fuzz_regressions")  # finds its inputs here, not via __FILE__ (relative under ccache)
+    target_compile_definitions(${name} PRIVATE IDMP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 

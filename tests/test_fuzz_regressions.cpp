@@ -45,7 +45,8 @@ void PrintTo(const Case& c, std::ostream* os) { *os << c.target << "/" << c.file
 
 std::vector<Case> cases() {
   std::vector<Case> out;
-  const fs::path root = fs::path(__FILE__).parent_path() / "fuzz_regressions";
+  // Not __FILE__: ccache's CCACHE_BASEDIR makes it relative to the build directory.
+  const fs::path root = fs::path(IDMP_TEST_SOURCE_DIR) / "fuzz_regressions";
   for (const auto& [target, entry] : entries()) {
     if (!fs::is_directory(root / target)) continue;
     for (const auto& f : fs::directory_iterator(root / target))
