@@ -15,7 +15,8 @@ foreach(src ${IDMP_TEST_SRC})
   if(name MATCHES "^test_cli")
     target_link_libraries(${name} PRIVATE idmp_app)
   endif()
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libidmp/src)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libidmp/src
+                                             ${PROJECT_SOURCE_DIR}/libidmp/src/mapping)
   target_compile_definitions(${name} PRIVATE IDMP_TEST_BINARY_DIR="${PROJECT_BINARY_DIR}" IDMP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                                 IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   idmp_target_flags(${name})
