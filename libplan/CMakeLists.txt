@@ -6,7 +6,9 @@ add_library(idmp::plan ALIAS idmp_plan)
 set_target_properties(idmp_plan PROPERTIES EXPORT_NAME plan OUTPUT_NAME idmp_plan)
 target_include_directories(idmp_plan PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  # libidmp's private io/json_visit.hpp (header-only): the same typed JSON assignment as config_json.cpp.
+  PRIVATE ${PROJECT_SOURCE_DIR}/libidmp/src)
 target_link_libraries(idmp_plan PUBLIC idmp ompl::ompl fcl PRIVATE nlohmann_json::nlohmann_json)
 idmp_target_flags(idmp_plan)
 install(TARGETS idmp_plan EXPORT idmpTargets

@@ -129,7 +129,7 @@ int run_run_command(const std::vector<std::string>& args) {
     if (const auto p = a.get(opt)) require_parent_dir(a, opt, *p);
   std::ofstream frames_csv(fs::path(out_dir) / "frames.csv");
   if (!frames_csv) a.fail("--out: cannot write '" + (fs::path(out_dir) / "frames.csv").string() + "'");
-  frames_csv << "frame,points_in,train_points,fused,removed,inserted,update_ms\n";
+  write_frames_csv_header(frames_csv);
 
   // 2. The mapping loop.
   idmp::Mapper mapper(cfg);
@@ -146,8 +146,7 @@ int run_run_command(const std::vector<std::string>& args) {
     const idmp::UpdateStats st = mapper.update(frames, robot_W);
     const double update_ms = ms_since(t0);
     report.add(st, update_ms);
-    frames_csv << i << ',' << st.points_in << ',' << st.train_points << ',' << st.fused << ',' << st.removed << ','
-               << st.inserted << ',' << update_ms << '\n';
+    write_frames_csv_row(frames_csv, i, st, update_ms);
     if (queries && query_frames.count(i)) {
       const auto snap = mapper.snapshot();
       report.query_us += answer_queries(*snap, *queries, d, g, v, &sd);

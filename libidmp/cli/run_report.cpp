@@ -10,6 +10,8 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <string_view>
+#include <type_traits>
 
 #include "commands.hpp"
 
@@ -44,32 +46,40 @@ std::string clock_text(double s) {
 
 void RunReport::add(const UpdateStats& st, double wall_ms) {
   update_ms.push_back(wall_ms);
-  stage_sum.ms_points += st.ms_points;
-  stage_sum.ms_frustum_field += st.ms_frustum_field;
-  stage_sum.ms_cull += st.ms_cull;
-  stage_sum.ms_query += st.ms_query;
-  stage_sum.ms_rules += st.ms_rules;
-  stage_sum.ms_refit += st.ms_refit;
-  stage_sum.ms_total += st.ms_total;
   stage_frames.push_back(st);
+}
+
+// Every stage time of UpdateStats (its ms_<stage> fields) as (stage, one value per frame), in the
+// visitor's order. summary.json names a stage without the "ms_" prefix ("refit" for ms_refit).
+std::vector<std::pair<std::string, std::vector<double>>> RunReport::stage_columns() const {
+  std::vector<std::pair<std::string, std::vector<double>>> cols;
+  UpdateStats{}.for_each_field([&](std::string_view name, const auto& v) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, double>)
+      if (name.starts_with("ms_")) cols.emplace_back(std::string(name.substr(3)), std::vector<double>{});
+  });
+  for (const UpdateStats& st : stage_frames) {
+    std::size_t k = 0;
+    st.for_each_field([&](std::string_view name, const auto& v) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(v)>, double>)
+        if (name.starts_with("ms_")) cols[k++].second.push_back(v);
+    });
+  }
+  return cols;
 }
 
 // Medians per stage: a profile reader compares stages frame by frame, and the first frames (empty map)
 // or a single slow frame would pull a mean away from the typical frame.
 nlohmann::ordered_json RunReport::stage_medians() const {
-  auto med = [this](double UpdateStats::*ms) {
-    std::vector<double> v;
-    v.reserve(stage_frames.size());
-    for (const auto& st : stage_frames) v.push_back(st.*ms);
-    return median(std::move(v));
-  };
-  return {{"points", med(&UpdateStats::ms_points)},
-          {"frustum_field", med(&UpdateStats::ms_frustum_field)},
-          {"cull", med(&UpdateStats::ms_cull)},
-          {"query", med(&UpdateStats::ms_query)},
-          {"rules", med(&UpdateStats::ms_rules)},
-          {"refit", med(&UpdateStats::ms_refit)},
-          {"total", med(&UpdateStats::ms_total)}};
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (auto& [stage, ms] : stage_columns()) j[stage] = median(std::move(ms));
+  return j;
+}
+
+nlohmann::ordered_json RunReport::stage_means() const {
+  const double n = static_cast<double>(std::max<std::size_t>(update_ms.size(), 1));
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const auto& [stage, ms] : stage_columns()) j[stage] = std::accumulate(ms.begin(), ms.end(), 0.0) / n;
+  return j;
 }
 
 void RunReport::measure_sample_queries(const FieldSnapshot& field, const Eigen::Matrix3Xd& P) {
@@ -90,7 +100,6 @@ void RunReport::measure_sample_queries(const FieldSnapshot& field, const Eigen::
 }
 
 void RunReport::write_summary(const std::string& path, Eigen::Index train_points, const nlohmann::ordered_json& extra) const {
-  const double n = static_cast<double>(std::max<std::size_t>(update_ms.size(), 1));
   nlohmann::ordered_json j = {
       {"frames", update_ms.size()},
       {"update_ms_mean", mean(update_ms)},
@@ -98,14 +107,7 @@ void RunReport::write_summary(const std::string& path, Eigen::Index train_points
       {"update_ms_p95", percentile(update_ms, 95.0)},
       {"update_ms_max", update_ms.empty() ? 0.0 : *std::max_element(update_ms.begin(), update_ms.end())},
       {"load_ms_mean", mean(load_ms)},
-      {"stage_ms_mean",
-       {{"points", stage_sum.ms_points / n},
-        {"frustum_field", stage_sum.ms_frustum_field / n},
-        {"cull", stage_sum.ms_cull / n},
-        {"query", stage_sum.ms_query / n},
-        {"rules", stage_sum.ms_rules / n},
-        {"refit", stage_sum.ms_refit / n},
-        {"total", stage_sum.ms_total / n}}},
+      {"stage_ms_mean", stage_means()},
       {"stages_ms_median", stage_medians()},
       {"query_us_per_point", query_points ? query_us / static_cast<double>(query_points) : 0.0},
       {"query_points", query_points},
@@ -122,6 +124,21 @@ void RunReport::write_summary(const std::string& path, Eigen::Index train_points
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) throw InvalidInput("cannot write '" + path + "'");
+}
+
+void write_frames_csv_header(std::ostream& out) {
+  out << "frame";
+  for (const char* name : kFramesCsvCounts) out << ',' << name;
+  out << ",update_ms\n";
+}
+
+void write_frames_csv_row(std::ostream& out, std::size_t frame, const UpdateStats& st, double update_ms) {
+  out << frame;
+  for (std::string_view col : kFramesCsvCounts)
+    st.for_each_field([&](std::string_view name, const auto& v) {
+      if (name == col) out << ',' << v;
+    });
+  out << ',' << update_ms << '\n';
 }
 
 Progress::Progress(std::size_t total, bool quiet) : total_(total), tty_(::isatty(STDERR_FILENO) == 1), quiet_(quiet) {}

@@ -1,66 +1,22 @@
-// Planner configs <-> JSON through their for_each_field visitors (the same pattern as the mapper's
-// config_json.cpp in libidmp).
+// Planner configs <-> JSON through their for_each_field visitors, with the typed JSON assignment the
+// mapper's config_json.cpp uses (libidmp/src/io/json_visit.hpp).
 #include "idmp/plan/plan_config.hpp"
 
 #include <fstream>
-#include <limits>
-#include <nlohmann/json.hpp>
 #include <sstream>
-#include <type_traits>
 
 #include "idmp/types.hpp"
+#include "io/json_visit.hpp"
 
 namespace idmp::plan {
 namespace {
 using json = nlohmann::ordered_json;
+using io_detail::apply_json_object;
+using io_detail::json_key_error;
 
-[[noreturn]] void key_error(const std::string& source, const std::string& key, const std::string& what) {
-  throw InvalidInput(source + ": key '" + key + "': " + what);
-}
-
-template <class T>
-void assign(T& member, const json& v, const std::string& source, const std::string& key) {
-  if constexpr (std::is_same_v<T, bool>) {
-    if (!v.is_boolean()) key_error(source, key, "expected true or false, got " + v.dump());
-    member = v.get<bool>();
-  } else if constexpr (std::is_same_v<T, double>) {
-    if (!v.is_number()) key_error(source, key, "expected a number, got " + v.dump());
-    member = v.get<double>();
-  } else if constexpr (std::is_integral_v<T>) {
-    if (!v.is_number_integer()) key_error(source, key, "expected an integer, got " + v.dump());
-    const auto i = v.get<long long>();
-    if (i < static_cast<long long>(std::numeric_limits<T>::min()) || i > static_cast<long long>(std::numeric_limits<T>::max()))
-      key_error(source, key, "integer out of range");
-    member = static_cast<T>(i);
-  } else {
-    static_assert(sizeof(T) == 0, "plan_config: add a JSON mapping for this field type");
-  }
-}
-
-// Applies every key of `obj` to the visitor-owning struct `s`; names keys as prefix + key.
-template <class S>
-void apply_object(S& s, const json& obj, const std::string& source, const std::string& prefix) {
-  if (!obj.is_object()) key_error(source, prefix.empty() ? "(top level)" : prefix.substr(0, prefix.size() - 1), "expected an object");
-  for (const auto& item : obj.items()) {
-    const std::string key = item.key();
-    const json& value = item.value();
-    bool found = false;
-    std::string known;
-    s.for_each_field([&](const char* name, auto& member) {
-      known += (known.empty() ? "" : ", ") + std::string(name);
-      if (key == name) {
-        found = true;
-        assign(member, value, source, prefix + key);
-      }
-    });
-    if (!found) key_error(source, prefix + key, "unknown key (known: " + known + ")");
-  }
-}
-
-template <class S>
-json to_object(S s) {  // by value: the visitors take non-const members
+json to_object(const auto& s) {
   json j = json::object();
-  s.for_each_field([&](const char* name, auto& member) { j[name] = member; });
+  io_detail::put_json_fields(j, s);
   return j;
 }
 }  // namespace
@@ -77,18 +33,18 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
   for (const auto& item : j.items()) {
     const std::string key = item.key();
     if (key == "chomp") {
-      apply_object(r.chomp, item.value(), source, "chomp.");
+      apply_json_object(r.chomp, item.value(), source, "chomp.");
     } else if (key == "reactive") {
-      apply_object(r.reactive, item.value(), source, "reactive.");
+      apply_json_object(r.reactive, item.value(), source, "reactive.");
     } else if (key == "ompl") {
-      apply_object(r.ompl, item.value(), source, "ompl.");
+      apply_json_object(r.ompl, item.value(), source, "ompl.");
     } else if (key == "interactive") {
-      apply_object(r.interactive, item.value(), source, "interactive.");
+      apply_json_object(r.interactive, item.value(), source, "interactive.");
     } else {
       json one = json::object();
       one[key] = item.value();
       try {
-        apply_object(r, one, source, "");
+        apply_json_object(r, one, source, "");
       } catch (const InvalidInput&) {
         bool known_top = false;
         std::string known = "chomp, reactive, ompl, interactive";
@@ -97,7 +53,7 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
           known_top = known_top || key == name;
           known += std::string(", ") + name;
         });
-        if (!known_top) key_error(source, key, "unknown key (known: " + known + ")");
+        if (!known_top) json_key_error(source, key, "unknown key (known: " + known + ")");
         throw;
       }
     }
@@ -132,8 +88,7 @@ std::string plan_config_to_json(const PlanRequest& req, int indent) {
   j["reactive"] = to_object(req.reactive);
   j["ompl"] = to_object(req.ompl);
   j["interactive"] = to_object(req.interactive);
-  PlanRequest r = req;
-  r.for_each_field([&](const char* name, auto& member) { j[name] = member; });
+  io_detail::put_json_fields(j, req);
   return j.dump(indent);
 }
 

@@ -17,21 +17,10 @@
 namespace idmp_py {
 namespace {
 
+// Every UpdateStats field under its C++ name (the visitor lists them all, so none is left out).
 py::dict update_stats(const idmp::UpdateStats& s) {
   py::dict d;
-  d["points_in"] = s.points_in;
-  d["fused"] = s.fused;
-  d["removed"] = s.removed;
-  d["inserted"] = s.inserted;
-  d["train_points"] = s.train_points;
-  d["refit_leaves"] = s.refit_leaves;
-  d["ms_points"] = s.ms_points;
-  d["ms_frustum_field"] = s.ms_frustum_field;
-  d["ms_cull"] = s.ms_cull;
-  d["ms_query"] = s.ms_query;
-  d["ms_rules"] = s.ms_rules;
-  d["ms_refit"] = s.ms_refit;
-  d["ms_total"] = s.ms_total;
+  s.for_each_field([&](const char* name, const auto& v) { d[name] = v; });
   return d;
 }
 

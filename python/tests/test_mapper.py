@@ -37,6 +37,18 @@ def test_update_from_rendered_plane(rng, coarse_config):
     assert np.mean(g[:, 2]) > 0.97 and np.all(v >= 0)
 
 
+def test_update_stats_dict_has_every_field(coarse_config):
+    """The dict is filled by UpdateStats' field visitor: every count (refit_leaves too) and stage time."""
+    m = idmp.Mapper(coarse_config)
+    stats = m.update(floor_depth(), K, T)
+    counts = {"points_in", "fused", "removed", "inserted", "train_points", "refit_leaves"}
+    stages = {"ms_" + s for s in ("points", "frustum_field", "cull", "query", "rules", "refit", "total")}
+    assert set(stats) == counts | stages
+    assert all(isinstance(stats[k], int) for k in counts)
+    assert all(isinstance(stats[k], float) for k in stages)
+    assert stats["refit_leaves"] > 0  # the first update fits every leaf its points fall in
+
+
 def test_uint16_with_scale_matches_float(rng, coarse_config):
     depth = floor_depth()
     mm = np.round(depth * 1000).astype(np.uint16)

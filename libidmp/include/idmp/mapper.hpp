@@ -3,6 +3,8 @@
 // insertion, refit, and publication of an immutable snapshot.
 #include <memory>
 #include <span>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "idmp/camera.hpp"
@@ -117,19 +119,45 @@ struct MapperConfig {
 const char* to_string(CullMethod c);
 CullMethod cull_from_string(const std::string& s);
 
-/// What one update did, with the time of each stage in milliseconds.
 /// One collision sphere of a robot in view, at the joint state of the frame (world frame).
 struct RobotSphere {
   Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
   double radius_m = 0.0;
 };
 
+/// What one update did, with the time of each stage in milliseconds.
 struct UpdateStats {
   std::size_t points_in = 0;  ///< downsampled points of the frame(s)
   std::size_t fused = 0, removed = 0, inserted = 0;
   std::size_t train_points = 0;  ///< training points of the map after the update
   std::size_t refit_leaves = 0;  ///< leaves refitted (changed, or within reach of a change)
   double ms_points = 0, ms_frustum_field = 0, ms_cull = 0, ms_query = 0, ms_rules = 0, ms_refit = 0, ms_total = 0;
+
+  /// Visits every field once, in declaration order, as f(name, member): the counts (std::size_t), then
+  /// the stage times (double, named ms_<stage>). The CLI, the Python dict and the tools take the stats
+  /// from here, so a field added above reaches them all.
+  template <class F>
+  void for_each_field(F&& f) const {
+    f("points_in", points_in);
+    f("fused", fused);
+    f("removed", removed);
+    f("inserted", inserted);
+    f("train_points", train_points);
+    f("refit_leaves", refit_leaves);
+    f("ms_points", ms_points);
+    f("ms_frustum_field", ms_frustum_field);
+    f("ms_cull", ms_cull);
+    f("ms_query", ms_query);
+    f("ms_rules", ms_rules);
+    f("ms_refit", ms_refit);
+    f("ms_total", ms_total);
+  }
+  /// The same with mutable members (one list: the const one, on this non-const object).
+  template <class F>
+  void for_each_field(F&& f) {
+    std::as_const(*this).for_each_field(
+        [&](const char* name, const auto& v) { f(name, const_cast<std::remove_cvref_t<decltype(v)>&>(v)); });
+  }
 };
 
 /// Incremental IDMP mapper over one or several depth cameras.

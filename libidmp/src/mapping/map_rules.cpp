@@ -1,0 +1,161 @@
+#include "map_rules.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "fusion.hpp"
+#include "removal.hpp"
+
+namespace idmp::detail {
+namespace {
+
+// Snap: the point's space was seen empty, but only just (less than removal_immediate_gap_m in front of
+// the current surface): real depth with pose drift and calibration error displaces static surfaces that
+// much between views, so the point moves onto the current surface instead of being deleted.
+enum class Action : std::uint8_t { Keep, Fuse, Snap, Remove };
+
+// What happens to each map point in view. Updates the no-return votes of the points it judges.
+std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const DepthFrame> frames,
+                                   std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
+                                   const ViewPoints& view, std::vector<std::uint8_t>& clear_votes) {
+  const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
+                                 cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
+  const std::vector<PointId>& ids = view.ids;
+  const std::vector<double>& d = view.d_m;
+  std::vector<Action> act(ids.size(), Action::Keep);
+  tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
+    const Eigen::Vector3d p = view.points_W.col(static_cast<Eigen::Index>(i));
+    std::uint8_t& votes = clear_votes[ids[i]];
+    for (const RobotSphere& s : robot_W) {
+      const double r = s.radius_m + cfg.self_filter_margin_m;  // the zone whose readings are not mapped
+      if ((p - s.center_W).squaredNorm() < r * r) {
+        act[i] = Action::Remove;  // the robot occupies this space: the point is the robot itself
+        return;
+      }
+    }
+    if (d[i] <= cfg.eta_fuse_m) {  // on a current surface
+      act[i] = Action::Fuse;
+      votes = 0;
+      return;
+    }
+    // Removal needs positive evidence: the Frustum Field has no surface near the point, and a camera
+    // saw its space empty (readings behind it, or no return at all) with no camera seeing it there.
+    bool through = false, immediate = false, no_return = false;
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+      const DepthFrame& f = frames[c];
+      const double z = (p - f.T_W_C.translation()).norm();
+      const double sigma3 = 3.0 * cfg.depth_noise_m_per_m2 * z * z;
+      if (!(d[i] > std::max(cfg.eta_dyn_m, sigma3))) continue;  // within this camera's noise of a surface
+      const detail::CameraEvidence e = detail::removal_evidence(f, p, rp, no_return_ok[c] != 0);
+      if (e.kind == detail::Evidence::Supported) {
+        through = immediate = no_return = false;
+        break;
+      }
+      through = through || e.kind == detail::Evidence::SeenThrough;
+      immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg.removal_immediate_gap_m);
+      // A point a pose error away from a current surface may be its displaced edge: no-return
+      // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
+      const double pose_reach = cfg.removal_pose_tolerance_m + z * cfg.removal_pose_tolerance_rad;
+      no_return = no_return || (e.kind == detail::Evidence::NoReturn && d[i] > cfg.eta_dyn_m + pose_reach);
+    }
+    votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
+    if (immediate || (no_return && !through && votes >= cfg.no_return_clear_frames)) act[i] = Action::Remove;
+    else if (through) act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : Action::Remove;
+  });
+  return act;
+}
+
+// Removes the points judged Remove and moves fused / snapped ones by the running mean of the observed
+// surfaces. Returns the fused (moved) count in .fused and the removed count in .removed.
+RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, const std::vector<Action>& act,
+                           MapState& map) {
+  const std::vector<PointId>& ids = view.ids;
+  const std::vector<double>& d = view.d_m;
+  const std::vector<double>& g = view.grad;
+  std::vector<PointId> removed, moved;
+  std::vector<Eigen::Vector3d> moved_to;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (act[i] == Action::Remove) {
+      removed.push_back(ids[i]);
+    } else if (act[i] == Action::Fuse || act[i] == Action::Snap) {
+      std::uint8_t& n = map.observations[ids[i]];
+      if (act[i] == Action::Snap) n = 0;
+      const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
+      const Eigen::Vector3d step = d[i] / (1.0 + n) * grad;
+      n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg.fuse_max_observations));
+      if (step.norm() >= cfg.fuse_min_step_m) {
+        moved.push_back(ids[i]);
+        moved_to.push_back(view.points_W.col(static_cast<Eigen::Index>(i)) - step);
+      }
+    }
+  }
+  for (PointId id : removed) map.index.release(id);
+  map.field.remove(removed);
+  Eigen::Matrix3Xd M(3, static_cast<Eigen::Index>(moved.size()));
+  for (std::size_t i = 0; i < moved.size(); ++i) M.col(static_cast<Eigen::Index>(i)) = moved_to[i];
+  map.field.move(moved, M);
+  // A point fused out of its voxel takes the voxel it is in now if that has room, else keeps its own;
+  // a snapped one always gives its old voxel up.
+  const PointStore& store = map.field.points();
+  auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (act[i] != Action::Fuse && act[i] != Action::Snap) continue;
+    const PointId id = ids[i];
+    const Eigen::Vector3d n = store.normal(id).cast<double>();
+    if (act[i] == Action::Snap) map.index.release(id);  // it left its surface: the voxel is free again
+    map.index.move(id, store.position(id), n, normal_of);
+  }
+  RuleCounts counts;
+  counts.fused = moved.size();
+  counts.removed = removed.size();
+  return counts;
+}
+
+// Insertion: one point per observed surface voxel (and orientation), unless a point of a neighbouring
+// voxel already stands for the same surface. Returns how many points it inserted.
+std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
+                         MapState& map) {
+  const PointStore& store = map.field.points();
+  const Eigen::Matrix3Xd& P = samples.points_W;
+  std::vector<Eigen::Vector3d> cams;
+  for (const auto& f : frames) cams.push_back(f.T_W_C.translation());
+  const std::vector<char> fresh = detail::novel_samples(
+      samples, store, map.index, cams,
+      {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2});
+  std::vector<Eigen::Index> ins;
+  for (Eigen::Index j = 0; j < P.cols(); ++j)
+    if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
+  Eigen::Matrix3Xd I(3, static_cast<Eigen::Index>(ins.size())), N(3, static_cast<Eigen::Index>(ins.size()));
+  for (std::size_t i = 0; i < ins.size(); ++i)
+    I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]), N.col(static_cast<Eigen::Index>(i)) = samples.normals_W.col(ins[i]);
+  const std::vector<PointId> new_ids = map.field.insert(I, N);
+  auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
+  for (std::size_t i = 0; i < new_ids.size(); ++i) {
+    const PointId id = new_ids[i];
+    grow_per_point(map.observations, map.clear_votes, id);
+    map.observations[id] = 0;
+    map.clear_votes[id] = 0;
+    map.index.claim(id, I.col(static_cast<Eigen::Index>(i)), N.col(static_cast<Eigen::Index>(i)), normal_of);
+  }
+  return new_ids.size();
+}
+
+}  // namespace
+
+void grow_per_point(std::vector<std::uint8_t>& observations, std::vector<std::uint8_t>& clear_votes, PointId id) {
+  if (observations.size() <= id) observations.resize(2 * static_cast<std::size_t>(id) + 16, 0);
+  if (clear_votes.size() < observations.size()) clear_votes.resize(observations.size(), 0);
+}
+
+RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
+                           std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
+                           const FramePoints& samples, const ViewPoints& view, MapState& map) {
+  for (PointId id : view.ids) grow_per_point(map.observations, map.clear_votes, id);
+  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.clear_votes);
+  RuleCounts counts = fuse_and_remove(cfg, view, act, map);
+  counts.inserted = insert_novel(cfg, frames, samples, map);
+  return counts;
+}
+
+}  // namespace idmp::detail

@@ -1,0 +1,47 @@
+#pragma once
+// Step 5 of the update, the map rules: fusion of map points on a current surface, visibility-checked
+// removal, and insertion of the samples no map point stands for yet.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "backproject.hpp"
+#include "idmp/distance_field.hpp"
+#include "idmp/mapper.hpp"
+#include "surface_index.hpp"
+
+namespace idmp::detail {
+
+/// The mapper's state the rules change: the field, the voxel owners and the per-point counters
+/// (indexed by PointId).
+struct MapState {
+  DistanceField& field;
+  SurfaceIndex& index;
+  std::vector<std::uint8_t>& observations;  ///< fusions so far (capped)
+  std::vector<std::uint8_t>& clear_votes;   ///< consecutive updates with no-return evidence
+};
+
+/// Grows the per-point counters to cover id (amortised: doubles), new entries zero.
+void grow_per_point(std::vector<std::uint8_t>& observations, std::vector<std::uint8_t>& clear_votes, PointId id);
+
+/// The map points inside some camera's view, and the Frustum Field's answers at them.
+struct ViewPoints {
+  std::vector<PointId> ids;
+  Eigen::Matrix3Xd points_W;  ///< column i: position of ids[i]
+  std::vector<double> d_m;    ///< Frustum Field distance at column i
+  std::vector<double> grad;   ///< ... and its gradient (3 per column)
+};
+
+struct RuleCounts {
+  std::size_t fused = 0, removed = 0, inserted = 0;
+};
+
+/// Applies fusion, removal and insertion to the map. samples: the update's downsampled points;
+/// no_return_ok[c]: camera c may clear points by the no-return rule.
+RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
+                           std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
+                           const FramePoints& samples, const ViewPoints& view, MapState& map);
+
+}  // namespace idmp::detail
