@@ -98,7 +98,7 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
   map.field.move(moved, M);
   // A point fused out of its voxel takes the voxel it is in now if that has room, else keeps its own;
   // a snapped one always gives its old voxel up.
-  const PointStore& store = map.detail::FieldAccess::store(field);
+  const PointStore& store = FieldAccess::store(map.field);
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (act[i] != Action::Fuse && act[i] != Action::Snap) continue;
@@ -117,7 +117,7 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
 // voxel already stands for the same surface. Returns how many points it inserted.
 std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
                          MapState& map) {
-  const PointStore& store = map.detail::FieldAccess::store(field);
+  const PointStore& store = FieldAccess::store(map.field);
   const Eigen::Matrix3Xd& P = samples.points_W;
   std::vector<Eigen::Vector3d> cams;
   for (const auto& f : frames) cams.push_back(f.T_W_C.translation());
