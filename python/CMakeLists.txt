@@ -3,8 +3,10 @@
 find_package(pybind11 2.10 CONFIG REQUIRED)
 
 file(GLOB IDMP_PY_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-# idmp.plan (plan_*.cpp) exists only when libplan is built; the rest of the module does not need it.
-if(NOT IDMP_BUILD_PLAN)
+# idmp.plan (plan_*.cpp) exists only when libplan is built; without it without_plan.cpp takes their place.
+if(IDMP_BUILD_PLAN)
+  list(FILTER IDMP_PY_SRC EXCLUDE REGEX "/without_plan\\.cpp$")
+else()
   list(FILTER IDMP_PY_SRC EXCLUDE REGEX "/plan_[a-z_]*\\.cpp$")
 endif()
 pybind11_add_module(idmp_python MODULE ${IDMP_PY_SRC})
@@ -14,7 +16,6 @@ set_target_properties(idmp_python PROPERTIES
 target_link_libraries(idmp_python PRIVATE idmp)
 if(IDMP_BUILD_PLAN)
   target_link_libraries(idmp_python PRIVATE idmp::plan nlohmann_json::nlohmann_json)
-  target_compile_definitions(idmp_python PRIVATE IDMP_HAVE_PLAN=1)
 endif()
 idmp_target_flags(idmp_python)
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <idmp/io/points_io.hpp>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -92,14 +93,36 @@ TEST_F(IoPoints, PlyRoundTripAndErrors) {
   std::getline(head, l2);
   EXPECT_EQ(l1 + "|" + l2, "ply|format binary_little_endian 1.0");
   fs::resize_file(file("p.ply"), fs::file_size(file("p.ply")) - 6);
-  EXPECT_NE(error_of([&] { idmp::read_points_ply(file("p.ply")); }).find("truncated: vertex 999 of 1000"), std::string::npos);
+  const std::string trunc = error_of([&] { idmp::read_points_ply(file("p.ply")); });
+  EXPECT_NE(trunc.find("element 'vertex' 999 property"), std::string::npos) << trunc;
+  EXPECT_NE(trunc.find("unexpected end of file"), std::string::npos) << trunc;
   std::ofstream(file("a.ply")) << "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
                                   "property double z\nproperty uchar red\nend_header\n1 2 3 255\n4 5 6 0\n";
   const auto A = idmp::read_points_ply(file("a.ply"));
   ASSERT_EQ(A.cols(), 2);
   EXPECT_EQ(A(2, 1), 6.0);
   std::ofstream(file("n.ply")) << "ply\nformat binary_big_endian 1.0\nend_header\n";
-  EXPECT_NE(error_of([&] { idmp::read_points_ply(file("n.ply")); }).find("field format: unsupported"), std::string::npos);
+  EXPECT_NE(error_of([&] { idmp::read_points_ply(file("n.ply")); }).find("element 'vertex': missing"), std::string::npos);
+  std::ofstream(file("u.ply")) << "ply\nformat binary_middle_endian 1.0\nend_header\n";
+  EXPECT_NE(error_of([&] { idmp::read_points_ply(file("u.ply")); }).find("format: unknown 'binary_middle_endian'"),
+            std::string::npos);
+}
+
+// The same parser as the mesh reader: big-endian binary, and vertices after another element.
+TEST_F(IoPoints, PlyBigEndianAndAnyElementOrder) {
+  std::string be = "ply\nformat binary_big_endian 1.0\nelement camera 1\nproperty float f\nelement vertex 2\n"
+                   "property float x\nproperty float y\nproperty float z\nend_header\n";
+  auto put_be = [&](float v) {
+    unsigned char b[4];
+    std::memcpy(b, &v, 4);
+    for (int k = 3; k >= 0; --k) be.push_back(static_cast<char>(b[k]));
+  };
+  for (float v : {9.0f, 1.5f, -2.0f, 3.25f, 4.0f, 5.0f, -6.5f}) put_be(v);
+  std::ofstream(file("be.ply"), std::ios::binary) << be;
+  const auto B = idmp::read_points_ply(file("be.ply"));
+  ASSERT_EQ(B.cols(), 2);
+  EXPECT_EQ(B.col(0), Eigen::Vector3d(1.5, -2.0, 3.25));
+  EXPECT_EQ(B.col(1), Eigen::Vector3d(4.0, 5.0, -6.5));
 }
 
 TEST_F(IoPoints, SharedReplicaMeshVerticesIfPresent) {

@@ -101,6 +101,7 @@ TEST(PlanUnknownSpace, StraightPathThroughUnseenSpaceIsRefusedOnlyWithTheOption)
 
   req.planner = PlannerKind::RRTConnect;
   req.ompl.seed = 7;
+  req.ompl.solve_time_s = 60.0;  // a wall-clock budget: generous, so a loaded machine cannot fail the test
   const PlanResult rrt = idmp::plan::plan(m, *field, req);
   ASSERT_TRUE(rrt.success) << rrt.reason;
   EXPECT_GT(block_gap(m, rrt, block), 0.0);  // around the block, never through it

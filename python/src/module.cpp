@@ -23,7 +23,5 @@ PYBIND11_MODULE(idmp, m) {
   idmp_py::bind_field(m);
   idmp_py::bind_mapper(m);
   idmp_py::bind_snapshot(m);
-#ifdef IDMP_HAVE_PLAN
-  idmp_py::bind_plan(m);
-#endif
+  idmp_py::bind_plan(m);  // without_plan.cpp in builds without libplan
 }

@@ -33,7 +33,7 @@ endif()
 add_library(idmp_fuzz_io STATIC
   ${S}/config.cpp ${S}/camera.cpp ${S}/mapping/mapper_config.cpp
   ${CFG_JSON} ${S}/io/png.cpp ${S}/io/points_io.cpp ${S}/io/points_io_ply.cpp
-  ${S}/io/mesh_io.cpp ${S}/io/mesh_io_ply.cpp ${S}/io/sequence_reader_parse.cpp
+  ${S}/io/mesh_io.cpp ${S}/io/ply_reader.cpp ${S}/io/sequence_reader_parse.cpp
   ${S}/io/file_check.cpp ${S}/io/atomic_write.cpp ${S}/io/map_file.cpp
   ${S}/sim/scenario_json.cpp ${S}/sim/scenario.cpp ${S}/sim/motion.cpp)
 # ${S}/io too: the clang-14 copy of config_json.cpp lives in the build dir but includes its io/ siblings.

@@ -9,6 +9,7 @@
 
 #include "file_check.hpp"
 #include "mesh_io_detail.hpp"
+#include "ply_reader.hpp"
 
 namespace idmp {
 namespace io_detail {
@@ -29,6 +30,13 @@ TriangleMesh MeshBuilder::finish(const std::string& path) const {
   m.vertices = Eigen::Map<const Eigen::Matrix3Xf>(xyz.data(), 3, vertex_count());
   m.faces = Eigen::Map<const Eigen::Matrix3Xi>(tri.data(), 3, static_cast<Eigen::Index>(tri.size() / 3));
   return m;
+}
+
+TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
+  MeshBuilder b;
+  parse_ply(path, bytes, {[&](double x, double y, double z) { b.add_vertex(x, y, z); },
+                          [&](const std::vector<int>& idx) { b.add_polygon(idx); }});
+  return b.finish(path);
 }
 
 }  // namespace io_detail

@@ -1,6 +1,6 @@
-// PLY reader: header -> element/property table, then one generic value reader for ASCII tokens or
-// binary (either endianness). Only vertex x/y/z and the face index list are kept; everything else is
-// read and discarded so unknown properties and elements never desynchronise the stream.
+// PLY parser (ply_reader.hpp): header -> element/property table, then one generic value reader for
+// ASCII tokens or binary (either endianness). Only vertex x/y/z and the face index list reach the
+// callbacks; everything else is read and discarded.
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -8,8 +8,8 @@
 #include <cstring>
 #include <sstream>
 
-#include "ply_types.hpp"
 #include "mesh_io_detail.hpp"
+#include "ply_reader.hpp"
 
 namespace idmp::io_detail {
 namespace {
@@ -25,7 +25,14 @@ struct Element {
   std::vector<Property> props;
 };
 
-int type_size(const std::string& t) { return io_detail::ply_type_size(t); }
+/// Bytes of a PLY scalar type (both the classic and the sized names), 0 if unknown.
+int type_size(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
 
 class Reader {
  public:
@@ -88,7 +95,7 @@ class Reader {
 
 }  // namespace
 
-TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
+long long parse_ply(const std::string& path, const std::string& bytes, const PlyCallbacks& cb) {
   // Header: text lines up to end_header.
   std::size_t pos = 0, line = 0;
   Format fmt = Format::Ascii;
@@ -141,8 +148,7 @@ TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
   if (!have_format) mesh_error(path, "header", "format", "missing");
 
   Reader r(path, bytes, pos, fmt, line + 1);
-  MeshBuilder b;
-  int nv = -1;
+  long long nv = -1;  // vertices read so far (-1: no vertex element yet)
   std::vector<int> poly;
   for (const Element& e : elems) {
     // Every instance takes at least one byte (binary) or one char (ASCII): a larger count is corrupt
@@ -162,28 +168,28 @@ TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
         }
         const double n = r.value(p.count_type, field + " count");
         if (n < 0 || n != std::floor(n) || n > 1e6) mesh_error(path, r.where(), field, "bad list length");
-        const bool indices = is_face && (p.name == "vertex_indices" || p.name == "vertex_index");
+        const bool indices = cb.face && is_face && (p.name == "vertex_indices" || p.name == "vertex_index");
         poly.clear();
         for (int k = 0; k < static_cast<int>(n); ++k) {
           const double v = r.value(p.type, field);
           if (!indices) continue;
           if (v < 0 || v != std::floor(v) || v >= nv)
-            mesh_error(path, r.where(), field, "vertex index " + std::to_string(v) + " out of range (" + std::to_string(std::max(nv, 0)) + " vertices)");
+            mesh_error(path, r.where(), field, "vertex index " + std::to_string(v) + " out of range (" + std::to_string(std::max(nv, 0LL)) + " vertices)");
           poly.push_back(static_cast<int>(v));
         }
         if (indices) {
           if (poly.size() < 3) mesh_error(path, r.where(), field, "a face needs at least 3 vertices");
-          b.add_polygon(poly);
+          cb.face(poly);
         }
       }
       if (is_vertex) {
         if (found != 3) mesh_error(path, "header", "element 'vertex'", "needs properties x, y and z");
-        b.add_vertex(xyz[0], xyz[1], xyz[2]);
+        if (cb.vertex) cb.vertex(xyz[0], xyz[1], xyz[2]);
       }
     }
-    if (is_vertex) nv = b.vertex_count();
+    if (is_vertex) nv = std::max(nv, 0LL) + e.count;
   }
-  return b.finish(path);
+  return nv;
 }
 
 }  // namespace idmp::io_detail
