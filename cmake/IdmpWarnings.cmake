@@ -17,7 +17,7 @@ elseif(NOT IDMP_SANITIZE STREQUAL "")
 endif()
 
 # Drops from the list named `var` the sources that need libplan when it is not built: a source needs
-# it when it includes an idmp/plan/ header or a test/perf fixture built on one. One rule for tests,
+# it when it includes an idmp/plan/, FCL or OMPL header, or a test/perf fixture built on one. One rule for tests,
 # examples and benchmarks, so a plan-off build never tries to compile them.
 function(idmp_filter_plan_sources var)
   if(IDMP_BUILD_PLAN)
@@ -25,7 +25,7 @@ function(idmp_filter_plan_sources var)
   endif()
   set(kept "")
   foreach(src ${${var}})
-    file(STRINGS ${src} hits REGEX "#include [<\"](idmp/plan/|support/plan_fixtures|support/robot_scene|workcell_scene)")
+    file(STRINGS ${src} hits REGEX "#include [<\"](idmp/plan/|fcl/|ompl/|support/plan_fixtures|support/robot_scene|workcell_scene)")
     if(NOT hits)
       list(APPEND kept ${src})
     endif()
