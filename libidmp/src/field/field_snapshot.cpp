@@ -4,6 +4,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <utility>
+#include <vector>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -15,15 +18,48 @@
 namespace idmp {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Spreads the low 21 bits of v to every third bit.
+std::uint64_t spread3(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+// The columns of P in Morton (Z-curve) order over their bounding box, ties by column.
+std::vector<std::uint32_t> morton_order(const PointsRef& P) {
+  const auto n = static_cast<std::size_t>(P.cols());
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
+  if (n <= static_cast<std::size_t>(detail::kPacketSize)) return order;
+  const Eigen::Vector3d lo = P.rowwise().minCoeff(), hi = P.rowwise().maxCoeff();
+  const Eigen::Vector3d ext = (hi - lo).cwiseMax(1e-300);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t c = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double t = (P(a, static_cast<Eigen::Index>(i)) - lo[a]) / ext[a];  // in [0, 1]; NaN on overflow
+      c |= spread3(static_cast<std::uint64_t>((t > 0.0 ? std::min(t, 1.0) : 0.0) * 2097151.0)) << a;
+    }
+    key[i] = {c, order[i]};
+  }
+  std::sort(key.begin(), key.end());
+  for (std::size_t i = 0; i < n; ++i) order[i] = key[i].second;
+  return order;
+}
 }  // namespace
 
 namespace detail {
 
 SnapshotState::SnapshotState(const FieldConfig& c, std::vector<std::shared_ptr<const LeafModel>> fitted)
     : cfg(c), kp(c), leaves(std::move(fitted)) {
-  const double l = c.length_scale_m;
   const double lc = std::log(1.0 / c.truncation_tol);
-  prune = c.kernel == KernelType::SquaredExponential ? 2.0 * lc * l * l : lc * l / std::sqrt(3.0);
+  prune = c.kernel == KernelType::SquaredExponential ? 2.0 * lc * c.length_scale_m * c.length_scale_m
+                                                      : lc * c.length_scale_m / std::sqrt(3.0);
   std::erase_if(leaves, [](const auto& m) { return !m || m->size() == 0; });
   for (std::size_t i = 0; i < leaves.size(); ++i) {
     const LeafModel& m = *leaves[i];
@@ -32,23 +68,78 @@ SnapshotState::SnapshotState(const FieldConfig& c, std::vector<std::shared_ptr<c
     box_max_W = i == 0 ? m.box_max_W : box_max_W.cwiseMax(m.box_max_W);
   }
   index = build_snapshot_index(leaves);
+  const double l = c.length_scale_m;
+  ks = KernelSetup{c.kernel != KernelType::SquaredExponential, l, prune, static_cast<float>(1.0 / (2.0 * l * l)),
+                   static_cast<float>(std::sqrt(3.0) / l)};
 }
 
 double SnapshotState::evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const {
-  if (index->empty()) {
+  double d;
+  evaluate_packet(x.data(), 1, &d, grad ? grad->data() : nullptr, var, signed_d);
+  return d;
+}
+
+void SnapshotState::evaluate_packet(const double* x, int n, double* dist, double* grad, double* var,
+                                    double* signed_d) const {
+  // Far points leave the packet (evaluate_far); the rest are compacted into one packet.
+  double xs[3 * kPacketSize];
+  int slot[kPacketSize];
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Map<const Eigen::Vector3d> xi(x + 3 * i);
+    Eigen::Vector3d g;
+    double v, sd;
+    double d;
+    const Eigen::Vector3d out_of_box = (box_min_W - xi).cwiseMax(xi - box_max_W).cwiseMax(0.0);
+    if (index->empty() || out_of_box.norm() > kFarQuery_m) {
+      d = index->empty() ? finish(FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1}, xi, &g, &v, &sd)
+                         : evaluate_far(xi, &g, &v, &sd);
+    } else {
+      for (int a = 0; a < 3; ++a) xs[3 * m + a] = x[3 * i + a];
+      slot[m++] = i;
+      continue;
+    }
+    if (dist) dist[i] = d;
+    if (grad) grad[3 * i] = g.x(), grad[3 * i + 1] = g.y(), grad[3 * i + 2] = g.z();
+    if (var) var[i] = v;
+    if (signed_d) signed_d[i] = sd;
+  }
+  if (m == 0) return;
+  FieldSum acc[kPacketSize];
+  accumulate_packet(*index, ks, xs, m, signed_d != nullptr, acc);
+  for (int j = 0; j < m; ++j) {
+    const int i = slot[j];
+    Eigen::Vector3d g;
+    double v, sd;
+    const double d = finish(acc[j], Eigen::Map<const Eigen::Vector3d>(xs + 3 * j), grad ? &g : nullptr,
+                            var ? &v : nullptr, signed_d ? &sd : nullptr);
+    if (dist) dist[i] = d;
+    if (grad) grad[3 * i] = g.x(), grad[3 * i + 1] = g.y(), grad[3 * i + 2] = g.z();
+    if (var) var[i] = v;
+    if (signed_d) signed_d[i] = sd;
+  }
+}
+
+double SnapshotState::evaluate_legacy(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
+                                      double* signed_d) const {
+  if (index->empty()) return finish(FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1}, x, grad, var, signed_d);
+  const Eigen::Vector3d out_of_box = (box_min_W - x).cwiseMax(x - box_max_W).cwiseMax(0.0);
+  if (out_of_box.norm() > kFarQuery_m) return evaluate_far(x, grad, var, signed_d);
+  FieldSum acc;
+  accumulate_field(*index, ks, x.data(), signed_d != nullptr, &acc);
+  return finish(acc, x, grad, var, signed_d);
+}
+
+double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
+                             double* signed_d) const {
+  if (acc.nearest_leaf < 0) {  // no training points
     if (grad) grad->setZero();
     if (var) *var = 1.0;
     if (signed_d) *signed_d = kInf;
     return kInf;
   }
-  const Eigen::Vector3d out_of_box = (box_min_W - x).cwiseMax(x - box_max_W).cwiseMax(0.0);
-  if (out_of_box.norm() > kFarQuery_m) return evaluate_far(x, grad, var, signed_d);
   const bool se = kp.type == KernelType::SquaredExponential;
   const double l = kp.length_scale_m;
-  const KernelSetup ks{!se, l, prune, static_cast<float>(1.0 / (2.0 * l * l)),
-                               static_cast<float>(std::sqrt(3.0) / l)};
-  FieldSum acc;
-  accumulate_field(*index, ks, x.data(), signed_d != nullptr, &acc);
   const double r0 = std::sqrt(acc.r0sq);
   double d;
   Eigen::Vector3d g;
@@ -136,26 +227,35 @@ void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) co
   check(out.variance.size(), n, "variance");
   check(out.signed_distance.size(), n, "signed_distance");
   require_finite(points_W, "query points_W");
-  auto body = [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      Eigen::Vector3d g;
-      double v, sd;
-      const double d = s_->evaluate(points_W.col(static_cast<Eigen::Index>(i)), out.gradient.empty() ? nullptr : &g,
-                                out.variance.empty() ? nullptr : &v, out.signed_distance.empty() ? nullptr : &sd);
-      if (!out.signed_distance.empty()) out.signed_distance[i] = sd;
-      if (!out.distance.empty()) out.distance[i] = d;
-      if (!out.gradient.empty()) {
-        out.gradient[3 * i] = g.x();
-        out.gradient[3 * i + 1] = g.y();
-        out.gradient[3 * i + 2] = g.z();
+  if (n == 0) return;
+  // Morton order, so that a packet holds near neighbours (shared traversal). Answers do not depend on
+  // the order or the packets; only the speed does.
+  const std::vector<std::uint32_t> order = morton_order(points_W);
+  const std::size_t np = (n + detail::kPacketSize - 1) / detail::kPacketSize;
+  const bool want_g = !out.gradient.empty(), want_v = !out.variance.empty(), want_s = !out.signed_distance.empty();
+  auto body = [&](std::size_t pb, std::size_t pe) {
+    constexpr int kP = detail::kPacketSize;
+    double xs[3 * kP], d[kP], g[3 * kP], v[kP], sd[kP];
+    for (std::size_t p = pb; p < pe; ++p) {
+      const std::size_t first = p * kP;
+      const int m = static_cast<int>(std::min<std::size_t>(kP, n - first));
+      for (int j = 0; j < m; ++j)
+        for (int a = 0; a < 3; ++a) xs[3 * j + a] = points_W(a, static_cast<Eigen::Index>(order[first + j]));
+      s_->evaluate_packet(xs, m, d, want_g ? g : nullptr, want_v ? v : nullptr, want_s ? sd : nullptr);
+      for (int j = 0; j < m; ++j) {
+        const std::size_t i = order[first + j];
+        if (!out.distance.empty()) out.distance[i] = d[j];
+        if (want_g)
+          for (int a = 0; a < 3; ++a) out.gradient[3 * i + a] = g[3 * j + a];
+        if (want_v) out.variance[i] = v[j];
+        if (want_s) out.signed_distance[i] = sd[j];
       }
-      if (!out.variance.empty()) out.variance[i] = v;
     }
   };
   if (n < 256) {
-    body(0, n);
+    body(0, np);
   } else {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 128),
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, np, 16),
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
   }
 }

@@ -72,11 +72,13 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
   const std::size_t nb = order.size();
   ix->blocks.resize(nb);
   ix->normals.resize(nb);
+  ix->boxes.resize(nb);
   for (std::size_t k = 0; k < nb; ++k) {
     const Block& bk = blocks[static_cast<std::size_t>(order[k])];
     const LeafModel& m = *leaves[static_cast<std::size_t>(bk.leaf)];
     SnapshotIndex::Block& out = ix->blocks[k];
     out.leaf = bk.leaf;
+    ix->boxes[k] = boxes[static_cast<std::size_t>(order[k])];
     for (int a = 0; a < 3; ++a) out.origin[a] = m.origin_W[a];
     for (std::size_t j = 0; j < kL; ++j) {
       // Padding repeats the block's first point with alpha 0: same nearest point, zero term.

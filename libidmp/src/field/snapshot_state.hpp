@@ -4,17 +4,26 @@
 #include <vector>
 
 #include "field/kernel.hpp"
+#include "field/snapshot_index.hpp"
 #include "field/leaf_model.hpp"
 #include "idmp/config.hpp"
 
 namespace idmp::detail {
-struct SnapshotIndex;
-
 /// Immutable once built; evaluate() is safe from any number of threads.
 struct SnapshotState {
   SnapshotState(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves);
 
+  /// One point: the packet path with a packet of one, so it equals the point's answer in any batch.
   double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
+  /// n <= kPacketSize points x[3i..3i+2] (neighbours, for speed); outputs per point, each optional
+  /// (null), grad with stride 3. Every point's answer depends on that point alone, bit for bit.
+  void evaluate_packet(const double* x, int n, double* dist, double* grad, double* var, double* signed_d) const;
+  /// The single-point walker of session 4 (field_query.cpp), kept as the benchmark's old path. Same
+  /// field within float round-off, not bit-identical to evaluate().
+  double evaluate_legacy(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
+  /// Distance, gradient, variance and sign at x from its kernel sum.
+  double finish(const FieldSum& acc, const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
+                double* signed_d) const;
   /// Far from the map (beyond kFarQuery_m of its box) the float kernel sums lose their precision;
   /// there the field equals the nearest-point distance, found in double over every point.
   double evaluate_far(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
@@ -23,6 +32,7 @@ struct SnapshotState {
   FieldConfig cfg;
   KernelParams kp;
   double prune = 0.0;  // SE: extra squared radius C l^2; Matern: extra radius
+  KernelSetup ks{};    // the float kernel constants the SIMD sums take
   std::vector<std::shared_ptr<const LeafModel>> leaves;
   // Every leaf's points in one block-padded SoA array under a wide BVH (query-side only).
   std::shared_ptr<const SnapshotIndex> index;

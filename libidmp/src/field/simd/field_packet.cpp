@@ -1,0 +1,207 @@
+// The packet field query (issue 13): up to kPacketSize neighbouring points share one traversal of the
+// block BVH, then each point sums its own blocks. Two passes per point instead of the single-point
+// walker's one (field_query.cpp), because the walker's result depends on the order it meets blocks in
+// (its anchor moves and the sum is rescaled; its set of blocks depends on when the bound tightened):
+// here the traversal only finds every point's exact nearest point and a superset of its blocks, and
+// the sum runs over exactly the blocks within that point's own truncation radius, in block order, with
+// the anchor fixed at the nearest point. So a point's answer does not depend on its packet, bit for bit.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "field/snapshot_index.hpp"
+#include "vec8.hpp"
+
+namespace idmp::detail {
+namespace {
+constexpr int kL = SnapshotIndex::kLanes;
+constexpr int kP = kPacketSize;
+static_assert(kL == 8 && kBvhWidth == 8, "one v8f per block and per node");
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr float kFInf = std::numeric_limits<float>::infinity();
+// Finite, so that empty child slots (box distance overflowing to inf) never pass.
+constexpr float kFar = std::numeric_limits<float>::max();
+// The traversal prunes with bounds this much wider than the final per-point test, so that rounding
+// differences between box tests (FMA contraction, node vs block boxes) can never drop a block that
+// the final test admits.
+constexpr float kSlack = 1.0f + 1.0f / 4096.0f;
+
+struct Packet {
+  const SnapshotIndex& ix;
+  const KernelSetup& k;
+  const double* x;
+  int n;
+  std::vector<std::int32_t>& cand;  // blocks reached by the traversal
+  float qw[kP][3] = {};
+  float plo[3] = {kFInf, kFInf, kFInf}, phi[3] = {-kFInf, -kFInf, -kFInf};  // the packet's box
+  float best[kP] = {};                // squared distance to the nearest point so far (exact at the end)
+  std::int32_t best_block[kP] = {};   // its block (ties: the lowest block, then the lowest lane)
+  float off[kP][3] = {};           // nearest point - x, in its leaf's frame
+  float reach[kP] = {};               // per-point traversal bound (slackened)
+  float reach_max = kFar;
+
+  // Squared box distance beyond which a box holds only negligible terms for a point whose nearest
+  // training point is at squared distance r2.
+  float exact_bound(float r2) const {
+    if (!(r2 < kFInf)) return kFar;
+    const double r = k.matern ? std::sqrt(double(r2)) + k.prune : 0.0;
+    const double b = k.matern ? r * r : double(r2) + k.prune;
+    return b < double(kFar) ? static_cast<float>(b) : kFar;
+  }
+
+  void init() {
+    for (int i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        qw[i][a] = static_cast<float>(x[3 * i + a]);
+        plo[a] = std::min(plo[a], qw[i][a]), phi[a] = std::max(phi[a], qw[i][a]);
+      }
+      best[i] = kFInf, best_block[i] = -1, reach[i] = kFar;
+    }
+  }
+
+  // The block's points relative to x in its leaf frame. One function for both passes.
+  static v8f rel(const SnapshotIndex::Block& bk, const double* xi, v8f& dx, v8f& dy, v8f& dz) {
+    dx = load8(bk.x) - static_cast<float>(xi[0] - bk.origin[0]);
+    dy = load8(bk.y) - static_cast<float>(xi[1] - bk.origin[1]);
+    dz = load8(bk.z) - static_cast<float>(xi[2] - bk.origin[2]);
+    return dx * dx + dy * dy + dz * dz;
+  }
+
+  void visit_block(std::int32_t b) {
+    cand.push_back(b);
+    const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
+    bool moved = false;
+    for (int i = 0; i < n; ++i) {
+      v8f dx, dy, dz;
+      const v8f r2 = rel(bk, x + 3 * i, dx, dy, dz);
+      const float mn = hmin8(r2);
+      if (!(mn < best[i] || (mn == best[i] && b < best_block[i]))) continue;
+      int a = 0;
+      while (r2[a] != mn) ++a;
+      best[i] = mn, best_block[i] = b;
+      off[i][0] = dx[a], off[i][1] = dy[a], off[i][2] = dz[a];
+      reach[i] = std::min(exact_bound(mn) * kSlack, kFar);
+      moved = true;
+    }
+    if (moved) reach_max = *std::max_element(reach, reach + n);
+  }
+
+  void prefetch(std::int32_t id) const {
+    const char* p = id >= 0 ? reinterpret_cast<const char*>(&ix.nodes[static_cast<std::size_t>(id)])
+                            : reinterpret_cast<const char*>(&ix.blocks[static_cast<std::size_t>(~id)]);
+    const std::size_t size = id >= 0 ? sizeof(BvhNode) : sizeof(SnapshotIndex::Block);
+    for (std::size_t o = 0; o < size; o += 64) __builtin_prefetch(p + o);
+  }
+
+  // Depth-first, nearest child (to the packet's box) first. A child is kept if the packet's box is
+  // within the widest bound and some point is within its own.
+  void traverse() {
+    std::int32_t stack[512];
+    float stack_d2[512];
+    int top = 0;
+    stack[top] = 0, stack_d2[top++] = 0.f;
+    while (top > 0) {
+      --top;
+      if (stack_d2[top] > reach_max) continue;
+      const std::int32_t id = stack[top];
+      if (id < 0) {
+        visit_block(~id);
+        continue;
+      }
+      const BvhNode& nd = ix.nodes[static_cast<std::size_t>(id)];
+      v8f d2 = splat8(0.f);
+      for (int a = 0; a < 3; ++a) {
+        const v8f t = max8(max8(load8(nd.lo[a]) - phi[a], plo[a] - load8(nd.hi[a])), splat8(0.f));
+        d2 += t * t;
+      }
+      unsigned m = mask8(d2 <= reach_max);
+      if (m != 0 && n > 1) {
+        unsigned any = 0;
+        for (int i = 0; i < n && any != m; ++i) {
+          v8f e2 = splat8(0.f);
+          for (int a = 0; a < 3; ++a) {
+            const v8f t = max8(max8(load8(nd.lo[a]) - qw[i][a], qw[i][a] - load8(nd.hi[a])), splat8(0.f));
+            e2 += t * t;
+          }
+          any |= mask8(e2 <= reach[i]);
+        }
+        m &= any;
+      }
+      if (m == 0) continue;
+      int nearest = top;
+      for (unsigned r = m; r != 0; r &= r - 1) {
+        const int c = __builtin_ctz(r);
+        prefetch(nd.child[c]);
+        nearest = d2[c] < stack_d2[nearest] || nearest == top ? top : nearest;
+        stack[top] = nd.child[c], stack_d2[top++] = d2[c];
+      }
+      std::swap(stack[nearest], stack[top - 1]), std::swap(stack_d2[nearest], stack_d2[top - 1]);
+    }
+  }
+
+  // Point i's sum over the (sorted) candidates within its exact bound, anchored at its nearest point.
+  void sum_point(int i, bool with_side, FieldSum* s) const {
+    if (best_block[i] < 0) return;
+    const float bound = exact_bound(best[i]);
+    const double r0sq = best[i];
+    const double anchor = k.matern ? std::sqrt(3.0 * r0sq) / k.l : r0sq;
+    const float an = static_cast<float>(anchor);
+    const double* xi = x + 3 * i;
+    v4d acc[5][2] = {};
+    for (const std::int32_t b : cand) {
+      const BvhBox& bb = ix.boxes[static_cast<std::size_t>(b)];
+      float d2 = 0.f;
+      for (int a = 0; a < 3; ++a) {
+        const float t = std::max(std::max(bb.lo[a] - qw[i][a], qw[i][a] - bb.hi[a]), 0.f);
+        d2 += t * t;
+      }
+      if (d2 > bound) continue;
+      const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
+      v8f dx, dy, dz;
+      const v8f r2 = rel(bk, xi, dx, dy, dz);
+      const v8f al = load8(bk.alpha);
+      v8f e, w, ws;
+      if (!k.matern) {
+        e = exp_nonpos8(min8((an - r2) * k.inv2l2, splat8(0.f)));
+        w = al * e;
+        ws = w;
+      } else {
+        v8f u;
+        for (int j = 0; j < 8; ++j) u[j] = std::sqrt(r2[j]);
+        u *= k.sqrt3_l;
+        e = exp_nonpos8(min8(an - u, splat8(0.f)));
+        w = al * e;
+        ws = w * (1.f + u);
+      }
+      add8(acc[0], ws), add8(acc[1], w * dx), add8(acc[2], w * dy), add8(acc[3], w * dz);
+      if (with_side) {
+        const SnapshotIndex::BlockNormals& nb = ix.normals[static_cast<std::size_t>(b)];
+        add8(acc[4], e * -(dx * load8(nb.nx) + dy * load8(nb.ny) + dz * load8(nb.nz)));
+      }
+    }
+    s->r0sq = r0sq, s->anchor = anchor;
+    s->S = hsum4(acc[0][0] + acc[0][1]);
+    for (int a = 0; a < 3; ++a) s->G[a] = hsum4(acc[a + 1][0] + acc[a + 1][1]), s->nearest_off[a] = off[i][a];
+    s->side = hsum4(acc[4][0] + acc[4][1]);
+    s->nearest_leaf = ix.blocks[static_cast<std::size_t>(best_block[i])].leaf;
+  }
+};
+
+}  // namespace
+
+void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const double* x, int n, bool with_side,
+                       FieldSum* out) {
+  for (int i = 0; i < n; ++i) out[i] = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1};
+  if (index.empty() || n <= 0) return;
+  thread_local std::vector<std::int32_t> cand;  // reused: no allocation per packet
+  cand.clear();
+  Packet p{index, k, x, std::min(n, kP), cand};
+  p.init();
+  p.traverse();
+  std::sort(cand.begin(), cand.end());
+  for (int i = 0; i < p.n; ++i) p.sum_point(i, with_side, out + i);
+}
+
+}  // namespace idmp::detail
