@@ -1,13 +1,22 @@
 // Field micro-benchmarks (issue 2): query cost per point (distance+gradient, +variance) against an
 // exact nanoflann 1-NN on the same points in the same run, fit cost, float vs double kernel sums.
+// Issue 13: query sets in the volume, on and near (within 0.1 m of) the surfaces and a CHOMP-like
+// coherent batch of 3190 sphere centres; the batched packet path (FieldSnapshot::query) against the
+// single-point walker of session 4 (SnapshotState::evaluate_legacy) in the same run.
 #include <benchmark/benchmark.h>
 #include <nanoflann.hpp>
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
 
 #include <cstdlib>
 #include <memory>
 
 #include "bench_support.hpp"
+#include "field/field_access.hpp"
+#include "field/snapshot_state.hpp"
 #include "idmp/distance_field.hpp"
 
 using namespace idmp;
@@ -19,12 +28,46 @@ constexpr std::size_t kQueries = 20000;
 using bench::Cloud;
 using bench::KdTree;
 
+Eigen::Matrix3Xd near_surface(const Eigen::Matrix3Xd& train, std::size_t n, double radius_m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::Matrix3Xd q(3, static_cast<Eigen::Index>(n));
+  for (Eigen::Index i = 0; i < q.cols(); ++i) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    q.col(i) = train.col(static_cast<Eigen::Index>(rng() % static_cast<unsigned>(train.cols()))) +
+               radius_m * std::cbrt(u01(rng)) * dir;
+  }
+  return q;
+}
+
+// An arm based beside the table (top at z = 0.75 m, x 1.5-3.1, y 1.0-1.9) arching over it: spheres at
+// s in [0, 1] along the arm, the arm turning about z and lowering towards the top as t runs 0 -> 1.
+Eigen::Matrix3Xd arm_batch(int spheres, int waypoints) {
+  Eigen::Matrix3Xd q(3, spheres * waypoints);
+  const Eigen::Vector3d base(2.3, 0.7, 0.75);
+  for (int w = 0; w < waypoints; ++w) {
+    const double t = w / double(waypoints - 1), yaw = 0.6 + 1.9 * t;
+    for (int k = 0; k < spheres; ++k) {
+      const double s = k / double(spheres - 1);
+      const double reach = 0.9 * s, height = (0.35 - 0.25 * t) * std::sin(M_PI * s) + 0.03;
+      q.col(w * spheres + k) = base + Eigen::Vector3d(reach * std::cos(yaw), reach * std::sin(yaw), height);
+    }
+  }
+  return q;
+}
+
 struct Fixture {
   Eigen::Matrix3Xd train = bench::room_points(0.02, kTrain);
   Eigen::Matrix3Xd queries = bench::room_queries(kQueries, 7);
   // Queries on the surfaces (d ~ 0, the widest truncation sphere): what the mapper asks of its map.
   Eigen::Matrix3Xd surface = train.leftCols(static_cast<Eigen::Index>(kQueries));
+  // Within 0.1 m of the surfaces: a training point plus a uniform offset in the 0.1 m ball.
+  Eigen::Matrix3Xd near = near_surface(train, kQueries, 0.1, 9);
+  // 29 sphere centres along a smooth arm x 110 waypoints, waypoint-major, sweeping over the table.
+  Eigen::Matrix3Xd chomp = arm_batch(29, 110);
   std::shared_ptr<const FieldSnapshot> snap;
+  std::shared_ptr<const detail::SnapshotState> old_state;  // the same leaves, for the old path
   Cloud cloud{&train};
   std::unique_ptr<KdTree> tree;
   // IDMP_BENCH_LEAF / IDMP_BENCH_TOL override the leaf size (in resolutions) and truncation
@@ -40,6 +83,7 @@ struct Fixture {
     f.insert(train);
     f.refit();
     snap = f.snapshot();
+    old_state = std::make_shared<detail::SnapshotState>(snap->config(), detail::FieldAccess::leaves(*snap));
     tree = std::make_unique<KdTree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree->buildIndex();
   }
@@ -50,21 +94,53 @@ Fixture& fx() {
 }
 
 int threads_arg(const benchmark::State& s) { return static_cast<int>(s.range(0)); }
+// 0 = room volume, 1 = on the surfaces, 2 = within 0.1 m of them, 3 = the 3190-sphere CHOMP batch.
 const Eigen::Matrix3Xd& query_set(const benchmark::State& s) {
-  return s.range(1) ? fx().surface : fx().queries;
+  switch (s.range(1)) {
+    case 0: return fx().queries;
+    case 1: return fx().surface;
+    case 2: return fx().near;
+    default: return fx().chomp;
+  }
+}
+void per_point_counter(benchmark::State& state, const Eigen::Matrix3Xd& q) {
+  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(q.cols()) * state.iterations() / 1e6,
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_QueryDistGrad(benchmark::State& state) {
   auto& f = fx();
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
-  std::vector<double> d(kQueries), g(3 * kQueries);
   const auto& q = query_set(state);
+  const auto n = static_cast<std::size_t>(q.cols());
+  std::vector<double> d(n), g(3 * n);
   for (auto _ : state) {
     f.snap->query(q, {d, g, {}});
     benchmark::DoNotOptimize(d.data());
   }
-  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(kQueries) * state.iterations() / 1e6,
-                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  per_point_counter(state, q);
+}
+
+// The old path: the session-4 single-point walker, parallel as the old query() was (chunks of 128).
+void BM_QueryDistGradOld(benchmark::State& state) {
+  auto& f = fx();
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
+  const auto& q = query_set(state);
+  const auto n = static_cast<std::size_t>(q.cols());
+  std::vector<double> d(n), g(3 * n);
+  auto body = [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      Eigen::Vector3d gi;
+      d[i] = f.old_state->evaluate_legacy(q.col(static_cast<Eigen::Index>(i)), &gi, nullptr, nullptr);
+      for (int a = 0; a < 3; ++a) g[3 * i + static_cast<std::size_t>(a)] = gi[a];
+    }
+  };
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 128),
+                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+    benchmark::DoNotOptimize(d.data());
+  }
+  per_point_counter(state, q);
 }
 
 void BM_QueryDistGradVar(benchmark::State& state) {
@@ -95,8 +171,7 @@ void BM_KdTree1NN(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(acc);
   }
-  state.counters["us_per_point"] = benchmark::Counter(static_cast<double>(kQueries) * state.iterations() / 1e6,
-                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  per_point_counter(state, query_set(state));
 }
 
 void BM_FitAll(benchmark::State& state) {
@@ -117,10 +192,10 @@ void BM_FitAll(benchmark::State& state) {
 
 }  // namespace
 
-// Arguments: threads (the kd-tree runs on one), then 0 = queries in the room volume, 1 = queries at
-// training points (on the surfaces).
-BENCHMARK(BM_KdTree1NN)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_QueryDistGrad)->Args({1, 0})->Args({2, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+// Arguments: threads (the kd-tree runs on one), then the query set (see query_set).
+BENCHMARK(BM_KdTree1NN)->ArgsProduct({{1}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGrad)->ArgsProduct({{1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGradOld)->ArgsProduct({{1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGradVar)->Args({1, 0})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_MAIN();

@@ -6,6 +6,7 @@
 // the sum runs over exactly the blocks within that point's own truncation radius, in block order, with
 // the anchor fixed at the nearest point. So a point's answer does not depend on its packet, bit for bit.
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -33,7 +34,8 @@ struct Packet {
   const KernelSetup& k;
   const double* x;
   int n;
-  std::vector<std::int32_t>& cand;  // blocks reached by the traversal
+  std::vector<std::int32_t>& cand;     // blocks reached by the traversal
+  std::vector<std::uint8_t>& in_reach;  // per candidate: the points within their exact bound of its box
   float qw[kP][3] = {};
   float plo[3] = {kFInf, kFInf, kFInf}, phi[3] = {-kFInf, -kFInf, -kFInf};  // the packet's box
   float best[kP] = {};                // squared distance to the nearest point so far (exact at the end)
@@ -41,6 +43,10 @@ struct Packet {
   float off[kP][3] = {};           // nearest point - x, in its leaf's frame
   float reach[kP] = {};               // per-point traversal bound (slackened)
   float reach_max = kFar;
+  // The same per point as vectors (lane i = point i; lanes >= n repeat point 0, masked by `valid`),
+  // so one pass tests a block's box against every point of the packet.
+  v8f px = splat8(0.f), py = splat8(0.f), pz = splat8(0.f), best_v = splat8(kFInf), reach_v = splat8(kFar);
+  unsigned valid = 0;
 
   // Squared box distance beyond which a box holds only negligible terms for a point whose nearest
   // training point is at squared distance r2.
@@ -59,6 +65,19 @@ struct Packet {
       }
       best[i] = kFInf, best_block[i] = -1, reach[i] = kFar;
     }
+    for (int i = 0; i < kP; ++i) {
+      const int j = i < n ? i : 0;
+      px[i] = qw[j][0], py[i] = qw[j][1], pz[i] = qw[j][2];
+    }
+    valid = (1u << n) - 1u;
+  }
+
+  // Squared distance from every packet point to a box.
+  v8f box_d2(const BvhBox& b) const {
+    const v8f tx = max8(max8(b.lo[0] - px, px - b.hi[0]), splat8(0.f));
+    const v8f ty = max8(max8(b.lo[1] - py, py - b.hi[1]), splat8(0.f));
+    const v8f tz = max8(max8(b.lo[2] - pz, pz - b.hi[2]), splat8(0.f));
+    return tx * tx + ty * ty + tz * tz;
   }
 
   // The block's points relative to x in its leaf frame. One function for both passes.
@@ -70,10 +89,16 @@ struct Packet {
   }
 
   void visit_block(std::int32_t b) {
+    const v8f d2 = box_d2(ix.boxes[static_cast<std::size_t>(b)]);
+    if ((mask8(d2 <= reach_v) & valid) == 0) return;
     cand.push_back(b);
+    // Only points whose nearest point may be here (the slack covers rounding of box vs point distance).
+    unsigned near = mask8(d2 <= best_v * kSlack) & valid;
+    if (near == 0) return;
     const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
     bool moved = false;
-    for (int i = 0; i < n; ++i) {
+    for (; near != 0; near &= near - 1) {
+      const int i = __builtin_ctz(near);
       v8f dx, dy, dz;
       const v8f r2 = rel(bk, x + 3 * i, dx, dy, dz);
       const float mn = hmin8(r2);
@@ -83,6 +108,7 @@ struct Packet {
       best[i] = mn, best_block[i] = b;
       off[i][0] = dx[a], off[i][1] = dy[a], off[i][2] = dz[a];
       reach[i] = std::min(exact_bound(mn) * kSlack, kFar);
+      best_v[i] = mn, reach_v[i] = reach[i];
       moved = true;
     }
     if (moved) reach_max = *std::max_element(reach, reach + n);
@@ -142,22 +168,25 @@ struct Packet {
   }
 
   // Point i's sum over the (sorted) candidates within its exact bound, anchored at its nearest point.
+  // After the traversal (bounds final): which points each candidate serves.
+  void mark_candidates() {
+    v8f bound_v = splat8(-1.f);
+    for (int i = 0; i < n; ++i) bound_v[i] = exact_bound(best[i]);
+    in_reach.resize(cand.size());
+    for (std::size_t c = 0; c < cand.size(); ++c)
+      in_reach[c] = static_cast<std::uint8_t>(mask8(box_d2(ix.boxes[static_cast<std::size_t>(cand[c])]) <= bound_v) & valid);
+  }
+
   void sum_point(int i, bool with_side, FieldSum* s) const {
     if (best_block[i] < 0) return;
-    const float bound = exact_bound(best[i]);
     const double r0sq = best[i];
     const double anchor = k.matern ? std::sqrt(3.0 * r0sq) / k.l : r0sq;
     const float an = static_cast<float>(anchor);
     const double* xi = x + 3 * i;
     v4d acc[5][2] = {};
-    for (const std::int32_t b : cand) {
-      const BvhBox& bb = ix.boxes[static_cast<std::size_t>(b)];
-      float d2 = 0.f;
-      for (int a = 0; a < 3; ++a) {
-        const float t = std::max(std::max(bb.lo[a] - qw[i][a], qw[i][a] - bb.hi[a]), 0.f);
-        d2 += t * t;
-      }
-      if (d2 > bound) continue;
+    for (std::size_t c = 0; c < cand.size(); ++c) {
+      if (!(in_reach[c] >> i & 1u)) continue;
+      const std::int32_t b = cand[c];
       const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
       v8f dx, dy, dz;
       const v8f r2 = rel(bk, xi, dx, dy, dz);
@@ -197,10 +226,12 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
   if (index.empty() || n <= 0) return;
   thread_local std::vector<std::int32_t> cand;  // reused: no allocation per packet
   cand.clear();
-  Packet p{index, k, x, std::min(n, kP), cand};
+  thread_local std::vector<std::uint8_t> in_reach;
+  Packet p{index, k, x, std::min(n, kP), cand, in_reach};
   p.init();
   p.traverse();
   std::sort(cand.begin(), cand.end());
+  p.mark_candidates();
   for (int i = 0; i < p.n; ++i) p.sum_point(i, with_side, out + i);
 }
 
