@@ -143,18 +143,13 @@ struct Packet {
         d2 += t * t;
       }
       unsigned m = mask8(d2 <= reach_max);
-      if (m != 0 && n > 1) {
-        unsigned any = 0;
-        for (int i = 0; i < n && any != m; ++i) {
-          v8f e2 = splat8(0.f);
-          for (int a = 0; a < 3; ++a) {
-            const v8f t = max8(max8(load8(nd.lo[a]) - qw[i][a], qw[i][a] - load8(nd.hi[a])), splat8(0.f));
-            e2 += t * t;
-          }
-          any |= mask8(e2 <= reach[i]);
+      // Per point: one box test against all packet points per surviving child.
+      if (n > 1)
+        for (unsigned r = m; r != 0; r &= r - 1) {
+          const int c = __builtin_ctz(r);
+          const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
+          if ((mask8(box_d2(cb) <= reach_v) & valid) == 0) m &= ~(1u << c);
         }
-        m &= any;
-      }
       if (m == 0) continue;
       int nearest = top;
       for (unsigned r = m; r != 0; r &= r - 1) {
@@ -183,7 +178,16 @@ struct Packet {
     const double anchor = k.matern ? std::sqrt(3.0 * r0sq) / k.l : r0sq;
     const float an = static_cast<float>(anchor);
     const double* xi = x + 3 * i;
+    // Terms are summed per lane in float over runs of kRun blocks, the runs in double: the error of a
+    // run is that of its float terms, and the double conversions per block were a fifth of the cost.
+    constexpr int kRun = 4;
     v4d acc[5][2] = {};
+    v8f part[5] = {};
+    int run = 0;
+    auto flush = [&] {
+      for (int q = 0; q < 5; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
+      run = 0;
+    };
     for (std::size_t c = 0; c < cand.size(); ++c) {
       if (!(in_reach[c] >> i & 1u)) continue;
       const std::int32_t b = cand[c];
@@ -204,12 +208,14 @@ struct Packet {
         w = al * e;
         ws = w * (1.f + u);
       }
-      add8(acc[0], ws), add8(acc[1], w * dx), add8(acc[2], w * dy), add8(acc[3], w * dz);
+      part[0] += ws, part[1] += w * dx, part[2] += w * dy, part[3] += w * dz;
       if (with_side) {
         const SnapshotIndex::BlockNormals& nb = ix.normals[static_cast<std::size_t>(b)];
-        add8(acc[4], e * -(dx * load8(nb.nx) + dy * load8(nb.ny) + dz * load8(nb.nz)));
+        part[4] += e * -(dx * load8(nb.nx) + dy * load8(nb.ny) + dz * load8(nb.nz));
       }
+      if (++run == kRun) flush();
     }
+    flush();
     s->r0sq = r0sq, s->anchor = anchor;
     s->S = hsum4(acc[0][0] + acc[0][1]);
     for (int a = 0; a < 3; ++a) s->G[a] = hsum4(acc[a + 1][0] + acc[a + 1][1]), s->nearest_off[a] = off[i][a];
