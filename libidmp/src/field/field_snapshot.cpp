@@ -19,36 +19,38 @@ namespace idmp {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Spreads the low 21 bits of v to every third bit.
+// Spreads the low 10 bits of v to every third bit.
 std::uint64_t spread3(std::uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
+  v &= 0x3ff;
+  v = (v | v << 16) & 0x30000ff;
+  v = (v | v << 8) & 0x300f00f;
+  v = (v | v << 4) & 0x30c30c3;
+  v = (v | v << 2) & 0x9249249;
   return v;
 }
 
-// The columns of P in Morton (Z-curve) order over their bounding box, ties by column.
+// The columns of P in Morton (Z-curve) order over a 1024^3 grid on their bounding box, ties by column.
+// One 64-bit key per point (code above the column), so the sort moves plain integers.
 std::vector<std::uint32_t> morton_order(const PointsRef& P) {
   const auto n = static_cast<std::size_t>(P.cols());
   std::vector<std::uint32_t> order(n);
-  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
-  if (n <= static_cast<std::size_t>(detail::kPacketSize)) return order;
+  if (n <= static_cast<std::size_t>(detail::kPacketSize) || n > 0xffffffffu) {  // (unsorted: only slower)
+    for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
+    return order;
+  }
   const Eigen::Vector3d lo = P.rowwise().minCoeff(), hi = P.rowwise().maxCoeff();
   const Eigen::Vector3d ext = (hi - lo).cwiseMax(1e-300);
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> key(n);
+  std::vector<std::uint64_t> key(n);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint64_t c = 0;
     for (int a = 0; a < 3; ++a) {
       const double t = (P(a, static_cast<Eigen::Index>(i)) - lo[a]) / ext[a];  // in [0, 1]; NaN on overflow
-      c |= spread3(static_cast<std::uint64_t>((t > 0.0 ? std::min(t, 1.0) : 0.0) * 2097151.0)) << a;
+      c |= spread3(static_cast<std::uint64_t>((t > 0.0 ? std::min(t, 1.0) : 0.0) * 1023.0)) << a;
     }
-    key[i] = {c, order[i]};
+    key[i] = c << 32 | i;
   }
   std::sort(key.begin(), key.end());
-  for (std::size_t i = 0; i < n; ++i) order[i] = key[i].second;
+  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(key[i] & 0xffffffffu);
   return order;
 }
 }  // namespace

@@ -143,10 +143,12 @@ struct Packet {
         d2 += t * t;
       }
       unsigned m = mask8(d2 <= reach_max);
-      // Per point: one box test against all packet points per surviving child.
+      // Per point: one box test against all packet points per surviving child node (a block child
+      // gets the same test in visit_block, on the same box).
       if (n > 1)
         for (unsigned r = m; r != 0; r &= r - 1) {
           const int c = __builtin_ctz(r);
+          if (nd.child[c] < 0) continue;
           const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
           if ((mask8(box_d2(cb) <= reach_v) & valid) == 0) m &= ~(1u << c);
         }
