@@ -36,6 +36,7 @@ struct Packet {
   int n;
   std::vector<std::int32_t>& cand;     // blocks reached by the traversal
   std::vector<std::uint8_t>& in_reach;  // per candidate: the points within their exact bound of its box
+  std::vector<std::int32_t>& mine;      // scratch: one point's blocks
   float qw[kP][3] = {};
   float plo[3] = {kFInf, kFInf, kFInf}, phi[3] = {-kFInf, -kFInf, -kFInf};  // the packet's box
   float best[kP] = {};                // squared distance to the nearest point so far (exact at the end)
@@ -174,7 +175,7 @@ struct Packet {
       in_reach[c] = static_cast<std::uint8_t>(mask8(box_d2(ix.boxes[static_cast<std::size_t>(cand[c])]) <= bound_v) & valid);
   }
 
-  void sum_point(int i, bool with_side, FieldSum* s) const {
+  void sum_point(int i, bool with_side, FieldSum* s) {
     if (best_block[i] < 0) return;
     const double r0sq = best[i];
     const double anchor = k.matern ? std::sqrt(3.0 * r0sq) / k.l : r0sq;
@@ -190,9 +191,16 @@ struct Packet {
       for (int q = 0; q < 5; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
       run = 0;
     };
+    // The point's blocks first, without branches: the sum loop then has no unpredictable branch and
+    // the out-of-order core overlaps the (long, dependent) kernel chains of consecutive blocks.
+    mine.resize(cand.size());
+    std::size_t count = 0;
     for (std::size_t c = 0; c < cand.size(); ++c) {
-      if (!(in_reach[c] >> i & 1u)) continue;
-      const std::int32_t b = cand[c];
+      mine[count] = cand[c];
+      count += in_reach[c] >> i & 1u;
+    }
+    for (std::size_t c = 0; c < count; ++c) {
+      const std::int32_t b = mine[c];
       const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
       v8f dx, dy, dz;
       const v8f r2 = rel(bk, xi, dx, dy, dz);
@@ -235,7 +243,8 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
   thread_local std::vector<std::int32_t> cand;  // reused: no allocation per packet
   cand.clear();
   thread_local std::vector<std::uint8_t> in_reach;
-  Packet p{index, k, x, std::min(n, kP), cand, in_reach};
+  thread_local std::vector<std::int32_t> mine;
+  Packet p{index, k, x, std::min(n, kP), cand, in_reach, mine};
   p.init();
   p.traverse();
   std::sort(cand.begin(), cand.end());
