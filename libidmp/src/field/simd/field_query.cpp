@@ -1,7 +1,9 @@
 // The field query proper: nearest-first traversal of the snapshot's block BVH with the kernel sums of
 // each block inlined, so a block costs one SIMD vector of work and no call or remainder loop.
 // Measured and dropped: processing a node's child blocks in place instead of via the stack, leaf
-// origins in a separate per-leaf array, prefetching blocks only, and Morton-sorting query batches.
+// origins in a separate per-leaf array, prefetching blocks only, and Morton-sorting query batches (for
+// this walker alone). Since session 5 queries go through the packet path (field_packet.cpp), whose
+// answers do not depend on the batch; this walker stays as the benchmarks' old path (evaluate_legacy).
 #include <cmath>
 #include <limits>
 #include <utility>
