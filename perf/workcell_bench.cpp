@@ -6,6 +6,7 @@
 //   workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive] [--jsonl FILE]
 //                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line; default: the library's)
 //                  [--config FILE]               (planner config JSON, as `idmp plan --config`)
+//                  [--only 0,8,18]               (run only these cell indices; robot and seed as in the full run)
 #include <idmp/plan/ompl_field.hpp>
 #include <idmp/plan/plan_config.hpp>
 #include <idmp/plan/planner.hpp>
@@ -21,6 +22,8 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
+#include <sstream>
 #include <string>
 
 #include "workcell_scene.hpp"
@@ -125,8 +128,15 @@ int main(int argc, char** argv) {
   int attract_joint_line = -1;  // -1: the library default
   unsigned seed0 = 1000;
   std::string planners = "chomp,rrtconnect,reactive", jsonl, config;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
+  std::set<int> only;  // empty: every cell
+  for (int i = 1; i < argc; i += 2) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h" || i + 1 >= argc) {
+      std::printf("usage: workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive]\n"
+                  "                      [--jsonl FILE] [--reactive-joint-line 1|0] [--config FILE] [--only 0,8,18]\n");
+      return k == "--help" || k == "-h" ? 0 : 2;
+    }
+    const std::string v = argv[i + 1];
     if (k == "--cells") cells = std::stoi(v);
     else if (k == "--seed") seed0 = static_cast<unsigned>(std::stoul(v));
     else if (k == "--threads") threads = std::stoi(v);
@@ -134,6 +144,10 @@ int main(int argc, char** argv) {
     else if (k == "--jsonl") jsonl = v;
     else if (k == "--reactive-joint-line") attract_joint_line = v == "1" ? 1 : 0;
     else if (k == "--config") config = v;
+    else if (k == "--only") {
+      std::stringstream ss(v);
+      for (std::string item; std::getline(ss, item, ',');) only.insert(std::stoi(item));
+    }
     else { std::fprintf(stderr, "workcell_bench: unknown option %s\n", k.c_str()); return 2; }
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -144,6 +158,7 @@ int main(int argc, char** argv) {
   std::vector<double> rrt_ratio, exact_ms;
   int exact_solved = 0;
   for (int cell = 0; cell < cells; ++cell) {
+    if (!only.empty() && !only.count(cell)) continue;
     const unsigned seed = seed0 + static_cast<unsigned>(cell);
     const perf::Workcell w = perf::make_workcell(seed);
     RobotModel robot = make_robot(cell % 2 ? "panda" : "ur5");

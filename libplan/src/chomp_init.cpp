@@ -5,6 +5,9 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 
 #include "idmp/plan/chomp.hpp"
 #include "idmp/plan/planner.hpp"
@@ -113,6 +116,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (!r.success) r.reason = detail::chomp_failure_reason(robot_, r, cfg_);
     return r;
   }
+  const auto trace_t0 = std::chrono::steady_clock::now();
   const std::vector<std::vector<Eigen::VectorXd>> guesses =
       detail::chomp_initial_guesses(robot_, start_rad, goal_rad, cfg_.initial_guesses);
   const std::vector<int> order =
@@ -125,6 +129,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (tried == 0) select_self_pairs();  // depends on the start and goal only
     const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), true);
     used += r.iterations;
+    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] guess rank %d idx %d it %d ok %d minc %.3f t %.0f ms\n", tried, order[tried], r.iterations, r.success, r.min_clearance_m, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
     const bool better = best_xi.size() == 0 || (r.success && !best.success) ||
                         (r.success == best.success && r.min_clearance_m > best.min_clearance_m);
     if (better) best = r, best_xi = xi_;
@@ -151,8 +156,10 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
       const ChompResult r0 = check(field);
       // A valid seed only needs smoothing: one guess's budget, not all that is left.
       const int budget = r0.success ? std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used) : cfg_.max_iterations - used;
+      if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed found %zu states ok %d t %.0f ms\n", seed.size(), r0.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
       ChompResult r = optimise(field, budget, false);
       used += r.iterations;
+      if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed opt it %d ok %d t %.0f ms\n", r.iterations, r.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
       ++tried;
       if (!r.success && r0.success) r = r0, xi_ = seed_xi;
       if (r.success || r.min_clearance_m > best.min_clearance_m) best = r, best_xi = xi_;
