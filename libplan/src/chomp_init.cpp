@@ -138,25 +138,32 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
       break;
     }
   }
-  if (!best.success && cfg_.ompl_seed_time_s > 0 && used < cfg_.max_iterations) {
-    // Last resort: an RRTConnect path on the same field (collision-free with OMPL's margin) as the guess.
-    OmplConfig oc;
-    oc.solve_time_s = cfg_.ompl_seed_time_s;
-    const std::vector<Eigen::VectorXd> seed =
-        detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints);
+  if (!best.success && used < cfg_.max_iterations) {
+    // Last resort: a path on the same field, clear with a margin, as the guess. First the batched lazy
+    // roadmap (chomp_seed.cpp); then RRTConnect (one field query per state: slower, other samples).
+    std::vector<Eigen::VectorXd> seed;
+    bool polyline = true;  // the roadmap gives vertices; OMPL's interpolated path is taken state by state
+    if (cfg_.roadmap_time_s > 0) seed = detail::roadmap_seed(robot_, field, checker_.get(), start_rad, goal_rad, cfg_);
+    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] roadmap %zu vertices t %.0f ms\n", seed.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
+    if (seed.empty() && cfg_.ompl_seed_time_s > 0) {
+      OmplConfig oc;
+      oc.solve_time_s = cfg_.ompl_seed_time_s;
+      seed = detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints);
+      polyline = false;
+    }
     if (!seed.empty()) {
       // OMPL's interpolation keeps the path's vertices, so N states are taken as they are (resampling
       // would cut its corners); the path itself is kept if the optimisation only makes it worse.
-      if (static_cast<int>(seed.size()) == cfg_.num_waypoints) {
+      if (!polyline && static_cast<int>(seed.size()) == cfg_.num_waypoints) {
         for (int i = 0; i < cfg_.num_waypoints; ++i) xi_.row(i) = seed[static_cast<std::size_t>(i)].transpose();
       } else {
         set_polyline(seed);
       }
       const Eigen::MatrixXd seed_xi = xi_;
       const ChompResult r0 = check(field);
+      if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed %zu states polyline %d ok %d t %.0f ms\n", seed.size(), polyline, r0.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
       // A valid seed only needs smoothing: one guess's budget, not all that is left.
       const int budget = r0.success ? std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used) : cfg_.max_iterations - used;
-      if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed found %zu states ok %d t %.0f ms\n", seed.size(), r0.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
       ChompResult r = optimise(field, budget, false);
       used += r.iterations;
       if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed opt it %d ok %d t %.0f ms\n", r.iterations, r.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());

@@ -27,6 +27,14 @@ std::vector<std::vector<Eigen::VectorXd>> chomp_initial_guesses(const RobotModel
 /// Indices of guesses, best first, by penetration below target_m over `samples` states of each (one query).
 std::vector<int> rank_guesses(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
                               const std::vector<std::vector<Eigen::VectorXd>>& guesses, int samples, double target_m);
+/// CHOMP's roadmap seed (ChompConfig::roadmap_*, chomp_seed.cpp): a field-clear polyline start -> goal
+/// (start and goal included), or empty if none was found within the limits.
+std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
+                                          const Eigen::VectorXd& start, const Eigen::VectorXd& goal, const ChompConfig& cfg);
+/// The path with as few vertices as its clear chords allow (all chords checked in one query, states
+/// step_m of sphere travel apart, each more than step_m / 2 clear).
+std::vector<Eigen::VectorXd> shortcut_path(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
+                                           const std::vector<Eigen::VectorXd>& path, double step_m);
 std::string chomp_failure_reason(const RobotModel& robot, const ChompResult& r, const ChompConfig& cfg);
 
 /// Field clearance > 0 at all interpolated states and no self/static collision; min clearance out.

@@ -51,9 +51,24 @@ struct ChompConfig {
   /// guess that does not is abandoned for the next (hopeless local minimum).
   int stall_iterations = 10;
   double stall_progress_m = 0.002;
-  /// If no guess succeeds: an RRTConnect path on the field (default OmplConfig, this time limit) seeds
-  /// one more optimisation with the remaining iterations. 0 disables it.
-  double ompl_seed_time_s = 2.0;
+  /// If no guess succeeds: a lazy roadmap on the field seeds one more optimisation. roadmap_samples
+  /// random configurations per batch, uniform in the box spanned by start and goal widened by
+  /// roadmap_pad_rad on every joint (within the limits), kept if roadmap_margin_m clear, each joined to its
+  /// roadmap_neighbours nearest (sphere-travel metric); the shortest path is checked edge by edge at
+  /// 2 x margin of sphere travel, all of a round's edges in ONE field query, for up to roadmap_rounds
+  /// rounds per batch; then the path's clear chords shortcut it. At most roadmap_batches batches and
+  /// roadmap_time_s (0 disables the roadmap). Deterministic: the samples come from roadmap_seed.
+  double roadmap_time_s = 0.6;
+  double roadmap_pad_rad = 1.0;
+  int roadmap_samples = 200;
+  int roadmap_batches = 4;
+  int roadmap_neighbours = 10;
+  int roadmap_rounds = 40;
+  double roadmap_margin_m = 0.02;
+  int roadmap_seed = 1;
+  /// If the roadmap finds no path either: an RRTConnect path on the field (default OmplConfig, this
+  /// time limit) seeds the optimisation instead. 0 disables it.
+  double ompl_seed_time_s = 1.5;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
 
@@ -80,6 +95,14 @@ struct ChompConfig {
     f("iterations_per_guess", iterations_per_guess);
     f("stall_iterations", stall_iterations);
     f("stall_progress_m", stall_progress_m);
+    f("roadmap_time_s", roadmap_time_s);
+    f("roadmap_pad_rad", roadmap_pad_rad);
+    f("roadmap_samples", roadmap_samples);
+    f("roadmap_batches", roadmap_batches);
+    f("roadmap_neighbours", roadmap_neighbours);
+    f("roadmap_rounds", roadmap_rounds);
+    f("roadmap_margin_m", roadmap_margin_m);
+    f("roadmap_seed", roadmap_seed);
     f("ompl_seed_time_s", ompl_seed_time_s);
   }
 };
