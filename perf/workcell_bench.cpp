@@ -190,6 +190,25 @@ int main(int argc, char** argv) {
       double exact_c = 0;
       const bool reached = (r.q_rad.back() - goal).cwiseAbs().maxCoeff() <= req.reactive.goal_tolerance_rad;
       const bool ok = r.success && reached && perf::verify(robot, *exact, r.q_rad, 0.01, &exact_c);
+      if (r.success && !ok && std::getenv("IDMP_BENCH_DIAG")) {  // temporary diagnosis
+        for (const Eigen::VectorXd& qq : densify(robot, r.q_rad, 0.01)) {
+          const Kinematics k = robot.forward(qq);
+          Eigen::Matrix3Xd c(3, robot.num_spheres());
+          robot.sphere_centers(k, c);
+          if (exact->static_clearance(c) > 0 && !exact->self_collision(k)) continue;
+          std::printf("\n  first bad state: self %d\n", exact->self_collision(k));
+          SphereBatch b;
+          evaluate_spheres(robot, *field, {qq}, false, b);
+          for (std::size_t o = 0; o < everything.size(); ++o) {
+            const CollisionChecker one(robot, {everything[o]});
+            const double cl = one.static_clearance(c);
+            if (cl <= 0.01) std::printf("  obstacle %zu (%s) exact clearance %.3f\n", o, o < w.table.size() ? "table" : "obst", cl);
+          }
+          for (int sidx : robot.checked_spheres()) std::printf("  s%d z %.3f fc %.3f |", sidx, c(2, sidx), b.clearance_m[sidx]);
+          std::printf("\n");
+          break;
+        }
+      }
       Stats& st = stats[name];
       ++st.runs;
       st.reported += r.success;

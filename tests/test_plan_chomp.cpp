@@ -120,6 +120,8 @@ TEST(PlanChomp, SelfCollisionTermBendsAFoldedPathClear) {
   const ChompResult r = with.plan(*field, start, goal);
   ChompConfig off;
   off.self_collision_weight = 0.0;
+  off.roadmap_time_s = 0;    // the seeds check self-collision themselves: leave them out, so that only
+  off.ompl_seed_time_s = 0;  // the optimisation's self term is compared
   ChompPlanner without(m, off, std::make_shared<CollisionChecker>(m));
   const ChompResult r0 = without.plan(*field, start, goal);
   std::printf("self term: success=%d self=%d iterations=%d | without: self=%d\n", r.success, r.self_collision,

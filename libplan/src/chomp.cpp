@@ -56,6 +56,7 @@ void ChompConfig::validate() const {
   if (roadmap_seed < 0) bad("roadmap_seed");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
+  if (!(success_clearance_m >= 0) || !std::isfinite(success_clearance_m)) bad("success_clearance_m");
 }
 
 ChompPlanner::ChompPlanner(RobotModel robot, ChompConfig cfg, std::shared_ptr<const CollisionChecker> checker)
@@ -287,7 +288,13 @@ ChompResult ChompPlanner::check(const FieldSnapshot& field) {
   r.worst_sphere = c.worst_sphere;
   r.self_collision = c.self_collision;
   r.static_collision = c.static_collision;
-  r.success = c.ok;
+  // The field's error near thin parts (a 2 cm pole) reaches ~1.5 cm: a trajectory only just clear in
+  // the field is not trusted. The fixed ends bound what is reachable, so the bar is at most half their
+  // clearance (a start 1 cm from the table still plans).
+  SphereBatch ends;
+  evaluate_spheres(robot_, field, {waypoints().front(), waypoints().back()}, false, ends);
+  const double bar = std::min(cfg_.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1)));
+  r.success = c.ok && c.min_clearance_m > std::max(0.0, bar);
   return r;
 }
 

@@ -32,6 +32,10 @@ struct ChompConfig {
   /// Iterate at least until every sphere at every waypoint has this field clearance (GP distances are
   /// not a lower bound; the margin absorbs their error). Success itself only needs clearance > 0.
   double target_clearance_m = 0.03;
+  /// Success needs this field clearance over the interpolated trajectory (at most half the start's and
+  /// the goal's own clearance): the GP field errs by up to ~1.5 cm next to thin poles and bars, and
+  /// trajectories accepted at 1.4 cm field clearance hit a 2 cm pole in the workcell benchmark.
+  double success_clearance_m = 0.015;
   double check_step_m = 0.01;         ///< sphere displacement between interpolated success checks
   /// Self-collision term: sphere pairs on link pairs that the robot checks for self-collision
   /// (RobotModel::self_collision_pairs) pay c(d) on their gap d = |c_a - c_b| - r_a - r_b within this
@@ -85,6 +89,7 @@ struct ChompConfig {
     f("epsilon_m", epsilon_m);
     f("joint_update_limit_rad", joint_update_limit_rad);
     f("target_clearance_m", target_clearance_m);
+    f("success_clearance_m", success_clearance_m);
     f("check_step_m", check_step_m);
     f("self_epsilon_m", self_epsilon_m);
     f("self_collision_weight", self_collision_weight);
@@ -109,7 +114,7 @@ struct ChompConfig {
 
 /// Outcome of plan() / replan().
 struct ChompResult {
-  bool success = false;          ///< clearance > 0 at all interpolated states, no self/static collision
+  bool success = false;          ///< clearance > success bar at all interpolated states, no self/static collision
   int iterations = 0;            ///< iterations of this call (over all guesses tried)
   double min_clearance_m = 0;    ///< field clearance of checked spheres over the interpolated trajectory
   int worst_sphere = -1;         ///< sphere attaining min_clearance_m
