@@ -49,6 +49,7 @@ TEST(PlanSigned, ChompStartedThroughAThinPoleLeavesIt) {
   ChompConfig cfg;
   cfg.initial_guesses = 1;      // the straight line through the pole only
   cfg.ompl_seed_time_s = 0.0;   // no RRTConnect seed: the field gradient alone must get it out
+  cfg.roadmap_time_s = 0.0;     // nor a roadmap seed
   cfg.iterations_per_guess = cfg.max_iterations;
   cfg.stall_iterations = cfg.max_iterations;  // no early abandoning of the one guess
   ChompPlanner chomp(m, cfg, std::make_shared<CollisionChecker>(m));

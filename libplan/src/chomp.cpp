@@ -48,10 +48,9 @@ void ChompConfig::validate() const {
   if (!(stall_progress_m >= 0)) bad("stall_progress_m");
   if (!(roadmap_time_s >= 0) || !std::isfinite(roadmap_time_s)) bad("roadmap_time_s");
   if (!(roadmap_pad_rad >= 0) || !std::isfinite(roadmap_pad_rad)) bad("roadmap_pad_rad");
-  if (roadmap_samples < 1) bad("roadmap_samples");
-  if (roadmap_batches < 1) bad("roadmap_batches");
-  if (roadmap_neighbours < 1) bad("roadmap_neighbours");
-  if (roadmap_rounds < 1) bad("roadmap_rounds");
+  for (const auto& [v, name] : {std::pair{roadmap_samples, "roadmap_samples"}, {roadmap_batches, "roadmap_batches"},
+                                 {roadmap_neighbours, "roadmap_neighbours"}, {roadmap_rounds, "roadmap_rounds"}})
+    if (v < 1) bad(name);
   if (!(roadmap_margin_m > 0) || !std::isfinite(roadmap_margin_m)) bad("roadmap_margin_m");
   if (roadmap_seed < 0) bad("roadmap_seed");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");

@@ -5,9 +5,6 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 
 #include "idmp/plan/chomp.hpp"
 #include "idmp/plan/planner.hpp"
@@ -116,7 +113,6 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (!r.success) r.reason = detail::chomp_failure_reason(robot_, r, cfg_);
     return r;
   }
-  const auto trace_t0 = std::chrono::steady_clock::now();
   const std::vector<std::vector<Eigen::VectorXd>> guesses =
       detail::chomp_initial_guesses(robot_, start_rad, goal_rad, cfg_.initial_guesses);
   const std::vector<int> order =
@@ -129,7 +125,6 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (tried == 0) select_self_pairs();  // depends on the start and goal only
     const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), true);
     used += r.iterations;
-    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] guess rank %d idx %d it %d ok %d minc %.3f t %.0f ms\n", tried, order[tried], r.iterations, r.success, r.min_clearance_m, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
     const bool better = best_xi.size() == 0 || (r.success && !best.success) ||
                         (r.success == best.success && r.min_clearance_m > best.min_clearance_m);
     if (better) best = r, best_xi = xi_;
@@ -144,7 +139,6 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     std::vector<Eigen::VectorXd> seed;
     bool polyline = true;  // the roadmap gives vertices; OMPL's interpolated path is taken state by state
     if (cfg_.roadmap_time_s > 0) seed = detail::roadmap_seed(robot_, field, checker_.get(), start_rad, goal_rad, cfg_);
-    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] roadmap %zu vertices t %.0f ms\n", seed.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
     if (seed.empty() && cfg_.ompl_seed_time_s > 0) {
       OmplConfig oc;
       oc.solve_time_s = cfg_.ompl_seed_time_s;
@@ -161,12 +155,10 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
       }
       const Eigen::MatrixXd seed_xi = xi_;
       const ChompResult r0 = check(field);
-      if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed %zu states polyline %d ok %d t %.0f ms\n", seed.size(), polyline, r0.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
       // A valid seed only needs smoothing: one guess's budget, not all that is left.
       const int budget = r0.success ? std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used) : cfg_.max_iterations - used;
       ChompResult r = optimise(field, budget, false);
       used += r.iterations;
-      if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] seed opt it %d ok %d t %.0f ms\n", r.iterations, r.success, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trace_t0).count());
       ++tried;
       if (!r.success && r0.success) r = r0, xi_ = seed_xi;
       if (r.success || r.min_clearance_m > best.min_clearance_m) best = r, best_xi = xi_;

@@ -6,8 +6,6 @@
 #include <map>
 #include <queue>
 #include <random>
-#include <cstdio>
-#include <cstdlib>
 
 #include "plan_internal.hpp"
 
@@ -113,7 +111,7 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
           }
         }
       }
-      if (parent[1] < 0) { if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, "[trace] batch %d nodes %d edges %zu known %zu disconnected at round %d\n", batch, n, edges.size(), known.size(), round); break; }  // disconnected: more nodes
+      if (parent[1] < 0) break;  // start and goal disconnected: the next batch adds nodes
       std::vector<int> path{1};
       while (path.back() != 0) path.push_back(parent[static_cast<std::size_t>(path.back())]);
       std::reverse(path.begin(), path.end());
@@ -132,7 +130,6 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
       }
       const std::vector<bool> ok = clear_segments(robot, field, checker, segs, step_m);
       for (std::size_t k = 0; k < todo.size(); ++k) known[todo[k]] = ok[k];
-      if (std::getenv("IDMP_CHOMP_TRACE") && round + 1 == cfg.roadmap_rounds) std::fprintf(stderr, "[trace] batch %d nodes %d out of rounds\n", batch, n);
     }
   }
   return {};
