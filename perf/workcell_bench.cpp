@@ -7,6 +7,7 @@
 //                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line; default: the library's)
 //                  [--config FILE]               (planner config JSON, as `idmp plan --config`)
 //                  [--only 0,8,18]               (run only these cell indices; robot and seed as in the full run)
+// IDMP_BENCH_DIAG=1 in the environment prints, for a false success, the exact obstacles hit at its first bad state.
 #include <idmp/plan/ompl_field.hpp>
 #include <idmp/plan/plan_config.hpp>
 #include <idmp/plan/planner.hpp>
