@@ -6,6 +6,8 @@
 //   workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive] [--jsonl FILE]
 //                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line; default: the library's)
 //                  [--config FILE]               (planner config JSON, as `idmp plan --config`)
+//                  [--only 0,8,18]               (run only these cell indices; robot and seed as in the full run)
+// IDMP_BENCH_DIAG=1 in the environment prints, for a false success, the exact obstacles hit at its first bad state.
 #include <idmp/plan/ompl_field.hpp>
 #include <idmp/plan/plan_config.hpp>
 #include <idmp/plan/planner.hpp>
@@ -21,6 +23,8 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
+#include <sstream>
 #include <string>
 
 #include "workcell_scene.hpp"
@@ -125,8 +129,15 @@ int main(int argc, char** argv) {
   int attract_joint_line = -1;  // -1: the library default
   unsigned seed0 = 1000;
   std::string planners = "chomp,rrtconnect,reactive", jsonl, config;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
+  std::set<int> only;  // empty: every cell
+  for (int i = 1; i < argc; i += 2) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h" || i + 1 >= argc) {
+      std::printf("usage: workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive]\n"
+                  "                      [--jsonl FILE] [--reactive-joint-line 1|0] [--config FILE] [--only 0,8,18]\n");
+      return k == "--help" || k == "-h" ? 0 : 2;
+    }
+    const std::string v = argv[i + 1];
     if (k == "--cells") cells = std::stoi(v);
     else if (k == "--seed") seed0 = static_cast<unsigned>(std::stoul(v));
     else if (k == "--threads") threads = std::stoi(v);
@@ -134,6 +145,10 @@ int main(int argc, char** argv) {
     else if (k == "--jsonl") jsonl = v;
     else if (k == "--reactive-joint-line") attract_joint_line = v == "1" ? 1 : 0;
     else if (k == "--config") config = v;
+    else if (k == "--only") {
+      std::stringstream ss(v);
+      for (std::string item; std::getline(ss, item, ',');) only.insert(std::stoi(item));
+    }
     else { std::fprintf(stderr, "workcell_bench: unknown option %s\n", k.c_str()); return 2; }
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -144,6 +159,7 @@ int main(int argc, char** argv) {
   std::vector<double> rrt_ratio, exact_ms;
   int exact_solved = 0;
   for (int cell = 0; cell < cells; ++cell) {
+    if (!only.empty() && !only.count(cell)) continue;
     const unsigned seed = seed0 + static_cast<unsigned>(cell);
     const perf::Workcell w = perf::make_workcell(seed);
     RobotModel robot = make_robot(cell % 2 ? "panda" : "ur5");
@@ -175,6 +191,25 @@ int main(int argc, char** argv) {
       double exact_c = 0;
       const bool reached = (r.q_rad.back() - goal).cwiseAbs().maxCoeff() <= req.reactive.goal_tolerance_rad;
       const bool ok = r.success && reached && perf::verify(robot, *exact, r.q_rad, 0.01, &exact_c);
+      if (r.success && !ok && std::getenv("IDMP_BENCH_DIAG")) {  // temporary diagnosis
+        for (const Eigen::VectorXd& qq : densify(robot, r.q_rad, 0.01)) {
+          const Kinematics k = robot.forward(qq);
+          Eigen::Matrix3Xd c(3, robot.num_spheres());
+          robot.sphere_centers(k, c);
+          if (exact->static_clearance(c) > 0 && !exact->self_collision(k)) continue;
+          std::printf("\n  first bad state: self %d\n", exact->self_collision(k));
+          SphereBatch b;
+          evaluate_spheres(robot, *field, {qq}, false, b);
+          for (std::size_t o = 0; o < everything.size(); ++o) {
+            const CollisionChecker one(robot, {everything[o]});
+            const double cl = one.static_clearance(c);
+            if (cl <= 0.01) std::printf("  obstacle %zu (%s) exact clearance %.3f\n", o, o < w.table.size() ? "table" : "obst", cl);
+          }
+          for (int sidx : robot.checked_spheres()) std::printf("  s%d z %.3f fc %.3f |", sidx, c(2, sidx), b.clearance_m[sidx]);
+          std::printf("\n");
+          break;
+        }
+      }
       Stats& st = stats[name];
       ++st.runs;
       st.reported += r.success;

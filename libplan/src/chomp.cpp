@@ -46,8 +46,16 @@ void ChompConfig::validate() const {
   if (iterations_per_guess < 0) bad("iterations_per_guess");
   if (stall_iterations < 1) bad("stall_iterations");
   if (!(stall_progress_m >= 0)) bad("stall_progress_m");
+  if (!(roadmap_time_s >= 0) || !std::isfinite(roadmap_time_s)) bad("roadmap_time_s");
+  if (!(roadmap_pad_rad >= 0) || !std::isfinite(roadmap_pad_rad)) bad("roadmap_pad_rad");
+  for (const auto& [v, name] : {std::pair{roadmap_samples, "roadmap_samples"}, {roadmap_batches, "roadmap_batches"},
+                                 {roadmap_neighbours, "roadmap_neighbours"}, {roadmap_rounds, "roadmap_rounds"}})
+    if (v < 1) bad(name);
+  if (!(roadmap_margin_m > 0) || !std::isfinite(roadmap_margin_m)) bad("roadmap_margin_m");
+  if (roadmap_seed < 0) bad("roadmap_seed");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
+  if (!(success_clearance_m >= 0) || !std::isfinite(success_clearance_m)) bad("success_clearance_m");
 }
 
 ChompPlanner::ChompPlanner(RobotModel robot, ChompConfig cfg, std::shared_ptr<const CollisionChecker> checker)
@@ -279,7 +287,13 @@ ChompResult ChompPlanner::check(const FieldSnapshot& field) {
   r.worst_sphere = c.worst_sphere;
   r.self_collision = c.self_collision;
   r.static_collision = c.static_collision;
-  r.success = c.ok;
+  // The field's error near thin parts (a 2 cm pole) reaches ~1.5 cm: a trajectory only just clear in
+  // the field is not trusted. The fixed ends bound what is reachable, so the bar is at most half their
+  // clearance (a start 1 cm from the table still plans).
+  SphereBatch ends;
+  evaluate_spheres(robot_, field, {waypoints().front(), waypoints().back()}, false, ends);
+  const double bar = std::min(cfg_.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1)));
+  r.success = c.ok && c.min_clearance_m > std::max(0.0, bar);
   return r;
 }
 

@@ -133,16 +133,22 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
       break;
     }
   }
-  if (!best.success && cfg_.ompl_seed_time_s > 0 && used < cfg_.max_iterations) {
-    // Last resort: an RRTConnect path on the same field (collision-free with OMPL's margin) as the guess.
-    OmplConfig oc;
-    oc.solve_time_s = cfg_.ompl_seed_time_s;
-    const std::vector<Eigen::VectorXd> seed =
-        detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints);
+  if (!best.success && used < cfg_.max_iterations) {
+    // Last resort: a path on the same field, clear with a margin, as the guess. First the batched lazy
+    // roadmap (chomp_seed.cpp); then RRTConnect (one field query per state: slower, other samples).
+    std::vector<Eigen::VectorXd> seed;
+    bool polyline = true;  // the roadmap gives vertices; OMPL's interpolated path is taken state by state
+    if (cfg_.roadmap_time_s > 0) seed = detail::roadmap_seed(robot_, field, checker_.get(), start_rad, goal_rad, cfg_);
+    if (seed.empty() && cfg_.ompl_seed_time_s > 0) {
+      OmplConfig oc;
+      oc.solve_time_s = cfg_.ompl_seed_time_s;
+      seed = detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints);
+      polyline = false;
+    }
     if (!seed.empty()) {
       // OMPL's interpolation keeps the path's vertices, so N states are taken as they are (resampling
       // would cut its corners); the path itself is kept if the optimisation only makes it worse.
-      if (static_cast<int>(seed.size()) == cfg_.num_waypoints) {
+      if (!polyline && static_cast<int>(seed.size()) == cfg_.num_waypoints) {
         for (int i = 0; i < cfg_.num_waypoints; ++i) xi_.row(i) = seed[static_cast<std::size_t>(i)].transpose();
       } else {
         set_polyline(seed);

@@ -32,6 +32,10 @@ struct ChompConfig {
   /// Iterate at least until every sphere at every waypoint has this field clearance (GP distances are
   /// not a lower bound; the margin absorbs their error). Success itself only needs clearance > 0.
   double target_clearance_m = 0.03;
+  /// Success needs this field clearance over the interpolated trajectory (at most half the start's and
+  /// the goal's own clearance): the GP field errs by up to ~1.5 cm next to thin poles and bars, and
+  /// trajectories accepted at 1.4 cm field clearance hit a 2 cm pole in the workcell benchmark.
+  double success_clearance_m = 0.015;
   double check_step_m = 0.01;         ///< sphere displacement between interpolated success checks
   /// Self-collision term: sphere pairs on link pairs that the robot checks for self-collision
   /// (RobotModel::self_collision_pairs) pay c(d) on their gap d = |c_a - c_b| - r_a - r_b within this
@@ -51,9 +55,24 @@ struct ChompConfig {
   /// guess that does not is abandoned for the next (hopeless local minimum).
   int stall_iterations = 10;
   double stall_progress_m = 0.002;
-  /// If no guess succeeds: an RRTConnect path on the field (default OmplConfig, this time limit) seeds
-  /// one more optimisation with the remaining iterations. 0 disables it.
-  double ompl_seed_time_s = 2.0;
+  /// If no guess succeeds: a lazy roadmap on the field seeds one more optimisation. roadmap_samples
+  /// random configurations per batch, uniform in the box spanned by start and goal widened by
+  /// roadmap_pad_rad on every joint (within the limits), kept if roadmap_margin_m clear, each joined to its
+  /// roadmap_neighbours nearest (sphere-travel metric); the shortest path is checked edge by edge at
+  /// 2 x margin of sphere travel, all of a round's edges in ONE field query, for up to roadmap_rounds
+  /// rounds per batch; then the path's clear chords shortcut it. At most roadmap_batches batches and
+  /// roadmap_time_s (0 disables the roadmap). Deterministic: the samples come from roadmap_seed.
+  double roadmap_time_s = 0.6;
+  double roadmap_pad_rad = 1.0;
+  int roadmap_samples = 200;
+  int roadmap_batches = 4;
+  int roadmap_neighbours = 10;
+  int roadmap_rounds = 40;
+  double roadmap_margin_m = 0.02;
+  int roadmap_seed = 1;
+  /// If the roadmap finds no path either: an RRTConnect path on the field (default OmplConfig, this
+  /// time limit) seeds the optimisation instead. 0 disables it.
+  double ompl_seed_time_s = 1.5;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
 
@@ -70,6 +89,7 @@ struct ChompConfig {
     f("epsilon_m", epsilon_m);
     f("joint_update_limit_rad", joint_update_limit_rad);
     f("target_clearance_m", target_clearance_m);
+    f("success_clearance_m", success_clearance_m);
     f("check_step_m", check_step_m);
     f("self_epsilon_m", self_epsilon_m);
     f("self_collision_weight", self_collision_weight);
@@ -80,13 +100,21 @@ struct ChompConfig {
     f("iterations_per_guess", iterations_per_guess);
     f("stall_iterations", stall_iterations);
     f("stall_progress_m", stall_progress_m);
+    f("roadmap_time_s", roadmap_time_s);
+    f("roadmap_pad_rad", roadmap_pad_rad);
+    f("roadmap_samples", roadmap_samples);
+    f("roadmap_batches", roadmap_batches);
+    f("roadmap_neighbours", roadmap_neighbours);
+    f("roadmap_rounds", roadmap_rounds);
+    f("roadmap_margin_m", roadmap_margin_m);
+    f("roadmap_seed", roadmap_seed);
     f("ompl_seed_time_s", ompl_seed_time_s);
   }
 };
 
 /// Outcome of plan() / replan().
 struct ChompResult {
-  bool success = false;          ///< clearance > 0 at all interpolated states, no self/static collision
+  bool success = false;          ///< clearance > success bar at all interpolated states, no self/static collision
   int iterations = 0;            ///< iterations of this call (over all guesses tried)
   double min_clearance_m = 0;    ///< field clearance of checked spheres over the interpolated trajectory
   int worst_sphere = -1;         ///< sphere attaining min_clearance_m
