@@ -1,5 +1,6 @@
 #include "field/local_gp.hpp"
 
+#include <atomic>
 #include <cmath>
 
 namespace idmp {
@@ -22,6 +23,7 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
                   const Eigen::VectorXd* rhs) {
   params_ = params;
   train_ = train_L;
+  chol_L_.reset();
   const Eigen::Index n = train_.cols();
   const Eigen::VectorXd ones = rhs ? *rhs : Eigen::VectorXd::Ones(n);
   jitter_ = 0.0;
@@ -29,12 +31,12 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
   for (int attempt = 0; attempt < 8; ++attempt) {
     Eigen::MatrixXd A = K;
     A.diagonal().array() += params.noise_var + extra;
-    // In place: the factor lands in A's lower triangle (variance() reads only that), saving a copy.
+    // In place (the factor lands in A's lower triangle): no copy. It is dropped after the solve;
+    // factor() rebuilds it for the variance.
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A);
     if (llt.info() == Eigen::Success) {
       alpha_ = llt.solve(ones);
       if (alpha_.allFinite()) {
-        chol_L_ = std::move(A);
         jitter_ = extra;
         return;
       }
@@ -45,7 +47,37 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
   K.triangularView<Eigen::StrictlyUpper>() = K.transpose();
   jitter_ = -1.0;
   alpha_ = ones.cwiseQuotient(K.rowwise().sum());
-  chol_L_ = (K.diagonal().array() + params.noise_var).sqrt().matrix().asDiagonal();
+}
+
+std::shared_ptr<const Eigen::MatrixXd> LocalGP::factor() const {
+  if (auto f = std::atomic_load(&chol_L_)) return f;
+  const Eigen::Index n = train_.cols();
+  auto L = std::make_shared<Eigen::MatrixXd>(n, n);
+  Eigen::MatrixXd& A = *L;
+  if (jitter_ < 0.0) {  // the diagonal fallback of fit(): k(0) = 1 on the diagonal
+    A.setZero();
+    A.diagonal().setConstant(std::sqrt(1.0 + params_.noise_var));
+  } else {
+    // The Gram matrix in double (the fit's came from float coordinates): closer to the exact variance.
+    for (double extra = jitter_;; extra = extra == 0.0 ? 1e-8 : extra * 100.0) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        A(j, j) = 1.0 + params_.noise_var + extra;
+        for (Eigen::Index i = j + 1; i < n; ++i) A(i, j) = kernel_value(params_, (train_.col(i) - train_.col(j)).squaredNorm());
+      }
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A);
+      // The fit's jitter factors its float Gram; should the double one need more, it grows as in fit().
+      if (llt.info() == Eigen::Success || extra > 1.0) break;
+    }
+  }
+  std::shared_ptr<const Eigen::MatrixXd> f = std::move(L);
+  std::atomic_store(&chol_L_, f);  // a concurrent first call stores an identical factor
+  return f;
+}
+
+std::size_t LocalGP::bytes() const {
+  const auto f = std::atomic_load(&chol_L_);
+  return sizeof(*this) + sizeof(double) * static_cast<std::size_t>(train_.size() + alpha_.size()) +
+         (f ? sizeof(double) * static_cast<std::size_t>(f->size()) : 0);
 }
 
 double LocalGP::occupancy(const Eigen::Vector3d& x) const {
@@ -60,7 +92,7 @@ double LocalGP::variance(const Eigen::Vector3d& x) const {
   if (n == 0) return 1.0;
   Eigen::VectorXd k(n);
   for (Eigen::Index j = 0; j < n; ++j) k[j] = kernel_value(params_, (train_.col(j) - x).squaredNorm());
-  chol_L_.triangularView<Eigen::Lower>().solveInPlace(k);
+  factor()->triangularView<Eigen::Lower>().solveInPlace(k);
   return std::max(0.0, 1.0 - k.squaredNorm());
 }
 

@@ -2,14 +2,18 @@
 // One local Gaussian process over a small training set (one octree leaf plus its margin).
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <memory>
 
 #include "field/kernel.hpp"
 
 namespace idmp {
 
-/// Fits alpha = (K + s^2 I)^-1 1 and caches the Cholesky factor for predictive variance.
+/// Fits alpha = (K + s^2 I)^-1 1; the Cholesky factor for the predictive variance is rebuilt on the
+/// first variance() call and then cached (not kept from the fit: an n x n double factor per leaf was
+/// most of the map's memory, and maps are mostly queried without variance).
 ///
-/// Thread safety: fit() mutates; all const members are safe to call concurrently.
+/// Thread safety: fit() mutates; all const members (variance() included, whose cache is published
+/// atomically; concurrent first calls compute the same factor) are safe to call concurrently.
 /// Degenerate training sets (duplicates, a single point, collinear points) never throw: a failed
 /// factorisation is retried with growing jitter, and as a last resort the GP falls back to a
 /// diagonal solve (reported by jitter() < 0).
@@ -35,12 +39,17 @@ class LocalGP {
   double variance(const Eigen::Vector3d& x) const;
   /// Occupancy mean k*^T alpha (for tests; queries use the log-space sum over many leaves).
   double occupancy(const Eigen::Vector3d& x) const;
+  /// Bytes held by this GP (training points, alphas and, once variance() ran, the factor).
+  std::size_t bytes() const;
 
  private:
+  /// Lower triangular factor of K + (s^2 + jitter) I, K in double from the training points.
+  std::shared_ptr<const Eigen::MatrixXd> factor() const;
+
   KernelParams params_{FieldConfig{}};
   Eigen::Matrix3Xd train_;
   Eigen::VectorXd alpha_;
-  Eigen::MatrixXd chol_L_;  // lower triangular factor of K + (s^2 + jitter) I
+  mutable std::shared_ptr<const Eigen::MatrixXd> chol_L_;  // null until the first variance()
   double jitter_ = 0.0;
 };
 
