@@ -49,16 +49,15 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
   alpha_ = ones.cwiseQuotient(K.rowwise().sum());
 }
 
-std::shared_ptr<const Eigen::MatrixXd> LocalGP::factor() const {
+std::shared_ptr<const std::vector<float>> LocalGP::factor() const {
   if (auto f = std::atomic_load(&chol_L_)) return f;
   const Eigen::Index n = train_.cols();
-  auto L = std::make_shared<Eigen::MatrixXd>(n, n);
-  Eigen::MatrixXd& A = *L;
+  auto packed = std::make_shared<std::vector<float>>(static_cast<std::size_t>(n * (n + 1) / 2), 0.f);
   if (jitter_ < 0.0) {  // the diagonal fallback of fit(): k(0) = 1 on the diagonal
-    A.setZero();
-    A.diagonal().setConstant(std::sqrt(1.0 + params_.noise_var));
+    for (Eigen::Index i = 0; i < n; ++i) (*packed)[static_cast<std::size_t>(i * (i + 3) / 2)] = static_cast<float>(std::sqrt(1.0 + params_.noise_var));
   } else {
     // The Gram matrix in double (the fit's came from float coordinates): closer to the exact variance.
+    Eigen::MatrixXd A(n, n);
     for (double extra = jitter_;; extra = extra == 0.0 ? 1e-8 : extra * 100.0) {
       for (Eigen::Index j = 0; j < n; ++j) {
         A(j, j) = 1.0 + params_.noise_var + extra;
@@ -68,8 +67,10 @@ std::shared_ptr<const Eigen::MatrixXd> LocalGP::factor() const {
       // The fit's jitter factors its float Gram; should the double one need more, it grows as in fit().
       if (llt.info() == Eigen::Success || extra > 1.0) break;
     }
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j <= i; ++j) (*packed)[static_cast<std::size_t>(i * (i + 1) / 2 + j)] = static_cast<float>(A(i, j));
   }
-  std::shared_ptr<const Eigen::MatrixXd> f = std::move(L);
+  std::shared_ptr<const std::vector<float>> f = std::move(packed);
   std::atomic_store(&chol_L_, f);  // a concurrent first call stores an identical factor
   return f;
 }
@@ -77,7 +78,7 @@ std::shared_ptr<const Eigen::MatrixXd> LocalGP::factor() const {
 std::size_t LocalGP::bytes() const {
   const auto f = std::atomic_load(&chol_L_);
   return sizeof(*this) + sizeof(double) * static_cast<std::size_t>(train_.size() + alpha_.size()) +
-         (f ? sizeof(double) * static_cast<std::size_t>(f->size()) : 0);
+         (f ? sizeof(float) * f->size() : 0);
 }
 
 double LocalGP::occupancy(const Eigen::Vector3d& x) const {
@@ -90,10 +91,20 @@ double LocalGP::occupancy(const Eigen::Vector3d& x) const {
 double LocalGP::variance(const Eigen::Vector3d& x) const {
   const Eigen::Index n = train_.cols();
   if (n == 0) return 1.0;
-  Eigen::VectorXd k(n);
-  for (Eigen::Index j = 0; j < n; ++j) k[j] = kernel_value(params_, (train_.col(j) - x).squaredNorm());
-  factor()->triangularView<Eigen::Lower>().solveInPlace(k);
-  return std::max(0.0, 1.0 - k.squaredNorm());
+  const auto f = factor();
+  const float* L = f->data();
+  // Forward substitution y = L^-1 k* over the packed rows, in double; variance = 1 - |y|^2.
+  thread_local std::vector<double> y;
+  y.resize(static_cast<std::size_t>(n));
+  double yy = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i, L += i) {
+    double s = kernel_value(params_, (train_.col(i) - x).squaredNorm());
+    for (Eigen::Index j = 0; j < i; ++j) s -= static_cast<double>(L[j]) * y[static_cast<std::size_t>(j)];
+    const double yi = s / static_cast<double>(L[i]);
+    y[static_cast<std::size_t>(i)] = yi;
+    yy += yi * yi;
+  }
+  return std::max(0.0, 1.0 - yy);
 }
 
 }  // namespace idmp

@@ -3,14 +3,15 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "field/kernel.hpp"
 
 namespace idmp {
 
 /// Fits alpha = (K + s^2 I)^-1 1; the Cholesky factor for the predictive variance is rebuilt on the
-/// first variance() call and then cached (not kept from the fit: an n x n double factor per leaf was
-/// most of the map's memory, and maps are mostly queried without variance).
+/// first variance() call and then cached as a packed float triangle (not kept from the fit: an n x n
+/// double factor per leaf was most of the map's memory, and maps are mostly queried without variance).
 ///
 /// Thread safety: fit() mutates; all const members (variance() included, whose cache is published
 /// atomically; concurrent first calls compute the same factor) are safe to call concurrently.
@@ -43,13 +44,14 @@ class LocalGP {
   std::size_t bytes() const;
 
  private:
-  /// Lower triangular factor of K + (s^2 + jitter) I, K in double from the training points.
-  std::shared_ptr<const Eigen::MatrixXd> factor() const;
+  /// Lower triangular factor of K + (s^2 + jitter) I (K in double from the training points), rows
+  /// packed: L(i, j) at i (i + 1) / 2 + j. Float halves the bytes again; the solve runs in double.
+  std::shared_ptr<const std::vector<float>> factor() const;
 
   KernelParams params_{FieldConfig{}};
   Eigen::Matrix3Xd train_;
   Eigen::VectorXd alpha_;
-  mutable std::shared_ptr<const Eigen::MatrixXd> chol_L_;  // null until the first variance()
+  mutable std::shared_ptr<const std::vector<float>> chol_L_;  // null until the first variance()
   double jitter_ = 0.0;
 };
 
