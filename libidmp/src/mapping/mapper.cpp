@@ -2,6 +2,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -163,13 +167,14 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
-  const std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W);
+  std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W);
   st.ms_frustum_field = ms_since(t0);
 
   detail::ViewPoints view = cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_);
   st.ms_cull = ms_since(t0);
 
   query_view(*ff, view);
+  ff.reset();  // the Frustum Field is done: its bytes go before the rules and the refit allocate theirs
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
@@ -181,6 +186,12 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   const RefitStats rs = field_.refit();
   st.train_points = detail::FieldAccess::store(field_).size();
   st.refit_leaves = rs.fitted_leaves;
+#if defined(__GLIBC__)
+  // Every update frees a frame's worth of short-lived blocks (Frustum Field, refit scratch) across the
+  // worker threads' arenas; without a trim glibc keeps those pages, and the resident size grew with the
+  // frame count (session 5: 84 MB peak at 2 cm on 7-Scenes 0:200, 64 MB with the trim).
+  malloc_trim(0);
+#endif
   st.ms_refit = ms_since(t0);
   st.ms_total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
   return st;
