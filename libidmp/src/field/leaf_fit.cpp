@@ -91,10 +91,13 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
   Eigen::Matrix3Xd train_L(3, n);
   for (Eigen::Index i = 0; i < n; ++i) train_L.col(i) = own[static_cast<std::size_t>(i)] - m->origin_W;
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);  // the upper triangle is never read
+  // Per-thread Gram storage (the upper triangle is never read): no n x n block per leaf for malloc.
+  thread_local std::vector<double> k_buf;
+  k_buf.assign(own.size() * own.size(), 0.0);
+  Eigen::Map<Eigen::MatrixXd> K(k_buf.data(), n, n);
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
-  m->gp.fit(train_L, ctx.kernel, std::move(K), &rhs);
+  m->gp.fit(train_L, ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), &rhs);
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
   m->x = own_L.x, m->y = own_L.y, m->z = own_L.z;
   const auto& nrm = it->second.normals_W;

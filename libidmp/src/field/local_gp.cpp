@@ -21,6 +21,11 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, c
 
 void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, Eigen::MatrixXd&& K,
                   const Eigen::VectorXd* rhs) {
+  fit(train_L, params, Eigen::Ref<const Eigen::MatrixXd>(K), rhs);
+}
+
+void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::Ref<const Eigen::MatrixXd>& K,
+                  const Eigen::VectorXd* rhs) {
   params_ = params;
   train_ = train_L;
   chol_L_.reset();
@@ -28,12 +33,16 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
   const Eigen::VectorXd ones = rhs ? *rhs : Eigen::VectorXd::Ones(n);
   jitter_ = 0.0;
   double extra = 0.0;
+  thread_local std::vector<double> a_buf;  // grows to the largest leaf, never shrinks
+  a_buf.resize(static_cast<std::size_t>(n * n));
+  Eigen::Map<Eigen::MatrixXd> A(a_buf.data(), n, n);
   for (int attempt = 0; attempt < 8; ++attempt) {
-    Eigen::MatrixXd A = K;
+    A.triangularView<Eigen::Lower>() = K;
     A.diagonal().array() += params.noise_var + extra;
     // In place (the factor lands in A's lower triangle): no copy. It is dropped after the solve;
     // factor() rebuilds it for the variance.
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A);
+    Eigen::Ref<Eigen::MatrixXd> A_ref(A);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A_ref);
     if (llt.info() == Eigen::Success) {
       alpha_ = llt.solve(ones);
       if (alpha_.allFinite()) {
@@ -44,9 +53,9 @@ void LocalGP::fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, E
     extra = extra == 0.0 ? 1e-8 : extra * 100.0;
   }
   // Last resort (not reached for finite inputs in practice): each point explains its row sum.
-  K.triangularView<Eigen::StrictlyUpper>() = K.transpose();
+  A = K.selfadjointView<Eigen::Lower>();
   jitter_ = -1.0;
-  alpha_ = ones.cwiseQuotient(K.rowwise().sum());
+  alpha_ = ones.cwiseQuotient(A.rowwise().sum());
 }
 
 std::shared_ptr<const std::vector<float>> LocalGP::factor() const {

@@ -29,6 +29,10 @@ class LocalGP {
   /// As above with the Gram matrix K(i, j) = k(x_i, x_j) (without noise) supplied by the caller,
   /// e.g. from a vectorised kernel; only its lower triangle is read. K is consumed.
   void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, Eigen::MatrixXd&& K, const Eigen::VectorXd* rhs);
+  /// As above with K in caller-owned storage (read only): the factorisation works in a per-thread
+  /// buffer, so refitting many leaves does not churn n x n blocks through the allocator.
+  void fit(const Eigen::Matrix3Xd& train_L, const KernelParams& params, const Eigen::Ref<const Eigen::MatrixXd>& K,
+           const Eigen::VectorXd* rhs);
 
   const Eigen::VectorXd& alpha() const { return alpha_; }
   const Eigen::Matrix3Xd& training_points() const { return train_; }
