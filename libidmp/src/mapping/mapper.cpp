@@ -2,10 +2,6 @@
 
 #include <tbb/parallel_for.h>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -186,12 +182,6 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   const RefitStats rs = field_.refit();
   st.train_points = detail::FieldAccess::store(field_).size();
   st.refit_leaves = rs.fitted_leaves;
-#if defined(__GLIBC__)
-  // Every update frees a frame's worth of short-lived blocks (Frustum Field, refit scratch) across the
-  // worker threads' arenas; without a trim glibc keeps those pages, and the resident size grew with the
-  // frame count (session 5: 84 MB peak at 2 cm on 7-Scenes 0:200, 64 MB with the trim).
-  malloc_trim(0);
-#endif
   st.ms_refit = ms_since(t0);
   st.ms_total = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
   return st;
