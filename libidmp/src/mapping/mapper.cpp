@@ -163,13 +163,14 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
-  const std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W);
+  std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W);
   st.ms_frustum_field = ms_since(t0);
 
   detail::ViewPoints view = cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_);
   st.ms_cull = ms_since(t0);
 
   query_view(*ff, view);
+  ff.reset();  // the Frustum Field is done: its bytes go before the rules and the refit allocate theirs
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
