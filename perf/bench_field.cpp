@@ -1,8 +1,8 @@
 // Field micro-benchmarks (issue 2): query cost per point (distance+gradient, +variance) against an
 // exact nanoflann 1-NN on the same points in the same run, fit cost, float vs double kernel sums.
 // Issue 13: query sets in the volume, on and near (within 0.1 m of) the surfaces and a CHOMP-like
-// coherent batch of 3190 sphere centres; the batched packet path (FieldSnapshot::query) against the
-// single-point walker of session 4 (SnapshotState::evaluate_legacy) in the same run.
+// coherent batch of 3190 sphere centres through the batched packet path (FieldSnapshot::query). (The
+// session-4 single-point walker it replaced was compared in the same run in RESULTS §17, then removed.)
 #include <benchmark/benchmark.h>
 #include <nanoflann.hpp>
 #include <tbb/blocked_range.h>
@@ -67,7 +67,6 @@ struct Fixture {
   // 29 sphere centres along a smooth arm x 110 waypoints, waypoint-major, sweeping over the table.
   Eigen::Matrix3Xd chomp = arm_batch(29, 110);
   std::shared_ptr<const FieldSnapshot> snap;
-  std::shared_ptr<const detail::SnapshotState> old_state;  // the same leaves, for the old path
   Cloud cloud{&train};
   std::unique_ptr<KdTree> tree;
   // IDMP_BENCH_LEAF / IDMP_BENCH_TOL override the leaf size (in resolutions) and truncation
@@ -83,7 +82,6 @@ struct Fixture {
     f.insert(train);
     f.refit();
     snap = f.snapshot();
-    old_state = std::make_shared<detail::SnapshotState>(snap->config(), detail::FieldAccess::leaves(*snap));
     tree = std::make_unique<KdTree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree->buildIndex();
   }
@@ -116,28 +114,6 @@ void BM_QueryDistGrad(benchmark::State& state) {
   std::vector<double> d(n), g(3 * n);
   for (auto _ : state) {
     f.snap->query(q, {d, g, {}});
-    benchmark::DoNotOptimize(d.data());
-  }
-  per_point_counter(state, q);
-}
-
-// The old path: the session-4 single-point walker, parallel as the old query() was (chunks of 128).
-void BM_QueryDistGradOld(benchmark::State& state) {
-  auto& f = fx();
-  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
-  const auto& q = query_set(state);
-  const auto n = static_cast<std::size_t>(q.cols());
-  std::vector<double> d(n), g(3 * n);
-  auto body = [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      Eigen::Vector3d gi;
-      d[i] = f.old_state->evaluate_legacy(q.col(static_cast<Eigen::Index>(i)), &gi, nullptr, nullptr);
-      for (int a = 0; a < 3; ++a) g[3 * i + static_cast<std::size_t>(a)] = gi[a];
-    }
-  };
-  for (auto _ : state) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 128),
-                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
     benchmark::DoNotOptimize(d.data());
   }
   per_point_counter(state, q);
@@ -195,7 +171,6 @@ void BM_FitAll(benchmark::State& state) {
 // Arguments: threads (the kd-tree runs on one), then the query set (see query_set).
 BENCHMARK(BM_KdTree1NN)->ArgsProduct({{1}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGrad)->ArgsProduct({{1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_QueryDistGradOld)->ArgsProduct({{1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGradVar)->Args({1, 0})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_MAIN();

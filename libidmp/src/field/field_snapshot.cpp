@@ -122,16 +122,6 @@ void SnapshotState::evaluate_packet(const double* x, int n, double* dist, double
   }
 }
 
-double SnapshotState::evaluate_legacy(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
-                                      double* signed_d) const {
-  if (index->empty()) return finish(FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1}, x, grad, var, signed_d);
-  const Eigen::Vector3d out_of_box = (box_min_W - x).cwiseMax(x - box_max_W).cwiseMax(0.0);
-  if (out_of_box.norm() > kFarQuery_m) return evaluate_far(x, grad, var, signed_d);
-  FieldSum acc;
-  accumulate_field(*index, ks, x.data(), signed_d != nullptr, &acc);
-  return finish(acc, x, grad, var, signed_d);
-}
-
 double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
                              double* signed_d) const {
   if (acc.nearest_leaf < 0) {  // no training points

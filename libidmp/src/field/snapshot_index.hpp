@@ -55,17 +55,14 @@ struct FieldSum {
 std::shared_ptr<const SnapshotIndex> build_snapshot_index(
     const std::vector<std::shared_ptr<const LeafModel>>& leaves);
 
-/// with_side: also sum FieldSum::side (reads the block normals).
-void accumulate_field(const SnapshotIndex& index, const KernelSetup& k, const double x[3], bool with_side,
-                      FieldSum* out);
-
 /// Points per packet of accumulate_packet (neighbours after a Morton sort).
 inline constexpr int kPacketSize = 8;
 
-/// accumulate_field for n <= kPacketSize points x[3i..3i+2] at once: one traversal for the packet
+/// The field sums for n <= kPacketSize points x[3i..3i+2] at once: one traversal for the packet
 /// (pruned per point), then each point's exact sum over the blocks within its own truncation radius in
 /// block order, anchored at its exact nearest point. Each point's FieldSum depends on that point
 /// alone, bit for bit: the same whether it is queried alone (n = 1) or with any neighbours.
+/// with_side: also sum FieldSum::side (reads the block normals).
 void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const double* x, int n, bool with_side,
                        FieldSum* out);
 

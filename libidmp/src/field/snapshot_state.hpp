@@ -18,9 +18,6 @@ struct SnapshotState {
   /// n <= kPacketSize points x[3i..3i+2] (neighbours, for speed); outputs per point, each optional
   /// (null), grad with stride 3. Every point's answer depends on that point alone, bit for bit.
   void evaluate_packet(const double* x, int n, double* dist, double* grad, double* var, double* signed_d) const;
-  /// The single-point walker of session 4 (field_query.cpp), kept as the benchmark's old path. Same
-  /// field within float round-off, not bit-identical to evaluate().
-  double evaluate_legacy(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;
   /// Distance, gradient, variance and sign at x from its kernel sum.
   double finish(const FieldSum& acc, const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var,
                 double* signed_d) const;

@@ -1,6 +1,6 @@
 // The packet field query (issue 13): up to kPacketSize neighbouring points share one traversal of the
 // block BVH, then each point sums its own blocks. Two passes per point instead of the single-point
-// walker's one (field_query.cpp), because the walker's result depends on the order it meets blocks in
+// session-4 walker's one, because the walker's result depends on the order it meets blocks in
 // (its anchor moves and the sum is rescaled; its set of blocks depends on when the bound tightened):
 // here the traversal only finds every point's exact nearest point and a superset of its blocks, and
 // the sum runs over exactly the blocks within that point's own truncation radius, in block order, with
