@@ -4,12 +4,11 @@
 #include <cmath>
 #include <cstdio>
 
+#include "plane.hpp"
+
 int main() {
   idmp::DistanceField field;
-  Eigen::Matrix3Xd pts(3, 121);
-  int k = 0;
-  for (int i = 0; i < 11; ++i)
-    for (int j = 0; j < 11; ++j) pts.col(k++) = Eigen::Vector3d(0.02 * i - 0.1, 0.02 * j - 0.1, 0.0);
+  const Eigen::Matrix3Xd pts = plane_points();
   field.insert(pts);
   field.refit();
   const double d = field.snapshot()->query_one(Eigen::Vector3d(0, 0, 0.05));

@@ -6,12 +6,11 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "plane.hpp"
+
 int main() {
   idmp::Mapper mapper;
-  Eigen::Matrix3Xd pts(3, 121);
-  int k = 0;
-  for (int i = 0; i < 11; ++i)
-    for (int j = 0; j < 11; ++j) pts.col(k++) = Eigen::Vector3d(0.02 * i - 0.1, 0.02 * j - 0.1, 0.0);
+  const Eigen::Matrix3Xd pts = plane_points();
   mapper.reset_points(pts);
   const auto path = (std::filesystem::temp_directory_path() / "idmp_consumer.idmpmap").string();
   idmp::save_map(path, mapper.config(), mapper.training_points());
