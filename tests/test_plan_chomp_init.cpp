@@ -32,7 +32,7 @@ TEST(PlanChompInit, WallAcrossTheStraightLineIsPassedFromAViaGuess) {
   // A wall standing where the middle of the straight line sweeps the forearm and wrist (room above it).
   const test::Wall wall = test::wall_across_ur5_line(m);
   auto field = field_of(wall.samples_W);
-  const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * wall.half_m), wall.T_W_wall}});
+  const CollisionChecker exact(m, wall.obstacles());
   ASSERT_LT(fcl_clearance(m, exact, {start, goal}), -0.02);
   ASSERT_GT(fcl_clearance(m, exact, {start}), 0.03);
   ASSERT_GT(fcl_clearance(m, exact, {goal}), 0.03);

@@ -33,7 +33,7 @@ TEST(PlanChompRoadmap, WallBlockingTheStraightLineIsPassedThroughTheRoadmap) {
   const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
   const test::Wall wall = test::wall_across_ur5_line(m);
   auto field = field_of(wall.samples_W);
-  const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * wall.half_m), wall.T_W_wall}});
+  const CollisionChecker exact(m, wall.obstacles());
   ASSERT_LT(fcl_clearance(m, exact, {start, goal}), -0.02);  // the straight line goes through the wall
 
   // Without the roadmap the straight line alone stays in the wall: this is a hard request.

@@ -2,6 +2,8 @@
 // Shared setup of the planning tests (tests/test_plan_*.cpp): the UR5 reference configuration, fields
 // built from surface samples, seeded random configurations, exact FCL clearance along a path, and the
 // seeded search for a straight joint-space line that folds the UR5 into itself.
+#include <fcl/geometry/shape/box.h>
+
 #include <algorithm>
 #include <memory>
 #include <random>
@@ -80,6 +82,10 @@ struct Wall {
   Eigen::Isometry3d T_W_wall = Eigen::Isometry3d::Identity();
   Eigen::Vector3d half_m{0.2, 0.01, 0.175};
   std::vector<Eigen::Vector3d> samples_W;  ///< surface samples at 1 cm
+  /// The exact wall as an FCL obstacle, for checking paths planned on the field of samples_W.
+  std::vector<plan::StaticObstacle> obstacles() const {
+    return {{std::make_shared<fcl::Boxd>(2 * half_m), T_W_wall}};
+  }
 };
 inline Wall wall_across_ur5_line(const plan::RobotModel& m) {
   Wall w;
