@@ -17,8 +17,8 @@ endforeach()
 # Real-data evaluation (not a benchmark, no Google Benchmark): Replica office0 rendered from its mesh.
 # This file is only added with IDMP_BUILD_PERF=ON; the data path is compiled in and the program skips
 # with a message when the data is absent.
-add_executable(eval_replica ${CMAKE_CURRENT_SOURCE_DIR}/eval_replica.cpp)
-target_link_libraries(eval_replica PRIVATE idmp nlohmann_json::nlohmann_json)
+add_executable(eval_replica ${CMAKE_CURRENT_SOURCE_DIR}/eval_replica.cpp ${CMAKE_CURRENT_SOURCE_DIR}/eval_real_support.cpp)
+target_link_libraries(eval_replica PRIVATE idmp nlohmann_json::nlohmann_json nanoflann::nanoflann)
 target_compile_definitions(eval_replica PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 idmp_target_flags(eval_replica)
 

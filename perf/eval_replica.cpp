@@ -2,10 +2,13 @@
 // ground-truth mesh with the project's simulator, map it with the default Mapper at several training
 // resolutions, and compare distance and gradient with the mesh's exact values at points sampled in the
 // observed free space within 1.5 m of the surfaces. Skips (exit 0) when the shared data is absent.
+#include <idmp/io/config_json.hpp>
 #include <idmp/io/mesh_io.hpp>
 #include <idmp/io/png.hpp>
 #include <idmp/mapper.hpp>
 #include <idmp/sim/simulator.hpp>
+
+#include "eval_real_support.hpp"
 #include <nlohmann/json.hpp>
 #include <oneapi/tbb/global_control.h>
 
@@ -29,7 +32,7 @@ constexpr double kMaxEvalDistance_m = 1.5;  // queries farther than this from th
 constexpr double kGradMinDistance_m = 0.02;  // the exact gradient flips across the surface: skip d < 2 cm
 
 struct Args {
-  std::string data = IDMP_SHARED_DATA_DIR "/replica-office0", out;
+  std::string data = IDMP_SHARED_DATA_DIR "/replica-office0", out, config;
   int every = 20, max_frames = 200, queries = 20000;
   long threads = 2;
   std::vector<double> resolutions{0.02, 0.05, 0.10};
@@ -41,7 +44,8 @@ Args parse(int argc, char** argv) {
     const std::string k = argv[i];
     if (k == "--help") {
       std::cout << "usage: eval_replica [--data DIR] [--every K] [--max-frames N] [--queries N] [--threads N]\n"
-                   "                    [--resolutions 0.02,0.05,0.10] [--out RESULT.json]\n";
+                   "                    [--resolutions 0.02,0.05,0.10] [--config MAPPER.json] [--out RESULT.json]\n"
+                   "  --config MAPPER.json  mapper keys on top of the defaults at each resolution (as idmp run --config)\n";
       std::exit(0);
     }
     if (i + 1 >= argc) throw InvalidInput(k + ": missing value");
@@ -55,6 +59,7 @@ Args parse(int argc, char** argv) {
     };
     if (k == "--data") a.data = v;
     else if (k == "--out") a.out = v;
+    else if (k == "--config") a.config = v;
     else if (k == "--every") a.every = static_cast<int>(num(1));
     else if (k == "--max-frames") a.max_frames = static_cast<int>(num(1));
     else if (k == "--queries") a.queries = static_cast<int>(num(100));
@@ -153,6 +158,26 @@ std::vector<char> observed_mask(const Eigen::Matrix3Xd& Q, const std::vector<dou
   return obs;
 }
 
+std::vector<Eigen::Index> observed_index(const std::vector<char>& mask) {
+  std::vector<Eigen::Index> idx;
+  for (std::size_t i = 0; i < mask.size(); ++i)
+    if (mask[i]) idx.push_back(static_cast<Eigen::Index>(i));
+  return idx;
+}
+
+std::vector<double> gather(const std::vector<double>& v, const std::vector<char>& mask) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < mask.size(); ++i)
+    if (mask[i]) out.push_back(v[i]);
+  return out;
+}
+
+double rmse_of(const std::vector<double>& est, const std::vector<double>& ref) {
+  double sq = 0;
+  for (std::size_t i = 0; i < est.size(); ++i) sq += (est[i] - ref[i]) * (est[i] - ref[i]);
+  return std::sqrt(sq / std::max<double>(1.0, static_cast<double>(est.size())));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -222,15 +247,20 @@ int main(int argc, char** argv) try {
                                 {"threads", a.threads}, {"queries", nq}, {"results", nlohmann::json::array()}};
   std::vector<char> observed;  // from the first (finest) map, so every resolution scores the same subset
   for (double res : a.resolutions) {
-    idmp::Mapper mapper(idmp::MapperConfig{}.at_resolution(res));
+    idmp::MapperConfig cfg = idmp::MapperConfig{}.at_resolution(res);
+    if (!a.config.empty()) cfg = idmp::config_from_file(a.config, cfg);  // the CLI's --config + --resolution rule
+    idmp::Mapper mapper(cfg);
     std::vector<double> ms;
     std::size_t removed = 0, inserted = 0, points_in = 0;
+    // Baseline map: one centroid per voxel of every rendered pixel (noise-free depth: the ideal point map).
+    eval_real::VoxelUnion pixel_union(res);
     for (int f = 0; f < s.frames; ++f) {
       const auto frames = sim.render_all(f);
       const auto t0 = Clock::now();
       const idmp::UpdateStats st = mapper.update(frames);
       removed += st.removed, inserted += st.inserted, points_in += st.points_in;
       ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      eval_real::for_each_valid_point(frames[0], [&](const Eigen::Vector3d& p_W) { pixel_union.add(p_W); });
     }
     const auto snap = mapper.snapshot();
     const auto tq = Clock::now();
@@ -286,6 +316,15 @@ int main(int argc, char** argv) try {
     std::printf("         |e| > 5 cm: %.1f %% of queries, %.0f %% of them over-estimated (surface missing from the map)%s\n",
                 100.0 * static_cast<double>(big) / static_cast<double>(nq), big ? 100.0 * static_cast<double>(over) / static_cast<double>(big) : 0.0,
                 P.cols() <= 50000 ? (", " + std::to_string(big ? 100 * big_np_agrees / big : 0) + " % agree with the map's nearest training point").c_str() : "");
+    // Map content vs regression: exact nearest-point distance over the map's own points and over the union.
+    const Eigen::Matrix3Xd Q_obs = Q(Eigen::all, observed_index(observed));
+    const auto dt_obs = gather(dt, observed);
+    const double rmse_np_map = rmse_of(eval_real::NearestPoint(P).distances_m(Q_obs), dt_obs);
+    const Eigen::Matrix3Xd U = pixel_union.centroids();
+    const double rmse_np_union = rmse_of(eval_real::NearestPoint(U).distances_m(Q_obs), dt_obs);
+    std::printf("         observed subset, exact nearest point: over the map's %td points RMSE %.2f cm; over a %.0f mm voxel "
+                "union of every pixel (%td voxels) RMSE %.2f cm\n", P.cols(), 100 * rmse_np_map, 1e3 * res, U.cols(),
+                100 * rmse_np_union);
     std::fflush(stdout);
     out["results"].push_back({{"resolution_m", res}, {"train_points", snap->num_training_points()},
                               {"update_ms_median", pct(ms, 50)}, {"update_ms_p95", pct(ms, 95)},
@@ -294,7 +333,9 @@ int main(int argc, char** argv) try {
                               {"grad_cos_mean", cmean}, {"grad_cos_p05", pct(cosv, 5)}, {"grad_queries", cosv.size()},
                               {"observed_queries", abs_obs.size()}, {"observed_distance_rmse_m", rmse_obs},
                               {"observed_distance_median_abs_m", pct(abs_obs, 50)}, {"observed_grad_cos_mean", cos_obs_mean},
-                              {"observed_grad_cos_p05", pct(cos_obs, 5)}, {"inserted", inserted}, {"removed", removed}});
+                              {"observed_grad_cos_p05", pct(cos_obs, 5)}, {"inserted", inserted}, {"removed", removed},
+                              {"observed_nearest_map_point_rmse_m", rmse_np_map},
+                              {"observed_nearest_union_point_rmse_m", rmse_np_union}, {"union_voxels", U.cols()}});
   }
   if (!a.out.empty()) std::ofstream(a.out) << out.dump(2) << '\n';
   return 0;
