@@ -8,15 +8,19 @@
 namespace idmp::detail {
 
 std::vector<char> novel_samples(const FramePoints& samples, const PointStore& store, const SurfaceIndex& index,
-                                std::span<const Eigen::Vector3d> cameras_W, const NoveltyParams& p) {
+                                std::span<const Eigen::Vector3d> cameras_W, const NoveltyParams& p,
+                                std::vector<SampleMatch>* matches) {
   const Eigen::Index n = samples.points_W.cols();
   std::vector<char> novel(static_cast<std::size_t>(n), 1);
+  if (matches) matches->assign(static_cast<std::size_t>(n), SampleMatch{});
   auto normal_of = [&](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
   const double rt2 = p.tangent_radius_m * p.tangent_radius_m;
   tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index j) {
     const Eigen::Vector3d c = samples.points_W.col(j), nrm = samples.normals_W.col(j);
-    if (index.find(c, nrm, normal_of) != SurfaceIndex::kNone) {
-      novel[static_cast<std::size_t>(j)] = 0;
+    const auto u = static_cast<std::size_t>(j);
+    if (const PointId own = index.find(c, nrm, normal_of); own != SurfaceIndex::kNone) {
+      novel[u] = 0;
+      if (matches) (*matches)[u] = {own, true};
       return;
     }
     Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();
@@ -35,14 +39,17 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
           if (q == SurfaceIndex::kNone) continue;
           const Eigen::Vector3d r = store.position(q) - c;
           const double along = r.dot(dir);
-          if (std::abs(along) <= tol && r.squaredNorm() - along * along <= across2) return true;
+          if (std::abs(along) <= tol && r.squaredNorm() - along * along <= across2) return q;
         }
-      return false;
+      return SurfaceIndex::kNone;
     };
     const bool has_normal = nrm.squaredNorm() > 0.25;
-    if (same_surface(has_normal ? Eigen::Vector3d(nrm.normalized()) : ray, std::min(tol, 1.5 * p.voxel_m), rt2) ||
-        (sigma3 > p.voxel_m && same_surface(ray, sigma3, std::max(rt2, 0.5625 * sigma3 * sigma3))))
-      novel[static_cast<std::size_t>(j)] = 0;
+    PointId q = same_surface(has_normal ? Eigen::Vector3d(nrm.normalized()) : ray, std::min(tol, 1.5 * p.voxel_m), rt2);
+    if (q == SurfaceIndex::kNone && sigma3 > p.voxel_m) q = same_surface(ray, sigma3, std::max(rt2, 0.5625 * sigma3 * sigma3));
+    if (q != SurfaceIndex::kNone) {
+      novel[u] = 0;
+      if (matches) (*matches)[u] = {q, false};
+    }
   });
   return novel;
 }

@@ -3,6 +3,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <limits>
+#include <utility>
 
 #include "field/field_access.hpp"
 #include "fusion.hpp"
@@ -67,8 +69,8 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
   return act;
 }
 
-// Removes the points judged Remove and moves fused / snapped ones by the running mean of the observed
-// surfaces. Returns the fused (moved) count in .fused and the removed count in .removed.
+// Removes the points judged Remove and moves snapped ones onto the current surface. Returns the
+// snapped (moved) count in .fused and the removed count in .removed.
 RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, const std::vector<Action>& act,
                            MapState& map) {
   const std::vector<PointId>& ids = view.ids;
@@ -79,12 +81,10 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (act[i] == Action::Remove) {
       removed.push_back(ids[i]);
-    } else if (act[i] == Action::Fuse || act[i] == Action::Snap) {
-      std::uint8_t& n = map.observations[ids[i]];
-      if (act[i] == Action::Snap) n = 0;
-      const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
-      const Eigen::Vector3d step = d[i] / (1.0 + n) * grad;
-      n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg.fuse_max_observations));
+    } else if (act[i] == Action::Snap) {
+      // Onto the current surface along the Frustum Field's gradient; the sample fusion below refines it.
+      map.observations[ids[i]] = 1;
+      const Eigen::Vector3d step = d[i] * Eigen::Vector3d(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
       if (step.norm() >= cfg.fuse_min_step_m) {
         moved.push_back(ids[i]);
         moved_to.push_back(view.points_W.col(static_cast<Eigen::Index>(i)) - step);
@@ -101,11 +101,10 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
   const PointStore& store = FieldAccess::store(map.field);
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    if (act[i] != Action::Fuse && act[i] != Action::Snap) continue;
+    if (act[i] != Action::Snap) continue;
     const PointId id = ids[i];
-    const Eigen::Vector3d n = store.normal(id).cast<double>();
-    if (act[i] == Action::Snap) map.index.release(id);  // it left its surface: the voxel is free again
-    map.index.move(id, store.position(id), n, normal_of);
+    map.index.release(id);  // it left its surface: the voxel is free again
+    map.index.move(id, store.position(id), store.normal(id).cast<double>(), normal_of);
   }
   RuleCounts counts;
   counts.fused = moved.size();
@@ -113,17 +112,67 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
   return counts;
 }
 
+// Fusion: every represented sample pulls its map point towards it, a running mean over the updates that
+// saw the point (capped at fuse_max_observations, so a slowly drifting surface is still followed). A
+// sample of the point's own voxel moves it in 3D, and the mean of a voxel's per-frame centroids is the
+// voxel union's centroid: evenly spread points on the surface (docs/method.md, fusion). A sample of a
+// neighbouring voxel moves it only along the surface normal (the sample's, else its camera ray), so
+// the points keep their voxels. Fusing towards the Frustum Field's zero level instead pulled points off
+// noise-free surfaces: the GP distance of sparse samples is not zero between them. Returns the moved count.
+std::size_t fuse_samples(const MapperConfig& cfg, std::span<const Eigen::Vector3d> cams, const FramePoints& samples,
+                         const std::vector<SampleMatch>& matches, MapState& map) {
+  const PointStore& store = FieldAccess::store(map.field);
+  auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
+  std::vector<std::pair<PointId, Eigen::Vector3d>> pulls;  // (point, displacement towards one sample)
+  for (std::size_t j = 0; j < matches.size(); ++j) {
+    const SampleMatch& m = matches[j];
+    if (m.id == SurfaceIndex::kNone) continue;
+    const Eigen::Vector3d c = samples.points_W.col(static_cast<Eigen::Index>(j));
+    const Eigen::Vector3d nrm = samples.normals_W.col(static_cast<Eigen::Index>(j));
+    Eigen::Vector3d dir = nrm;
+    double r2 = std::numeric_limits<double>::infinity();
+    for (const auto& k : cams)
+      if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), dir = nrm.squaredNorm() < 0.25 ? Eigen::Vector3d(c - k) : nrm;
+    if (dir.squaredNorm() == 0) continue;
+    dir.normalize();
+    auto along_normal = [&](PointId q) { return Eigen::Vector3d((c - store.position(q)).dot(dir) * dir); };
+    pulls.emplace_back(m.id, m.same_voxel ? Eigen::Vector3d(c - store.position(m.id)) : along_normal(m.id));
+  }
+  // Deterministic: per point, the mean of its pulls in sample order.
+  std::stable_sort(pulls.begin(), pulls.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<PointId> moved;
+  std::vector<Eigen::Vector3d> moved_to;
+  for (std::size_t a = 0; a < pulls.size();) {
+    std::size_t b = a;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (; b < pulls.size() && pulls[b].first == pulls[a].first; ++b) sum += pulls[b].second;
+    const PointId id = pulls[a].first;
+    std::uint8_t& n = map.observations[id];
+    const Eigen::Vector3d step = sum / (static_cast<double>(b - a) * (1.0 + n));
+    n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg.fuse_max_observations));
+    if (step.norm() >= cfg.fuse_min_step_m) moved.push_back(id), moved_to.push_back(store.position(id) + step);
+    a = b;
+  }
+  Eigen::Matrix3Xd M(3, static_cast<Eigen::Index>(moved.size()));
+  for (std::size_t i = 0; i < moved.size(); ++i) M.col(static_cast<Eigen::Index>(i)) = moved_to[i];
+  map.field.move(moved, M);
+  for (PointId id : moved) map.index.move(id, store.position(id), store.normal(id).cast<double>(), normal_of);
+  return moved.size();
+}
+
 // Insertion: one point per observed surface voxel (and orientation), unless a point of a neighbouring
 // voxel already stands for the same surface. Returns how many points it inserted.
 std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
-                         MapState& map) {
+                         MapState& map, std::size_t& fused) {
   const PointStore& store = FieldAccess::store(map.field);
   const Eigen::Matrix3Xd& P = samples.points_W;
   std::vector<Eigen::Vector3d> cams;
   for (const auto& f : frames) cams.push_back(f.T_W_C.translation());
+  std::vector<SampleMatch> matches;
   const std::vector<char> fresh = detail::novel_samples(
       samples, store, map.index, cams,
-      {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2});
+      {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2}, &matches);
+  fused = fuse_samples(cfg, cams, samples, matches, map);
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
@@ -155,7 +204,9 @@ RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> 
   for (PointId id : view.ids) grow_per_point(map.observations, map.clear_votes, id);
   const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.clear_votes);
   RuleCounts counts = fuse_and_remove(cfg, view, act, map);
-  counts.inserted = insert_novel(cfg, frames, samples, map);
+  std::size_t fused = 0;
+  counts.inserted = insert_novel(cfg, frames, samples, map, fused);
+  counts.fused += fused;
   return counts;
 }
 

@@ -1,0 +1,120 @@
+// Fusion places each voxel's point at the running mean of that voxel's per-frame centroids, so after
+// many views the map's points are as good a surface sample as a voxel union of every pixel. Checked on
+// exact depth from a moving camera (the sampling phase changes each frame): the exact nearest-point
+// distance over the map's own points must match the one over the union's centroids, both scored against
+// the scene's analytic distance. Fusing along the Frustum Field's gradient instead left it 1.8x worse on
+// the Replica office (perf/RESULTS.md section 21).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <unordered_map>
+
+#include "idmp/mapper.hpp"
+#include "idmp/sim/simulator.hpp"
+#include "support/sim_scenes.hpp"
+
+namespace idmp {
+namespace {
+using test::at;
+using test::camera;
+
+// One centroid per voxel of every valid pixel of every frame (the plain voxel union).
+class PixelUnion {
+ public:
+  explicit PixelUnion(double voxel_m) : voxel_m_(voxel_m) {}
+  void add(const DepthFrame& f) {
+    const auto& K = f.intrinsics;
+    for (int v = 0; v < f.depth.height; ++v)
+      for (int u = 0; u < f.depth.width; ++u) {
+        const double z = f.depth.at(u, v);
+        if (!(z > K.depth_min_m && z < K.depth_max_m)) continue;
+        const Eigen::Vector3d p = f.T_W_C * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z);
+        const Eigen::Vector3d c = (p / voxel_m_).array().floor();
+        const CellKey k{static_cast<int>(c.x()), static_cast<int>(c.y()), static_cast<int>(c.z())};
+        auto it = sums_.try_emplace(k, Eigen::Vector3d::Zero(), 0.0).first;
+        it->second.first += p, it->second.second += 1;
+      }
+  }
+  Eigen::Matrix3Xd centroids() const {
+    Eigen::Matrix3Xd P(3, static_cast<Eigen::Index>(sums_.size()));
+    Eigen::Index i = 0;
+    for (const auto& [k, s] : sums_) P.col(i++) = s.first / s.second;
+    return P;
+  }
+
+ private:
+  double voxel_m_;
+  std::unordered_map<CellKey, std::pair<Eigen::Vector3d, double>, CellKeyHash> sums_;
+};
+
+double rms_nearest_error(const Eigen::Matrix3Xd& P, const Eigen::Matrix3Xd& Q, const std::vector<double>& exact_m) {
+  double sq = 0;
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) {
+    const double d = (P.colwise() - Q.col(i)).colwise().norm().minCoeff();
+    sq += (d - exact_m[static_cast<std::size_t>(i)]) * (d - exact_m[static_cast<std::size_t>(i)]);
+  }
+  return std::sqrt(sq / static_cast<double>(Q.cols()));
+}
+
+TEST(MapperFusion, PointsConvergeToTheVoxelUnionOfEveryPixel) {
+  sim::Scenario sc;
+  sc.frames = 24;
+  sc.dt_s = 1.0;
+  sc.objects.push_back({"floor", sim::PlaneShape{0.7, 0.7}, sim::Motion::fixed(at({0, 0, 0.013}))});
+  sc.objects.push_back({"ball", sim::SphereShape{0.17}, sim::Motion::fixed(at({0.05, 0.1, 0.2}))});
+  sc.objects.push_back({"box", sim::BoxShape{{0.12, 0.08, 0.1}}, sim::Motion::fixed(at({-0.3, -0.15, 0.113}))});
+  // A camera circling the scene: every frame samples each voxel at a different pixel phase.
+  std::vector<sim::Keyframe> keys;
+  for (int k = 0; k < sc.frames; ++k) {
+    const double a = 0.26 * k;
+    keys.push_back({static_cast<double>(k), sim::look_at({1.1 * std::cos(a), 1.1 * std::sin(a), 0.9}, {0, 0, 0.1})});
+  }
+  sim::SimCamera cam = camera({1, 0, 1}, {0, 0, 0}, 0.0, 3);
+  cam.motion = sim::Motion::keyframed(keys, sim::Motion::Interpolation::Step);
+  sc.cameras.push_back(cam);
+  sim::Simulator s(sc);
+
+  MapperConfig cfg;  // defaults: 2 cm
+  Mapper m(cfg);
+  PixelUnion uni(cfg.field.resolution_m);
+  for (int f = 0; f < sc.frames; ++f) {
+    const auto frames = s.render_all(f);
+    m.update(frames);
+    uni.add(frames[0]);
+  }
+  // Queries 1-6 cm off the surfaces the camera saw (along rays of the last frame, a seeded subset).
+  std::mt19937 rng(5);
+  const DepthFrame last = s.render_all(sc.frames - 1)[0];
+  std::uniform_int_distribution<int> pu(0, last.depth.width - 1), pv(0, last.depth.height - 1);
+  std::uniform_real_distribution<double> back(0.01, 0.06);
+  std::vector<Eigen::Vector3d> q;
+  while (q.size() < 400) {
+    const int u = pu(rng), v = pv(rng);
+    const double z = last.depth.at(u, v);
+    if (!(z > 0)) continue;
+    const Eigen::Vector3d ray = Eigen::Vector3d((u - last.intrinsics.cx) / last.intrinsics.fx, (v - last.intrinsics.cy) / last.intrinsics.fy, 1);
+    q.push_back(last.T_W_C * (ray * (z - back(rng) * ray.norm())));
+  }
+  Eigen::Matrix3Xd Q(3, static_cast<Eigen::Index>(q.size()));
+  for (std::size_t i = 0; i < q.size(); ++i) Q.col(static_cast<Eigen::Index>(i)) = q[i];
+  std::vector<double> exact(q.size()), grad(3 * q.size());
+  s.ground_truth(sc.frames - 1, Q, exact, grad);
+
+  const double map_err = rms_nearest_error(m.training_points(), Q, exact);
+  const double union_err = rms_nearest_error(uni.centroids(), Q, exact);
+  std::printf("nearest-point RMS error: map %.2f mm (%td points), voxel union %.2f mm (%td voxels)\n", 1e3 * map_err,
+              m.training_points().cols(), 1e3 * union_err, uni.centroids().cols());
+  EXPECT_LT(map_err, 1.06 * union_err);  // gradient fusion: 1.12x
+  // The field interpolates between the points: closer to the exact distance than the nearest point.
+  std::vector<double> d(q.size());
+  m.snapshot()->query(Q, {d, {}, {}});
+  double sq = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) sq += (d[i] - exact[i]) * (d[i] - exact[i]);
+  const double field_err = std::sqrt(sq / static_cast<double>(q.size()));
+  std::printf("field RMS error %.2f mm\n", 1e3 * field_err);
+  EXPECT_LT(field_err, 0.7 * union_err);  // the GP interpolates between points (gradient fusion: 0.78x)
+}
+
+}  // namespace
+}  // namespace idmp
