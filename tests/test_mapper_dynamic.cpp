@@ -168,7 +168,7 @@ TEST(MapperDynamic, RegionSeenOnlyByCameraBIsUpdatedFromB) {
 // Fusion keeps a running mean of each voxel's per-frame centroids (test_mapper_fusion.cpp). On a noisy
 // floor the samples of one frame spread over the neighbouring voxel layers, and the map keeps a point per
 // observed layer, as a voxel union of the pixels does (the real-data reference of perf/RESULTS.md
-// section 21 scores such a map best). Repeated views must not push the layers farther out: one-sided
+// section 25 scores such a map best). Repeated views must not push the layers farther out: one-sided
 // samples of a layer average to that layer, never beyond it. Measured both with the floor in the middle
 // of a voxel layer and on a voxel border (z = 0, the common world frame).
 double mean_abs_z_after(double floor_z_m, int frames, double* first_frame) {

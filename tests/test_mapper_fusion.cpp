@@ -3,7 +3,7 @@
 // exact depth from a moving camera (the sampling phase changes each frame): the exact nearest-point
 // distance over the map's own points must match the one over the union's centroids, both scored against
 // the scene's analytic distance. Fusing along the Frustum Field's gradient instead left it 1.8x worse on
-// the Replica office (perf/RESULTS.md section 21).
+// the Replica office (perf/RESULTS.md section 25).
 #include <gtest/gtest.h>
 
 #include <cmath>
