@@ -3,6 +3,7 @@
 
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -52,7 +53,10 @@ bool FieldValidityChecker::valid(const Eigen::VectorXd& q_rad, double& clearance
   if (!(clearance_m > margin_m_) || !robot_.within_limits(q_rad)) return false;
   if (!checker_) return true;
   if (checker_->self_collision(b.kinematics[0])) return false;
-  return checker_->obstacles().empty() || checker_->static_clearance(b.centers_W) > 0;
+  if (checker_->obstacles().empty()) return true;
+  const double static_m = checker_->static_clearance(b.centers_W);
+  clearance_m = std::min(clearance_m, margin_m_ + static_m);
+  return static_m > 0;
 }
 
 bool FieldValidityChecker::isValid(const ob::State* state) const {

@@ -36,7 +36,9 @@ class FieldValidityChecker : public ompl::base::StateValidityChecker {
   bool isValid(const ompl::base::State* state) const override;
   double clearance(const ompl::base::State* state) const override;
 
-  /// Field clearance at q and validity in one evaluation.
+  /// Validity at q and, in clearance_m, how far every sphere is known to be clear: the field clearance,
+  /// capped at safety margin + clearance from the static obstacles when the checker has some (a motion
+  /// validator stepping by clearance - margin then cannot step over a static obstacle the field lacks).
   bool valid(const Eigen::VectorXd& q_rad, double& clearance_m) const;
   void set_field(std::shared_ptr<const FieldSnapshot> field) { field_.store(std::move(field)); }
   std::shared_ptr<const FieldSnapshot> field() const { return field_.load(); }
