@@ -154,15 +154,21 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // and tables sized by pixels (16 MB per frame at stride 1) cost more in page faults than the
   // back-projection itself. They grow by doubling when a scene has more.
   constexpr std::size_t kBandVoxels = 4096;
-  std::vector<VoxelAccumulator> acc(bands.size(), VoxelAccumulator(std::min(expected / kBands + 16, kBandVoxels)));
+  // The tables stay with the calling thread from frame to frame (see VoxelAccumulator::reset).
+  // (A lambda naming a thread_local reaches the worker's own copy: the workers get this thread's via acc.)
+  thread_local std::vector<VoxelAccumulator> tables;
+  thread_local VoxelAccumulator all;
+  std::vector<VoxelAccumulator>& acc = tables;
+  if (acc.size() < bands.size()) acc.resize(bands.size());
+  for (std::size_t i = 0; i < bands.size(); ++i) acc[i].reset(std::min(expected / kBands + 16, kBandVoxels));
   tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
     const Band& b = bands[i];
     accumulate_rows(*b.frame, bp, b.stride, b.camera, kf, b.v0, b.v1, acc[i]);
   });
   std::size_t used = 0;
-  for (const auto& a : acc) used += a.size();
-  VoxelAccumulator all(used);  // sized once: growing while merging cost more than the bands
-  for (const auto& a : acc) all.merge(a);
+  for (std::size_t i = 0; i < bands.size(); ++i) used += acc[i].size();
+  all.reset(used);  // sized once: growing while merging cost more than the bands
+  for (std::size_t i = 0; i < bands.size(); ++i) all.merge(acc[i]);
   // Per voxel, the cameras' sums merge unless their surfaces face opposite ways.
   std::vector<VoxelSum> merged = all.sorted_merged(kCameraBits);
   FramePoints out;

@@ -26,11 +26,20 @@ struct VoxelSum {
 
 class VoxelAccumulator {
  public:
-  explicit VoxelAccumulator(std::size_t expected) {
+  explicit VoxelAccumulator(std::size_t expected = 0) { reset(expected); }
+  /// Empties the table for about `expected` voxels, keeping its memory when that suffices: a table
+  /// reused from frame to frame costs no fresh pages (page faults were most of the points stage on
+  /// this VM). The sums do not depend on the capacity (each voxel's sum is its adds in order).
+  void reset(std::size_t expected) {
     std::size_t cap = 64;
     while (cap < 2 * expected) cap <<= 1;
-    keys_.assign(cap, kEmpty);
-    sums_.assign(cap, VoxelSum{});
+    if (cap > keys_.size()) {
+      keys_.assign(cap, kEmpty);
+      sums_.resize(cap);
+    } else {
+      std::fill(keys_.begin(), keys_.end(), kEmpty);
+    }
+    used_ = 0;
   }
   std::size_t size() const { return used_; }
   void merge(const VoxelAccumulator& o) {
@@ -41,13 +50,12 @@ class VoxelAccumulator {
     const std::size_t mask = keys_.size() - 1;
     std::size_t i = slot(key, mask);
     while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
-    if (keys_[i] == kEmpty) {
+    if (keys_[i] == kEmpty) {  // a new voxel: its slot may hold an old frame's sum
       keys_[i] = key;
-      if (++used_ * 2 > keys_.size()) {
-        sums_[i].add(s);
-        grow();
-        return;
-      }
+      sums_[i] = VoxelSum{};
+      sums_[i].add(s);  // (as the fresh-table add: 0 + x, so -0 stays +0 as before)
+      if (++used_ * 2 > keys_.size()) grow();
+      return;
     }
     sums_[i].add(s);
   }
