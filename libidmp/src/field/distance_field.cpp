@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <unordered_set>
 
@@ -21,9 +22,37 @@ namespace {
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
+// A leaf whose margin alphas moved by at most this much in sum since its fit keeps its model (see
+// refit): its right-hand side then differs by <= this in every entry, well below the depth noise.
+constexpr double kMarginAlphaTol = 1e-4;
 int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::lround(c.leaf_size_m / c.min_spacing_m))); }
 std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves) {
   return std::make_shared<const FieldSnapshot>(std::make_shared<const detail::SnapshotState>(cfg, std::move(leaves)));
+}
+// The changed positions that fall into one leaf.
+struct ChangeGroup {
+  Eigen::AlignedBox3d box;
+  std::vector<Eigen::Vector3d> points;
+};
+
+// Appends (leaf, distance) for every leaf (size L) within radius of one of g's points. The distance is
+// the nearest point's, except that any value <= near_r stands for all of them (only thresholds at or
+// above near_r are read).
+void add_candidates(const ChangeGroup& g, double L, double radius, double near_r,
+                    std::vector<std::pair<CellKey, double>>& cand) {
+  const Eigen::Vector3d lo = (g.box.min().array() - radius) / L, hi = (g.box.max().array() + radius) / L;
+  for (auto z = static_cast<std::int32_t>(std::floor(lo.z())); z <= static_cast<std::int32_t>(std::floor(hi.z())); ++z)
+    for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
+      for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x) {
+        const Eigen::AlignedBox3d leaf(Eigen::Vector3d(x, y, z) * L, Eigen::Vector3d(x + 1, y + 1, z + 1) * L);
+        if (g.box.exteriorDistance(leaf) > radius) continue;
+        double best = std::numeric_limits<double>::infinity();
+        for (const Eigen::Vector3d& p : g.points) {
+          best = std::min(best, leaf.exteriorDistance(p));
+          if (best <= near_r) break;
+        }
+        if (best <= radius) cand.emplace_back(CellKey{x, y, z}, best);
+      }
 }
 }  // namespace
 
@@ -145,36 +174,36 @@ RefitStats DistanceField::Impl::refit() {
   for (const auto& k : dirty) cand.emplace_back(k, 0.0);
   const double slack = std::sqrt(3.0) * cfg_.min_spacing_m;
   const double radius = cfg_.margin_m + reach_m_ + slack, reach_r = reach_m_ + slack;
+  // Within force_r of a change a leaf's own or margin points may have changed: it is always refitted.
+  // Beyond, only its margin points' row sums can have, and it is refitted when their alphas moved.
+  const double force_r = cfg_.margin_m + slack;
   const double L = store_.leaf_size_m();
   const std::vector<Eigen::Vector3d> changed = store_.take_changed_positions();
   if (models_.empty()) {
     // A fresh field (e.g. the mapper's Frustum Field): every leaf is new.
     for (const auto& kv : thinned_) cand.emplace_back(kv.first, 0.0);
   } else {
-    // Box of the changes per leaf, then every leaf whose box lies within radius of that box: one
-    // test per (changed leaf, neighbour) instead of one per (change, neighbour).
-    std::unordered_map<CellKey, Eigen::AlignedBox3d, CellKeyHash> boxes;
-    for (const Eigen::Vector3d& p : changed) boxes[store_.leaf_of(p)].extend(p);
-    for (const auto& [k, box] : boxes) {
-      const Eigen::Vector3d lo = (box.min().array() - radius) / L, hi = (box.max().array() + radius) / L;
-      for (auto z = static_cast<std::int32_t>(std::floor(lo.z())); z <= static_cast<std::int32_t>(std::floor(hi.z())); ++z)
-        for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
-          for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x) {
-            const Eigen::AlignedBox3d leaf(Eigen::Vector3d(x, y, z) * L, Eigen::Vector3d(x + 1, y + 1, z + 1) * L);
-            const double dist = box.exteriorDistance(leaf);
-            if (dist <= radius) cand.emplace_back(CellKey{x, y, z}, dist);
-          }
+    // The changes grouped per leaf; a neighbour within radius of a group's box is then tested against
+    // the group's points one by one, so its distance is to the nearest change, not to the group's box
+    // (which decides force_r below; on 7-Scenes the set itself shrinks by only ~1%).
+    std::unordered_map<CellKey, ChangeGroup, CellKeyHash> groups;
+    for (const Eigen::Vector3d& p : changed) {
+      ChangeGroup& g = groups[store_.leaf_of(p)];
+      g.box.extend(p);
+      g.points.push_back(p);
     }
+    for (const auto& kv : groups) add_candidates(kv.second, L, radius, force_r, cand);
   }
   std::sort(cand.begin(), cand.end());  // by key, nearest change first
   std::vector<CellKey> keys;
-  std::vector<char> need_rowsums;
+  std::vector<char> need_rowsums, may_keep;
   for (std::size_t i = 0; i < cand.size(); ++i) {
     if (i > 0 && cand[i].first == cand[i - 1].first) continue;
     const CellKey& k = cand[i].first;
     auto t = thinned_.find(k);
     if (t == thinned_.end() && !models_.count(k)) continue;
     keys.push_back(k);
+    may_keep.push_back(cand[i].second > force_r && t != thinned_.end() && models_.count(k));
     need_rowsums.push_back(t != thinned_.end() &&
                            (cand[i].second <= reach_r || t->second.rowsum.size() != t->second.points_W.size()));
   }
@@ -187,7 +216,16 @@ RefitStats DistanceField::Impl::refit() {
   for (std::size_t i = 0; i < keys.size(); ++i)
     if (need_rowsums[i]) thinned_.at(keys[i]).rowsum = std::move(rowsums[i]);
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
-  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) { fitted[i] = detail::fit_leaf(ctx, keys[i]); });
+  std::vector<detail::ThinnedLeaf*> fit_slots(keys.size(), nullptr);
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    if (auto t = thinned_.find(keys[i]); t != thinned_.end()) fit_slots[i] = &t->second;
+  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
+    if (may_keep[i] && detail::margin_alphas_within(ctx, keys[i], kMarginAlphaTol)) {
+      fitted[i] = models_.at(keys[i]);
+      return;
+    }
+    fitted[i] = detail::fit_leaf(ctx, keys[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr);
+  });
   for (std::size_t i = 0; i < keys.size(); ++i) {
     if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);
     else models_.erase(keys[i]);

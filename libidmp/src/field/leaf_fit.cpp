@@ -68,7 +68,28 @@ std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key) 
   return rs;
 }
 
-std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key) {
+bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, double tol) {
+  const ThinnedLeaf& leaf = ctx.thinned->at(key);
+  const Eigen::Vector3d o = ctx.center(key);
+  const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
+  // The same gather as fit_leaf's, so the j-th alpha is the j-th margin point's.
+  std::size_t j = 0;
+  double drift = 0.0;
+  bool same = true;
+  for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
+    for (std::size_t q = 0; q < nb.points_W.size() && same; ++q) {
+      if (box_dist2(nb.points_W[q], o, half) > m2) continue;
+      if (j >= leaf.fit_alpha_m.size()) {
+        same = false;
+        break;
+      }
+      drift += std::abs(static_cast<double>(static_cast<float>(1.0 / nb.rowsum[q])) - leaf.fit_alpha_m[j++]);
+    }
+  });
+  return same && j == leaf.fit_alpha_m.size() && drift <= tol;
+}
+
+std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, std::vector<float>* alpha_m_out) {
   auto it = ctx.thinned->find(key);
   if (it == ctx.thinned->end() || it->second.points_W.empty()) return nullptr;
   const auto& own = it->second.points_W;
@@ -91,13 +112,15 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
   Eigen::Matrix3Xd train_L(3, n);
   for (Eigen::Index i = 0; i < n; ++i) train_L.col(i) = own[static_cast<std::size_t>(i)] - m->origin_W;
-  // Per-thread Gram storage (the upper triangle is never read): no n x n block per leaf for malloc.
+  // Per-thread Gram storage (the upper triangle is never read, so it is not cleared: zeroing n^2
+  // doubles per leaf was a visible memset): no n x n block per leaf for malloc.
   thread_local std::vector<double> k_buf;
-  k_buf.assign(own.size() * own.size(), 0.0);
+  k_buf.resize(own.size() * own.size());
   Eigen::Map<Eigen::MatrixXd> K(k_buf.data(), n, n);
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
   m->gp.fit(train_L, ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), &rhs);
+  if (alpha_m_out) *alpha_m_out = margin_L.w;
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
   m->x = own_L.x, m->y = own_L.y, m->z = own_L.z;
   const auto& nrm = it->second.normals_W;

@@ -15,6 +15,9 @@ struct ThinnedLeaf {
   std::vector<Eigen::Vector3d> points_W;
   std::vector<Eigen::Vector3f> normals_W;  // per point, zero where unknown
   std::vector<double> rowsum;
+  /// The margin alphas (1 / rowsum of each margin point, in fit_leaf's order) the leaf's current model
+  /// was fitted with: what a refit compares today's against.
+  std::vector<float> fit_alpha_m;
 };
 using ThinnedMap = std::unordered_map<CellKey, ThinnedLeaf, CellKeyHash>;
 
@@ -34,7 +37,14 @@ struct LeafFitContext {
 std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key);
 
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
-/// Needs the row sums of every margin point. Returns null for an empty leaf.
-std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key);
+/// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,
+/// receives the alpha_m used.
+std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key,
+                                          std::vector<float>* alpha_m_out = nullptr);
+
+/// Whether the leaf's model may be kept: its own and margin points are the same as at its last fit (the
+/// caller knows that), and the margin alphas have moved by at most tol in sum (sum_j |d alpha_m_j|),
+/// which bounds the change of every right-hand side entry 1 - (K_om alpha_m)_i by tol (k <= 1).
+bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, double tol);
 
 }  // namespace idmp::detail
