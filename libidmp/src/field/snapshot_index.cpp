@@ -1,5 +1,7 @@
 #include "snapshot_index.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -16,8 +18,9 @@ struct Block {
 
 // Orders idx[b, e) (indices into leaf m) into the fewest blocks of kL (all full but the last) by splits
 // on the longest axis, the left part a multiple of kL of about half. Appends each block and its box.
+// Writes the blocks at out[at], boxes[at] onwards (advancing at): ceil((e - b) / kL) of them.
 void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32_t>& idx, std::uint32_t b,
-                  std::uint32_t e, std::vector<Block>& out, std::vector<BvhBox>& boxes) {
+                  std::uint32_t e, std::vector<Block>& out, std::vector<BvhBox>& boxes, std::size_t& at) {
   const std::vector<float>* c[3] = {&m.x, &m.y, &m.z};
   float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
   for (std::uint32_t i = b; i < e; ++i)
@@ -32,8 +35,8 @@ void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32
       const double pad = 1e-6 * (1.0 + std::max(std::abs(l), std::abs(h)));
       box.lo[a] = static_cast<float>(l - pad), box.hi[a] = static_cast<float>(h + pad);
     }
-    out.push_back({leaf, b, e - b});
-    boxes.push_back(box);
+    out[at] = {leaf, b, e - b};
+    boxes[at++] = box;
     return;
   }
   int axis = 0;
@@ -42,8 +45,8 @@ void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32
   const auto mid = static_cast<std::uint32_t>(b + kL * ((e - b + 2 * kL - 1) / (2 * kL)));
   std::nth_element(idx.begin() + b, idx.begin() + mid, idx.begin() + e,
                    [&](std::uint32_t i, std::uint32_t j) { return (*c[axis])[i] < (*c[axis])[j]; });
-  split_blocks(m, leaf, idx, b, mid, out, boxes);
-  split_blocks(m, leaf, idx, mid, e, out, boxes);
+  split_blocks(m, leaf, idx, b, mid, out, boxes, at);
+  split_blocks(m, leaf, idx, mid, e, out, boxes, at);
 }
 
 }  // namespace
@@ -51,21 +54,24 @@ void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32
 std::shared_ptr<const SnapshotIndex> build_snapshot_index(
     const std::vector<std::shared_ptr<const LeafModel>>& leaves) {
   auto ix = std::make_shared<SnapshotIndex>();
-  std::size_t total = 0;
-  for (const auto& m : leaves) total += m->size();
-  // One flat index array (per-leaf vectors were most of the build time in allocations).
-  std::vector<std::uint32_t> idx(total);
-  std::vector<Block> blocks;
-  std::vector<BvhBox> boxes;
-  blocks.reserve(total / kL + leaves.size()), boxes.reserve(total / kL + leaves.size());
-  std::uint32_t first = 0;
+  // Each leaf's points and blocks get a fixed range up front (a leaf of n points makes ceil(n / kL)
+  // blocks), so the leaves split in parallel into one flat array, in leaf order whatever the threads.
+  std::vector<std::uint32_t> first_point(leaves.size() + 1, 0);
+  std::vector<std::size_t> first_block(leaves.size() + 1, 0);
   for (std::size_t li = 0; li < leaves.size(); ++li) {
-    const LeafModel& m = *leaves[li];
-    const auto n = static_cast<std::uint32_t>(m.size());
-    for (std::uint32_t i = 0; i < n; ++i) idx[first + i] = i;
-    if (n > 0) split_blocks(m, static_cast<std::int32_t>(li), idx, first, first + n, blocks, boxes);
-    first += n;
+    const auto n = static_cast<std::uint32_t>(leaves[li]->size());
+    first_point[li + 1] = first_point[li] + n;
+    first_block[li + 1] = first_block[li] + (n + kL - 1) / kL;
   }
+  std::vector<std::uint32_t> idx(first_point.back());
+  std::vector<Block> blocks(first_block.back());
+  std::vector<BvhBox> boxes(first_block.back());
+  tbb::parallel_for(std::size_t(0), leaves.size(), [&](std::size_t li) {
+    const std::uint32_t b = first_point[li], e = first_point[li + 1];
+    for (std::uint32_t i = b; i < e; ++i) idx[i] = i - b;
+    std::size_t at = first_block[li];
+    if (e > b) split_blocks(*leaves[li], static_cast<std::int32_t>(li), idx, b, e, blocks, boxes, at);
+  });
   std::vector<std::int32_t> order;
   ix->nodes = build_wide_bvh(boxes, order);
   // Points in traversal order, so the blocks a query touches sit close together in memory.
@@ -73,7 +79,7 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
   ix->blocks.resize(nb);
   ix->normals.resize(nb);
   ix->boxes.resize(nb);
-  for (std::size_t k = 0; k < nb; ++k) {
+  tbb::parallel_for(std::size_t(0), nb, [&](std::size_t k) {
     const Block& bk = blocks[static_cast<std::size_t>(order[k])];
     const LeafModel& m = *leaves[static_cast<std::size_t>(bk.leaf)];
     SnapshotIndex::Block& out = ix->blocks[k];
@@ -89,7 +95,7 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
       SnapshotIndex::BlockNormals& bn = ix->normals[k];
       bn.nx[j] = real ? m.nx[i] : 0.f, bn.ny[j] = real ? m.ny[i] : 0.f, bn.nz[j] = real ? m.nz[i] : 0.f;
     }
-  }
+  });
   return ix;
 }
 
