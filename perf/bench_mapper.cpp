@@ -55,17 +55,30 @@ double pct(std::vector<double> v, double p) {
 
 void run(benchmark::State& state, const Frames& frames, double res) {
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(state.range(0)));
-  std::vector<double> total, ff, cull, query, rules, refit, pts;
+  std::vector<double> total, ff, cull, query, rules, refit, pts, pts_ms, leaves;
   std::size_t train = 0;
+  const MapperConfig cfg = MapperConfig{}.at_resolution(res);
+  std::unique_ptr<Mapper> m;
   for (auto _ : state) {
-    Mapper m(MapperConfig{}.at_resolution(res));
+    m = std::make_unique<Mapper>(cfg);
     for (const auto& f : frames) {
-      const UpdateStats st = m.update(f);
+      const UpdateStats st = m->update(f);
       total.push_back(st.ms_total), ff.push_back(st.ms_frustum_field), cull.push_back(st.ms_cull);
       query.push_back(st.ms_query), rules.push_back(st.ms_rules), refit.push_back(st.ms_refit);
-      pts.push_back(static_cast<double>(st.points_in));
+      pts.push_back(static_cast<double>(st.points_in)), pts_ms.push_back(st.ms_points);
+      leaves.push_back(static_cast<double>(st.refit_leaves));
       train = st.train_points;
     }
+  }
+  // The snapshot (query index over every leaf) is rebuilt on each refit, serially: its cost on the
+  // final map, from refits with nothing to fit.
+  {
+    DistanceField f(cfg.field);
+    f.insert(m->training_points(), m->training_normals());
+    f.refit();
+    std::vector<double> ix;
+    for (int i = 0; i < 5; ++i) ix.push_back(f.refit().index_ms);
+    state.counters["snapshot_ms"] = pct(ix, 0.5);
   }
   state.counters["ms_median"] = pct(total, 0.5);
   state.counters["ms_p95"] = pct(total, 0.95);
@@ -75,6 +88,8 @@ void run(benchmark::State& state, const Frames& frames, double res) {
   state.counters["rules_ms"] = pct(rules, 0.5);
   state.counters["refit_ms"] = pct(refit, 0.5);
   state.counters["points_in"] = pct(pts, 0.5);
+  state.counters["points_ms"] = pct(pts_ms, 0.5);
+  state.counters["refit_leaves"] = pct(leaves, 0.5);
   state.counters["train_points"] = static_cast<double>(train);
 }
 
