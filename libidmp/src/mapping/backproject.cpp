@@ -156,9 +156,23 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   constexpr std::size_t kBandVoxels = 4096;
   // The tables stay with the calling thread from frame to frame (see VoxelAccumulator::reset).
   // (A lambda naming a thread_local reaches the worker's own copy: the workers get this thread's via acc.)
-  thread_local std::vector<VoxelAccumulator> tables;
-  thread_local VoxelAccumulator all;
-  std::vector<VoxelAccumulator>& acc = tables;
+  // While this thread waits in parallel_for, TBB may run another caller's task on it (e.g. mappers updated
+  // in a parallel loop): such a nested call finds the tables busy and uses fresh ones.
+  struct Tables {
+    std::vector<VoxelAccumulator> bands;
+    VoxelAccumulator all;
+    bool busy = false;
+  };
+  thread_local Tables cached;
+  Tables fresh;
+  Tables& t = cached.busy ? fresh : cached;
+  t.busy = true;
+  struct Release {
+    bool& busy;
+    ~Release() { busy = false; }
+  } release{t.busy};
+  std::vector<VoxelAccumulator>& acc = t.bands;
+  VoxelAccumulator& all = t.all;
   if (acc.size() < bands.size()) acc.resize(bands.size());
   for (std::size_t i = 0; i < bands.size(); ++i) acc[i].reset(std::min(expected / kBands + 16, kBandVoxels));
   tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
