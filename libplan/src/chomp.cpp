@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdio>
+#include <cstdlib>
 
 #include "idmp/types.hpp"
 #include "plan_internal.hpp"
@@ -53,6 +55,9 @@ void ChompConfig::validate() const {
     if (v < 1) bad(name);
   if (!(roadmap_margin_m > 0) || !std::isfinite(roadmap_margin_m)) bad("roadmap_margin_m");
   if (roadmap_seed < 0) bad("roadmap_seed");
+  if (roadmap_after_guesses < 0) bad("roadmap_after_guesses");
+  if (hopeless_iterations < 1) bad("hopeless_iterations");
+  if (!(hopeless_depth_m >= 0) || !std::isfinite(hopeless_depth_m)) bad("hopeless_depth_m");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
   if (!(success_clearance_m >= 0) || !std::isfinite(success_clearance_m)) bad("success_clearance_m");
@@ -96,6 +101,7 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
     evaluate(field);  // the one field query of this iteration
     // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
     const double wp_min = batch_.min_clearance();
+    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, " %.3f", wp_min);
     const double target = std::min({cfg_.target_clearance_m, batch_.min_clearance(0),
                                     batch_.min_clearance(batch_.num_configs - 1)});
     // Stop before updating, so the returned trajectory is the one just evaluated. Waypoints are clear;
@@ -123,6 +129,8 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
       }
       if (abandon_on_stall) break;
     }
+    // Still deep inside after a few updates: a local minimum across an obstacle, not worth the budget.
+    if (abandon_on_stall && iterations == cfg_.hopeless_iterations && wp_min < -cfg_.hopeless_depth_m) break;
     obs = update(smooth);
   }
   if (!have_check) r = check(field);

@@ -5,6 +5,9 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 
 #include "idmp/plan/chomp.hpp"
 #include "idmp/plan/planner.hpp"
@@ -120,49 +123,70 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
   ChompResult best;
   Eigen::MatrixXd best_xi;
   int used = 0, tried = 0;
-  for (; tried < std::min<int>(cfg_.guesses_tried, static_cast<int>(order.size())) && used < cfg_.max_iterations; ++tried) {
-    set_polyline(guesses[static_cast<std::size_t>(order[static_cast<std::size_t>(tried)])]);
-    if (tried == 0) select_self_pairs();  // depends on the start and goal only
-    const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), true);
-    used += r.iterations;
+  const bool trace = std::getenv("IDMP_CHOMP_TRACE") != nullptr;
+  auto keep = [&](const ChompResult& r) {
     const bool better = best_xi.size() == 0 || (r.success && !best.success) ||
                         (r.success == best.success && r.min_clearance_m > best.min_clearance_m);
     if (better) best = r, best_xi = xi_;
-    if (r.success) {
-      ++tried;
-      break;
-    }
-  }
-  if (!best.success && used < cfg_.max_iterations) {
-    // Last resort: a path on the same field, clear with a margin, as the guess. First the batched lazy
-    // roadmap (chomp_seed.cpp); then RRTConnect (one field query per state: slower, other samples).
-    std::vector<Eigen::VectorXd> seed;
-    bool polyline = true;  // the roadmap gives vertices; OMPL's interpolated path is taken state by state
-    if (cfg_.roadmap_time_s > 0) seed = detail::roadmap_seed(robot_, field, checker_.get(), start_rad, goal_rad, cfg_);
-    if (seed.empty() && cfg_.ompl_seed_time_s > 0) {
-      OmplConfig oc;
-      oc.solve_time_s = cfg_.ompl_seed_time_s;
-      seed = detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints);
-      polyline = false;
-    }
-    if (!seed.empty()) {
-      // OMPL's interpolation keeps the path's vertices, so N states are taken as they are (resampling
-      // would cut its corners); the path itself is kept if the optimisation only makes it worse.
-      if (!polyline && static_cast<int>(seed.size()) == cfg_.num_waypoints) {
-        for (int i = 0; i < cfg_.num_waypoints; ++i) xi_.row(i) = seed[static_cast<std::size_t>(i)].transpose();
-      } else {
-        set_polyline(seed);
-      }
-      const Eigen::MatrixXd seed_xi = xi_;
-      const ChompResult r0 = check(field);
-      // A valid seed only needs smoothing: one guess's budget, not all that is left.
-      const int budget = r0.success ? std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used) : cfg_.max_iterations - used;
-      ChompResult r = optimise(field, budget, false);
+  };
+  const int n_guesses = std::min<int>(cfg_.guesses_tried, static_cast<int>(order.size()));
+  // Ranked guesses [tried, until), each abandoned on a stall or when hopeless (ChompConfig::hopeless_*).
+  auto run_guesses = [&](int until) {
+    for (; !best.success && tried < until && used < cfg_.max_iterations; ++tried) {
+      set_polyline(guesses[static_cast<std::size_t>(order[static_cast<std::size_t>(tried)])]);
+      if (tried == 0) select_self_pairs();  // depends on the start and goal only
+      const auto tq = std::chrono::steady_clock::now();
+      const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), true);
       used += r.iterations;
-      ++tried;
-      if (!r.success && r0.success) r = r0, xi_ = seed_xi;
-      if (r.success || r.min_clearance_m > best.min_clearance_m) best = r, best_xi = xi_;
+      if (trace) std::fprintf(stderr, "  [guess %d (#%d) it %d ok %d cl %.3f %.0f ms]\n", tried, order[static_cast<std::size_t>(tried)], r.iterations, r.success, r.min_clearance_m, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq).count());
+      keep(r);
     }
+  };
+  // A path on the same field, clear with a margin, as the guess. A seed that already passes the check
+  // only gets a few smoothing iterations (it is kept if they do not pass); another gets `budget`.
+  auto run_seed = [&](const std::vector<Eigen::VectorXd>& seed, bool polyline, int budget, bool abandon) {
+    if (seed.empty() || best.success || used >= cfg_.max_iterations) return;
+    // OMPL's interpolation keeps the path's vertices, so N states are taken as they are (resampling
+    // would cut its corners).
+    if (!polyline && static_cast<int>(seed.size()) == cfg_.num_waypoints) {
+      for (int i = 0; i < cfg_.num_waypoints; ++i) xi_.row(i) = seed[static_cast<std::size_t>(i)].transpose();
+    } else {
+      set_polyline(seed);
+    }
+    if (tried == 0) select_self_pairs();
+    const Eigen::MatrixXd seed_xi = xi_;
+    const ChompResult r0 = check(field);
+    const int smooth = cfg_.max_iterations_after_collision_free + 1;
+    const auto to = std::chrono::steady_clock::now();
+    ChompResult r = optimise(field, std::min(r0.success ? smooth : budget, cfg_.max_iterations - used), abandon && !r0.success);
+    used += r.iterations;
+    ++tried;
+    if (trace) std::fprintf(stderr, "  [seed polyline %d r0 %d cl0 %.3f it %d ok %d cl %.3f %.0f ms]\n", polyline, r0.success, r0.min_clearance_m, r.iterations, r.success, r.min_clearance_m, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - to).count());
+    if (!r.success && r0.success) r = r0, xi_ = seed_xi;
+    keep(r);
+  };
+  // Order: the first roadmap_after_guesses guesses; the batched lazy roadmap (chomp_seed.cpp), which is
+  // cheaper than optimising the hopeless guesses of a blocked cell; the other guesses; RRTConnect last
+  // (one field query per state: slower, other samples).
+  run_guesses(std::min(cfg_.roadmap_after_guesses, n_guesses));
+  if (!best.success && cfg_.roadmap_time_s > 0 && used < cfg_.max_iterations) {
+    const auto tq = std::chrono::steady_clock::now();
+    const std::vector<Eigen::VectorXd> seed = detail::roadmap_seed(robot_, field, checker_.get(), start_rad, goal_rad, cfg_);
+    if (trace) std::fprintf(stderr, "  [roadmap %zu vertices %.0f ms]\n", seed.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq).count());
+    const bool more = tried < n_guesses || cfg_.ompl_seed_time_s > 0;  // something left to try after it
+    run_seed(seed, true, more ? cfg_.iterations_per_guess : cfg_.max_iterations - used, more);
+  }
+  run_guesses(n_guesses);
+  if (!best.success && cfg_.ompl_seed_time_s > 0 && used < cfg_.max_iterations) {
+    OmplConfig oc;
+    oc.solve_time_s = cfg_.ompl_seed_time_s;
+    run_seed(detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints), false,
+             cfg_.max_iterations - used, false);
+  }
+  if (best_xi.size() == 0) {  // no iteration budget at all: the best-ranked guess as it is
+    set_polyline(guesses[static_cast<std::size_t>(order[0])]);
+    select_self_pairs();
+    best = check(field), best_xi = xi_;
   }
   xi_ = best_xi;
   best.iterations = used;

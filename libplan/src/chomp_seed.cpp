@@ -6,7 +6,10 @@
 #include <map>
 #include <queue>
 #include <random>
+#include <cstdio>
+#include <cstdlib>
 
+#include "chomp_seed.hpp"
 #include "plan_internal.hpp"
 
 namespace idmp::plan::detail {
@@ -19,35 +22,74 @@ struct Edge {
   double length_m;
 };
 
-// Which of the given segments are clear: every state (at most step_m of sphere travel apart) keeps every
-// checked sphere more than step_m / 2 clear in the field (so, the field being 1-Lipschitz, every state
-// in between is clear too), without self-collision or static contact. ONE field query for all of them.
-std::vector<bool> clear_segments(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
-                                 const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& segs, double step_m) {
-  std::vector<Eigen::VectorXd> q;
-  std::vector<std::size_t> first(segs.size() + 1, 0);
-  for (std::size_t e = 0; e < segs.size(); ++e) {
-    const std::vector<Eigen::VectorXd> d = densify(robot, {segs[e].first, segs[e].second}, step_m);
-    q.insert(q.end(), d.begin() + 1, d.end() - 1);  // the ends are checked roadmap nodes
-    first[e + 1] = q.size();
-  }
-  std::vector<bool> ok(segs.size(), true);
-  if (q.empty()) return ok;
-  SphereBatch b;
-  evaluate_spheres(robot, field, q, false, b);
-  const int S = robot.num_spheres();
-  for (std::size_t e = 0; e < segs.size(); ++e)
-    for (std::size_t k = first[e]; k < first[e + 1] && ok[e]; ++k) {
-      const int kk = static_cast<int>(k);
-      ok[e] = b.min_clearance(kk) > 0.5 * step_m &&
-              !(checker && checker->self_collision(b.kinematics[k])) &&
-              !(checker && !checker->obstacles().empty() &&
-                !(checker->static_clearance(b.centers_W.middleCols(static_cast<Eigen::Index>(kk) * S, S)) > 0.5 * step_m));
-    }
-  return ok;
+// How far one state (index k of the batch) is from failing the roadmap's clearance rule (every checked
+// sphere more than half_step_m clear in the field, no self-collision, no static contact), as sphere
+// travel: the state passes if it is > 0, and so does every state within that much travel of it (the
+// field is 1-Lipschitz; capsule gaps change at most twice as fast as the spheres move).
+double state_slack(const RobotModel& robot, const CollisionChecker* checker, const SphereBatch& b, std::size_t k,
+                   double half_step_m) {
+  const int kk = static_cast<int>(k), S = robot.num_spheres();
+  double slack = b.min_clearance(kk) - half_step_m;
+  if (checker) slack = std::min(slack, 0.5 * checker->self_distance(b.kinematics[k]));
+  if (checker && !checker->obstacles().empty())
+    slack = std::min(slack, checker->static_clearance(b.centers_W.middleCols(static_cast<Eigen::Index>(kk) * S, S)) - half_step_m);
+  return slack;
 }
 
 }  // namespace
+
+// Which of the given segments are clear: every state (at most step_m of sphere travel apart) keeps every
+// checked sphere more than step_m / 2 clear in the field (so, the field being 1-Lipschitz, every state
+// in between is clear too), without self-collision or static contact. Two field queries for all of
+// them: first every kCoarse-th state of each segment, which rejects most colliding segments (their
+// obstacles span many steps) at a fraction of the cost; then those remaining states of the survivors
+// that their nearest coarse state's slack does not already certify. The verdict is the same as
+// checking every state.
+std::vector<bool> clear_segments(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
+                                 const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& segs, double step_m) {
+  constexpr std::size_t kCoarse = 6, kMid = kCoarse / 2;
+  const Eigen::VectorXd& R = robot.sphere_speed_bound_m_per_rad();
+  std::vector<std::vector<Eigen::VectorXd>> states(segs.size());
+  std::vector<double> travel(segs.size(), 0.0);  // sphere travel between consecutive states of a segment
+  for (std::size_t e = 0; e < segs.size(); ++e) {
+    std::vector<Eigen::VectorXd> d = densify(robot, {segs[e].first, segs[e].second}, step_m);
+    states[e].assign(d.begin() + 1, d.end() - 1);  // the ends are checked roadmap nodes
+    travel[e] = d.size() > 1 ? R.dot((d[1] - d[0]).cwiseAbs()) : 0.0;
+  }
+  std::vector<bool> ok(segs.size(), true);
+  std::vector<std::vector<double>> coarse_slack(segs.size());
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<Eigen::VectorXd> q;
+    std::vector<std::size_t> owner;
+    for (std::size_t e = 0; e < segs.size(); ++e)
+      for (std::size_t k = 0; k < states[e].size() && ok[e]; ++k) {
+        const bool coarse = k % kCoarse == kMid;
+        if (coarse != (pass == 0)) continue;
+        if (pass == 1) {  // certified by the nearer coarse state (below or above k)?
+          const std::vector<double>& cs = coarse_slack[e];
+          const std::size_t below = k < kMid ? cs.size() : (k - kMid) / kCoarse, above = below == cs.size() ? 0 : below + 1;
+          double best = -1;
+          for (const std::size_t c : {below, above})
+            if (c < cs.size()) {
+              const std::size_t at = c * kCoarse + kMid, steps = at > k ? at - k : k - at;
+              best = std::max(best, cs[c] - static_cast<double>(steps) * travel[e]);
+            }
+          if (best > 0) continue;
+        }
+        q.push_back(states[e][k]), owner.push_back(e);
+      }
+    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, " {%d:%zu}", pass, q.size());
+    if (q.empty()) continue;
+    SphereBatch b;
+    evaluate_spheres(robot, field, q, false, b);
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      const double slack = state_slack(robot, checker, b, k, 0.5 * step_m);
+      if (!(slack > 0)) ok[owner[k]] = false;
+      if (pass == 0) coarse_slack[owner[k]].push_back(slack);
+    }
+  }
+  return ok;
+}
 
 std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
                                           const Eigen::VectorXd& start, const Eigen::VectorXd& goal, const ChompConfig& cfg) {
@@ -111,6 +153,7 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
           }
         }
       }
+      if (std::getenv("IDMP_CHOMP_TRACE") && round == 0) std::fprintf(stderr, " <batch %d nodes %d>", batch, n);
       if (parent[1] < 0) break;  // start and goal disconnected: the next batch adds nodes
       std::vector<int> path{1};
       while (path.back() != 0) path.push_back(parent[static_cast<std::size_t>(path.back())]);

@@ -55,6 +55,11 @@ struct ChompConfig {
   /// guess that does not is abandoned for the next (hopeless local minimum).
   int stall_iterations = 10;
   double stall_progress_m = 0.002;
+  /// A guess whose worst waypoint is still more than hopeless_depth_m inside an obstacle after
+  /// hopeless_iterations updates is abandoned at once: in the workcell benchmark such guesses stayed
+  /// ~10 cm deep for their whole budget (a local minimum across a thin bar or post).
+  int hopeless_iterations = 5;
+  double hopeless_depth_m = 0.05;
   /// If no guess succeeds: a lazy roadmap on the field seeds one more optimisation. roadmap_samples
   /// random configurations per batch, uniform in the box spanned by start and goal widened by
   /// roadmap_pad_rad on every joint (within the limits), kept if roadmap_margin_m clear, each joined to its
@@ -62,6 +67,7 @@ struct ChompConfig {
   /// 2 x margin of sphere travel, all of a round's edges in ONE field query, for up to roadmap_rounds
   /// rounds per batch; then the path's clear chords shortcut it. At most roadmap_batches batches and
   /// roadmap_time_s (0 disables the roadmap). Deterministic: the samples come from roadmap_seed.
+  /// It runs after the first roadmap_after_guesses guesses failed, before the other guesses.
   double roadmap_time_s = 0.6;
   double roadmap_pad_rad = 1.0;
   int roadmap_samples = 200;
@@ -70,6 +76,7 @@ struct ChompConfig {
   int roadmap_rounds = 40;
   double roadmap_margin_m = 0.02;
   int roadmap_seed = 1;
+  int roadmap_after_guesses = 1;
   /// If the roadmap finds no path either: an RRTConnect path on the field (default OmplConfig, this
   /// time limit) seeds the optimisation instead. 0 disables it.
   double ompl_seed_time_s = 1.5;
@@ -100,6 +107,8 @@ struct ChompConfig {
     f("iterations_per_guess", iterations_per_guess);
     f("stall_iterations", stall_iterations);
     f("stall_progress_m", stall_progress_m);
+    f("hopeless_iterations", hopeless_iterations);
+    f("hopeless_depth_m", hopeless_depth_m);
     f("roadmap_time_s", roadmap_time_s);
     f("roadmap_pad_rad", roadmap_pad_rad);
     f("roadmap_samples", roadmap_samples);
@@ -108,6 +117,7 @@ struct ChompConfig {
     f("roadmap_rounds", roadmap_rounds);
     f("roadmap_margin_m", roadmap_margin_m);
     f("roadmap_seed", roadmap_seed);
+    f("roadmap_after_guesses", roadmap_after_guesses);
     f("ompl_seed_time_s", ompl_seed_time_s);
   }
 };

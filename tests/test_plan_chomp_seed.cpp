@@ -1,0 +1,132 @@
+// CHOMP's early decisions (issue 10 item 3): the roadmap's two-query edge check gives the same verdict
+// as checking every state; a guess still deep inside after hopeless_iterations updates is abandoned;
+// roadmap_after_guesses puts the roadmap before the guesses. Exact references: brute force over every
+// state, and FCL on the exact wall.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "../libplan/src/chomp_seed.hpp"
+#include "idmp/plan/chomp.hpp"
+#include "idmp/types.hpp"
+#include "support/plan_fixtures.hpp"
+#include "support/scenes.hpp"
+
+using namespace idmp;
+using namespace idmp::plan;
+using test::fcl_clearance;
+using test::field_of;
+using test::ur5_q;
+
+namespace {
+// The rule of clear_segments, state by state: every interior state of the densified segment.
+bool every_state_clear(const RobotModel& m, const FieldSnapshot& field, const CollisionChecker& checker,
+                       const Eigen::VectorXd& a, const Eigen::VectorXd& b, double step_m) {
+  const std::vector<Eigen::VectorXd> d = densify(m, {a, b}, step_m);
+  for (std::size_t k = 1; k + 1 < d.size(); ++k) {
+    SphereBatch sb;
+    evaluate_spheres(m, field, {d[k]}, false, sb);
+    if (!(sb.min_clearance(0) > 0.5 * step_m) || checker.self_collision(sb.kinematics[0])) return false;
+    if (!checker.obstacles().empty() && !(checker.static_clearance(sb.centers_W) > 0.5 * step_m)) return false;
+  }
+  return true;
+}
+
+// The straight line through the wall as the only guess, without the RRTConnect seed.
+ChompConfig straight_only() {
+  ChompConfig c;
+  c.initial_guesses = 1;
+  c.guesses_tried = 1;
+  c.ompl_seed_time_s = 0;
+  c.roadmap_time_s = 30;  // generous: the tests are about the order of decisions, not about time
+  return c;
+}
+}  // namespace
+
+TEST(PlanChompSeed, EdgeCheckMatchesEveryState) {
+  const RobotModel m = make_ur5();
+  const test::Wall wall = test::wall_across_ur5_line(m);
+  auto field = field_of(wall.samples_W);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> N(0.0, 0.15);
+  std::uniform_real_distribution<double> U(-1.5, 1.5);
+  std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> segs;
+  for (int i = 0; i < 60; ++i) {  // sweeps about the base, some across the wall and some not
+    Eigen::VectorXd a = ur5_q(U(rng)), b = ur5_q(U(rng));
+    for (int j = 0; j < 6; ++j) a[j] += N(rng), b[j] += N(rng);
+    segs.emplace_back(a, b);
+  }
+  for (const bool with_static : {false, true}) {
+    const CollisionChecker checker(m, with_static ? wall.obstacles() : std::vector<StaticObstacle>{});
+    for (const double step_m : {0.04, 0.02}) {
+      const std::vector<bool> fast = plan::detail::clear_segments(m, *field, &checker, segs, step_m);
+      ASSERT_EQ(fast.size(), segs.size());
+      int clear = 0;
+      for (std::size_t e = 0; e < segs.size(); ++e) {
+        EXPECT_EQ(fast[e], every_state_clear(m, *field, checker, segs[e].first, segs[e].second, step_m))
+            << "segment " << e << " step " << step_m << " static " << with_static;
+        clear += fast[e];
+      }
+      std::printf("static %d step %.2f: %d of %zu segments clear\n", with_static, step_m, clear, segs.size());
+      EXPECT_GT(clear, 0);                              // both verdicts occur: the comparison means something
+      EXPECT_LT(clear, static_cast<int>(segs.size()));
+    }
+  }
+}
+
+TEST(PlanChompSeed, HopelessGuessIsAbandonedAfterItsIterations) {
+  const RobotModel m = make_ur5();
+  const test::Wall wall = test::wall_across_ur5_line(m);
+  auto field = field_of(wall.samples_W);
+  ChompConfig quick = straight_only(), patient = straight_only();
+  quick.roadmap_time_s = patient.roadmap_time_s = 0;  // the guess alone
+  quick.hopeless_iterations = 5;
+  quick.hopeless_depth_m = 0.0;  // any penetration left after 5 updates is hopeless
+  patient.hopeless_iterations = patient.iterations_per_guess + 1;  // never reached
+  ChompPlanner a(m, quick, std::make_shared<CollisionChecker>(m)), b(m, patient, std::make_shared<CollisionChecker>(m));
+  const ChompResult ra = a.plan(*field, ur5_q(-0.9), ur5_q(0.9)), rb = b.plan(*field, ur5_q(-0.9), ur5_q(0.9));
+  std::printf("hopeless after 5: %d iterations | never: %d iterations, success %d\n", ra.iterations, rb.iterations, rb.success);
+  EXPECT_FALSE(ra.success);
+  EXPECT_EQ(ra.iterations, 5);
+  EXPECT_GT(rb.iterations, 5);
+  EXPECT_FALSE(rb.success);  // the straight line stays in the wall either way
+}
+
+TEST(PlanChompSeed, RoadmapCanComeBeforeTheGuesses) {
+  const RobotModel m = make_ur5();
+  const test::Wall wall = test::wall_across_ur5_line(m);
+  auto field = field_of(wall.samples_W);
+  const CollisionChecker exact(m, wall.obstacles());
+  ChompConfig first = straight_only(), after = straight_only();
+  first.roadmap_after_guesses = 0;
+  after.roadmap_after_guesses = 1;
+  ChompPlanner pf(m, first, std::make_shared<CollisionChecker>(m)), pa(m, after, std::make_shared<CollisionChecker>(m));
+  const ChompResult rf = pf.plan(*field, ur5_q(-0.9), ur5_q(0.9)), ra = pa.plan(*field, ur5_q(-0.9), ur5_q(0.9));
+  const double cf = fcl_clearance(m, exact, pf.waypoints()), ca = fcl_clearance(m, exact, pa.waypoints());
+  std::printf("roadmap first: tried %d, %d iterations, exact %.3f | after the guess: tried %d, %d iterations, exact %.3f\n",
+              rf.guesses_tried, rf.iterations, cf, ra.guesses_tried, ra.iterations, ca);
+  ASSERT_TRUE(rf.success) << rf.reason;
+  ASSERT_TRUE(ra.success) << ra.reason;
+  EXPECT_GT(cf, 0.0);
+  EXPECT_GT(ca, 0.0);
+  EXPECT_EQ(rf.guesses_tried, 1);  // the roadmap seed only
+  EXPECT_EQ(ra.guesses_tried, 2);  // the straight line, then the roadmap seed
+  EXPECT_LT(rf.iterations, ra.iterations);
+}
+
+TEST(PlanChompSeed, BadSettingsNameTheField) {
+  const RobotModel m = make_ur5();
+  auto expect_bad = [&](auto set, const char* name) {
+    ChompConfig c;
+    set(c);
+    try {
+      ChompPlanner p(m, c);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  };
+  expect_bad([](ChompConfig& c) { c.hopeless_iterations = 0; }, "hopeless_iterations");
+  expect_bad([](ChompConfig& c) { c.hopeless_depth_m = std::nan(""); }, "hopeless_depth_m");
+  expect_bad([](ChompConfig& c) { c.roadmap_after_guesses = -1; }, "roadmap_after_guesses");
+}
