@@ -5,8 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <cstdio>
-#include <cstdlib>
 
 #include "idmp/types.hpp"
 #include "plan_internal.hpp"
@@ -101,7 +99,6 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
     evaluate(field);  // the one field query of this iteration
     // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
     const double wp_min = batch_.min_clearance();
-    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, " %.3f", wp_min);
     const double target = std::min({cfg_.target_clearance_m, batch_.min_clearance(0),
                                     batch_.min_clearance(batch_.num_configs - 1)});
     // Stop before updating, so the returned trajectory is the one just evaluated. Waypoints are clear;

@@ -5,9 +5,6 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 
 #include "idmp/plan/chomp.hpp"
 #include "idmp/plan/planner.hpp"
@@ -123,7 +120,6 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
   ChompResult best;
   Eigen::MatrixXd best_xi;
   int used = 0, tried = 0;
-  const bool trace = std::getenv("IDMP_CHOMP_TRACE") != nullptr;
   auto keep = [&](const ChompResult& r) {
     const bool better = best_xi.size() == 0 || (r.success && !best.success) ||
                         (r.success == best.success && r.min_clearance_m > best.min_clearance_m);
@@ -135,10 +131,8 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     for (; !best.success && tried < until && used < cfg_.max_iterations; ++tried) {
       set_polyline(guesses[static_cast<std::size_t>(order[static_cast<std::size_t>(tried)])]);
       if (tried == 0) select_self_pairs();  // depends on the start and goal only
-      const auto tq = std::chrono::steady_clock::now();
       const ChompResult r = optimise(field, std::min(cfg_.iterations_per_guess, cfg_.max_iterations - used), true);
       used += r.iterations;
-      if (trace) std::fprintf(stderr, "  [guess %d (#%d) it %d ok %d cl %.3f %.0f ms]\n", tried, order[static_cast<std::size_t>(tried)], r.iterations, r.success, r.min_clearance_m, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq).count());
       keep(r);
     }
   };
@@ -156,12 +150,10 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (tried == 0) select_self_pairs();
     const Eigen::MatrixXd seed_xi = xi_;
     const ChompResult r0 = check(field);
-    const int smooth = cfg_.max_iterations_after_collision_free + 1;
-    const auto to = std::chrono::steady_clock::now();
+    const int smooth = std::max(1, cfg_.max_iterations_after_collision_free);  // as a trajectory that became clear
     ChompResult r = optimise(field, std::min(r0.success ? smooth : budget, cfg_.max_iterations - used), abandon && !r0.success);
     used += r.iterations;
     ++tried;
-    if (trace) std::fprintf(stderr, "  [seed polyline %d r0 %d cl0 %.3f it %d ok %d cl %.3f %.0f ms]\n", polyline, r0.success, r0.min_clearance_m, r.iterations, r.success, r.min_clearance_m, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - to).count());
     if (!r.success && r0.success) r = r0, xi_ = seed_xi;
     keep(r);
   };
@@ -170,9 +162,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
   // (one field query per state: slower, other samples).
   run_guesses(std::min(cfg_.roadmap_after_guesses, n_guesses));
   if (!best.success && cfg_.roadmap_time_s > 0 && used < cfg_.max_iterations) {
-    const auto tq = std::chrono::steady_clock::now();
     const std::vector<Eigen::VectorXd> seed = detail::roadmap_seed(robot_, field, checker_.get(), start_rad, goal_rad, cfg_);
-    if (trace) std::fprintf(stderr, "  [roadmap %zu vertices %.0f ms]\n", seed.size(), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tq).count());
     const bool more = tried < n_guesses || cfg_.ompl_seed_time_s > 0;  // something left to try after it
     run_seed(seed, true, more ? cfg_.iterations_per_guess : cfg_.max_iterations - used, more);
   }

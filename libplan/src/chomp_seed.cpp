@@ -6,8 +6,6 @@
 #include <map>
 #include <queue>
 #include <random>
-#include <cstdio>
-#include <cstdlib>
 
 #include "chomp_seed.hpp"
 #include "plan_internal.hpp"
@@ -78,7 +76,6 @@ std::vector<bool> clear_segments(const RobotModel& robot, const FieldSnapshot& f
         }
         q.push_back(states[e][k]), owner.push_back(e);
       }
-    if (std::getenv("IDMP_CHOMP_TRACE")) std::fprintf(stderr, " {%d:%zu}", pass, q.size());
     if (q.empty()) continue;
     SphereBatch b;
     evaluate_spheres(robot, field, q, false, b);
@@ -153,7 +150,6 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
           }
         }
       }
-      if (std::getenv("IDMP_CHOMP_TRACE") && round == 0) std::fprintf(stderr, " <batch %d nodes %d>", batch, n);
       if (parent[1] < 0) break;  // start and goal disconnected: the next batch adds nodes
       std::vector<int> path{1};
       while (path.back() != 0) path.push_back(parent[static_cast<std::size_t>(path.back())]);
@@ -180,14 +176,17 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
 
 std::vector<Eigen::VectorXd> shortcut_path(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
                                            const std::vector<Eigen::VectorXd>& path, double step_m) {
-  // Every chord i -> j (j > i + 1) in one query, then the fewest-vertex path over the clear chords and
-  // the original edges: the detour's corners that CHOMP would otherwise have to smooth away.
+  // Every chord i -> j (i + 1 < j <= i + kMaxChordHops) in one check, then the fewest-vertex path over
+  // the clear chords and the original edges: the detour's corners that CHOMP would otherwise have to
+  // smooth away. Longer chords cost more states than they save (they were ~45% of a roadmap's states).
+  constexpr int kMaxChordHops = 3;
   const int m = static_cast<int>(path.size());
   if (m < 3) return path;
   std::vector<std::pair<int, int>> chords;
   std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> segs;
   for (int i = 0; i < m; ++i)
-    for (int j = i + 2; j < m; ++j) chords.emplace_back(i, j), segs.emplace_back(path[static_cast<std::size_t>(i)], path[static_cast<std::size_t>(j)]);
+    for (int j = i + 2; j < std::min(m, i + 1 + kMaxChordHops); ++j)
+      chords.emplace_back(i, j), segs.emplace_back(path[static_cast<std::size_t>(i)], path[static_cast<std::size_t>(j)]);
   const std::vector<bool> ok = clear_segments(robot, field, checker, segs, step_m);
   std::vector<int> hops(static_cast<std::size_t>(m), m + 1), parent(static_cast<std::size_t>(m), -1);
   hops[0] = 0;
