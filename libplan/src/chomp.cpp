@@ -53,6 +53,9 @@ void ChompConfig::validate() const {
     if (v < 1) bad(name);
   if (!(roadmap_margin_m > 0) || !std::isfinite(roadmap_margin_m)) bad("roadmap_margin_m");
   if (roadmap_seed < 0) bad("roadmap_seed");
+  if (roadmap_after_guesses < 0) bad("roadmap_after_guesses");
+  if (hopeless_iterations < 1) bad("hopeless_iterations");
+  if (!(hopeless_depth_m >= 0) || !std::isfinite(hopeless_depth_m)) bad("hopeless_depth_m");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
   if (!(success_clearance_m >= 0) || !std::isfinite(success_clearance_m)) bad("success_clearance_m");
@@ -123,6 +126,8 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
       }
       if (abandon_on_stall) break;
     }
+    // Still deep inside after a few updates: a local minimum across an obstacle, not worth the budget.
+    if (abandon_on_stall && iterations == cfg_.hopeless_iterations && wp_min < -cfg_.hopeless_depth_m) break;
     obs = update(smooth);
   }
   if (!have_check) r = check(field);
