@@ -1,7 +1,6 @@
 // `idmp` entry point: dispatches to the subcommands and turns every failure into one stderr line and a
 // non-zero exit code (2 = bad argument or input, 1 = anything else), never a crash.
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <new>
@@ -9,10 +8,6 @@
 #include <vector>
 
 #include "commands.hpp"
-
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 
 namespace {
 
@@ -34,21 +29,6 @@ const char* kUsage =
     "  simulate SCENARIO --out SEQ      render a sequence with the built-in simulator\n"
     "  plan (--map MAPFILE | --seq SEQ) --robot ur5|panda --planner chomp|reactive|rrtconnect ...\n"
     "  help | --help, --version | -V\n";
-
-// Allocator policy of the application (issue 13 item 3; perf/RESULTS.md section 24). Every frame of
-// `idmp run` allocates ~25 MB in short-lived blocks of 64 KB-4 MB (back-projection, voxel buffers, snapshot
-// index, point-store growth). glibc's dynamic mmap threshold rises to the largest freed block, after which
-// these blocks come from the brk heap, interleaved with the map's long-lived small blocks: the holes they
-// leave cannot go back to the kernel, and at 2 cm ~25 MB of them stay resident. A fixed threshold of
-// 256 KB serves the large blocks by mmap, so a freed block returns its pages. A library must not set
-// process-wide malloc policy, so this lives in the application. MALLOC_MMAP_THRESHOLD_ in the environment
-// (glibc's own tunable) still wins.
-void set_allocator_policy() {
-#if defined(__GLIBC__)
-  constexpr int kMmapThresholdBytes = 256 * 1024;
-  if (std::getenv("MALLOC_MMAP_THRESHOLD_") == nullptr) mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
-#endif
-}
 
 std::string one_line(std::string s) {
   for (char& c : s)
@@ -78,7 +58,6 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  set_allocator_policy();
   if (argc < 2) {
     std::cerr << "idmp: missing command (run, query, slice, config, simulate, plan; see 'idmp help')\n";
     return 2;
