@@ -25,7 +25,7 @@ METHODS = {"idmp": "libidmp (idmp run)", "octomap_edt": "OctoMap + DynamicEDT3D"
 TARGETS = {0.05: 0.08, 0.02: 0.10}  # issue 13 item 1: libidmp/EDT3D at 5 cm and 2 cm
 
 
-def load(path):
+def load(path, run_id=0):
     runs = []
     with open(path) as f:
         for n, line in enumerate(f, 1):
@@ -34,8 +34,9 @@ def load(path):
                 continue
             try:
                 r = json.loads(line)
-                runs.append({k: r[k] for k in ("method", "res", "rep", "update_ms_median", "peak_rss_mb", "map_points")}
-                            | {"threads": r.get("threads")})
+                runs.append({k: r[k] for k in ("method", "res", "rep", "frames", "update_ms_median", "peak_rss_mb",
+                                               "map_points")}
+                            | {"threads": r.get("threads"), "run": run_id})
             except (ValueError, KeyError) as e:
                 raise SystemExit(f"{path}:{n}: not a result line of update_vs_resolution.sh ({e})")
     if not runs:
@@ -60,8 +61,9 @@ def summarise(runs):
                 "points": statistics.median(r["map_points"] for r in rs) if rs else None,
                 "threads": rs[0]["threads"] if rs else None,
             }
-        a = {r["rep"]: r["update_ms_median"] for r in by.get(("idmp", res), [])}
-        b = {r["rep"]: r["update_ms_median"] for r in by.get(("octomap_edt", res), [])}
+        # A pair is one repetition of one results file (merged files reuse repetition numbers).
+        a = {(r["run"], r["rep"]): r["update_ms_median"] for r in by.get(("idmp", res), [])}
+        b = {(r["run"], r["rep"]): r["update_ms_median"] for r in by.get(("octomap_edt", res), [])}
         ratios = [a[k] / b[k] for k in a if k in b and b[k] > 0]
         row["ratio"] = statistics.median(ratios) if ratios else None
         row["ratios"] = ratios
@@ -119,16 +121,22 @@ def plot(rows, png, title):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("results")
+    p.add_argument("results", nargs="+", help="results.jsonl files (several are merged)")
     p.add_argument("--png", required=True)
     p.add_argument("--table")
     p.add_argument("--meta", help="meta.txt of the run (its first lines go into the plot title)")
+    p.add_argument("--note", help="one more line for the plot title (e.g. which runs were merged)")
     a = p.parse_args(argv)
-    rows = summarise(load(a.results))
+    runs = [r for i, path in enumerate(a.results) for r in load(path, i)]
+    if len({r["frames"] for r in runs}) > 1:
+        raise SystemExit(f"results mix frame counts {sorted({r['frames'] for r in runs})}: merge runs of one FRAMES only")
+    rows = summarise(runs)
     title = "7-Scenes redkitchen, update time vs resolution"
     if a.meta:
         meta = dict(line.split(": ", 1) for line in open(a.meta).read().splitlines() if ": " in line)
         title += f"\n{meta.get('commit', '')}, {meta.get('date', '')}, {meta.get('data', '').split(';')[0].split('/')[-1]}"
+    if a.note:
+        title += f"\n{a.note}"
     plot(rows, a.png, title)
     text = table(rows)
     if a.table:
