@@ -103,12 +103,17 @@ TEST(MapperRemovalGuards, SurfaceDroppingOutInSingleFramesIsKept) {
   }
   EXPECT_EQ(removed, 0u);
   EXPECT_GE(above_floor(m), before);
-  // The same box gone for two updates in a row is cleared: the guard is the repetition.
-  for (int f = 0; f < 2; ++f) {
+  // The same box returning nothing in consecutive updates is cleared: the guard is the repetition.
+  // Straight after being seen as a surface it takes no_return_clear_frames + 1 updates (3): a surface
+  // that drops out is given one more update than a point whose surface had already left it.
+  for (int f = 0; f < 3; ++f) {
     auto frames = s.render_all(0);
     for (auto& fr : frames)
       for (float& z : fr.depth.depth_m) z = z < 2.0f ? 0.f : z;
-    m.update(frames);
+    const std::size_t gone = m.update(frames).removed;
+    if (f < 2) {
+      EXPECT_EQ(gone, 0u) << "dropout update " << f;
+    }
   }
   EXPECT_LT(above_floor(m), before / 10);
 }

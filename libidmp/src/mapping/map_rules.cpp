@@ -16,10 +16,19 @@ namespace {
 // much between views, so the point moves onto the current surface instead of being deleted.
 enum class Action : std::uint8_t { Keep, Fuse, Snap, Remove };
 
-// What happens to each map point in view. Updates the no-return votes of the points it judges.
+// Seen-through evidence from a neighbourhood with holes in it (at most this share of valid readings) is
+// weak: on real depth (Kinect-class) the holes sit at depth edges, dark and specular surfaces and
+// grazing incidence, exactly where a static point is seen "through" under pose drift. Such evidence
+// does not delete a point a few cm in front of the current surface at once; the point is snapped
+// instead (perf/RESULTS.md section 21: 18% of the immediate false removals on 7-Scenes frames 0-249,
+// none of the dynamic demo's removals).
+constexpr double kFullNeighbourhoodShare = 0.9;
+
+// What happens to each map point in view. Updates the no-return votes and the since-surface counters of
+// the points it judges.
 std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                    std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
-                                   const ViewPoints& view, std::vector<std::uint8_t>& clear_votes) {
+                                   const ViewPoints& view, PointCounters pc) {
   const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
                                  cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
   const std::vector<PointId>& ids = view.ids;
@@ -27,7 +36,9 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
   std::vector<Action> act(ids.size(), Action::Keep);
   tbb::parallel_for(std::size_t(0), ids.size(), [&](std::size_t i) {
     const Eigen::Vector3d p = view.points_W.col(static_cast<Eigen::Index>(i));
-    std::uint8_t& votes = clear_votes[ids[i]];
+    std::uint8_t& votes = pc.clear_votes[ids[i]];
+    std::uint8_t& since = pc.since_surface[ids[i]];
+    const std::uint8_t since_before = since;  // updates since it was last on or near a current surface
     for (const RobotSphere& s : robot_W) {
       const double r = s.radius_m + cfg.self_filter_margin_m;  // the zone whose readings are not mapped
       if ((p - s.center_W).squaredNorm() < r * r) {
@@ -38,6 +49,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     if (d[i] <= cfg.eta_fuse_m) {  // on a current surface
       act[i] = Action::Fuse;
       votes = 0;
+      since = 0;
       return;
     }
     // Removal needs positive evidence: the Frustum Field has no surface near the point, and a camera
@@ -47,21 +59,34 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       const DepthFrame& f = frames[c];
       const double z = (p - f.T_W_C.translation()).norm();
       const double sigma3 = 3.0 * cfg.depth_noise_m_per_m2 * z * z;
-      if (!(d[i] > std::max(cfg.eta_dyn_m, sigma3))) continue;  // within this camera's noise of a surface
+      if (!(d[i] > std::max(cfg.eta_dyn_m, sigma3))) {  // within this camera's noise of a surface
+        since = 0;
+        continue;
+      }
       const detail::CameraEvidence e = detail::removal_evidence(f, p, rp, no_return_ok[c] != 0);
       if (e.kind == detail::Evidence::Supported) {
         through = immediate = no_return = false;
+        since = 0;
         break;
       }
       through = through || e.kind == detail::Evidence::SeenThrough;
-      immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg.removal_immediate_gap_m);
+      // Deleted at once: every reading around the point lies far behind it, and the neighbourhood is
+      // complete, or the current surface itself is far (below).
+      immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg.removal_immediate_gap_m &&
+                                e.valid_share > kFullNeighbourhoodShare);
       // A point a pose error away from a current surface may be its displaced edge: no-return
       // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
       const double pose_reach = cfg.removal_pose_tolerance_m + z * cfg.removal_pose_tolerance_rad;
       no_return = no_return || (e.kind == detail::Evidence::NoReturn && d[i] > cfg.eta_dyn_m + pose_reach);
     }
     votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
-    if (immediate || (no_return && !through && votes >= cfg.no_return_clear_frames)) act[i] = Action::Remove;
+    // A surface that returned until the update before its no-return streak began (dark, specular or
+    // edge pixels dropping out) needs one more update of evidence than a point whose surface had
+    // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
+    // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
+    const bool straight_from_surface = since_before <= votes;  // no update between the surface and the streak
+    const int needed = cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0);
+    if (immediate || (no_return && !through && votes >= needed)) act[i] = Action::Remove;
     else if (through) act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : Action::Remove;
   });
   return act;
@@ -80,7 +105,7 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
     if (act[i] == Action::Remove) {
       removed.push_back(ids[i]);
     } else if (act[i] == Action::Fuse || act[i] == Action::Snap) {
-      std::uint8_t& n = map.observations[ids[i]];
+      std::uint8_t& n = map.pc.observations[ids[i]];
       if (act[i] == Action::Snap) n = 0;
       const Eigen::Vector3d grad(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
       const Eigen::Vector3d step = d[i] / (1.0 + n) * grad;
@@ -134,9 +159,10 @@ std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> fr
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
   for (std::size_t i = 0; i < new_ids.size(); ++i) {
     const PointId id = new_ids[i];
-    grow_per_point(map.observations, map.clear_votes, id);
-    map.observations[id] = 0;
-    map.clear_votes[id] = 0;
+    grow_per_point(map.pc, id);
+    map.pc.observations[id] = 0;
+    map.pc.clear_votes[id] = 0;
+    map.pc.since_surface[id] = 0;
     map.index.claim(id, I.col(static_cast<Eigen::Index>(i)), N.col(static_cast<Eigen::Index>(i)), normal_of);
   }
   return new_ids.size();
@@ -144,16 +170,20 @@ std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> fr
 
 }  // namespace
 
-void grow_per_point(std::vector<std::uint8_t>& observations, std::vector<std::uint8_t>& clear_votes, PointId id) {
-  if (observations.size() <= id) observations.resize(2 * static_cast<std::size_t>(id) + 16, 0);
-  if (clear_votes.size() < observations.size()) clear_votes.resize(observations.size(), 0);
+void grow_per_point(PointCounters pc, PointId id) {
+  if (pc.observations.size() <= id) pc.observations.resize(2 * static_cast<std::size_t>(id) + 16, 0);
+  if (pc.clear_votes.size() < pc.observations.size()) pc.clear_votes.resize(pc.observations.size(), 0);
+  if (pc.since_surface.size() < pc.observations.size())
+    pc.since_surface.resize(pc.observations.size(), kSinceSurfaceUnknown);
 }
 
 RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                            std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
                            const FramePoints& samples, const ViewPoints& view, MapState& map) {
-  for (PointId id : view.ids) grow_per_point(map.observations, map.clear_votes, id);
-  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.clear_votes);
+  for (PointId id : view.ids) grow_per_point(map.pc, id);
+  // Every point ages by one update; decide_actions resets the ones on or near a current surface.
+  for (std::uint8_t& s : map.pc.since_surface) s = static_cast<std::uint8_t>(s + (s < kSinceSurfaceUnknown));
+  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc);
   RuleCounts counts = fuse_and_remove(cfg, view, act, map);
   counts.inserted = insert_novel(cfg, frames, samples, map);
   return counts;

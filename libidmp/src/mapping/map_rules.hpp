@@ -14,17 +14,26 @@
 
 namespace idmp::detail {
 
-/// The mapper's state the rules change: the field, the voxel owners and the per-point counters
-/// (indexed by PointId).
+/// Per-point counters of the mapper (indexed by PointId).
+struct PointCounters {
+  std::vector<std::uint8_t>& observations;  ///< fusions so far (capped)
+  std::vector<std::uint8_t>& clear_votes;   ///< consecutive updates with no-return evidence
+  std::vector<std::uint8_t>& since_surface; ///< updates since the point was last on or near a current surface
+};
+
+/// since_surface of a point whose history is unknown (restored from a map file), and the saturation.
+inline constexpr std::uint8_t kSinceSurfaceUnknown = 255;
+
+/// The mapper's state the rules change: the field, the voxel owners and the per-point counters.
 struct MapState {
   DistanceField& field;
   SurfaceIndex& index;
-  std::vector<std::uint8_t>& observations;  ///< fusions so far (capped)
-  std::vector<std::uint8_t>& clear_votes;   ///< consecutive updates with no-return evidence
+  PointCounters pc;
 };
 
-/// Grows the per-point counters to cover id (amortised: doubles), new entries zero.
-void grow_per_point(std::vector<std::uint8_t>& observations, std::vector<std::uint8_t>& clear_votes, PointId id);
+/// Grows the per-point counters to cover id (amortised: doubles); new entries are zero (since_surface:
+/// unknown).
+void grow_per_point(PointCounters pc, PointId id);
 
 /// The map points inside some camera's view, and the Frustum Field's answers at them.
 struct ViewPoints {

@@ -110,7 +110,7 @@ Mapper::Mapper(const MapperConfig& cfg)
       field_(cfg.field),
       index_(std::make_unique<detail::SurfaceIndex>(cfg.field.resolution_m)) {}
 
-void Mapper::grow_per_point(PointId id) { detail::grow_per_point(observations_, clear_votes_, id); }
+void Mapper::grow_per_point(PointId id) { detail::grow_per_point({observations_, clear_votes_, since_surface_}, id); }
 Mapper::~Mapper() = default;
 
 Eigen::Matrix3Xd Mapper::training_points() const {
@@ -147,6 +147,7 @@ void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W)
     grow_per_point(ids[i]);
     observations_[ids[i]] = 0;
     clear_votes_[ids[i]] = 0;
+    since_surface_[ids[i]] = detail::kSinceSurfaceUnknown;
     index_->claim(ids[i], points_W.col(static_cast<Eigen::Index>(i)), normals_W.col(static_cast<Eigen::Index>(i)),
                   normal_of);
   }
@@ -174,7 +175,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
-                                                {field_, *index_, observations_, clear_votes_});
+                                                {field_, *index_, {observations_, clear_votes_, since_surface_}});
   st.fused = counts.fused, st.removed = counts.removed, st.inserted = counts.inserted;
   st.ms_rules = ms_since(t0);
 

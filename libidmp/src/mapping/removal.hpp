@@ -29,6 +29,7 @@ enum class Evidence : unsigned char {
 struct CameraEvidence {
   Evidence kind = Evidence::None;
   double gap_m = 0.0;  ///< SeenThrough: how far behind the point the nearest reading around it lies
+  double valid_share = 0.0;  ///< SeenThrough: share of the neighbourhood's samples with a valid reading
 };
 
 /// Evidence from one camera. no_return_ok: the frame is healthy enough for the no-return rule.
