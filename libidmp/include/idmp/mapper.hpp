@@ -58,14 +58,17 @@ struct MapperConfig {
   double removal_pose_tolerance_m = 0.01;
   double removal_pose_tolerance_rad = 0.0087;  // 0.5 deg
   /// Seen-through evidence removes a point when every reading around it lies at least
-  /// removal_immediate_gap_m behind it, or when the current surface is farther than that (a moved
+  /// removal_immediate_gap_m behind it and more than 90% of its neighbourhood returned (holes sit at
+  /// depth edges, dark and specular surfaces), or when the current surface is farther than that (a moved
   /// object). A point seen through nearer than that is moved onto the current surface instead: real
   /// depth with pose drift and calibration error displaces static surfaces by a few cm between views,
   /// and deleting them would open phantom free space. Rescaled with the resolution (4 resolutions).
   double removal_immediate_gap_m = 0.08;
   /// No-return clearing: a map point whose whole pixel neighbourhood returned nothing (open space
   /// beyond range), within this depth of the camera, in no_return_clear_frames consecutive updates,
-  /// and seen by no camera as a surface, is removed. Trade-off: dark or specular surfaces also return
+  /// and seen by no camera as a surface, is removed; one update more when the point was on or near a
+  /// current surface in the update right before the streak (a surface dropping out rather than an
+  /// object that left, perf/RESULTS.md section 21). Trade-off: dark or specular surfaces also return
   /// nothing, and clearing them makes phantom free space, which is worse for safety than a ghost; so
   /// the range is short, the evidence must cover the neighbourhood and repeat, and a camera whose
   /// share of valid pixels collapses (covered, blinded, unplugged) clears nothing. 0 = off.
