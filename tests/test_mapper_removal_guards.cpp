@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -46,7 +47,42 @@ Eigen::Index points_left(const MapperConfig& cfg, double range_m) {
   for (int f = 0; f < 8; ++f) m.update(without.render_all(f));
   return above_floor(m);
 }
+
+// A floor seen at grazing incidence (60-70 deg at the image centre), at height `floor_z_m`; `holes`:
+// share of pixels returning nothing at random.
+sim::Scenario grazing_floor(double floor_z_m, double holes) {
+  sim::Scenario sc;
+  sc.frames = 4;
+  sc.objects = {{"floor", sim::PlaneShape{3.0, 6.0}, sim::Motion::fixed(at({0, 0, floor_z_m}))}};
+  auto cam = camera({0.0, -2.0, 1.0}, {0.0, 0.0, 0.0}, 0.0, 13);
+  cam.dropout_prob = holes;
+  sc.cameras.push_back(cam);
+  return sc;
+}
+
+// Maps the floor, then shows it 5 cm lower (a static surface displaced by pose or depth error, seen
+// far behind along the grazing rays); returns the points removed.
+std::size_t removed_after_shift(double holes) {
+  sim::Simulator before(grazing_floor(0.0, 0.0)), after(grazing_floor(-0.05, holes));
+  Mapper m;
+  for (int f = 0; f < 4; ++f) m.update(before.render_all(f));
+  std::size_t removed = 0;
+  for (int f = 0; f < 2; ++f) removed += m.update(after.render_all(f)).removed;
+  return removed;
+}
 }  // namespace
+
+TEST(MapperRemovalGuards, SeenThroughANeighbourhoodWithHolesDoesNotDelete) {
+  // Complete neighbourhoods: every reading lies >= removal_immediate_gap_m behind the old points along
+  // the grazing rays, so they are deleted at once (this is what the test could catch going wrong) ...
+  const std::size_t full = removed_after_shift(0.0);
+  // ... but with 30% holes around them (Kinect-like depth at edges and dark patches) the same evidence
+  // only moves them onto the current surface.
+  const std::size_t holed = removed_after_shift(0.3);
+  std::printf("floor 5 cm lower: %zu removed with complete neighbourhoods, %zu with 30%% holes\n", full, holed);
+  EXPECT_GT(full, 200u);
+  EXPECT_LT(static_cast<double>(holed), 0.05 * static_cast<double>(full));
+}
 
 TEST(MapperRemovalGuards, InvalidClearingRangeIsAOneLineError) {
   for (double bad : {-0.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
