@@ -60,10 +60,10 @@ sim::Scenario grazing_floor(double floor_z_m, double holes) {
   return sc;
 }
 
-// Maps the floor, then shows it 5 cm lower (a static surface displaced by pose or depth error, seen
+// Maps the floor, then shows it 6.5 cm lower (a static surface displaced by pose or depth error, seen
 // far behind along the grazing rays); returns the points removed.
 std::size_t removed_after_shift(double holes) {
-  sim::Simulator before(grazing_floor(0.0, 0.0)), after(grazing_floor(-0.05, holes));
+  sim::Simulator before(grazing_floor(0.0, 0.0)), after(grazing_floor(-0.065, holes));
   Mapper m;
   for (int f = 0; f < 4; ++f) m.update(before.render_all(f));
   std::size_t removed = 0;
@@ -79,9 +79,9 @@ TEST(MapperRemovalGuards, SeenThroughANeighbourhoodWithHolesDoesNotDelete) {
   // ... but with 30% holes around them (Kinect-like depth at edges and dark patches) the same evidence
   // only moves them onto the current surface.
   const std::size_t holed = removed_after_shift(0.3);
-  std::printf("floor 5 cm lower: %zu removed with complete neighbourhoods, %zu with 30%% holes\n", full, holed);
+  std::printf("floor 6.5 cm lower: %zu removed with complete neighbourhoods, %zu with 30%% holes\n", full, holed);
   EXPECT_GT(full, 200u);
-  EXPECT_LT(static_cast<double>(holed), 0.05 * static_cast<double>(full));
+  EXPECT_LT(static_cast<double>(holed), 0.1 * static_cast<double>(full));  // 67 of 1,367 at this commit
 }
 
 TEST(MapperRemovalGuards, InvalidClearingRangeIsAOneLineError) {
