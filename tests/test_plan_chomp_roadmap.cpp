@@ -61,14 +61,8 @@ TEST(PlanChompRoadmap, WallBlockingTheStraightLineIsPassedThroughTheRoadmap) {
 TEST(PlanChompRoadmap, BadSettingsNameTheField) {
   const RobotModel m = make_ur5();
   auto expect_bad = [&](auto set, const char* name) {
-    ChompConfig c;
-    set(c);
-    try {
-      ChompPlanner p(m, c);
-      ADD_FAILURE() << name << " accepted";
-    } catch (const InvalidInput& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
+    const std::string e = test::chomp_config_error(m, set);
+    EXPECT_NE(e.find(name), std::string::npos) << name << ": " << e;
   };
   expect_bad([](ChompConfig& c) { c.roadmap_time_s = -1; }, "roadmap_time_s");
   expect_bad([](ChompConfig& c) { c.roadmap_samples = 0; }, "roadmap_samples");

@@ -117,14 +117,8 @@ TEST(PlanChompSeed, RoadmapCanComeBeforeTheGuesses) {
 TEST(PlanChompSeed, BadSettingsNameTheField) {
   const RobotModel m = make_ur5();
   auto expect_bad = [&](auto set, const char* name) {
-    ChompConfig c;
-    set(c);
-    try {
-      ChompPlanner p(m, c);
-      ADD_FAILURE() << name << " accepted";
-    } catch (const InvalidInput& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
+    const std::string e = test::chomp_config_error(m, set);
+    EXPECT_NE(e.find(name), std::string::npos) << name << ": " << e;
   };
   expect_bad([](ChompConfig& c) { c.hopeless_iterations = 0; }, "hopeless_iterations");
   expect_bad([](ChompConfig& c) { c.hopeless_depth_m = std::nan(""); }, "hopeless_depth_m");

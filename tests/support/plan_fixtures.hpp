@@ -7,15 +7,26 @@
 #include <algorithm>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "idmp/distance_field.hpp"
+#include "idmp/plan/chomp.hpp"
 #include "idmp/plan/collision.hpp"
 #include "idmp/plan/robot_model.hpp"
 #include "idmp/plan/sphere_field.hpp"
+#include "support/errors.hpp"
 #include "support/scenes.hpp"
 
 namespace idmp::test {
+
+/// The error of building a ChompPlanner for m with one setting changed by set ("<no error>" if accepted).
+template <class Set>
+std::string chomp_config_error(const plan::RobotModel& m, Set set) {
+  plan::ChompConfig c;
+  set(c);
+  return error_of([&] { plan::ChompPlanner p(m, c); });
+}
 
 /// The UR5 arm bent forward over the table, turned to q0 about the base: the tests sweep q0.
 inline Eigen::VectorXd ur5_q(double q0) {
