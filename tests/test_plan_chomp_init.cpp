@@ -27,12 +27,12 @@ TEST(PlanChompInit, StartEqualsGoalIsOneCheck) {
 }
 
 TEST(PlanChompInit, WallAcrossTheStraightLineIsPassedFromAViaGuess) {
-  const RobotModel m = make_ur5();
-  const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
   // A wall standing where the middle of the straight line sweeps the forearm and wrist (room above it).
-  const test::Wall wall = test::wall_across_ur5_line(m);
-  auto field = field_of(wall.samples_W);
-  const CollisionChecker exact(m, wall.obstacles());
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const auto& field = cell.field;
+  const CollisionChecker& exact = cell.exact;
+  const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
   ASSERT_LT(fcl_clearance(m, exact, {start, goal}), -0.02);
   ASSERT_GT(fcl_clearance(m, exact, {start}), 0.03);
   ASSERT_GT(fcl_clearance(m, exact, {goal}), 0.03);

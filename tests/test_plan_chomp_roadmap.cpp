@@ -29,11 +29,11 @@ ChompConfig straight_then_roadmap() {
 }  // namespace
 
 TEST(PlanChompRoadmap, WallBlockingTheStraightLineIsPassedThroughTheRoadmap) {
-  const RobotModel m = make_ur5();
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const auto& field = cell.field;
+  const CollisionChecker& exact = cell.exact;
   const Eigen::VectorXd start = ur5_q(-0.9), goal = ur5_q(0.9);
-  const test::Wall wall = test::wall_across_ur5_line(m);
-  auto field = field_of(wall.samples_W);
-  const CollisionChecker exact(m, wall.obstacles());
   ASSERT_LT(fcl_clearance(m, exact, {start, goal}), -0.02);  // the straight line goes through the wall
 
   // Without the roadmap the straight line alone stays in the wall: this is a hard request.

@@ -44,9 +44,10 @@ ChompConfig straight_only() {
 }  // namespace
 
 TEST(PlanChompSeed, EdgeCheckMatchesEveryState) {
-  const RobotModel m = make_ur5();
-  const test::Wall wall = test::wall_across_ur5_line(m);
-  auto field = field_of(wall.samples_W);
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const test::Wall& wall = cell.wall;
+  const auto& field = cell.field;
   std::mt19937 rng(3);
   std::normal_distribution<double> N(0.0, 0.15);
   std::uniform_real_distribution<double> U(-1.5, 1.5);
@@ -75,9 +76,9 @@ TEST(PlanChompSeed, EdgeCheckMatchesEveryState) {
 }
 
 TEST(PlanChompSeed, HopelessGuessIsAbandonedAfterItsIterations) {
-  const RobotModel m = make_ur5();
-  const test::Wall wall = test::wall_across_ur5_line(m);
-  auto field = field_of(wall.samples_W);
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const auto& field = cell.field;
   ChompConfig quick = straight_only(), patient = straight_only();
   quick.roadmap_time_s = patient.roadmap_time_s = 0;  // the guess alone
   quick.hopeless_iterations = 5;
@@ -93,10 +94,10 @@ TEST(PlanChompSeed, HopelessGuessIsAbandonedAfterItsIterations) {
 }
 
 TEST(PlanChompSeed, RoadmapCanComeBeforeTheGuesses) {
-  const RobotModel m = make_ur5();
-  const test::Wall wall = test::wall_across_ur5_line(m);
-  auto field = field_of(wall.samples_W);
-  const CollisionChecker exact(m, wall.obstacles());
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const auto& field = cell.field;
+  const CollisionChecker& exact = cell.exact;
   ChompConfig first = straight_only(), after = straight_only();
   first.roadmap_after_guesses = 0;
   after.roadmap_after_guesses = 1;

@@ -14,10 +14,10 @@ using namespace idmp::plan;
 using test::ur5_q;
 
 TEST(PlanReactiveTrack, PassesTheWallVerifiedWithFcl) {
-  const RobotModel m = make_ur5();
-  const test::Wall wall = test::wall_across_ur5_line(m);
-  auto field = test::field_of(wall.samples_W);
-  const CollisionChecker exact(m, {{std::make_shared<fcl::Boxd>(2 * wall.half_m), wall.T_W_wall}});
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const auto& field = cell.field;
+  const CollisionChecker& exact = cell.exact;
   PlanRequest req;
   req.planner = PlannerKind::Reactive;
   req.start_rad = ur5_q(-0.9);

@@ -110,4 +110,13 @@ inline Wall wall_across_ur5_line(const plan::RobotModel& m) {
   return w;
 }
 
+/// The UR5 with the wall across its straight joint line: the robot, the wall, the field of the wall's
+/// samples and the exact FCL checker on the wall (the shared cell of the CHOMP and reactive wall tests).
+struct Ur5WallCell {
+  plan::RobotModel robot = plan::make_ur5();
+  Wall wall = wall_across_ur5_line(robot);
+  std::shared_ptr<const FieldSnapshot> field = field_of(wall.samples_W);
+  plan::CollisionChecker exact{robot, wall.obstacles()};
+};
+
 }  // namespace idmp::test
