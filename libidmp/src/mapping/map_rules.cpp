@@ -153,15 +153,20 @@ std::size_t fuse_samples(const MapperConfig& cfg, std::span<const Eigen::Vector3
     const SampleMatch& m = matches[j];
     if (m.id == SurfaceIndex::kNone) continue;
     const Eigen::Vector3d c = samples.points_W.col(static_cast<Eigen::Index>(j));
-    const Eigen::Vector3d nrm = samples.normals_W.col(static_cast<Eigen::Index>(j));
-    Eigen::Vector3d dir = nrm;
-    double r2 = std::numeric_limits<double>::infinity();
-    for (const auto& k : cams)
-      if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), dir = nrm.squaredNorm() < 0.25 ? Eigen::Vector3d(c - k) : nrm;
+    const Eigen::Vector3d delta = c - store.position(m.id);
+    if (m.same_voxel) {
+      pulls.emplace_back(m.id, delta);
+      continue;
+    }
+    Eigen::Vector3d dir = samples.normals_W.col(static_cast<Eigen::Index>(j));
+    if (dir.squaredNorm() < 0.25) {  // no normal: the nearest camera's ray
+      double r2 = std::numeric_limits<double>::infinity();
+      for (const auto& k : cams)
+        if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), dir = c - k;
+    }
     if (dir.squaredNorm() == 0) continue;
     dir.normalize();
-    auto along_normal = [&](PointId q) { return Eigen::Vector3d((c - store.position(q)).dot(dir) * dir); };
-    pulls.emplace_back(m.id, m.same_voxel ? Eigen::Vector3d(c - store.position(m.id)) : along_normal(m.id));
+    pulls.emplace_back(m.id, delta.dot(dir) * dir);
   }
   // Deterministic: per point, the mean of its pulls in sample order.
   std::stable_sort(pulls.begin(), pulls.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
