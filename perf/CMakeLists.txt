@@ -30,6 +30,11 @@ target_link_libraries(eval_real PRIVATE idmp nlohmann_json::nlohmann_json nanofl
 target_compile_definitions(eval_real PRIVATE IDMP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 idmp_target_flags(eval_real)
 
+# Dynamic-scene fidelity against the noise-free pixels the cameras saw (issue 11, open-background arm).
+add_executable(eval_dynamic ${CMAKE_CURRENT_SOURCE_DIR}/eval_dynamic.cpp ${CMAKE_CURRENT_SOURCE_DIR}/eval_real_support.cpp)
+target_link_libraries(eval_dynamic PRIVATE idmp nlohmann_json::nlohmann_json nanoflann::nanoflann)
+idmp_target_flags(eval_dynamic)
+
 # Workcell planning benchmark (issue 10): plain program, needs libplan and the simulator.
 if(IDMP_BUILD_PLAN)
   add_executable(workcell_bench ${CMAKE_CURRENT_SOURCE_DIR}/workcell_bench.cpp)
