@@ -30,27 +30,37 @@ std::uint64_t spread3(std::uint64_t v) {
 }
 
 // The columns of P in Morton (Z-curve) order over a 1024^3 grid on their bounding box, ties by column.
-// One 64-bit key per point (code above the column), so the sort moves plain integers.
+// An LSD radix sort of the 30-bit codes (three stable passes of 10 bits): the comparison sort it
+// replaced was ~4 % of a 3190-point batch and runs before the parallel part.
 std::vector<std::uint32_t> morton_order(const PointsRef& P) {
   const auto n = static_cast<std::size_t>(P.cols());
   std::vector<std::uint32_t> order(n);
-  if (n <= static_cast<std::size_t>(detail::kPacketSize) || n > 0xffffffffu) {  // (unsorted: only slower)
-    for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
-    return order;
-  }
+  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
+  if (n <= static_cast<std::size_t>(detail::kPacketSize) || n > 0xffffffffu) return order;  // (unsorted: only slower)
   const Eigen::Vector3d lo = P.rowwise().minCoeff(), hi = P.rowwise().maxCoeff();
   const Eigen::Vector3d ext = (hi - lo).cwiseMax(1e-300);
-  std::vector<std::uint64_t> key(n);
+  std::vector<std::uint32_t> code(n), code2(n), order2(n);
+  constexpr std::size_t kBuckets = 1024;
+  std::vector<std::uint32_t> count(3 * kBuckets, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    std::uint64_t c = 0;
+    std::uint32_t c = 0;
     for (int a = 0; a < 3; ++a) {
       const double t = (P(a, static_cast<Eigen::Index>(i)) - lo[a]) / ext[a];  // in [0, 1]; NaN on overflow
-      c |= spread3(static_cast<std::uint64_t>((t > 0.0 ? std::min(t, 1.0) : 0.0) * 1023.0)) << a;
+      c |= static_cast<std::uint32_t>(spread3(static_cast<std::uint64_t>((t > 0.0 ? std::min(t, 1.0) : 0.0) * 1023.0)) << a);
     }
-    key[i] = c << 32 | i;
+    code[i] = c;
+    for (int d = 0; d < 3; ++d) ++count[d * kBuckets + (c >> (10 * d) & (kBuckets - 1))];
   }
-  std::sort(key.begin(), key.end());
-  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(key[i] & 0xffffffffu);
+  for (int d = 0; d < 3; ++d) {
+    std::uint32_t* h = count.data() + d * kBuckets;
+    std::uint32_t sum = 0;
+    for (std::size_t b = 0; b < kBuckets; ++b) sum += std::exchange(h[b], sum);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t at = h[code[i] >> (10 * d) & (kBuckets - 1)]++;
+      code2[at] = code[i], order2[at] = order[i];
+    }
+    code.swap(code2), order.swap(order2);
+  }
   return order;
 }
 }  // namespace

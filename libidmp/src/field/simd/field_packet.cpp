@@ -89,8 +89,8 @@ struct Packet {
     return dx * dx + dy * dy + dz * dz;
   }
 
-  void visit_block(std::int32_t b) {
-    const v8f d2 = box_d2(ix.boxes[static_cast<std::size_t>(b)]);
+  // d2: every point's squared distance to the block's box (from its parent node's lanes).
+  void visit_block(std::int32_t b, v8f d2) {
     if ((mask8(d2 <= reach_v) & valid) == 0) return;
     cand.push_back(b);
     // Only points whose nearest point may be here (the slack covers rounding of box vs point distance).
@@ -104,8 +104,7 @@ struct Packet {
       const v8f r2 = rel(bk, x + 3 * i, dx, dy, dz);
       const float mn = hmin8(r2);
       if (!(mn < best[i] || (mn == best[i] && b < best_block[i]))) continue;
-      int a = 0;
-      while (r2[a] != mn) ++a;
+      const int a = __builtin_ctz(mask8(r2 == mn));  // the lowest lane holding the minimum
       best[i] = mn, best_block[i] = b;
       off[i][0] = dx[a], off[i][1] = dy[a], off[i][2] = dz[a];
       reach[i] = std::min(exact_bound(mn) * kSlack, kFar);
@@ -122,8 +121,10 @@ struct Packet {
     for (std::size_t o = 0; o < size; o += 64) __builtin_prefetch(p + o);
   }
 
-  // Depth-first, nearest child (to the packet's box) first. A child is kept if the packet's box is
-  // within the widest bound and some point is within its own.
+  // Depth-first over nodes, the nearest child node (to the packet's box) first. A child is kept if the
+  // packet's box is within the widest bound and some point is within its own. A node's block children
+  // are visited at once, nearest first, tested per point on the node's own lanes (the same floats as
+  // the block's box): no stack round trip and no second fetch of the box.
   void traverse() {
     std::int32_t stack[512];
     float stack_d2[512];
@@ -132,36 +133,43 @@ struct Packet {
     while (top > 0) {
       --top;
       if (stack_d2[top] > reach_max) continue;
-      const std::int32_t id = stack[top];
-      if (id < 0) {
-        visit_block(~id);
-        continue;
-      }
-      const BvhNode& nd = ix.nodes[static_cast<std::size_t>(id)];
+      const BvhNode& nd = ix.nodes[static_cast<std::size_t>(stack[top])];
       v8f d2 = splat8(0.f);
       for (int a = 0; a < 3; ++a) {
         const v8f t = max8(max8(load8(nd.lo[a]) - phi[a], plo[a] - load8(nd.hi[a])), splat8(0.f));
         d2 += t * t;
       }
       unsigned m = mask8(d2 <= reach_max);
-      // Per point: one box test against all packet points per surviving child node (a block child
-      // gets the same test in visit_block, on the same box).
-      if (n > 1)
-        for (unsigned r = m; r != 0; r &= r - 1) {
-          const int c = __builtin_ctz(r);
-          if (nd.child[c] < 0) continue;
-          const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
-          if ((mask8(box_d2(cb) <= reach_v) & valid) == 0) m &= ~(1u << c);
-        }
-      if (m == 0) continue;
-      int nearest = top;
+      v8f pd[kBvhWidth];
+      int blk[kBvhWidth], nb = 0;
       for (unsigned r = m; r != 0; r &= r - 1) {
         const int c = __builtin_ctz(r);
+        const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
+        pd[c] = box_d2(cb);
+        if ((mask8(pd[c] <= reach_v) & valid) == 0) {
+          m &= ~(1u << c);
+        } else if (nd.child[c] < 0) {
+          m &= ~(1u << c);
+          prefetch(nd.child[c]);
+          int j = nb++;  // insertion by packet-box distance (ties: child order)
+          for (; j > 0 && d2[blk[j - 1]] > d2[c]; --j) blk[j] = blk[j - 1];
+          blk[j] = c;
+        }
+      }
+      for (int j = 0; j < nb; ++j)
+        if (d2[blk[j]] <= reach_max) visit_block(~nd.child[blk[j]], pd[blk[j]]);
+      if (m == 0) continue;
+      // Pushed in reverse, so siblings pop in child (= block id) order: the candidates come out
+      // nearly sorted.
+      int nearest = top;
+      for (unsigned r = m; r != 0; r &= ~(1u << (31 - __builtin_clz(r)))) {
+        const int c = 31 - __builtin_clz(r);
+        if (!((mask8(pd[c] <= reach_v) & valid) != 0)) continue;  // bounds may have tightened
         prefetch(nd.child[c]);
         nearest = d2[c] < stack_d2[nearest] || nearest == top ? top : nearest;
         stack[top] = nd.child[c], stack_d2[top++] = d2[c];
       }
-      std::swap(stack[nearest], stack[top - 1]), std::swap(stack_d2[nearest], stack_d2[top - 1]);
+      if (top > 0 && nearest < top) std::swap(stack[nearest], stack[top - 1]), std::swap(stack_d2[nearest], stack_d2[top - 1]);
     }
   }
 
@@ -207,14 +215,15 @@ struct Packet {
       const v8f al = load8(bk.alpha);
       v8f e, w, ws;
       if (!k.matern) {
-        e = exp_nonpos8(min8((an - r2) * k.inv2l2, splat8(0.f)));
+        // an <= r2 on every lane (an is the smallest r2 of all blocks, computed the same way).
+        e = exp_kernel8((an - r2) * k.inv2l2);
         w = al * e;
         ws = w;
       } else {
         v8f u;
         for (int j = 0; j < 8; ++j) u[j] = std::sqrt(r2[j]);
         u *= k.sqrt3_l;
-        e = exp_nonpos8(min8(an - u, splat8(0.f)));
+        e = exp_kernel8(min8(an - u, splat8(0.f)));  // (an from double: may exceed u by rounding)
         w = al * e;
         ws = w * (1.f + u);
       }
@@ -247,7 +256,13 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
   Packet p{index, k, x, std::min(n, kP), cand, in_reach, mine};
   p.init();
   p.traverse();
-  std::sort(cand.begin(), cand.end());
+  // Insertion sort: the traversal emits the candidates nearly in order.
+  for (std::size_t i = 1; i < cand.size(); ++i) {
+    const std::int32_t v = cand[i];
+    std::size_t j = i;
+    for (; j > 0 && cand[j - 1] > v; --j) cand[j] = cand[j - 1];
+    cand[j] = v;
+  }
   p.mark_candidates();
   for (int i = 0; i < p.n; ++i) p.sum_point(i, with_side, out + i);
 }

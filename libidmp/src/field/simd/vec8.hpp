@@ -33,10 +33,13 @@ inline void add8(v4d* acc, v8f v) {
   acc[0] += __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1, 2, 3), v4d);
   acc[1] += __builtin_convertvector(__builtin_shufflevector(v, v, 4, 5, 6, 7), v4d);
 }
+/// The smallest lane (no NaNs), by three shuffle-min steps: a scalar loop over the lanes was the
+/// costliest part of the nearest-point pass.
 inline float hmin8(v8f v) {
-  float m = v[0];
-  for (int i = 1; i < 8; ++i) m = v[i] < m ? v[i] : m;
-  return m;
+  v = min8(v, __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3));
+  v = min8(v, __builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5));
+  v = min8(v, __builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6));
+  return v[0];
 }
 
 /// Bit i set where lane i of a comparison result is true.
@@ -65,6 +68,23 @@ inline v8f exp_nonpos8(v8f x) {
   v8f scale;
   std::memcpy(&scale, &bits, sizeof scale);
   return under ? splat8(0.f) : p * scale;
+}
+
+/// exp(x) for the kernel sums, x <= 0 up to rounding: exp_nonpos8's steps, but below -87 it returns
+/// exp(-87) ~ 1.6e-38 instead of 0 (two instructions fewer per block; a term that small is far below
+/// the truncation tolerance, and a slightly positive x from rounding gives ~1 + x as it should).
+inline v8f exp_kernel8(v8f x) {
+  x = max8(x, splat8(-87.f));
+  const v8f y = x * 1.4426950408889634f;
+  const v8i ni = __builtin_convertvector(y - 0.5f, v8i);
+  const v8f n = __builtin_convertvector(ni, v8f);
+  const v8f f = (y - n) * 0.6931471805599453f;
+  const v8f p =
+      1.f + f * (1.f + f * (0.5f + f * (1.f / 6 + f * (1.f / 24 + f * (1.f / 120 + f * (1.f / 720))))));
+  const v8i bits = (ni + 127) << 23;
+  v8f scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
 }
 
 }  // namespace idmp::detail
