@@ -159,8 +159,7 @@ struct Packet {
       for (int j = 0; j < nb; ++j)
         if (d2[blk[j]] <= reach_max) visit_block(~nd.child[blk[j]], pd[blk[j]]);
       if (m == 0) continue;
-      // Pushed in reverse, so siblings pop in child (= block id) order: the candidates come out
-      // nearly sorted.
+      // Pushed in reverse, so siblings pop in child order.
       int nearest = top;
       for (unsigned r = m; r != 0; r &= ~(1u << (31 - __builtin_clz(r)))) {
         const int c = 31 - __builtin_clz(r);
@@ -191,7 +190,7 @@ struct Packet {
     const double* xi = x + 3 * i;
     // Terms are summed per lane in float over runs of kRun blocks, the runs in double: the error of a
     // run is that of its float terms, and the double conversions per block were a fifth of the cost.
-    constexpr int kRun = 4;
+    constexpr int kRun = 8;
     v4d acc[5][2] = {};
     v8f part[5] = {};
     int run = 0;
@@ -256,13 +255,7 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
   Packet p{index, k, x, std::min(n, kP), cand, in_reach, mine};
   p.init();
   p.traverse();
-  // Insertion sort: the traversal emits the candidates nearly in order.
-  for (std::size_t i = 1; i < cand.size(); ++i) {
-    const std::int32_t v = cand[i];
-    std::size_t j = i;
-    for (; j > 0 && cand[j - 1] > v; --j) cand[j] = cand[j - 1];
-    cand[j] = v;
-  }
+  std::sort(cand.begin(), cand.end());
   p.mark_candidates();
   for (int i = 0; i < p.n; ++i) p.sum_point(i, with_side, out + i);
 }
