@@ -29,14 +29,22 @@ constexpr float kFar = std::numeric_limits<float>::max();
 // the final test admits.
 constexpr float kSlack = 1.0f + 1.0f / 4096.0f;
 
+// A block the traversal reached, with every packet point's squared distance to its box.
+struct Cand {
+  v8f d2;
+  std::int32_t block;
+};
+
 struct Packet {
   const SnapshotIndex& ix;
   const KernelSetup& k;
   const double* x;
   int n;
-  std::vector<std::int32_t>& cand;     // blocks reached by the traversal
-  std::vector<std::uint8_t>& in_reach;  // per candidate: the points within their exact bound of its box
-  std::vector<std::int32_t>& mine;      // scratch: one point's blocks
+  std::vector<Cand>& cand;            // blocks reached by the traversal
+  std::vector<std::uint64_t>& keys;   // block << 8 | the points within their exact bound of its box
+  std::vector<std::int32_t>& mine;    // per point: its blocks in order (point i at i * stride)
+  std::size_t stride = 0;
+  int count[kP] = {};
   float qw[kP][3] = {};
   float plo[3] = {kFInf, kFInf, kFInf}, phi[3] = {-kFInf, -kFInf, -kFInf};  // the packet's box
   float best[kP] = {};                // squared distance to the nearest point so far (exact at the end)
@@ -92,7 +100,7 @@ struct Packet {
   // d2: every point's squared distance to the block's box (from its parent node's lanes).
   void visit_block(std::int32_t b, v8f d2) {
     if ((mask8(d2 <= reach_v) & valid) == 0) return;
-    cand.push_back(b);
+    cand.push_back({d2, b});
     // Only points whose nearest point may be here (the slack covers rounding of box vs point distance).
     unsigned near = mask8(d2 <= best_v * kSlack) & valid;
     if (near == 0) return;
@@ -172,14 +180,24 @@ struct Packet {
     }
   }
 
-  // Point i's sum over the (sorted) candidates within its exact bound, anchored at its nearest point.
-  // After the traversal (bounds final): which points each candidate serves.
+  // After the traversal (bounds final): each point's blocks, those whose box is within its exact
+  // bound, in block order. The box distances are the traversal's (the same floats as a fresh test).
   void mark_candidates() {
     v8f bound_v = splat8(-1.f);
     for (int i = 0; i < n; ++i) bound_v[i] = exact_bound(best[i]);
-    in_reach.resize(cand.size());
-    for (std::size_t c = 0; c < cand.size(); ++c)
-      in_reach[c] = static_cast<std::uint8_t>(mask8(box_d2(ix.boxes[static_cast<std::size_t>(cand[c])]) <= bound_v) & valid);
+    keys.clear();
+    for (const Cand& c : cand) {
+      const unsigned m = mask8(c.d2 <= bound_v) & valid;
+      if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << 8 | m);
+    }
+    std::sort(keys.begin(), keys.end());
+    stride = keys.size();
+    mine.resize(kP * stride);
+    for (const std::uint64_t key : keys)
+      for (unsigned m = key & 0xffu; m != 0; m &= m - 1) {
+        const int i = __builtin_ctz(m);
+        mine[static_cast<std::size_t>(i) * stride + static_cast<std::size_t>(count[i]++)] = static_cast<std::int32_t>(key >> 8);
+      }
   }
 
   void sum_point(int i, bool with_side, FieldSum* s) {
@@ -198,16 +216,11 @@ struct Packet {
       for (int q = 0; q < 5; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
       run = 0;
     };
-    // The point's blocks first, without branches: the sum loop then has no unpredictable branch and
-    // the out-of-order core overlaps the (long, dependent) kernel chains of consecutive blocks.
-    mine.resize(cand.size());
-    std::size_t count = 0;
-    for (std::size_t c = 0; c < cand.size(); ++c) {
-      mine[count] = cand[c];
-      count += in_reach[c] >> i & 1u;
-    }
-    for (std::size_t c = 0; c < count; ++c) {
-      const std::int32_t b = mine[c];
+    // The point's blocks listed first (mark_candidates): the sum loop then has no unpredictable branch
+    // and the out-of-order core overlaps the (long, dependent) kernel chains of consecutive blocks.
+    const std::int32_t* list = mine.data() + static_cast<std::size_t>(i) * stride;
+    for (int c = 0; c < count[i]; ++c) {
+      const std::int32_t b = list[c];
       const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
       v8f dx, dy, dz;
       const v8f r2 = rel(bk, xi, dx, dy, dz);
@@ -248,14 +261,13 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
                        FieldSum* out) {
   for (int i = 0; i < n; ++i) out[i] = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1};
   if (index.empty() || n <= 0) return;
-  thread_local std::vector<std::int32_t> cand;  // reused: no allocation per packet
+  thread_local std::vector<Cand> cand;  // reused: no allocation per packet
   cand.clear();
-  thread_local std::vector<std::uint8_t> in_reach;
+  thread_local std::vector<std::uint64_t> keys;
   thread_local std::vector<std::int32_t> mine;
-  Packet p{index, k, x, std::min(n, kP), cand, in_reach, mine};
+  Packet p{index, k, x, std::min(n, kP), cand, keys, mine};
   p.init();
   p.traverse();
-  std::sort(cand.begin(), cand.end());
   p.mark_candidates();
   for (int i = 0; i < p.n; ++i) p.sum_point(i, with_side, out + i);
 }
