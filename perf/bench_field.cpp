@@ -119,6 +119,11 @@ void BM_QueryDistGrad(benchmark::State& state) {
   per_point_counter(state, q);
 }
 
+// The same, timed with the process's CPU time (all threads): with 2 threads the CPU column then shows
+// the total work, so the parallel overhead is visible even when the machine is shared (wall time is
+// then mostly waiting for a core).
+void BM_QueryDistGradProc(benchmark::State& state) { BM_QueryDistGrad(state); }
+
 void BM_QueryDistGradVar(benchmark::State& state) {
   auto& f = fx();
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
@@ -171,6 +176,7 @@ void BM_FitAll(benchmark::State& state) {
 // Arguments: threads (the kd-tree runs on one), then the query set (see query_set).
 BENCHMARK(BM_KdTree1NN)->ArgsProduct({{1}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGrad)->ArgsProduct({{1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryDistGradProc)->ArgsProduct({{1, 2}, {3}})->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 BENCHMARK(BM_QueryDistGradVar)->Args({1, 0})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_MAIN();

@@ -28,6 +28,8 @@ constexpr float kFar = std::numeric_limits<float>::max();
 // differences between box tests (FMA contraction, node vs block boxes) can never drop a block that
 // the final test admits.
 constexpr float kSlack = 1.0f + 1.0f / 4096.0f;
+// Up to this many candidates are ordered by rank counting (quadratic, branch-free), more by std::sort.
+constexpr std::size_t kRankSortMax = 160;
 
 // A block the traversal reached, with every packet point's squared distance to its box.
 struct Cand {
@@ -42,6 +44,8 @@ struct Packet {
   int n;
   std::vector<Cand>& cand;            // blocks reached by the traversal
   std::vector<std::uint64_t>& keys;   // block << 8 | the points within their exact bound of its box
+  std::vector<std::uint64_t>& sorted;  // keys in block order
+  std::vector<std::int32_t>& ids;     // the keys' blocks, padded to whole vectors
   std::vector<std::int32_t>& mine;    // per point: its blocks in order (point i at i * stride)
   std::size_t stride = 0;
   int count[kP] = {};
@@ -185,15 +189,30 @@ struct Packet {
   void mark_candidates() {
     v8f bound_v = splat8(-1.f);
     for (int i = 0; i < n; ++i) bound_v[i] = exact_bound(best[i]);
-    keys.clear();
+    keys.clear(), ids.clear();
     for (const Cand& c : cand) {
       const unsigned m = mask8(c.d2 <= bound_v) & valid;
-      if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << 8 | m);
+      if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << 8 | m), ids.push_back(c.block);
     }
-    std::sort(keys.begin(), keys.end());
+    // Blocks are distinct, so a key's rank is the number of smaller blocks: counted with vector
+    // compares, without branches. std::sort's mispredicted compares cost ~8 % of a batch here.
+    const std::size_t nk = keys.size();
+    sorted.resize(nk);
+    if (nk <= kRankSortMax) {
+      ids.resize((nk + kL - 1) / kL * kL, std::numeric_limits<std::int32_t>::max());
+      for (std::size_t c = 0; c < nk; ++c) {
+        const std::int32_t b = ids[c];
+        int rank = 0;
+        for (std::size_t j = 0; j < ids.size(); j += kL) rank += __builtin_popcount(mask8(load8i(ids.data() + j) < b));
+        sorted[static_cast<std::size_t>(rank)] = keys[c];
+      }
+    } else {
+      std::copy(keys.begin(), keys.end(), sorted.begin());
+      std::sort(sorted.begin(), sorted.end());
+    }
     stride = keys.size();
     mine.resize(kP * stride);
-    for (const std::uint64_t key : keys)
+    for (const std::uint64_t key : sorted)
       for (unsigned m = key & 0xffu; m != 0; m &= m - 1) {
         const int i = __builtin_ctz(m);
         mine[static_cast<std::size_t>(i) * stride + static_cast<std::size_t>(count[i]++)] = static_cast<std::int32_t>(key >> 8);
@@ -265,7 +284,9 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
   cand.clear();
   thread_local std::vector<std::uint64_t> keys;
   thread_local std::vector<std::int32_t> mine;
-  Packet p{index, k, x, std::min(n, kP), cand, keys, mine};
+  thread_local std::vector<std::uint64_t> sorted;
+  thread_local std::vector<std::int32_t> ids;
+  Packet p{index, k, x, std::min(n, kP), cand, keys, sorted, ids, mine};
   p.init();
   p.traverse();
   p.mark_candidates();

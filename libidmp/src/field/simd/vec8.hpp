@@ -23,6 +23,11 @@ inline v8f load8(const float* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+inline v8i load8i(const std::int32_t* p) {
+  v8i v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 inline v8f splat8(float a) { return v8f{a, a, a, a, a, a, a, a}; }
 inline v8f max8(v8f a, v8f b) { return a > b ? a : b; }
 inline v8f min8(v8f a, v8f b) { return a < b ? a : b; }
