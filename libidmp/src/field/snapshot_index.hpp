@@ -56,7 +56,7 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
     const std::vector<std::shared_ptr<const LeafModel>>& leaves);
 
 /// Points per packet of accumulate_packet (neighbours after a Morton sort).
-inline constexpr int kPacketSize = 8;
+inline constexpr int kPacketSize = 16;
 
 /// The field sums for n <= kPacketSize points x[3i..3i+2] at once: one traversal for the packet
 /// (pruned per point), then each point's exact sum over the blocks within its own truncation radius in

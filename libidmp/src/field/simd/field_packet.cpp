@@ -6,6 +6,7 @@
 // the sum runs over exactly the blocks within that point's own truncation radius, in block order, with
 // the anchor fixed at the nearest point. So a point's answer does not depend on its packet, bit for bit.
 #include <algorithm>
+#include <cstring>
 #include <cstdint>
 #include <cmath>
 #include <limits>
@@ -20,6 +21,7 @@ namespace {
 constexpr int kL = SnapshotIndex::kLanes;
 constexpr int kP = kPacketSize;
 static_assert(kL == 8 && kBvhWidth == 8, "one v8f per block and per node");
+static_assert(kP == 8 || kP == 16, "one vpf lane per packet point");
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kFInf = std::numeric_limits<float>::infinity();
 // Finite, so that empty child slots (box distance overflowing to inf) never pass.
@@ -30,10 +32,31 @@ constexpr float kFar = std::numeric_limits<float>::max();
 constexpr float kSlack = 1.0f + 1.0f / 4096.0f;
 // Up to this many candidates are ordered by rank counting (quadratic, branch-free), more by std::sort.
 constexpr std::size_t kRankSortMax = 160;
+// One float per packet point.
+using vpf = float __attribute__((vector_size(4 * kP)));
+inline vpf splatp(float a) { return vpf{} + a; }
+inline vpf maxp(vpf a, vpf b) { return a > b ? a : b; }
+/// Bit i set where a[i] <= b[i] (a template, so that only the branch for kP is compiled).
+template <class V>
+unsigned le_mask(V a, V b) {
+  if constexpr (sizeof(V) == 32) {
+    return mask8(a <= b);
+  } else {
+#ifdef __AVX512F__
+    __m512 va, vb;
+    std::memcpy(&va, &a, sizeof va), std::memcpy(&vb, &b, sizeof vb);
+    return _mm512_cmp_ps_mask(va, vb, _CMP_LE_OQ);
+#else
+    const auto m = a <= b;
+    return mask8(__builtin_shufflevector(m, m, 0, 1, 2, 3, 4, 5, 6, 7)) |
+           mask8(__builtin_shufflevector(m, m, 8, 9, 10, 11, 12, 13, 14, 15)) << 8;
+#endif
+  }
+}
 
 // A block the traversal reached, with every packet point's squared distance to its box.
 struct Cand {
-  v8f d2;
+  vpf d2;
   std::int32_t block;
 };
 
@@ -43,7 +66,7 @@ struct Packet {
   const double* x;
   int n;
   std::vector<Cand>& cand;            // blocks reached by the traversal
-  std::vector<std::uint64_t>& keys;   // block << 8 | the points within their exact bound of its box
+  std::vector<std::uint64_t>& keys;   // block << kP | the points within their exact bound of its box
   std::vector<std::uint64_t>& sorted;  // keys in block order
   std::vector<std::int32_t>& ids;     // the keys' blocks, padded to whole vectors
   std::vector<std::int32_t>& mine;    // per point: its blocks in order (point i at i * stride)
@@ -58,7 +81,7 @@ struct Packet {
   float reach_max = kFar;
   // The same per point as vectors (lane i = point i; lanes >= n repeat point 0, masked by `valid`),
   // so one pass tests a block's box against every point of the packet.
-  v8f px = splat8(0.f), py = splat8(0.f), pz = splat8(0.f), best_v = splat8(kFInf), reach_v = splat8(kFar);
+  vpf px = splatp(0.f), py = splatp(0.f), pz = splatp(0.f), best_v = splatp(kFInf), reach_v = splatp(kFar);
   unsigned valid = 0;
 
   // Squared box distance beyond which a box holds only negligible terms for a point whose nearest
@@ -86,10 +109,10 @@ struct Packet {
   }
 
   // Squared distance from every packet point to a box.
-  v8f box_d2(const BvhBox& b) const {
-    const v8f tx = max8(max8(b.lo[0] - px, px - b.hi[0]), splat8(0.f));
-    const v8f ty = max8(max8(b.lo[1] - py, py - b.hi[1]), splat8(0.f));
-    const v8f tz = max8(max8(b.lo[2] - pz, pz - b.hi[2]), splat8(0.f));
+  vpf box_d2(const BvhBox& b) const {
+    const vpf tx = maxp(maxp(b.lo[0] - px, px - b.hi[0]), splatp(0.f));
+    const vpf ty = maxp(maxp(b.lo[1] - py, py - b.hi[1]), splatp(0.f));
+    const vpf tz = maxp(maxp(b.lo[2] - pz, pz - b.hi[2]), splatp(0.f));
     return tx * tx + ty * ty + tz * tz;
   }
 
@@ -102,11 +125,11 @@ struct Packet {
   }
 
   // d2: every point's squared distance to the block's box (from its parent node's lanes).
-  void visit_block(std::int32_t b, v8f d2) {
-    if ((mask8(d2 <= reach_v) & valid) == 0) return;
+  void visit_block(std::int32_t b, vpf d2) {
+    if ((le_mask(d2, reach_v) & valid) == 0) return;
     cand.push_back({d2, b});
     // Only points whose nearest point may be here (the slack covers rounding of box vs point distance).
-    unsigned near = mask8(d2 <= best_v * kSlack) & valid;
+    unsigned near = le_mask(d2, best_v * kSlack) & valid;
     if (near == 0) return;
     const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
     bool moved = false;
@@ -152,13 +175,13 @@ struct Packet {
         d2 += t * t;
       }
       unsigned m = mask8(d2 <= reach_max);
-      v8f pd[kBvhWidth];
+      vpf pd[kBvhWidth];
       int blk[kBvhWidth], nb = 0;
       for (unsigned r = m; r != 0; r &= r - 1) {
         const int c = __builtin_ctz(r);
         const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
         pd[c] = box_d2(cb);
-        if ((mask8(pd[c] <= reach_v) & valid) == 0) {
+        if ((le_mask(pd[c], reach_v) & valid) == 0) {
           m &= ~(1u << c);
         } else if (nd.child[c] < 0) {
           m &= ~(1u << c);
@@ -175,7 +198,7 @@ struct Packet {
       int nearest = top;
       for (unsigned r = m; r != 0; r &= ~(1u << (31 - __builtin_clz(r)))) {
         const int c = 31 - __builtin_clz(r);
-        if (!((mask8(pd[c] <= reach_v) & valid) != 0)) continue;  // bounds may have tightened
+        if ((le_mask(pd[c], reach_v) & valid) == 0) continue;  // bounds may have tightened
         prefetch(nd.child[c]);
         nearest = d2[c] < stack_d2[nearest] || nearest == top ? top : nearest;
         stack[top] = nd.child[c], stack_d2[top++] = d2[c];
@@ -187,12 +210,12 @@ struct Packet {
   // After the traversal (bounds final): each point's blocks, those whose box is within its exact
   // bound, in block order. The box distances are the traversal's (the same floats as a fresh test).
   void mark_candidates() {
-    v8f bound_v = splat8(-1.f);
+    vpf bound_v = splatp(-1.f);
     for (int i = 0; i < n; ++i) bound_v[i] = exact_bound(best[i]);
     keys.clear(), ids.clear();
     for (const Cand& c : cand) {
-      const unsigned m = mask8(c.d2 <= bound_v) & valid;
-      if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << 8 | m), ids.push_back(c.block);
+      const unsigned m = le_mask(c.d2, bound_v) & valid;
+      if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << kP | m), ids.push_back(c.block);
     }
     // Blocks are distinct, so a key's rank is the number of smaller blocks: counted with vector
     // compares, without branches. std::sort's mispredicted compares cost ~8 % of a batch here.
@@ -213,9 +236,9 @@ struct Packet {
     stride = keys.size();
     mine.resize(kP * stride);
     for (const std::uint64_t key : sorted)
-      for (unsigned m = key & 0xffu; m != 0; m &= m - 1) {
+      for (unsigned m = key & ((1u << kP) - 1u); m != 0; m &= m - 1) {
         const int i = __builtin_ctz(m);
-        mine[static_cast<std::size_t>(i) * stride + static_cast<std::size_t>(count[i]++)] = static_cast<std::int32_t>(key >> 8);
+        mine[static_cast<std::size_t>(i) * stride + static_cast<std::size_t>(count[i]++)] = static_cast<std::int32_t>(key >> kP);
       }
   }
 
