@@ -247,6 +247,8 @@ struct Packet {
     const double r0sq = best[i];
     const double anchor = k.matern ? std::sqrt(3.0 * r0sq) / k.l : r0sq;
     const float an = static_cast<float>(anchor);
+    // SE: the exponent (an - r2) / (2 l^2) in base 2 is an_c - r2 c_se (one FMA per lane).
+    const float c_se = k.inv2l2 * 1.4426950408889634f, an_c = an * c_se;
     const double* xi = x + 3 * i;
     // Terms are summed per lane in float over runs of kRun blocks, the runs in double: the error of a
     // run is that of its float terms, and the double conversions per block were a fifth of the cost.
@@ -270,7 +272,7 @@ struct Packet {
       v8f e, w, ws;
       if (!k.matern) {
         // an <= r2 on every lane (an is the smallest r2 of all blocks, computed the same way).
-        e = exp_kernel8((an - r2) * k.inv2l2);
+        e = exp2_kernel8(an_c - r2 * c_se);
         w = al * e;
         ws = w;
       } else {

@@ -58,24 +58,7 @@ inline unsigned mask8(v8i m) {
 #endif
 }
 
-/// exp_nonpos<float> (fast_exp.hpp) on eight lanes: the same steps, so the same result per lane.
-inline v8f exp_nonpos8(v8f x) {
-  const v8f lo = splat8(-87.f);
-  const v8i under = x < lo;
-  x = under ? lo : x;
-  const v8f y = x * 1.4426950408889634f;
-  const v8i ni = __builtin_convertvector(y - 0.5f, v8i);  // truncation toward zero, as the scalar cast
-  const v8f n = __builtin_convertvector(ni, v8f);
-  const v8f f = (y - n) * 0.6931471805599453f;
-  const v8f p =
-      1.f + f * (1.f + f * (0.5f + f * (1.f / 6 + f * (1.f / 24 + f * (1.f / 120 + f * (1.f / 720))))));
-  const v8i bits = (ni + 127) << 23;
-  v8f scale;
-  std::memcpy(&scale, &bits, sizeof scale);
-  return under ? splat8(0.f) : p * scale;
-}
-
-/// exp(x) for the kernel sums, x <= 0 up to rounding: exp_nonpos8's steps, but below -87 it returns
+/// exp(x) for the kernel sums, x <= 0 up to rounding: exp_nonpos<float>'s steps (fast_exp.hpp), but below -87 it returns
 /// exp(-87) ~ 1.6e-38 instead of 0 (two instructions fewer per block; a term that small is far below
 /// the truncation tolerance, and a slightly positive x from rounding gives ~1 + x as it should).
 inline v8f exp_kernel8(v8f x) {
@@ -86,6 +69,21 @@ inline v8f exp_kernel8(v8f x) {
   const v8f f = (y - n) * 0.6931471805599453f;
   const v8f p =
       1.f + f * (1.f + f * (0.5f + f * (1.f / 6 + f * (1.f / 24 + f * (1.f / 120 + f * (1.f / 720))))));
+  const v8i bits = (ni + 127) << 23;
+  v8f scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+/// 2^y for the kernel sums (exp(x) = 2^(x log2 e), the scaling folded into the caller's FMA): the same
+/// range reduction, the Taylor series of 2^t (coefficients ln2^k / k!, error as exp_kernel8's), and
+/// 2^-126 below -126.
+inline v8f exp2_kernel8(v8f y) {
+  y = max8(y, splat8(-126.f));
+  const v8i ni = __builtin_convertvector(y - 0.5f, v8i);
+  const v8f t = y - __builtin_convertvector(ni, v8f);
+  const v8f p = 1.f + t * (0.6931471805599453f + t * (0.2402265069591007f + t * (0.05550410866482158f +
+                t * (0.009618129107628477f + t * (0.0013333558146428443f + t * 0.00015403530393381606f)))));
   const v8i bits = (ni + 127) << 23;
   v8f scale;
   std::memcpy(&scale, &bits, sizeof scale);
