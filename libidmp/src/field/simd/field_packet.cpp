@@ -1,5 +1,5 @@
-// The packet field query (issue 13): up to kPacketSize neighbouring points share one traversal of the
-// block BVH, then each point sums its own blocks. Two passes per point instead of the single-point
+// The packet field query (issue 13): up to kPacketSize (16) neighbouring points share one traversal of
+// the block BVH, then each point sums its own blocks. Two passes per point instead of the single-point
 // session-4 walker's one, because the walker's result depends on the order it meets blocks in
 // (its anchor moves and the sum is rescaled; its set of blocks depends on when the bound tightened):
 // here the traversal only finds every point's exact nearest point and a superset of its blocks, and
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "field/snapshot_index.hpp"
+#include "packet_lanes.hpp"
 #include "vec8.hpp"
 
 namespace idmp::detail {
@@ -21,7 +22,6 @@ namespace {
 constexpr int kL = SnapshotIndex::kLanes;
 constexpr int kP = kPacketSize;
 static_assert(kL == 8 && kBvhWidth == 8, "one v8f per block and per node");
-static_assert(kP == 8 || kP == 16, "one vpf lane per packet point");
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kFInf = std::numeric_limits<float>::infinity();
 // Finite, so that empty child slots (box distance overflowing to inf) never pass.
@@ -30,30 +30,6 @@ constexpr float kFar = std::numeric_limits<float>::max();
 // differences between box tests (FMA contraction, node vs block boxes) can never drop a block that
 // the final test admits.
 constexpr float kSlack = 1.0f + 1.0f / 4096.0f;
-// Up to this many candidates are ordered by rank counting (quadratic, branch-free), more by std::sort.
-constexpr std::size_t kRankSortMax = 160;
-// One float per packet point.
-using vpf = float __attribute__((vector_size(4 * kP)));
-inline vpf splatp(float a) { return vpf{} + a; }
-inline vpf maxp(vpf a, vpf b) { return a > b ? a : b; }
-/// Bit i set where a[i] <= b[i] (a template, so that only the branch for kP is compiled).
-template <class V>
-unsigned le_mask(V a, V b) {
-  if constexpr (sizeof(V) == 32) {
-    return mask8(a <= b);
-  } else {
-#ifdef __AVX512F__
-    __m512 va, vb;
-    std::memcpy(&va, &a, sizeof va), std::memcpy(&vb, &b, sizeof vb);
-    return _mm512_cmp_ps_mask(va, vb, _CMP_LE_OQ);
-#else
-    const auto m = a <= b;
-    return mask8(__builtin_shufflevector(m, m, 0, 1, 2, 3, 4, 5, 6, 7)) |
-           mask8(__builtin_shufflevector(m, m, 8, 9, 10, 11, 12, 13, 14, 15)) << 8;
-#endif
-  }
-}
-
 // A block the traversal reached, with every packet point's squared distance to its box.
 struct Cand {
   vpf d2;
@@ -217,22 +193,7 @@ struct Packet {
       const unsigned m = le_mask(c.d2, bound_v) & valid;
       if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << kP | m), ids.push_back(c.block);
     }
-    // Blocks are distinct, so a key's rank is the number of smaller blocks: counted with vector
-    // compares, without branches. std::sort's mispredicted compares cost ~8 % of a batch here.
-    const std::size_t nk = keys.size();
-    sorted.resize(nk);
-    if (nk <= kRankSortMax) {
-      ids.resize((nk + kL - 1) / kL * kL, std::numeric_limits<std::int32_t>::max());
-      for (std::size_t c = 0; c < nk; ++c) {
-        const std::int32_t b = ids[c];
-        int rank = 0;
-        for (std::size_t j = 0; j < ids.size(); j += kL) rank += __builtin_popcount(mask8(load8i(ids.data() + j) < b));
-        sorted[static_cast<std::size_t>(rank)] = keys[c];
-      }
-    } else {
-      std::copy(keys.begin(), keys.end(), sorted.begin());
-      std::sort(sorted.begin(), sorted.end());
-    }
+    order_by_block(keys, ids, sorted);
     stride = keys.size();
     mine.resize(kP * stride);
     for (const std::uint64_t key : sorted)
