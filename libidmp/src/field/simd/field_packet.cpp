@@ -1,11 +1,12 @@
-// The packet field query (issue 13): up to kPacketSize neighbouring points share one traversal of the
-// block BVH, then each point sums its own blocks. Two passes per point instead of the single-point
+// The packet field query (issue 13): up to kPacketSize (16) neighbouring points share one traversal of
+// the block BVH, then each point sums its own blocks. Two passes per point instead of the single-point
 // session-4 walker's one, because the walker's result depends on the order it meets blocks in
 // (its anchor moves and the sum is rescaled; its set of blocks depends on when the bound tightened):
 // here the traversal only finds every point's exact nearest point and a superset of its blocks, and
 // the sum runs over exactly the blocks within that point's own truncation radius, in block order, with
 // the anchor fixed at the nearest point. So a point's answer does not depend on its packet, bit for bit.
 #include <algorithm>
+#include <cstring>
 #include <cstdint>
 #include <cmath>
 #include <limits>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "field/snapshot_index.hpp"
+#include "packet_lanes.hpp"
 #include "vec8.hpp"
 
 namespace idmp::detail {
@@ -28,15 +30,24 @@ constexpr float kFar = std::numeric_limits<float>::max();
 // differences between box tests (FMA contraction, node vs block boxes) can never drop a block that
 // the final test admits.
 constexpr float kSlack = 1.0f + 1.0f / 4096.0f;
+// A block the traversal reached, with every packet point's squared distance to its box.
+struct Cand {
+  vpf d2;
+  std::int32_t block;
+};
 
 struct Packet {
   const SnapshotIndex& ix;
   const KernelSetup& k;
   const double* x;
   int n;
-  std::vector<std::int32_t>& cand;     // blocks reached by the traversal
-  std::vector<std::uint8_t>& in_reach;  // per candidate: the points within their exact bound of its box
-  std::vector<std::int32_t>& mine;      // scratch: one point's blocks
+  std::vector<Cand>& cand;            // blocks reached by the traversal
+  std::vector<std::uint64_t>& keys;   // block << kP | the points within their exact bound of its box
+  std::vector<std::uint64_t>& sorted;  // keys in block order
+  std::vector<std::int32_t>& ids;     // the keys' blocks, padded to whole vectors
+  std::vector<std::int32_t>& mine;    // per point: its blocks in order (point i at i * stride)
+  std::size_t stride = 0;
+  int count[kP] = {};
   float qw[kP][3] = {};
   float plo[3] = {kFInf, kFInf, kFInf}, phi[3] = {-kFInf, -kFInf, -kFInf};  // the packet's box
   float best[kP] = {};                // squared distance to the nearest point so far (exact at the end)
@@ -46,7 +57,7 @@ struct Packet {
   float reach_max = kFar;
   // The same per point as vectors (lane i = point i; lanes >= n repeat point 0, masked by `valid`),
   // so one pass tests a block's box against every point of the packet.
-  v8f px = splat8(0.f), py = splat8(0.f), pz = splat8(0.f), best_v = splat8(kFInf), reach_v = splat8(kFar);
+  vpf px = splatp(0.f), py = splatp(0.f), pz = splatp(0.f), best_v = splatp(kFInf), reach_v = splatp(kFar);
   unsigned valid = 0;
 
   // Squared box distance beyond which a box holds only negligible terms for a point whose nearest
@@ -74,10 +85,10 @@ struct Packet {
   }
 
   // Squared distance from every packet point to a box.
-  v8f box_d2(const BvhBox& b) const {
-    const v8f tx = max8(max8(b.lo[0] - px, px - b.hi[0]), splat8(0.f));
-    const v8f ty = max8(max8(b.lo[1] - py, py - b.hi[1]), splat8(0.f));
-    const v8f tz = max8(max8(b.lo[2] - pz, pz - b.hi[2]), splat8(0.f));
+  vpf box_d2(const BvhBox& b) const {
+    const vpf tx = maxp(maxp(b.lo[0] - px, px - b.hi[0]), splatp(0.f));
+    const vpf ty = maxp(maxp(b.lo[1] - py, py - b.hi[1]), splatp(0.f));
+    const vpf tz = maxp(maxp(b.lo[2] - pz, pz - b.hi[2]), splatp(0.f));
     return tx * tx + ty * ty + tz * tz;
   }
 
@@ -89,12 +100,12 @@ struct Packet {
     return dx * dx + dy * dy + dz * dz;
   }
 
-  void visit_block(std::int32_t b) {
-    const v8f d2 = box_d2(ix.boxes[static_cast<std::size_t>(b)]);
-    if ((mask8(d2 <= reach_v) & valid) == 0) return;
-    cand.push_back(b);
+  // d2: every point's squared distance to the block's box (from its parent node's lanes).
+  void visit_block(std::int32_t b, vpf d2) {
+    if ((le_mask(d2, reach_v) & valid) == 0) return;
+    cand.push_back({d2, b});
     // Only points whose nearest point may be here (the slack covers rounding of box vs point distance).
-    unsigned near = mask8(d2 <= best_v * kSlack) & valid;
+    unsigned near = le_mask(d2, best_v * kSlack) & valid;
     if (near == 0) return;
     const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
     bool moved = false;
@@ -104,8 +115,7 @@ struct Packet {
       const v8f r2 = rel(bk, x + 3 * i, dx, dy, dz);
       const float mn = hmin8(r2);
       if (!(mn < best[i] || (mn == best[i] && b < best_block[i]))) continue;
-      int a = 0;
-      while (r2[a] != mn) ++a;
+      const int a = __builtin_ctz(mask8(r2 == mn));  // the lowest lane holding the minimum
       best[i] = mn, best_block[i] = b;
       off[i][0] = dx[a], off[i][1] = dy[a], off[i][2] = dz[a];
       reach[i] = std::min(exact_bound(mn) * kSlack, kFar);
@@ -122,8 +132,10 @@ struct Packet {
     for (std::size_t o = 0; o < size; o += 64) __builtin_prefetch(p + o);
   }
 
-  // Depth-first, nearest child (to the packet's box) first. A child is kept if the packet's box is
-  // within the widest bound and some point is within its own.
+  // Depth-first over nodes, the nearest child node (to the packet's box) first. A child is kept if the
+  // packet's box is within the widest bound and some point is within its own. A node's block children
+  // are visited at once, nearest first, tested per point on the node's own lanes (the same floats as
+  // the block's box): no stack round trip and no second fetch of the box.
   void traverse() {
     std::int32_t stack[512];
     float stack_d2[512];
@@ -132,47 +144,63 @@ struct Packet {
     while (top > 0) {
       --top;
       if (stack_d2[top] > reach_max) continue;
-      const std::int32_t id = stack[top];
-      if (id < 0) {
-        visit_block(~id);
-        continue;
-      }
-      const BvhNode& nd = ix.nodes[static_cast<std::size_t>(id)];
+      const BvhNode& nd = ix.nodes[static_cast<std::size_t>(stack[top])];
       v8f d2 = splat8(0.f);
       for (int a = 0; a < 3; ++a) {
         const v8f t = max8(max8(load8(nd.lo[a]) - phi[a], plo[a] - load8(nd.hi[a])), splat8(0.f));
         d2 += t * t;
       }
       unsigned m = mask8(d2 <= reach_max);
-      // Per point: one box test against all packet points per surviving child node (a block child
-      // gets the same test in visit_block, on the same box).
-      if (n > 1)
-        for (unsigned r = m; r != 0; r &= r - 1) {
-          const int c = __builtin_ctz(r);
-          if (nd.child[c] < 0) continue;
-          const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
-          if ((mask8(box_d2(cb) <= reach_v) & valid) == 0) m &= ~(1u << c);
-        }
-      if (m == 0) continue;
-      int nearest = top;
+      vpf pd[kBvhWidth];
+      int blk[kBvhWidth], nb = 0;
       for (unsigned r = m; r != 0; r &= r - 1) {
         const int c = __builtin_ctz(r);
+        const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
+        pd[c] = box_d2(cb);
+        if ((le_mask(pd[c], reach_v) & valid) == 0) {
+          m &= ~(1u << c);
+        } else if (nd.child[c] < 0) {
+          m &= ~(1u << c);
+          prefetch(nd.child[c]);
+          int j = nb++;  // insertion by packet-box distance (ties: child order)
+          for (; j > 0 && d2[blk[j - 1]] > d2[c]; --j) blk[j] = blk[j - 1];
+          blk[j] = c;
+        }
+      }
+      for (int j = 0; j < nb; ++j)
+        if (d2[blk[j]] <= reach_max) visit_block(~nd.child[blk[j]], pd[blk[j]]);
+      if (m == 0) continue;
+      // Pushed in reverse, so siblings pop in child order.
+      int nearest = top;
+      for (unsigned r = m; r != 0; r &= ~(1u << (31 - __builtin_clz(r)))) {
+        const int c = 31 - __builtin_clz(r);
+        if ((le_mask(pd[c], reach_v) & valid) == 0) continue;  // bounds may have tightened
         prefetch(nd.child[c]);
         nearest = d2[c] < stack_d2[nearest] || nearest == top ? top : nearest;
         stack[top] = nd.child[c], stack_d2[top++] = d2[c];
       }
-      std::swap(stack[nearest], stack[top - 1]), std::swap(stack_d2[nearest], stack_d2[top - 1]);
+      if (top > 0 && nearest < top) std::swap(stack[nearest], stack[top - 1]), std::swap(stack_d2[nearest], stack_d2[top - 1]);
     }
   }
 
-  // Point i's sum over the (sorted) candidates within its exact bound, anchored at its nearest point.
-  // After the traversal (bounds final): which points each candidate serves.
+  // After the traversal (bounds final): each point's blocks, those whose box is within its exact
+  // bound, in block order. The box distances are the traversal's (the same floats as a fresh test).
   void mark_candidates() {
-    v8f bound_v = splat8(-1.f);
+    vpf bound_v = splatp(-1.f);
     for (int i = 0; i < n; ++i) bound_v[i] = exact_bound(best[i]);
-    in_reach.resize(cand.size());
-    for (std::size_t c = 0; c < cand.size(); ++c)
-      in_reach[c] = static_cast<std::uint8_t>(mask8(box_d2(ix.boxes[static_cast<std::size_t>(cand[c])]) <= bound_v) & valid);
+    keys.clear(), ids.clear();
+    for (const Cand& c : cand) {
+      const unsigned m = le_mask(c.d2, bound_v) & valid;
+      if (m != 0) keys.push_back(std::uint64_t(std::uint32_t(c.block)) << kP | m), ids.push_back(c.block);
+    }
+    order_by_block(keys, ids, sorted);
+    stride = keys.size();
+    mine.resize(kP * stride);
+    for (const std::uint64_t key : sorted)
+      for (unsigned m = key & ((1u << kP) - 1u); m != 0; m &= m - 1) {
+        const int i = __builtin_ctz(m);
+        mine[static_cast<std::size_t>(i) * stride + static_cast<std::size_t>(count[i]++)] = static_cast<std::int32_t>(key >> kP);
+      }
   }
 
   void sum_point(int i, bool with_side, FieldSum* s) {
@@ -180,10 +208,12 @@ struct Packet {
     const double r0sq = best[i];
     const double anchor = k.matern ? std::sqrt(3.0 * r0sq) / k.l : r0sq;
     const float an = static_cast<float>(anchor);
+    // SE: the exponent (an - r2) / (2 l^2) in base 2 is an_c - r2 c_se (one FMA per lane).
+    const float c_se = k.inv2l2 * 1.4426950408889634f, an_c = an * c_se;
     const double* xi = x + 3 * i;
     // Terms are summed per lane in float over runs of kRun blocks, the runs in double: the error of a
     // run is that of its float terms, and the double conversions per block were a fifth of the cost.
-    constexpr int kRun = 4;
+    constexpr int kRun = 8;
     v4d acc[5][2] = {};
     v8f part[5] = {};
     int run = 0;
@@ -191,30 +221,26 @@ struct Packet {
       for (int q = 0; q < 5; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
       run = 0;
     };
-    // The point's blocks first, without branches: the sum loop then has no unpredictable branch and
-    // the out-of-order core overlaps the (long, dependent) kernel chains of consecutive blocks.
-    mine.resize(cand.size());
-    std::size_t count = 0;
-    for (std::size_t c = 0; c < cand.size(); ++c) {
-      mine[count] = cand[c];
-      count += in_reach[c] >> i & 1u;
-    }
-    for (std::size_t c = 0; c < count; ++c) {
-      const std::int32_t b = mine[c];
+    // The point's blocks listed first (mark_candidates): the sum loop then has no unpredictable branch
+    // and the out-of-order core overlaps the (long, dependent) kernel chains of consecutive blocks.
+    const std::int32_t* list = mine.data() + static_cast<std::size_t>(i) * stride;
+    for (int c = 0; c < count[i]; ++c) {
+      const std::int32_t b = list[c];
       const SnapshotIndex::Block& bk = ix.blocks[static_cast<std::size_t>(b)];
       v8f dx, dy, dz;
       const v8f r2 = rel(bk, xi, dx, dy, dz);
       const v8f al = load8(bk.alpha);
       v8f e, w, ws;
       if (!k.matern) {
-        e = exp_nonpos8(min8((an - r2) * k.inv2l2, splat8(0.f)));
+        // an <= r2 on every lane (an is the smallest r2 of all blocks, computed the same way).
+        e = exp2_kernel8(an_c - r2 * c_se);
         w = al * e;
         ws = w;
       } else {
         v8f u;
         for (int j = 0; j < 8; ++j) u[j] = std::sqrt(r2[j]);
         u *= k.sqrt3_l;
-        e = exp_nonpos8(min8(an - u, splat8(0.f)));
+        e = exp_kernel8(min8(an - u, splat8(0.f)));  // (an from double: may exceed u by rounding)
         w = al * e;
         ws = w * (1.f + u);
       }
@@ -240,14 +266,15 @@ void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const d
                        FieldSum* out) {
   for (int i = 0; i < n; ++i) out[i] = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1};
   if (index.empty() || n <= 0) return;
-  thread_local std::vector<std::int32_t> cand;  // reused: no allocation per packet
+  thread_local std::vector<Cand> cand;  // reused: no allocation per packet
   cand.clear();
-  thread_local std::vector<std::uint8_t> in_reach;
+  thread_local std::vector<std::uint64_t> keys;
   thread_local std::vector<std::int32_t> mine;
-  Packet p{index, k, x, std::min(n, kP), cand, in_reach, mine};
+  thread_local std::vector<std::uint64_t> sorted;
+  thread_local std::vector<std::int32_t> ids;
+  Packet p{index, k, x, std::min(n, kP), cand, keys, sorted, ids, mine};
   p.init();
   p.traverse();
-  std::sort(cand.begin(), cand.end());
   p.mark_candidates();
   for (int i = 0; i < p.n; ++i) p.sum_point(i, with_side, out + i);
 }

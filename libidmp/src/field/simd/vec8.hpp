@@ -23,6 +23,11 @@ inline v8f load8(const float* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+inline v8i load8i(const std::int32_t* p) {
+  v8i v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 inline v8f splat8(float a) { return v8f{a, a, a, a, a, a, a, a}; }
 inline v8f max8(v8f a, v8f b) { return a > b ? a : b; }
 inline v8f min8(v8f a, v8f b) { return a < b ? a : b; }
@@ -33,10 +38,13 @@ inline void add8(v4d* acc, v8f v) {
   acc[0] += __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1, 2, 3), v4d);
   acc[1] += __builtin_convertvector(__builtin_shufflevector(v, v, 4, 5, 6, 7), v4d);
 }
+/// The smallest lane (no NaNs), by three shuffle-min steps: a scalar loop over the lanes was the
+/// costliest part of the nearest-point pass.
 inline float hmin8(v8f v) {
-  float m = v[0];
-  for (int i = 1; i < 8; ++i) m = v[i] < m ? v[i] : m;
-  return m;
+  v = min8(v, __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3));
+  v = min8(v, __builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5));
+  v = min8(v, __builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6));
+  return v[0];
 }
 
 /// Bit i set where lane i of a comparison result is true.
@@ -50,13 +58,13 @@ inline unsigned mask8(v8i m) {
 #endif
 }
 
-/// exp_nonpos<float> (fast_exp.hpp) on eight lanes: the same steps, so the same result per lane.
-inline v8f exp_nonpos8(v8f x) {
-  const v8f lo = splat8(-87.f);
-  const v8i under = x < lo;
-  x = under ? lo : x;
+/// exp(x) for the kernel sums, x <= 0 up to rounding: exp_nonpos<float>'s steps (fast_exp.hpp), but below -87 it returns
+/// exp(-87) ~ 1.6e-38 instead of 0 (two instructions fewer per block; a term that small is far below
+/// the truncation tolerance, and a slightly positive x from rounding gives ~1 + x as it should).
+inline v8f exp_kernel8(v8f x) {
+  x = max8(x, splat8(-87.f));
   const v8f y = x * 1.4426950408889634f;
-  const v8i ni = __builtin_convertvector(y - 0.5f, v8i);  // truncation toward zero, as the scalar cast
+  const v8i ni = __builtin_convertvector(y - 0.5f, v8i);
   const v8f n = __builtin_convertvector(ni, v8f);
   const v8f f = (y - n) * 0.6931471805599453f;
   const v8f p =
@@ -64,7 +72,22 @@ inline v8f exp_nonpos8(v8f x) {
   const v8i bits = (ni + 127) << 23;
   v8f scale;
   std::memcpy(&scale, &bits, sizeof scale);
-  return under ? splat8(0.f) : p * scale;
+  return p * scale;
+}
+
+/// 2^y for the kernel sums (exp(x) = 2^(x log2 e), the scaling folded into the caller's FMA): the same
+/// range reduction, the Taylor series of 2^t (coefficients ln2^k / k!, error as exp_kernel8's), and
+/// 2^-126 below -126.
+inline v8f exp2_kernel8(v8f y) {
+  y = max8(y, splat8(-126.f));
+  const v8i ni = __builtin_convertvector(y - 0.5f, v8i);
+  const v8f t = y - __builtin_convertvector(ni, v8f);
+  const v8f p = 1.f + t * (0.6931471805599453f + t * (0.2402265069591007f + t * (0.05550410866482158f +
+                t * (0.009618129107628477f + t * (0.0013333558146428443f + t * 0.00015403530393381606f)))));
+  const v8i bits = (ni + 127) << 23;
+  v8f scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
 }
 
 }  // namespace idmp::detail
