@@ -173,6 +173,7 @@ namespace detail {
 class EmbreeLeafCuller;
 class FrameHealth;
 class SurfaceIndex;
+struct UpdateScratch;
 }
 
 class Mapper {
@@ -215,6 +216,7 @@ class Mapper {
   std::vector<detail::FrameHealth> health_;  // per camera index
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
   std::unique_ptr<detail::SurfaceIndex> index_;  // the point of each observed surface voxel
+  std::unique_ptr<detail::UpdateScratch> scratch_;  // per-update buffers, kept for their capacity
 
   void grow_per_point(PointId id);
   ObservedSpace observed_{ObservedConfig::at_resolution(cfg_.field.resolution_m, cfg_.no_return_clear_range_m)};

@@ -86,6 +86,8 @@ DistanceField::Impl::Impl(const FieldConfig& cfg)
 
 std::vector<PointId> DistanceField::Impl::insert(const PointsRef& points_W) {
   require_finite(points_W, "insert points_W");
+  // Only into an empty store: reserving the exact size of every batch would defeat the doubling.
+  if (store_.size() == 0) store_.reserve_more(static_cast<std::size_t>(points_W.cols()));
   std::vector<PointId> ids(static_cast<std::size_t>(points_W.cols()));
   for (Eigen::Index i = 0; i < points_W.cols(); ++i) ids[i] = store_.insert(points_W.col(i));
   return ids;
@@ -132,8 +134,8 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
     Eigen::Vector3d p;
     Eigen::Vector3f n;
   };
-  std::vector<Cand> c;
-  c.reserve(ids.size());
+  thread_local std::vector<Cand> c;  // per-thread scratch, reused across leaves
+  c.clear();
   for (PointId id : ids) {
     const Eigen::Vector3d& p = store_.position(id);
     const CellKey v = store_.voxel_of(p);
@@ -209,16 +211,15 @@ RefitStats DistanceField::Impl::refit() {
   }
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
   const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings};
-  std::vector<std::vector<double>> rowsums(keys.size());
-  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
-    if (need_rowsums[i]) rowsums[i] = detail::leaf_rowsums(ctx, keys[i]);
-  });
-  for (std::size_t i = 0; i < keys.size(); ++i)
-    if (need_rowsums[i]) thinned_.at(keys[i]).rowsum = std::move(rowsums[i]);
-  std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   std::vector<detail::ThinnedLeaf*> fit_slots(keys.size(), nullptr);
   for (std::size_t i = 0; i < keys.size(); ++i)
     if (auto t = thinned_.find(keys[i]); t != thinned_.end()) fit_slots[i] = &t->second;
+  // In place (a row sum reads only thinned points, never another leaf's row sums): each leaf keeps its
+  // vector rather than swapping in a fresh one every frame.
+  tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
+    if (need_rowsums[i]) detail::leaf_rowsums(ctx, keys[i], fit_slots[i]->rowsum);
+  });
+  std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
     if (may_keep[i] && detail::margin_alphas_within(ctx, keys[i], kMarginAlphaTol)) {
       fitted[i] = models_.at(keys[i]);

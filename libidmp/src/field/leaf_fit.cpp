@@ -48,7 +48,7 @@ void cut_sums(const KernelParams& kp, double reach, const SoA& a, const SoA& b, 
 
 }  // namespace
 
-std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key) {
+void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, std::vector<double>& rs) {
   const ThinnedLeaf& leaf = ctx.thinned->at(key);
   const Eigen::Vector3d o = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, r2 = ctx.reach_m * ctx.reach_m;
@@ -63,9 +63,8 @@ std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key) 
     for (const auto& p : nb.points_W)
       if (box_dist2(p, o, half) <= r2) all.push(p - o);
   });
-  std::vector<double> rs(own.size(), ctx.kernel.noise_var);
+  rs.assign(own.size(), ctx.kernel.noise_var);
   cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
-  return rs;
 }
 
 bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, double tol) {

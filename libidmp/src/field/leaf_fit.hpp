@@ -33,8 +33,9 @@ struct LeafFitContext {
   }
 };
 
-/// Row sums of the leaf's own points against every thinned point within reach.
-std::vector<double> leaf_rowsums(const LeafFitContext& ctx, const CellKey& key);
+/// Row sums of the leaf's own points against every thinned point within reach, into out (its memory
+/// reused). Reads only the thinned points, so every leaf's row sums may be computed in parallel in place.
+void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, std::vector<double>& out);
 
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
 /// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,

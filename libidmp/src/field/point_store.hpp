@@ -20,6 +20,9 @@ class PointStore {
 
   /// normal_W: unit surface normal towards the free side, or zero when unknown.
   PointId insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& normal_W = Eigen::Vector3f::Zero());
+  /// Room for n more points without regrowing the slot array (a fresh store filled in one batch, such
+  /// as the mapper's per-update Frustum Field, then allocates it once instead of doubling through it).
+  void reserve_more(std::size_t n) { slots_.reserve(slots_.size() + (n > free_.size() ? n - free_.size() : 0)); }
   /// Throws InvalidInput if id is not a live point.
   void remove(PointId id);
   void move(PointId id, const Eigen::Vector3d& p_W);

@@ -160,7 +160,8 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // in a parallel loop): such a nested call finds the tables busy and uses fresh ones.
   struct Tables {
     std::vector<VoxelAccumulator> bands;
-    VoxelAccumulator all;
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> order;  // merge scratch
+    std::vector<VoxelSum> merged;
     bool busy = false;
   };
   thread_local Tables cached;
@@ -172,19 +173,16 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
     ~Release() { busy = false; }
   } release{t.busy};
   std::vector<VoxelAccumulator>& acc = t.bands;
-  VoxelAccumulator& all = t.all;
   if (acc.size() < bands.size()) acc.resize(bands.size());
   for (std::size_t i = 0; i < bands.size(); ++i) acc[i].reset(std::min(expected / kBands + 16, kBandVoxels));
   tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
     const Band& b = bands[i];
     accumulate_rows(*b.frame, bp, b.stride, b.camera, kf, b.v0, b.v1, acc[i]);
   });
-  std::size_t used = 0;
-  for (std::size_t i = 0; i < bands.size(); ++i) used += acc[i].size();
-  all.reset(used);  // sized once: growing while merging cost more than the bands
-  for (std::size_t i = 0; i < bands.size(); ++i) all.merge(acc[i]);
-  // Per voxel, the cameras' sums merge unless their surfaces face opposite ways.
-  std::vector<VoxelSum> merged = all.sorted_merged(kCameraBits);
+  // Per voxel, the bands' sums merge in band order, then the cameras' unless their surfaces face
+  // opposite ways.
+  merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.order, t.merged);
+  const std::vector<VoxelSum>& merged = t.merged;
   FramePoints out;
   out.points_W.resize(3, static_cast<Eigen::Index>(merged.size()));
   out.normals_W.resize(3, static_cast<Eigen::Index>(merged.size()));

@@ -15,6 +15,17 @@
 #include "surface_index.hpp"
 
 namespace idmp {
+namespace detail {
+// Per-update buffers the mapper keeps from update to update: their capacity is reused, so the
+// allocator sees no fresh blocks of these sizes every frame (each one left a hole in the heap between
+// the map's long-lived blocks; RESULTS section 24).
+struct UpdateScratch {
+  std::vector<PointId> cand;
+  std::vector<char> inside;
+  ViewPoints view;
+};
+}  // namespace detail
+
 namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point& t0) {
@@ -52,9 +63,9 @@ std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const Eige
   return ff;
 }
 
-// 3. Map points inside any frustum: leaf culling, then per point. Fills ids and points_W.
-detail::ViewPoints cull_to_view(const MapperConfig& cfg, const PointStore& store, std::span<const DepthFrame> frames,
-                                std::unique_ptr<detail::EmbreeLeafCuller>& embree) {
+// 3. Map points inside any frustum: leaf culling, then per point. Fills ids and points_W of view.
+void cull_to_view(const MapperConfig& cfg, const PointStore& store, std::span<const DepthFrame> frames,
+                  std::unique_ptr<detail::EmbreeLeafCuller>& embree, detail::UpdateScratch& scratch) {
   const double far_pad = cfg.visibility_margin_m;
   std::vector<detail::Frustum> frustums;
   for (const auto& f : frames) frustums.emplace_back(f, far_pad);
@@ -65,21 +76,23 @@ detail::ViewPoints cull_to_view(const MapperConfig& cfg, const PointStore& store
   } else {
     leaves = detail::cull_leaves_octree(store, frustums);
   }
-  std::vector<PointId> cand;
+  std::vector<PointId>& cand = scratch.cand;
+  cand.clear();
   for (const auto& k : leaves)
     for (PointId id : store.leaf_points(k)) cand.push_back(id);
-  std::vector<char> inside(cand.size(), 0);
+  std::vector<char>& inside = scratch.inside;
+  inside.assign(cand.size(), 0);
   tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t i) {
     for (const auto& f : frames)
       if (detail::in_view(f, store.position(cand[i]), far_pad)) inside[i] = 1;
   });
-  detail::ViewPoints view;
+  detail::ViewPoints& view = scratch.view;
+  view.ids.clear();
   for (std::size_t i = 0; i < cand.size(); ++i)
     if (inside[i]) view.ids.push_back(cand[i]);
   view.points_W.resize(3, static_cast<Eigen::Index>(view.ids.size()));
   for (std::size_t i = 0; i < view.ids.size(); ++i)
     view.points_W.col(static_cast<Eigen::Index>(i)) = store.position(view.ids[i]);
-  return view;
 }
 
 // 4. One batch query of the Frustum Field at the map points in view. Fills d_m and grad.
@@ -108,7 +121,8 @@ detail::RuleCounts apply_rules(const MapperConfig& cfg, std::span<const DepthFra
 Mapper::Mapper(const MapperConfig& cfg)
     : cfg_((cfg.validate(), cfg)),
       field_(cfg.field),
-      index_(std::make_unique<detail::SurfaceIndex>(cfg.field.resolution_m)) {}
+      index_(std::make_unique<detail::SurfaceIndex>(cfg.field.resolution_m)),
+      scratch_(std::make_unique<detail::UpdateScratch>()) {}
 
 void Mapper::grow_per_point(PointId id) { detail::grow_per_point({observations_, clear_votes_, since_surface_}, id); }
 Mapper::~Mapper() = default;
@@ -167,7 +181,8 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W);
   st.ms_frustum_field = ms_since(t0);
 
-  detail::ViewPoints view = cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_);
+  cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_, *scratch_);
+  detail::ViewPoints& view = scratch_->view;
   st.ms_cull = ms_since(t0);
 
   query_view(*ff, view);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -24,6 +25,8 @@ struct VoxelSum {
   }
 };
 
+/// The sums live densely in first-add order; the hash slots hold only key and index (12 bytes per slot
+/// instead of 64), so the tables, kept from frame to frame, take about a third of the memory.
 class VoxelAccumulator {
  public:
   explicit VoxelAccumulator(std::size_t expected = 0) { reset(expected); }
@@ -35,51 +38,31 @@ class VoxelAccumulator {
     while (cap < 2 * expected) cap <<= 1;
     if (cap > keys_.size()) {
       keys_.assign(cap, kEmpty);
-      sums_.resize(cap);
+      index_.resize(cap);
     } else {
       std::fill(keys_.begin(), keys_.end(), kEmpty);
     }
-    used_ = 0;
+    dense_keys_.clear();
+    sums_.clear();
   }
-  std::size_t size() const { return used_; }
-  void merge(const VoxelAccumulator& o) {
-    for (std::size_t i = 0; i < o.keys_.size(); ++i)
-      if (o.keys_[i] != kEmpty) add(o.keys_[i], o.sums_[i]);
-  }
+  std::size_t size() const { return sums_.size(); }
   void add(std::uint64_t key, const VoxelSum& s) {
     const std::size_t mask = keys_.size() - 1;
     std::size_t i = slot(key, mask);
     while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
-    if (keys_[i] == kEmpty) {  // a new voxel: its slot may hold an old frame's sum
+    if (keys_[i] == kEmpty) {  // a new voxel
       keys_[i] = key;
-      sums_[i] = VoxelSum{};
-      sums_[i].add(s);  // (as the fresh-table add: 0 + x, so -0 stays +0 as before)
-      if (++used_ * 2 > keys_.size()) grow();
+      index_[i] = static_cast<std::uint32_t>(sums_.size());
+      dense_keys_.push_back(key);
+      sums_.emplace_back().add(s);  // 0 + x, as every sum starts
+      if (sums_.size() * 2 > keys_.size()) grow();
       return;
     }
-    sums_[i].add(s);
+    sums_[index_[i]].add(s);
   }
-  /// Sums in key order, where keys equal above the low `tag_bits` (one voxel, several tags) merge
-  /// unless their normals point opposite ways.
-  std::vector<VoxelSum> sorted_merged(int tag_bits) const {
-    std::vector<std::pair<std::uint64_t, std::size_t>> order;
-    order.reserve(used_);
-    for (std::size_t i = 0; i < keys_.size(); ++i)
-      if (keys_[i] != kEmpty) order.emplace_back(keys_[i], i);
-    std::sort(order.begin(), order.end());
-    std::vector<VoxelSum> out;
-    out.reserve(order.size());
-    std::size_t group = 0;  // first output of the current voxel
-    for (std::size_t k = 0; k < order.size(); ++k) {
-      const VoxelSum& s = sums_[order[k].second];
-      if (k == 0 || (order[k].first >> tag_bits) != (order[k - 1].first >> tag_bits)) group = out.size();
-      std::size_t j = group;
-      while (j < out.size() && out[j].n.dot(s.n) < 0.0) ++j;
-      if (j < out.size()) out[j].add(s);
-      else out.push_back(s);
-    }
-    return out;
-  }
+  /// The voxels in first-add order.
+  std::span<const std::uint64_t> keys() const { return dense_keys_; }
+  std::span<const VoxelSum> sums() const { return sums_; }
 
  private:
   static constexpr std::uint64_t kEmpty = ~0ull;
@@ -89,23 +72,51 @@ class VoxelAccumulator {
     const int bits = std::popcount(mask);
     return bits == 0 ? 0 : static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
   }
-  void grow() {
-    std::vector<std::uint64_t> k = std::move(keys_);
-    std::vector<VoxelSum> s = std::move(sums_);
-    keys_.assign(k.size() * 2, kEmpty);
-    sums_.assign(k.size() * 2, VoxelSum{});
+  void grow() {  // only the slots move: the dense sums stay where they are
+    keys_.assign(keys_.size() * 2, kEmpty);
+    index_.resize(keys_.size());
     const std::size_t mask = keys_.size() - 1;
-    for (std::size_t j = 0; j < k.size(); ++j) {
-      if (k[j] == kEmpty) continue;
-      std::size_t i = slot(k[j], mask);
+    for (std::size_t j = 0; j < dense_keys_.size(); ++j) {
+      std::size_t i = slot(dense_keys_[j], mask);
       while (keys_[i] != kEmpty) i = (i + 1) & mask;
-      keys_[i] = k[j];
-      sums_[i] = s[j];
+      keys_[i] = dense_keys_[j];
+      index_[i] = static_cast<std::uint32_t>(j);
     }
   }
   std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> index_;
+  std::vector<std::uint64_t> dense_keys_;
   std::vector<VoxelSum> sums_;
-  std::size_t used_ = 0;
 };
+
+/// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
+/// depend on how the work was split into threads) and writes the sums in key order into out, where
+/// keys equal above the low `tag_bits` (one voxel, several tags) merge unless their normals point
+/// opposite ways. order is scratch; both keep their memory across calls.
+inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
+                         std::vector<std::pair<std::uint64_t, std::uint64_t>>& order, std::vector<VoxelSum>& out) {
+  order.clear();
+  for (std::size_t t = 0; t < tables.size(); ++t) {
+    const auto keys = tables[t].keys();
+    for (std::size_t i = 0; i < keys.size(); ++i) order.emplace_back(keys[i], std::uint64_t(t) << 32 | i);
+  }
+  std::sort(order.begin(), order.end());  // by key, then table: the merge order above
+  out.clear();
+  std::size_t group = 0;  // first output of the current voxel
+  std::uint64_t prev = 0;
+  bool first = true;
+  for (std::size_t k = 0; k < order.size();) {
+    const std::uint64_t key = order[k].first;
+    VoxelSum s;
+    for (; k < order.size() && order[k].first == key; ++k)
+      s.add(tables[order[k].second >> 32].sums()[order[k].second & 0xffffffffu]);
+    if (first || (key >> tag_bits) != (prev >> tag_bits)) group = out.size();
+    prev = key, first = false;
+    std::size_t j = group;
+    while (j < out.size() && out[j].n.dot(s.n) < 0.0) ++j;
+    if (j < out.size()) out[j].add(s);
+    else out.push_back(s);
+  }
+}
 
 }  // namespace idmp::detail
