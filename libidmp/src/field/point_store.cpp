@@ -50,7 +50,6 @@ PointId PointStore::insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& no
   }
   slots_[id].p_W = p_W;
   slots_[id].n_W = normal_W;
-  slots_[id].alive = true;
   attach(id);
   ++live_;
   return id;
@@ -59,7 +58,7 @@ PointId PointStore::insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& no
 void PointStore::remove(PointId id) {
   if (!alive(id)) throw InvalidInput("PointStore::remove: id " + std::to_string(id) + " is not a live point");
   detach(id);
-  slots_[id].alive = false;
+  slots_[id].index = kDead;
   free_.push_back(id);
   --live_;
 }
@@ -68,7 +67,7 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
   if (!alive(id)) throw InvalidInput("PointStore::move: id " + std::to_string(id) + " is not a live point");
   if (!p_W.allFinite()) throw InvalidInput("PointStore::move: new position of id " + std::to_string(id) + " is not finite");
   const CellKey leaf = leaf_of(p_W);
-  if (leaf == slots_[id].leaf) {
+  if (leaf == leaf_of(slots_[id].p_W)) {
     changed_.push_back(slots_[id].p_W);
     changed_.push_back(p_W);
     slots_[id].p_W = p_W;
@@ -83,23 +82,24 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
 void PointStore::attach(PointId id) {
   Slot& s = slots_[id];
   changed_.push_back(s.p_W);
-  s.leaf = leaf_of(s.p_W);
-  auto& bucket = leaves_[s.leaf];
+  const CellKey leaf = leaf_of(s.p_W);
+  auto& bucket = leaves_[leaf];
   s.index = static_cast<std::uint32_t>(bucket.size());
   bucket.push_back(id);
-  dirty_.insert(s.leaf);
+  dirty_.insert(leaf);
 }
 
 void PointStore::detach(PointId id) {
   Slot& s = slots_[id];
   changed_.push_back(s.p_W);
-  auto it = leaves_.find(s.leaf);
+  const CellKey leaf = leaf_of(s.p_W);
+  auto it = leaves_.find(leaf);
   auto& bucket = it->second;
   const PointId last = bucket.back();
   bucket[s.index] = last;
   slots_[last].index = s.index;
   bucket.pop_back();
-  dirty_.insert(s.leaf);
+  dirty_.insert(leaf);
   if (bucket.empty()) leaves_.erase(it);
 }
 
@@ -126,7 +126,7 @@ std::vector<PointId> PointStore::ids() const {
   std::vector<PointId> out;
   out.reserve(live_);
   for (PointId i = 0; i < slots_.size(); ++i)
-    if (slots_[i].alive) out.push_back(i);
+    if (slots_[i].index != kDead) out.push_back(i);
   return out;
 }
 

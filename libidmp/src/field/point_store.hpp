@@ -27,7 +27,7 @@ class PointStore {
   void remove(PointId id);
   void move(PointId id, const Eigen::Vector3d& p_W);
 
-  bool alive(PointId id) const { return id < slots_.size() && slots_[id].alive; }
+  bool alive(PointId id) const { return id < slots_.size() && slots_[id].index != kDead; }
   const Eigen::Vector3d& position(PointId id) const { return slots_[id].p_W; }
   const Eigen::Vector3f& normal(PointId id) const { return slots_[id].n_W; }
   std::size_t size() const { return live_; }
@@ -54,12 +54,13 @@ class PointStore {
   std::vector<PointId> ids() const;
 
  private:
+  // 40 bytes (was 56 with the leaf key and an alive flag): the leaf is always leaf_of(p_W), and a dead
+  // slot has no position in a bucket. The map's largest array after the snapshot's.
+  static constexpr std::uint32_t kDead = ~std::uint32_t(0);
   struct Slot {
     Eigen::Vector3d p_W;
     Eigen::Vector3f n_W = Eigen::Vector3f::Zero();
-    CellKey leaf;
-    std::uint32_t index = 0;  // position in leaves_[leaf]
-    bool alive = false;
+    std::uint32_t index = kDead;  // position in leaves_[leaf_of(p_W)]; kDead when not alive
   };
   void attach(PointId id);
   void detach(PointId id);
