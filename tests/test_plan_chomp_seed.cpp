@@ -1,5 +1,5 @@
-// CHOMP's early decisions (issue 10 item 3): the roadmap's two-query edge check gives the same verdict
-// as checking every state; a guess still deep inside after hopeless_iterations updates is abandoned;
+// CHOMP's early decisions (issue 10 item 3): the roadmap's lazy edge checks give the same verdict
+// as checking every state, also when stopped and resumed; a guess still deep inside after hopeless_iterations updates is abandoned;
 // roadmap_after_guesses puts the roadmap before the guesses. Exact references: brute force over every
 // state, and FCL on the exact wall.
 #include <gtest/gtest.h>
@@ -124,4 +124,70 @@ TEST(PlanChompSeed, BadSettingsNameTheField) {
   expect_bad([](ChompConfig& c) { c.hopeless_iterations = 0; }, "hopeless_iterations");
   expect_bad([](ChompConfig& c) { c.hopeless_depth_m = std::nan(""); }, "hopeless_depth_m");
   expect_bad([](ChompConfig& c) { c.roadmap_after_guesses = -1; }, "roadmap_after_guesses");
+  expect_bad([](ChompConfig& c) { c.seed_smoothing_iterations = -1; }, "seed_smoothing_iterations");
+}
+
+// The lazy mode of the edge checker: stopping at the first blocking level and resuming later gives the
+// same verdicts as brute force over every state, and far spheres are left out of the queries.
+TEST(PlanChompSeed, LazyEdgeChecksResumeToTheSameVerdict) {
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  const CollisionChecker checker(m);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N(0.0, 0.15);
+  std::uniform_real_distribution<double> U(-1.5, 1.5);
+  const double step_m = 0.04;
+  plan::detail::EdgeChecker ec(m, *cell.field, &checker, step_m);
+  std::vector<int> ids;
+  std::vector<bool> truth;
+  for (int i = 0; i < 40; ++i) {
+    Eigen::VectorXd a = ur5_q(U(rng)), b = ur5_q(U(rng));
+    for (int j = 0; j < 6; ++j) a[j] += N(rng), b[j] += N(rng);
+    ids.push_back(ec.add(a, b));
+    truth.push_back(every_state_clear(m, *cell.field, checker, a, b, step_m));
+  }
+  using V = plan::detail::EdgeChecker::Verdict;
+  int unknown_after_first = 0;
+  for (std::size_t g = 0; g < ids.size(); g += 8) {  // groups of 8 edges, as a lazy search's paths
+    const std::vector<int> group(ids.begin() + static_cast<long>(g), ids.begin() + static_cast<long>(g + 8));
+    ec.check(group, true);
+    for (const int id : group) {
+      unknown_after_first += ec.verdict(id) == V::Unknown;
+      if (ec.verdict(id) != V::Unknown) {
+        EXPECT_EQ(ec.verdict(id) == V::Clear, truth[static_cast<std::size_t>(id)]) << "edge " << id;
+      }
+    }
+  }
+  ec.check(ids, false);  // resume every edge to the end
+  int clear = 0;
+  for (const int id : ids) {
+    ASSERT_NE(ec.verdict(id), V::Unknown);
+    EXPECT_EQ(ec.verdict(id) == V::Clear, truth[static_cast<std::size_t>(id)]) << "edge " << id;
+    clear += ec.verdict(id) == V::Clear;
+  }
+  std::printf("%d of %zu clear; %d left unknown by the first lazy pass; %ld states, %ld sphere queries (%zu spheres)\n", clear,
+              ids.size(), unknown_after_first, ec.states_queried(), ec.spheres_queried(), m.checked_spheres().size());
+  EXPECT_GT(clear, 0);
+  EXPECT_LT(clear, static_cast<int>(ids.size()));
+  EXPECT_GT(unknown_after_first, 0);  // the lazy pass did stop early
+  EXPECT_LT(ec.spheres_queried(), ec.states_queried() * static_cast<long>(m.checked_spheres().size()));
+}
+
+// seed_smoothing_iterations: 0 keeps a roadmap seed that already passes the check as it is (no
+// iterations); 2 smooths it. Both are FCL-verified on the exact wall.
+TEST(PlanChompSeed, SeedSmoothingIterationsIsHonoured) {
+  const test::Ur5WallCell cell;
+  const RobotModel& m = cell.robot;
+  ChompConfig keep = straight_only(), smooth = straight_only();
+  keep.roadmap_after_guesses = smooth.roadmap_after_guesses = 0;
+  keep.seed_smoothing_iterations = 0;
+  smooth.seed_smoothing_iterations = 2;
+  ChompPlanner pk(m, keep, std::make_shared<CollisionChecker>(m)), ps(m, smooth, std::make_shared<CollisionChecker>(m));
+  const ChompResult rk = pk.plan(*cell.field, ur5_q(-0.9), ur5_q(0.9)), rs = ps.plan(*cell.field, ur5_q(-0.9), ur5_q(0.9));
+  ASSERT_TRUE(rk.success) << rk.reason;
+  ASSERT_TRUE(rs.success) << rs.reason;
+  EXPECT_EQ(rk.iterations, 0);
+  EXPECT_EQ(rs.iterations, 2);
+  EXPECT_GT(fcl_clearance(m, cell.exact, pk.waypoints()), 0.0);
+  EXPECT_GT(fcl_clearance(m, cell.exact, ps.waypoints()), 0.0);
 }

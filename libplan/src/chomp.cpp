@@ -56,6 +56,7 @@ void ChompConfig::validate() const {
   if (roadmap_after_guesses < 0) bad("roadmap_after_guesses");
   if (hopeless_iterations < 1) bad("hopeless_iterations");
   if (!(hopeless_depth_m >= 0) || !std::isfinite(hopeless_depth_m)) bad("hopeless_depth_m");
+  if (seed_smoothing_iterations < 0) bad("seed_smoothing_iterations");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
   if (!(success_clearance_m >= 0) || !std::isfinite(success_clearance_m)) bad("success_clearance_m");
@@ -127,7 +128,17 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
       if (abandon_on_stall) break;
     }
     // Still deep inside after a few updates: a local minimum across an obstacle, not worth the budget.
-    if (abandon_on_stall && iterations == cfg_.hopeless_iterations && wp_min < -cfg_.hopeless_depth_m) break;
+    // It fails at a waypoint already, so the interpolated check (the cost of several iterations) is
+    // skipped: the result names that waypoint's worst sphere.
+    if (abandon_on_stall && iterations == cfg_.hopeless_iterations && wp_min < -cfg_.hopeless_depth_m) {
+      for (int k = 0; k < batch_.num_configs; ++k) {
+        int s = -1;
+        if (batch_.min_clearance(k, &s) == wp_min) r.worst_sphere = s;
+      }
+      r.min_clearance_m = wp_min;
+      have_check = true;
+      break;
+    }
     obs = update(smooth);
   }
   if (!have_check) r = check(field);

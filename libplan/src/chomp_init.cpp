@@ -137,7 +137,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     }
   };
   // A path on the same field, clear with a margin, as the guess. A seed that already passes the check
-  // only gets a few smoothing iterations (it is kept if they do not pass); another gets `budget`.
+  // gets seed_smoothing_iterations (it is kept if they do not pass); another gets `budget`.
   auto run_seed = [&](const std::vector<Eigen::VectorXd>& seed, bool polyline, int budget, bool abandon) {
     if (seed.empty() || best.success || used >= cfg_.max_iterations) return;
     // OMPL's interpolation keeps the path's vertices, so N states are taken as they are (resampling
@@ -150,7 +150,12 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
     if (tried == 0) select_self_pairs();
     const Eigen::MatrixXd seed_xi = xi_;
     const ChompResult r0 = check(field);
-    const int smooth = std::max(1, cfg_.max_iterations_after_collision_free);  // as a trajectory that became clear
+    const int smooth = cfg_.seed_smoothing_iterations;
+    if (r0.success && smooth == 0) {  // clear already: kept as it is
+      ++tried;
+      keep(r0);
+      return;
+    }
     ChompResult r = optimise(field, std::min(r0.success ? smooth : budget, cfg_.max_iterations - used), abandon && !r0.success);
     used += r.iterations;
     ++tried;

@@ -1,5 +1,5 @@
 // CHOMP's seed when every deterministic guess fails: a lazy roadmap (lazy PRM) on the field whose node
-// and edge checks are batched, one field query per round, instead of OMPL's one query per state.
+// and edge checks are batched (chomp_edges.cpp), instead of OMPL's one query per state.
 #include <algorithm>
 #include <chrono>
 #include <limits>
@@ -20,73 +20,7 @@ struct Edge {
   double length_m;
 };
 
-// How far one state (index k of the batch) is from failing the roadmap's clearance rule (every checked
-// sphere more than half_step_m clear in the field, no self-collision, no static contact), as sphere
-// travel: the state passes if it is > 0, and so does every state within that much travel of it (the
-// field is 1-Lipschitz; capsule gaps change at most twice as fast as the spheres move).
-double state_slack(const RobotModel& robot, const CollisionChecker* checker, const SphereBatch& b, std::size_t k,
-                   double half_step_m) {
-  const int kk = static_cast<int>(k), S = robot.num_spheres();
-  double slack = b.min_clearance(kk) - half_step_m;
-  if (checker) slack = std::min(slack, 0.5 * checker->self_distance(b.kinematics[k]));
-  if (checker && !checker->obstacles().empty())
-    slack = std::min(slack, checker->static_clearance(b.centers_W.middleCols(static_cast<Eigen::Index>(kk) * S, S)) - half_step_m);
-  return slack;
-}
-
 }  // namespace
-
-// Which of the given segments are clear: every state (at most step_m of sphere travel apart) keeps every
-// checked sphere more than step_m / 2 clear in the field (so, the field being 1-Lipschitz, every state
-// in between is clear too), without self-collision or static contact. Two field queries for all of
-// them: first every kCoarse-th state of each segment, which rejects most colliding segments (their
-// obstacles span many steps) at a fraction of the cost; then those remaining states of the survivors
-// that their nearest coarse state's slack does not already certify. The verdict is the same as
-// checking every state.
-std::vector<bool> clear_segments(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
-                                 const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& segs, double step_m) {
-  constexpr std::size_t kCoarse = 6, kMid = kCoarse / 2;
-  const Eigen::VectorXd& R = robot.sphere_speed_bound_m_per_rad();
-  std::vector<std::vector<Eigen::VectorXd>> states(segs.size());
-  std::vector<double> travel(segs.size(), 0.0);  // sphere travel between consecutive states of a segment
-  for (std::size_t e = 0; e < segs.size(); ++e) {
-    std::vector<Eigen::VectorXd> d = densify(robot, {segs[e].first, segs[e].second}, step_m);
-    states[e].assign(d.begin() + 1, d.end() - 1);  // the ends are checked roadmap nodes
-    travel[e] = d.size() > 1 ? R.dot((d[1] - d[0]).cwiseAbs()) : 0.0;
-  }
-  std::vector<bool> ok(segs.size(), true);
-  std::vector<std::vector<double>> coarse_slack(segs.size());
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<Eigen::VectorXd> q;
-    std::vector<std::size_t> owner;
-    for (std::size_t e = 0; e < segs.size(); ++e)
-      for (std::size_t k = 0; k < states[e].size() && ok[e]; ++k) {
-        const bool coarse = k % kCoarse == kMid;
-        if (coarse != (pass == 0)) continue;
-        if (pass == 1) {  // certified by the nearer coarse state (below or above k)?
-          const std::vector<double>& cs = coarse_slack[e];
-          const std::size_t below = k < kMid ? cs.size() : (k - kMid) / kCoarse, above = below == cs.size() ? 0 : below + 1;
-          double best = -1;
-          for (const std::size_t c : {below, above})
-            if (c < cs.size()) {
-              const std::size_t at = c * kCoarse + kMid, steps = at > k ? at - k : k - at;
-              best = std::max(best, cs[c] - static_cast<double>(steps) * travel[e]);
-            }
-          if (best > 0) continue;
-        }
-        q.push_back(states[e][k]), owner.push_back(e);
-      }
-    if (q.empty()) continue;
-    SphereBatch b;
-    evaluate_spheres(robot, field, q, false, b);
-    for (std::size_t k = 0; k < q.size(); ++k) {
-      const double slack = state_slack(robot, checker, b, k, 0.5 * step_m);
-      if (!(slack > 0)) ok[owner[k]] = false;
-      if (pass == 0) coarse_slack[owner[k]].push_back(slack);
-    }
-  }
-  return ok;
-}
 
 std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
                                           const Eigen::VectorXd& start, const Eigen::VectorXd& goal, const ChompConfig& cfg) {
@@ -99,9 +33,12 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
   // Sphere travel bound between two configurations: the metric of the roadmap (metres).
   auto dist = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return w.dot((a - b).cwiseAbs()); };
   std::vector<Eigen::VectorXd> nodes{start, goal};
-  std::map<std::pair<int, int>, bool> known;  // checked edges: clear or not
-  std::mt19937 rng(cfg.roadmap_seed);
+  // Edges met by the lazy search, checked only as far as needed: a round stops at the first bisection
+  // level that blocks its path, and what was checked of the others is kept for later rounds.
   const double step_m = 2 * cfg.roadmap_margin_m;
+  EdgeChecker checks(robot, field, checker, step_m);
+  std::map<std::pair<int, int>, int> edge_id;
+  std::mt19937 rng(cfg.roadmap_seed);
   for (int batch = 0; batch < cfg.roadmap_batches && Clock::now() < deadline; ++batch) {
     // New nodes: uniform in that box, kept if every checked sphere is margin clear (one query).
     std::vector<Eigen::VectorXd> cand(static_cast<std::size_t>(cfg.roadmap_samples), Eigen::VectorXd(robot.dof()));
@@ -127,8 +64,9 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
       adj[static_cast<std::size_t>(e.first)].push_back({e.first, e.second, len});
       adj[static_cast<std::size_t>(e.second)].push_back({e.second, e.first, len});
     }
-    // Lazy search: the shortest path over edges not known to collide; its unchecked edges are checked in
-    // one query; repeat until a path is entirely clear or start and goal are disconnected.
+    // Lazy search: the shortest path over edges not known to collide; its edges not yet known clear are
+    // checked (one query per bisection level, stopping at the first level that blocks one of them);
+    // repeat until a path is entirely clear or start and goal are disconnected.
     for (int round = 0; round < cfg.roadmap_rounds && Clock::now() < deadline; ++round) {
       std::vector<double> cost(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
       std::vector<int> parent(static_cast<std::size_t>(n), -1);
@@ -141,8 +79,8 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
         open.pop();
         if (c > cost[static_cast<std::size_t>(i)] || i == 1) continue;
         for (const Edge& e : adj[static_cast<std::size_t>(i)]) {
-          const auto it = known.find({std::min(e.a, e.b), std::max(e.a, e.b)});
-          if (it != known.end() && !it->second) continue;
+          const auto it = edge_id.find({std::min(e.a, e.b), std::max(e.a, e.b)});
+          if (it != edge_id.end() && checks.verdict(it->second) == EdgeChecker::Verdict::Blocked) continue;
           if (c + e.length_m < cost[static_cast<std::size_t>(e.b)]) {
             cost[static_cast<std::size_t>(e.b)] = c + e.length_m;
             parent[static_cast<std::size_t>(e.b)] = i;
@@ -154,21 +92,20 @@ std::vector<Eigen::VectorXd> roadmap_seed(const RobotModel& robot, const FieldSn
       std::vector<int> path{1};
       while (path.back() != 0) path.push_back(parent[static_cast<std::size_t>(path.back())]);
       std::reverse(path.begin(), path.end());
-      std::vector<std::pair<int, int>> todo;
-      std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> segs;
+      std::vector<int> todo;
       for (std::size_t k = 0; k + 1 < path.size(); ++k) {
         const std::pair<int, int> key{std::min(path[k], path[k + 1]), std::max(path[k], path[k + 1])};
-        if (known.count(key)) continue;
-        todo.push_back(key);
-        segs.emplace_back(nodes[static_cast<std::size_t>(key.first)], nodes[static_cast<std::size_t>(key.second)]);
+        auto it = edge_id.find(key);
+        if (it == edge_id.end())
+          it = edge_id.emplace(key, checks.add(nodes[static_cast<std::size_t>(key.first)], nodes[static_cast<std::size_t>(key.second)])).first;
+        if (checks.verdict(it->second) != EdgeChecker::Verdict::Clear) todo.push_back(it->second);
       }
       if (todo.empty()) {
         std::vector<Eigen::VectorXd> out;
         for (int i : path) out.push_back(nodes[static_cast<std::size_t>(i)]);
         return shortcut_path(robot, field, checker, out, step_m);
       }
-      const std::vector<bool> ok = clear_segments(robot, field, checker, segs, step_m);
-      for (std::size_t k = 0; k < todo.size(); ++k) known[todo[k]] = ok[k];
+      checks.check(todo, true);
     }
   }
   return {};

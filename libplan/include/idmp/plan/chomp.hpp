@@ -60,6 +60,10 @@ struct ChompConfig {
   /// ~10 cm deep for their whole budget (a local minimum across a thin bar or post).
   int hopeless_iterations = 5;
   double hopeless_depth_m = 0.05;
+  /// A seed (roadmap or RRTConnect) that already passes the success check gets this many smoothing
+  /// iterations, and is kept as it is if they do not pass. 0: kept as it is, without the two checks and
+  /// iterations that smoothing costs (30-40% of a roadmap-seeded plan in the workcell benchmark).
+  int seed_smoothing_iterations = 0;
   /// If no guess succeeds: a lazy roadmap on the field seeds one more optimisation. roadmap_samples
   /// random configurations per batch, uniform in the box spanned by start and goal widened by
   /// roadmap_pad_rad on every joint (within the limits), kept if roadmap_margin_m clear, each joined to its
@@ -109,6 +113,7 @@ struct ChompConfig {
     f("stall_progress_m", stall_progress_m);
     f("hopeless_iterations", hopeless_iterations);
     f("hopeless_depth_m", hopeless_depth_m);
+    f("seed_smoothing_iterations", seed_smoothing_iterations);
     f("roadmap_time_s", roadmap_time_s);
     f("roadmap_pad_rad", roadmap_pad_rad);
     f("roadmap_samples", roadmap_samples);
