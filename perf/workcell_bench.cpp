@@ -7,6 +7,7 @@
 //                  [--reactive-joint-line 1|0]   (ReactiveConfig::attract_along_joint_line; default: the library's)
 //                  [--config FILE]               (planner config JSON, as `idmp plan --config`)
 //                  [--only 0,8,18]               (run only these cell indices; robot and seed as in the full run)
+//                  [--exact-rrt 1|0]             (the exact-FCL RRTConnect baseline with rrtconnect; default 1)
 // IDMP_BENCH_DIAG=1 in the environment prints, for a false success, the exact obstacles hit at its first bad state.
 #include <idmp/plan/ompl_field.hpp>
 #include <idmp/plan/plan_config.hpp>
@@ -127,6 +128,7 @@ double percentile(std::vector<double> v, double p) {
 int main(int argc, char** argv) {
   int cells = 100, threads = 2;
   int attract_joint_line = -1;  // -1: the library default
+  bool exact_rrt = true;
   unsigned seed0 = 1000;
   std::string planners = "chomp,rrtconnect,reactive", jsonl, config;
   std::set<int> only;  // empty: every cell
@@ -134,7 +136,8 @@ int main(int argc, char** argv) {
     const std::string k = argv[i];
     if (k == "--help" || k == "-h" || i + 1 >= argc) {
       std::printf("usage: workcell_bench [--cells 100] [--seed 1000] [--threads 2] [--planners chomp,rrtconnect,reactive]\n"
-                  "                      [--jsonl FILE] [--reactive-joint-line 1|0] [--config FILE] [--only 0,8,18]\n");
+                  "                      [--jsonl FILE] [--reactive-joint-line 1|0] [--config FILE] [--only 0,8,18]\n"
+                  "                      [--exact-rrt 1|0]\n");
       return k == "--help" || k == "-h" ? 0 : 2;
     }
     const std::string v = argv[i + 1];
@@ -145,6 +148,7 @@ int main(int argc, char** argv) {
     else if (k == "--jsonl") jsonl = v;
     else if (k == "--reactive-joint-line") attract_joint_line = v == "1" ? 1 : 0;
     else if (k == "--config") config = v;
+    else if (k == "--exact-rrt") exact_rrt = v != "0";
     else if (k == "--only") {
       std::stringstream ss(v);
       for (std::string item; std::getline(ss, item, ',');) only.insert(std::stoi(item));
@@ -224,7 +228,7 @@ int main(int argc, char** argv) {
                    << r.reason << "\"}\n";
       if (!r.success) std::printf(" [%s]", r.reason.c_str());
     }
-    if (planners.find("rrtconnect") != std::string::npos) {
+    if (exact_rrt && planners.find("rrtconnect") != std::string::npos) {
       const auto te = std::chrono::steady_clock::now();
       const std::vector<Eigen::VectorXd> p = exact_rrtconnect(robot, exact, start, goal, 5.0);
       const double ems = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - te).count();

@@ -297,19 +297,19 @@ void ChompPlanner::advance(double waypoints) {
 }
 
 ChompResult ChompPlanner::check(const FieldSnapshot& field) {
-  const detail::PathCheck c = detail::check_path(robot_, field, checker_.get(), waypoints(), cfg_.check_step_m);
+  // The field's error near thin parts (a 2 cm pole) reaches ~1.5 cm: a trajectory only just clear in
+  // the field is not trusted. The fixed ends bound what is reachable, so the bar is at most half their
+  // clearance (a start 1 cm from the table still plans). States bounded above the bar need no visit.
+  SphereBatch ends;
+  evaluate_spheres(robot_, field, {waypoints().front(), waypoints().back()}, false, ends);
+  const double bar = std::max(0.0, std::min(cfg_.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1))));
+  const detail::PathCheck c = detail::check_path(robot_, field, checker_.get(), waypoints(), cfg_.check_step_m, bar);
   ChompResult r;
   r.min_clearance_m = c.min_clearance_m;
   r.worst_sphere = c.worst_sphere;
   r.self_collision = c.self_collision;
   r.static_collision = c.static_collision;
-  // The field's error near thin parts (a 2 cm pole) reaches ~1.5 cm: a trajectory only just clear in
-  // the field is not trusted. The fixed ends bound what is reachable, so the bar is at most half their
-  // clearance (a start 1 cm from the table still plans).
-  SphereBatch ends;
-  evaluate_spheres(robot_, field, {waypoints().front(), waypoints().back()}, false, ends);
-  const double bar = std::min(cfg_.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1)));
-  r.success = c.ok && c.min_clearance_m > std::max(0.0, bar);
+  r.success = c.ok && c.min_clearance_m > bar;
   return r;
 }
 

@@ -8,7 +8,7 @@
 namespace idmp::plan::detail {
 
 PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
-                     const std::vector<Eigen::VectorXd>& waypoints, double step_m) {
+                     const std::vector<Eigen::VectorXd>& waypoints, double step_m, double floor_m) {
   // Between two states at most `coarse` of sphere travel apart (RobotModel::sphere_speed_bound), every
   // point is within coarse/2 of travel from one of them. A 1-Lipschitz clearance above coarse/2 at both
   // ends therefore certifies the segment; capsule gaps change at most twice as fast (both links move).
@@ -42,7 +42,14 @@ PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const 
                            std::min(tc[k], tc[k + 1]) > 0.5 * coarse;
     if (certified) continue;
     const std::vector<Eigen::VectorXd> seg = densify(robot, {cs[k], cs[k + 1]}, step_m);
-    fine.insert(fine.end(), seg.begin() + 1, seg.end() - 1);  // interior states only
+    // Interior states only, each unless the nearer coarse state's clearance bounds it above the floor.
+    const double travel = seg.size() > 1 ? robot.sphere_speed_bound_m_per_rad().dot((seg[1] - seg[0]).cwiseAbs()) : 0.0;
+    for (std::size_t i = 1; i + 1 < seg.size(); ++i) {
+      const double da = static_cast<double>(i) * travel, db = static_cast<double>(seg.size() - 1 - i) * travel;
+      const bool bounded = std::max(fc[k] - da, fc[k + 1] - db) > floor_m && std::max(sc[k] - 2 * da, sc[k + 1] - 2 * db) > 0 &&
+                           std::max(tc[k] - da, tc[k + 1] - db) > 0;
+      if (!bounded) fine.push_back(seg[i]);
+    }
   }
   out.refined_states = static_cast<int>(fine.size());
   if (!fine.empty()) {

@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by plan() and InteractivePlanner (private to libplan).
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,8 +19,12 @@ struct PathCheck {
   bool self_collision = false, static_collision = false;
   int refined_states = 0;
 };
+/// A refined state whose bound from the two coarse states around it is above floor_m (field; self and
+/// static contact: above 0) is not visited: whether min_clearance_m > floor_m (and ok) comes out the
+/// same, only min_clearance_m may be larger. The default visits every refined state.
 PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker* checker,
-                     const std::vector<Eigen::VectorXd>& waypoints, double step_m);
+                     const std::vector<Eigen::VectorXd>& waypoints, double step_m,
+                     double floor_m = std::numeric_limits<double>::infinity());
 
 /// CHOMP initial guesses as polylines (start, [via,] goal), the straight line first; at most count.
 std::vector<std::vector<Eigen::VectorXd>> chomp_initial_guesses(const RobotModel& robot, const Eigen::VectorXd& start,
