@@ -77,6 +77,7 @@ std::vector<Eigen::VectorXd> exact_rrtconnect(const RobotModel& m, std::shared_p
   from_eigen(b, g.get());
   pdef->setStartAndGoalStates(s, g);
   ompl::geometric::RRTConnect rrt(si);
+  if (OmplConfig{}.range_rad > 0) rrt.setRange(OmplConfig{}.range_rad);  // the field planner's range: only the checker differs
   rrt.setProblemDefinition(pdef);
   rrt.setup();
   if (rrt.solve(ob::timedPlannerTerminationCondition(time_s)) != ob::PlannerStatus::EXACT_SOLUTION) return {};

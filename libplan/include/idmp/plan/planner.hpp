@@ -32,9 +32,10 @@ struct OmplConfig {
   double min_motion_step_m = 0.01;
   double solve_time_s = 5.0;
   /// RRTConnect's edge length (joint-space distance). 0: OMPL's default, 20% of the space's extent, i.e.
-  /// 5.8 rad on a UR5 whose joints turn +-2 pi: such edges mostly collide, and each costs a long motion
-  /// check first. In the workcell benchmark 1 rad solved 9 of 10 hard cells where the default solved 7.
-  double range_rad = 1.0;
+  /// 5.8 rad on a UR5 whose joints turn +-2 pi. In the workcell benchmark 1 rad solved 9 of 10 hard cells
+  /// where the default solved 7, but in the full 100-cell run it gave one false success (a path that the
+  /// field saw clear and FCL did not), so it is not the default (perf/RESULTS.md section 27).
+  double range_rad = 0.0;
   bool simplify = true;             ///< shortcut + smooth the solution (re-validated by the checker)
   double simplify_time_s = 0.2;     ///< bound on the simplification
   std::uint32_t seed = 1;           ///< OMPL's global RNG seed, set once per process (0: leave unseeded)
