@@ -56,6 +56,7 @@ void ChompConfig::validate() const {
   if (roadmap_after_guesses < 0) bad("roadmap_after_guesses");
   if (hopeless_iterations < 1) bad("hopeless_iterations");
   if (!(hopeless_depth_m >= 0) || !std::isfinite(hopeless_depth_m)) bad("hopeless_depth_m");
+  if (seed_smoothing_iterations < 0) bad("seed_smoothing_iterations");
   if (!(ompl_seed_time_s >= 0) || !std::isfinite(ompl_seed_time_s)) bad("ompl_seed_time_s");
   if (!(target_clearance_m >= 0)) bad("target_clearance_m");
   if (!(success_clearance_m >= 0) || !std::isfinite(success_clearance_m)) bad("success_clearance_m");
@@ -127,7 +128,17 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
       if (abandon_on_stall) break;
     }
     // Still deep inside after a few updates: a local minimum across an obstacle, not worth the budget.
-    if (abandon_on_stall && iterations == cfg_.hopeless_iterations && wp_min < -cfg_.hopeless_depth_m) break;
+    // It fails at a waypoint already, so the interpolated check (the cost of several iterations) is
+    // skipped: the result names that waypoint's worst sphere.
+    if (abandon_on_stall && iterations == cfg_.hopeless_iterations && wp_min < -cfg_.hopeless_depth_m) {
+      for (int k = 0; k < batch_.num_configs; ++k) {
+        int s = -1;
+        if (batch_.min_clearance(k, &s) == wp_min) r.worst_sphere = s;
+      }
+      r.min_clearance_m = wp_min;
+      have_check = true;
+      break;
+    }
     obs = update(smooth);
   }
   if (!have_check) r = check(field);
@@ -286,19 +297,19 @@ void ChompPlanner::advance(double waypoints) {
 }
 
 ChompResult ChompPlanner::check(const FieldSnapshot& field) {
-  const detail::PathCheck c = detail::check_path(robot_, field, checker_.get(), waypoints(), cfg_.check_step_m);
+  // The field's error near thin parts (a 2 cm pole) reaches ~1.5 cm: a trajectory only just clear in
+  // the field is not trusted. The fixed ends bound what is reachable, so the bar is at most half their
+  // clearance (a start 1 cm from the table still plans). States bounded above the bar need no visit.
+  SphereBatch ends;
+  evaluate_spheres(robot_, field, {waypoints().front(), waypoints().back()}, false, ends);
+  const double bar = std::max(0.0, std::min(cfg_.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1))));
+  const detail::PathCheck c = detail::check_path(robot_, field, checker_.get(), waypoints(), cfg_.check_step_m, bar);
   ChompResult r;
   r.min_clearance_m = c.min_clearance_m;
   r.worst_sphere = c.worst_sphere;
   r.self_collision = c.self_collision;
   r.static_collision = c.static_collision;
-  // The field's error near thin parts (a 2 cm pole) reaches ~1.5 cm: a trajectory only just clear in
-  // the field is not trusted. The fixed ends bound what is reachable, so the bar is at most half their
-  // clearance (a start 1 cm from the table still plans).
-  SphereBatch ends;
-  evaluate_spheres(robot_, field, {waypoints().front(), waypoints().back()}, false, ends);
-  const double bar = std::min(cfg_.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1)));
-  r.success = c.ok && c.min_clearance_m > std::max(0.0, bar);
+  r.success = c.ok && c.min_clearance_m > bar;
   return r;
 }
 
