@@ -35,7 +35,7 @@ constexpr double kPad_m = 0.5;  // the query grid covers the reference union's b
 const std::vector<Band> kBands{{0.0, 0.1}, {0.1, 0.5}, {0.5, 1.0}};
 
 struct Args {
-  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache = "/tmp/eval_real_cache", config, dump;
+  std::string data = IDMP_SHARED_DATA_DIR "/7scenes-redkitchen", format = "7scenes", out, cache = "/tmp/eval_real_cache", config, dump, dump_cov;
   std::size_t first = 0, last = 500;  // frames [first, last), clamped to the sequence
   std::vector<double> resolutions{0.02, 0.05};
   long threads = 2;
@@ -49,7 +49,8 @@ const char* kUsage =
     "usage: eval_real [--data DIR] [--format 7scenes|auto|...] [--frames A:B] [--resolutions 0.02,0.05]\n"
     "                 [--threads N] [--grid-m 0.05] [--ref-voxel-m 0.005] [--perturb-poses SIGMA_M,SIGMA_DEG]\n"
     "                 [--dropout P] [--seed N] [--cache DIR] [--config MAPPER.json]\n"
-    "                 [--ref-min-frames N] [--dump-points POINTS.csv] [--out RESULT.json]\n"
+    "                 [--ref-min-frames N] [--dump-points POINTS.csv] [--dump-coverage PREFIX]\n"
+    "                 [--out RESULT.json]\n"
     "  --frames A:B          frames A..B-1 (default 0:500, clamped to the sequence)\n"
     "  --perturb-poses S,D   mapper input only: each frame's pose times an independent random rigid error\n"
     "                        whose translation / rotation magnitudes have RMS S metres / D degrees (isotropic\n"
@@ -63,7 +64,9 @@ const char* kUsage =
     "                        --config F --resolution R`); default: MapperConfig{}.at_resolution(R)\n"
     "  --ref-min-frames N    reference keeps only 5 mm voxels hit by >= N frames (default 1 = every pixel;\n"
     "                        2+ drops one-frame outlier blobs; the baseline unions keep every pixel)\n"
-    "  --dump-points F.csv   every scored query: res_m,x,y,z,ref_m,union_m,field_m,train_m (to locate errors)\n";
+    "  --dump-points F.csv   every scored query: res_m,x,y,z,ref_m,union_m,field_m,train_m (to locate errors)\n"
+    "  --dump-coverage P     per resolution R (cm): P_R.union.csv (x,y,z,train_m: every union voxel's centroid and\n"
+    "                        its distance to the nearest training point) and P_R.train.csv (x,y,z: training points)\n";
 
 double number(const std::string& k, const std::string& v, double lo, double hi) {
   std::size_t pos = 0;
@@ -97,6 +100,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--cache") a.cache = v == "none" ? "" : v;
     else if (k == "--config") a.config = v;
     else if (k == "--dump-points") a.dump = v;
+    else if (k == "--dump-coverage") a.dump_cov = v;
     else if (k == "--ref-min-frames") a.ref_min_frames = static_cast<std::uint32_t>(number(k, v, 1, 1e6));
     else if (k == "--threads") a.threads = static_cast<long>(number(k, v, 1, 256));
     else if (k == "--grid-m") a.grid_m = number(k, v, 0.005, 10);
@@ -165,6 +169,27 @@ void print_rows(const std::vector<Row>& rows) {
     if (nonfinite) std::printf("  (%zu non-finite answers left out)", nonfinite);
     std::printf("\n");
   }
+}
+
+// Where the map misses the union (coverage diagnosis, RESULTS.md section 30): the union voxels with their
+// distance to the map, and the map's points.
+void dump_coverage(const std::string& prefix, double res, const Eigen::Matrix3Xd& union_pts, const std::vector<double>& d_m,
+                   const Eigen::Matrix3Xd& train) {
+  const std::string base = prefix + "_" + std::to_string(static_cast<int>(std::lround(res * 100)));
+  std::ofstream u(base + ".union.csv"), t(base + ".train.csv");
+  char line[128];
+  u << "x,y,z,train_m\n";
+  for (Eigen::Index i = 0; i < union_pts.cols(); ++i) {
+    std::snprintf(line, sizeof line, "%.5f,%.5f,%.5f,%.5f\n", union_pts(0, i), union_pts(1, i), union_pts(2, i),
+                  d_m[static_cast<std::size_t>(i)]);
+    u << line;
+  }
+  t << "x,y,z\n";
+  for (Eigen::Index i = 0; i < train.cols(); ++i) {
+    std::snprintf(line, sizeof line, "%.5f,%.5f,%.5f\n", train(0, i), train(1, i), train(2, i));
+    t << line;
+  }
+  if (!u || !t) throw InvalidInput(base + ".*.csv: cannot write");
 }
 
 }  // namespace
@@ -298,6 +323,7 @@ int main(int argc, char** argv) try {
     // Coverage: union voxels with a training point within one resolution of the centroid.
     const std::vector<double> d_union_to_train = train_nn.distances_m(union_pts);
     const double coverage = 1.0 - share_above(d_union_to_train, res);
+    if (!a.dump_cov.empty()) dump_coverage(a.dump_cov, res, union_pts, d_union_to_train, mapper.training_points());
     const std::vector<double> d_train_to_ref = ref_nn.distances_m(mapper.training_points());
     const double off_surface = share_above(d_train_to_ref, 2 * res);
     print_rows(rows);

@@ -165,67 +165,7 @@ TEST(MapperDynamic, RegionSeenOnlyByCameraBIsUpdatedFromB) {
   for (Eigen::Index i = 0; i < PA.cols(); ++i) EXPECT_LT(PA(0, i), 0.6);
 }
 
-// Fusion keeps a running mean of each voxel's per-frame centroids (test_mapper_fusion.cpp). On a noisy
-// floor the samples of one frame spread over the neighbouring voxel layers, and the map keeps a point per
-// observed layer, as a voxel union of the pixels does (the real-data reference of perf/RESULTS.md
-// section 25 scores such a map best). Repeated views must not push the layers farther out: one-sided
-// samples of a layer average to that layer, never beyond it. Measured both with the floor in the middle
-// of a voxel layer and on a voxel border (z = 0, the common world frame).
-double mean_abs_z_after(double floor_z_m, int frames, double* first_frame) {
-  sim::Scenario sc;
-  sc.frames = frames;
-  sc.objects.push_back({"floor", sim::PlaneShape{0.8, 0.8}, sim::Motion::fixed(at({0, 0, floor_z_m}))});
-  sc.cameras.push_back(camera({0, -0.2, 1.0 + floor_z_m}, {0, 0, floor_z_m}, 0.006, 9));
-  sim::Simulator s(sc);
-  MapperConfig cfg;
-  cfg.depth_noise_m_per_m2 = 0.006;  // the sensor's model: 6 mm at 1 m (the default is a Kinect's 1.5 mm)
-  Mapper m(cfg);
-  auto mean_abs_z = [&]() { return (m.training_points().row(2).array() - floor_z_m).abs().mean(); };
-  m.update(s.render_all(0));
-  *first_frame = mean_abs_z();
-  for (int f = 1; f < sc.frames; ++f) m.update(s.render_all(f));
-  return mean_abs_z();
-}
-
-TEST(MapperDynamic, RepeatedNoisyViewsDoNotThickenTheSurface) {
-  for (double z : {0.01, 0.0}) {
-    double one = 0;
-    const double many = mean_abs_z_after(z, 15, &one);
-    std::printf("floor at z = %.0f mm: mean |z| of training points %.2f mm after 1 frame, %.2f mm after 15\n", 1e3 * z,
-                1e3 * one, 1e3 * many);
-    EXPECT_LT(many, 1.15 * one) << z;
-    EXPECT_LT(many, 2 * 0.006) << z;  // within two sigma of the surface on average
-  }
-}
-
-// A static floor 3 m away with range-squared depth noise (sigma ~1.5 cm, close to the 2 cm resolution).
-// The map keeps a point for every observed surface voxel, so noise widens it at first; but samples
-// within 3 sigma along their ray of a mapped point count as that surface, so it stops growing (no layer
-// after layer) and noise removes nothing.
-TEST(MapperDynamic, StaticNoisySurfaceAtRangeDoesNotGrowTheMap) {
-  sim::Scenario sc;
-  sc.frames = 30;
-  sc.objects.push_back({"floor", sim::PlaneShape{1.5, 1.5}, sim::Motion::fixed(at({0, 0, 0}))});
-  sim::SimCamera cam = camera({0, -2.0, 2.2}, {0, 0, 0}, 0.001, 21);
-  cam.noise_sigma_per_m2 = 0.0015;
-  sc.cameras.push_back(cam);
-  sim::Simulator s(sc);
-  Mapper m;
-  m.update(s.render_all(0));
-  const auto first = m.training_points().cols();
-  std::size_t removed = 0;
-  Eigen::Index mid = 0;
-  for (int f = 1; f < sc.frames; ++f) {
-    removed += m.update(s.render_all(f)).removed;
-    if (f == 19) mid = m.training_points().cols();
-  }
-  const auto last = m.training_points().cols();
-  std::printf("noisy floor at 3 m: %ld training points after 1 frame, %ld after 20, %ld after %d, %zu removed\n",
-              static_cast<long>(first), static_cast<long>(mid), static_cast<long>(last), sc.frames, removed);
-  EXPECT_LT(static_cast<double>(last), 1.15 * static_cast<double>(first));
-  EXPECT_LT(static_cast<double>(last - mid), 0.05 * static_cast<double>(first));  // saturated: no new layers
-  EXPECT_LT(static_cast<double>(removed), 0.02 * static_cast<double>(first));   // noise is not motion
-}
+// Static noisy surfaces (repeated near views, a far floor): test_mapper_fusion.cpp.
 
 TEST(MapperDynamic, BrokenPoseOrSizeIsRejectedAndChangesNothing) {
   sim::Scenario sc;

@@ -29,23 +29,27 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
       if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), ray = (c - k).normalized();
     const double sigma3 = cameras_W.empty() ? 0.0 : 3.0 * p.noise_m_per_m2 * r2;
     const double tol = std::max(p.normal_tol_m, sigma3);
-    // A point of the same surface: within tol along dir, within the tangent radius across it.
-    // Across the ray the search allows 3/4 of the noise too (the in-plane share of the scatter at oblique views).
-    auto same_surface = [&](const Eigen::Vector3d& dir, double reach, double across2) {
-      const double step = 0.5 * p.voxel_m;
-      for (double t = step; t <= reach + 1e-12; t += step)
-        for (double s : {-t, t}) {
-          const PointId q = index.find(c + s * dir, nrm, normal_of);
-          if (q == SurfaceIndex::kNone) continue;
-          const Eigen::Vector3d r = store.position(q) - c;
-          const double along = r.dot(dir);
-          if (std::abs(along) <= tol && r.squaredNorm() - along * along <= across2) return q;
+    // Within a voxel of noise every observed voxel keeps its own point, like the pixel union: matching a
+    // neighbouring voxel's point along the normal (as sessions 4-6 did) left 6% of the observed surface
+    // voxels of 7-Scenes without a point and cost 0.1 cm of median error (perf/RESULTS.md section 30).
+    if (!(sigma3 > p.voxel_m)) return;
+    // Beyond, depth noise alone scatters one surface over several voxels along the ray: a point of the
+    // same surface within tol along the ray and within the tangent radius across it (or 3/4 of the noise:
+    // the in-plane share of the scatter at oblique views) stands for the sample.
+    const double across2 = std::max(rt2, 0.5625 * sigma3 * sigma3);
+    PointId q = SurfaceIndex::kNone;
+    const double step = 0.5 * p.voxel_m;
+    for (double t = step; t <= sigma3 + 1e-12 && q == SurfaceIndex::kNone; t += step)
+      for (double s : {-t, t}) {
+        const PointId cand = index.find(c + s * ray, nrm, normal_of);
+        if (cand == SurfaceIndex::kNone) continue;
+        const Eigen::Vector3d r = store.position(cand) - c;
+        const double along = r.dot(ray);
+        if (std::abs(along) <= tol && r.squaredNorm() - along * along <= across2) {
+          q = cand;
+          break;
         }
-      return SurfaceIndex::kNone;
-    };
-    const bool has_normal = nrm.squaredNorm() > 0.25;
-    PointId q = same_surface(has_normal ? Eigen::Vector3d(nrm.normalized()) : ray, std::min(tol, 1.5 * p.voxel_m), rt2);
-    if (q == SurfaceIndex::kNone && sigma3 > p.voxel_m) q = same_surface(ray, sigma3, std::max(rt2, 0.5625 * sigma3 * sigma3));
+      }
     if (q != SurfaceIndex::kNone) {
       novel[u] = 0;
       if (matches) (*matches)[u] = {q, false};

@@ -137,14 +137,13 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
   return counts;
 }
 
-// Fusion: every represented sample pulls its map point towards it, a running mean over the updates that
-// saw the point (capped at fuse_max_observations, so a slowly drifting surface is still followed). A
-// sample of the point's own voxel moves it in 3D, and the mean of a voxel's per-frame centroids is the
-// voxel union's centroid: evenly spread points on the surface (docs/method.md, fusion). A sample of a
-// neighbouring voxel moves it only along the surface normal (the sample's, else its camera ray), so
-// the points keep their voxels. Fusing towards the Frustum Field's zero level instead pulled points off
-// noise-free surfaces: the GP distance of sparse samples is not zero between them. Returns the moved count.
-std::size_t fuse_samples(const MapperConfig& cfg, std::span<const Eigen::Vector3d> cams, const FramePoints& samples,
+// Fusion: the samples of a point's own voxel pull it towards them, a running mean over the updates that
+// saw the point (capped at fuse_max_observations, so a slowly drifting surface is still followed). The
+// mean of a voxel's per-frame centroids is the voxel union's centroid, and it stays inside the voxel, so
+// every observed surface voxel keeps its point (docs/method.md, fusion). Fusing towards the Frustum
+// Field's zero level instead pulled points off noise-free surfaces: the GP distance of sparse samples is
+// not zero between them. Returns the moved count.
+std::size_t fuse_samples(const MapperConfig& cfg, const FramePoints& samples,
                          const std::vector<SampleMatch>& matches, MapState& map) {
   const PointStore& store = FieldAccess::store(map.field);
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
@@ -154,19 +153,10 @@ std::size_t fuse_samples(const MapperConfig& cfg, std::span<const Eigen::Vector3
     if (m.id == SurfaceIndex::kNone) continue;
     const Eigen::Vector3d c = samples.points_W.col(static_cast<Eigen::Index>(j));
     const Eigen::Vector3d delta = c - store.position(m.id);
-    if (m.same_voxel) {
-      pulls.emplace_back(m.id, delta);
-      continue;
-    }
-    Eigen::Vector3d dir = samples.normals_W.col(static_cast<Eigen::Index>(j));
-    if (dir.squaredNorm() < 0.25) {  // no normal: the nearest camera's ray
-      double r2 = std::numeric_limits<double>::infinity();
-      for (const auto& k : cams)
-        if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), dir = c - k;
-    }
-    if (dir.squaredNorm() == 0) continue;
-    dir.normalize();
-    pulls.emplace_back(m.id, delta.dot(dir) * dir);
+    // A far-range sample represented by a point of another voxel (the noise match along the ray) does
+    // not pull it: pulls across voxels moved 1.6% of the observed surface voxels' points out of them on
+    // 7-Scenes (perf/RESULTS.md section 30). That voxel's own samples average the noise.
+    if (m.same_voxel) pulls.emplace_back(m.id, delta);
   }
   // Deterministic: per point, the mean of its pulls in sample order.
   std::stable_sort(pulls.begin(), pulls.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -202,7 +192,7 @@ std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> fr
   const std::vector<char> fresh = detail::novel_samples(
       samples, store, map.index, cams,
       {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2}, &matches);
-  fused = fuse_samples(cfg, cams, samples, matches, map);
+  fused = fuse_samples(cfg, samples, matches, map);
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
