@@ -31,10 +31,10 @@ struct MapperConfig {
   double eta_dyn_m = MapperRatios::eta_dyn * FieldConfig::kDefaultResolution_m;
   double visibility_margin_m = MapperRatios::visibility_margin * FieldConfig::kDefaultResolution_m;
   /// The map keeps one point per observed surface voxel of the training resolution and orientation
-  /// (a voxel union of every frame, fused by a running mean). Where 3 sigma of depth noise exceeds half
-  /// a voxel, a sample first looks along its camera ray within 3 sigma for a point of the same surface
-  /// within this radius of the ray, and fuses into it: noise alone must not stack a far wall into a
-  /// slab of voxels.
+  /// (a voxel union of every frame; each point is the running mean of its own voxel's samples). Where
+  /// 3 sigma of depth noise exceeds a voxel, a sample of an empty voxel first looks along its camera ray
+  /// within 3 sigma for a point of the same surface within this radius of the ray (or 3/4 of 3 sigma)
+  /// and is represented by it: noise alone must not stack a far wall into a slab of voxels.
   double insert_tangent_radius_m = MapperRatios::insert_tangent_radius * FieldConfig::kDefaultResolution_m;
   /// Depth noise model of the sensors, sigma(range) = depth_noise_m_per_m2 * range^2 (structured
   /// light and stereo grow quadratically; Kinect-class ~0.0015-0.002). Thresholds never go below
