@@ -180,8 +180,9 @@ std::size_t fuse_samples(const MapperConfig& cfg, const FramePoints& samples,
   return moved.size();
 }
 
-// Insertion: one point per observed surface voxel (and orientation), unless a point of a neighbouring
-// voxel already stands for the same surface. Returns how many points it inserted.
+// Insertion: one point per observed surface voxel (and orientation); at far range (3 sigma of noise
+// beyond a voxel) unless a point of another voxel on the sample's ray stands for the same surface.
+// Returns how many points it inserted.
 std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
                          MapState& map, std::size_t& fused) {
   const PointStore& store = FieldAccess::store(map.field);
