@@ -58,6 +58,18 @@ double rms_nearest_error(const Eigen::Matrix3Xd& P, const Eigen::Matrix3Xd& Q, c
   return std::sqrt(sq / static_cast<double>(Q.cols()));
 }
 
+// Adds a camera circling the scene once per frame by step_rad (step keyframes at t = frame): every frame
+// samples each voxel at a different pixel phase.
+void add_circling_camera(sim::Scenario& sc, sim::SimCamera cam, double step_rad, double radius_m, double height_m) {
+  std::vector<sim::Keyframe> keys;
+  for (int k = 0; k < sc.frames; ++k) {
+    const double a = step_rad * k;
+    keys.push_back({static_cast<double>(k), sim::look_at({radius_m * std::cos(a), radius_m * std::sin(a), height_m}, {0, 0, 0.1})});
+  }
+  cam.motion = sim::Motion::keyframed(keys, sim::Motion::Interpolation::Step);
+  sc.cameras.push_back(cam);
+}
+
 TEST(MapperFusion, PointsConvergeToTheVoxelUnionOfEveryPixel) {
   sim::Scenario sc;
   sc.frames = 24;
@@ -65,15 +77,7 @@ TEST(MapperFusion, PointsConvergeToTheVoxelUnionOfEveryPixel) {
   sc.objects.push_back({"floor", sim::PlaneShape{0.7, 0.7}, sim::Motion::fixed(at({0, 0, 0.013}))});
   sc.objects.push_back({"ball", sim::SphereShape{0.17}, sim::Motion::fixed(at({0.05, 0.1, 0.2}))});
   sc.objects.push_back({"box", sim::BoxShape{{0.12, 0.08, 0.1}}, sim::Motion::fixed(at({-0.3, -0.15, 0.113}))});
-  // A camera circling the scene: every frame samples each voxel at a different pixel phase.
-  std::vector<sim::Keyframe> keys;
-  for (int k = 0; k < sc.frames; ++k) {
-    const double a = 0.26 * k;
-    keys.push_back({static_cast<double>(k), sim::look_at({1.1 * std::cos(a), 1.1 * std::sin(a), 0.9}, {0, 0, 0.1})});
-  }
-  sim::SimCamera cam = camera({1, 0, 1}, {0, 0, 0}, 0.0, 3);
-  cam.motion = sim::Motion::keyframed(keys, sim::Motion::Interpolation::Step);
-  sc.cameras.push_back(cam);
+  add_circling_camera(sc, camera({1, 0, 1}, {0, 0, 0}, 0.0, 3), 0.26, 1.1, 0.9);
   sim::Simulator s(sc);
 
   MapperConfig cfg;  // defaults: 2 cm
@@ -142,15 +146,9 @@ TEST(MapperFusion, EveryObservedSurfaceVoxelHoldsAPoint) {
   sc.objects.push_back({"floor", sim::PlaneShape{0.7, 0.7}, sim::Motion::fixed(at({0, 0, 0.004}))});
   sc.objects.push_back({"ball", sim::SphereShape{0.15}, sim::Motion::fixed(at({0.1, 0.1, 0.15}))});
   sc.objects.push_back({"box", sim::BoxShape{{0.14, 0.1, 0.12}}, sim::Motion::fixed(at({-0.25, -0.15, 0.124}))});
-  std::vector<sim::Keyframe> keys;
-  for (int k = 0; k < sc.frames; ++k) {
-    const double a = 0.4 * k;
-    keys.push_back({static_cast<double>(k), sim::look_at({1.2 * std::cos(a), 1.2 * std::sin(a), 1.0}, {0, 0, 0.1})});
-  }
   sim::SimCamera cam = camera({1, 0, 1}, {0, 0, 0}, 0.002, 11);
   cam.noise_sigma_per_m2 = 0.0015;
-  cam.motion = sim::Motion::keyframed(keys, sim::Motion::Interpolation::Step);
-  sc.cameras.push_back(cam);
+  add_circling_camera(sc, cam, 0.4, 1.2, 1.0);
   sim::Simulator s(sc);
   MapperConfig cfg;  // defaults: 2 cm, Kinect noise model (3 sigma within a voxel up to 2 m)
   Mapper m(cfg);
