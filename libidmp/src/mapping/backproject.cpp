@@ -1,5 +1,6 @@
 #include "backproject.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -22,10 +23,17 @@ constexpr std::int64_t kAxisHalf = std::int64_t(1) << (kAxisBits - 1);
 struct KeyFrame {
   Eigen::Vector3d origin_W;  // a voxel corner
   double inv;
+  // floor(x) for |x| < 2^62, exactly (std::floor is a library call on the baseline x86-64 target);
+  // larger values are clamped first, which the key's clamp below would do anyway.
+  static std::int64_t floor_i64(double x) {
+    x = std::clamp(x, -4.0e18, 4.0e18);
+    const auto c = static_cast<std::int64_t>(x);  // rounds towards zero
+    return c - (static_cast<double>(c) > x ? 1 : 0);
+  }
   std::uint64_t key(const Eigen::Vector3d& p_W, unsigned camera) const {
     std::uint64_t k = 0;
     for (int a = 0; a < 3; ++a) {
-      const auto c = static_cast<std::int64_t>(std::floor((p_W[a] - origin_W[a]) * inv));
+      const std::int64_t c = floor_i64((p_W[a] - origin_W[a]) * inv);
       k = k << kAxisBits | static_cast<std::uint64_t>(std::clamp<std::int64_t>(c + kAxisHalf, 0, 2 * kAxisHalf - 1));
     }
     return k << kCameraBits | (camera & ((1u << kCameraBits) - 1));
@@ -40,38 +48,6 @@ int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
 }
 
 namespace {
-struct PixelGeometry {
-  const DepthFrame& f;
-  const BackprojectParams& bp;
-  bool valid(float z) const { return z > f.intrinsics.depth_min_m && z < f.intrinsics.depth_max_m; }
-  double edge(double z) const { return bp.edge_ratio * z + 4.0 * bp.noise_m_per_m2 * z * z; }
-  Eigen::Vector3d ray(int u, int v, double z) const {
-    const auto& K = f.intrinsics;
-    return {(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z};
-  }
-  // Tangent along one image axis from the smoother side: false when neither side gives one. flying is
-  // set when both neighbours exist and both lie beyond the edge threshold.
-  bool tangent(int u, int v, double z, int du, int dv, Eigen::Vector3d& t, bool& flying) const {
-    const auto& K = f.intrinsics;
-    const double tol = edge(z);
-    double best = tol;
-    int side = 0, seen = 0;
-    for (int s = -1; s <= 1; s += 2) {
-      const int un = u + s * du, vn = v + s * dv;
-      if (un < 0 || vn < 0 || un >= K.width || vn >= K.height) continue;
-      const float zn = f.depth.at(un, vn);
-      if (!valid(zn)) continue;
-      ++seen;
-      const double jump = std::abs(zn - z);
-      if (jump <= best) best = jump, side = s;
-    }
-    flying = seen == 2 && side == 0;
-    if (side == 0) return false;
-    t = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;
-    return true;
-  }
-};
-
 bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
   for (const RobotSphere& s : bp.mask_W) {
     const double r = s.radius_m + bp.mask_margin_m;
@@ -80,40 +56,108 @@ bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
   return false;
 }
 
-// Rows [v0, v1) of one frame into acc. Neighbouring pixels mostly share a voxel, so a run of equal
-// keys is summed locally and added to the table once.
-void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, int stride, unsigned camera, const KeyFrame& kf,
-                     int v0, int v1, VoxelAccumulator& acc) {
-  const PixelGeometry px{f, bp};
+// Per frame: the ray of every column and row on the z = 1 plane, (u - cx) / fx and (v - cy) / fy.
+// x * z is then the same double as (u - cx) / fx * z, without two divisions per ray (three rays per
+// pixel: its own and its two tangent neighbours').
+struct RayTable {
+  std::vector<double> x_of_u, y_of_v;
+  void build(const PinholeIntrinsics& K) {
+    x_of_u.resize(static_cast<std::size_t>(K.width));
+    y_of_v.resize(static_cast<std::size_t>(K.height));
+    for (int u = 0; u < K.width; ++u) x_of_u[static_cast<std::size_t>(u)] = (u - K.cx) / K.fx;
+    for (int v = 0; v < K.height; ++v) y_of_v[static_cast<std::size_t>(v)] = (v - K.cy) / K.fy;
+  }
+};
+
+// The smoother of the two neighbours along one image axis, zl at -1 and zh at +1 (has_l / has_h: on the
+// image): -1, +1, or 0 when neither lies within tol. flying: both are valid and both jump beyond tol (a
+// mixed pixel between two surfaces). Ties go to +1: the second side's jump is accepted when <= the
+// first's. Written without branches: on noisy depth the choice is a coin flip for the predictor.
+struct Side {
+  int side;
+  bool flying;
+};
+inline Side smoother(float zl, bool has_l, float zh, bool has_h, double z, double tol, double zmin, double zmax) {
+  constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
+  const bool vl = has_l && zl > zmin && zl < zmax, vh = has_h && zh > zmin && zh < zmax;
+  const double jl = vl ? std::abs(zl - z) : kNever, jh = vh ? std::abs(zh - z) : kNever;
+  const bool take_l = jl <= tol;
+  const bool take_h = jh <= (take_l ? jl : tol);
+  return {take_h ? 1 : (take_l ? -1 : 0), vl && vh && !take_l && !take_h};
+}
+
+// Rows [v0, v1) of one frame into acc, one row in three passes: (1) the pixel tests and tangents,
+// (2) normals and the world transform, (3) keys and voxel sums. Pass 2 has no data-dependent branch,
+// so the out-of-order core overlaps the square roots and divisions of many pixels; in one loop the
+// mispredicted branches of passes 1 and 3 (noisy edges, run ends) kept flushing them. Neighbouring
+// pixels mostly share a voxel, so a run of equal keys is summed locally and added to the table once.
+struct Sample {
+  Eigen::Vector3d p, n;  // pass 1: p_C and the tangents' cross product (zero without both); pass 2: p_W, n_W
+  std::uint64_t key;     // pass 2
+};
+
+void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const RayTable& rays, int stride, unsigned camera,
+                     const KeyFrame& kf, int v0, int v1, VoxelAccumulator& acc) {
+  const auto& K = f.intrinsics;
+  const int W = K.width, H = K.height;
+  const double zmin = K.depth_min_m, zmax = K.depth_max_m;
+  const double edge_ratio = bp.edge_ratio, edge_quad = 4.0 * bp.noise_m_per_m2;  // edge(z) = r z + 4 sigma(z)
+  const double* xs = rays.x_of_u.data();
   const Eigen::Matrix3d R = f.T_W_C.linear();
   const Eigen::Vector3d t = f.T_W_C.translation();
+  const bool masked = !bp.mask_W.empty();
+  std::vector<Sample> row_samples(static_cast<std::size_t>(W / stride + 1));
   std::uint64_t run_key = 0;
   VoxelSum run;
   for (int v = v0; v < v1; v += stride) {
-    for (int u = 0; u < f.intrinsics.width; u += stride) {
-      const double z = f.depth.at(u, v);
-      if (!px.valid(static_cast<float>(z))) continue;  // also rejects NaN
-      Eigen::Vector3d tu = Eigen::Vector3d::Zero(), tv = Eigen::Vector3d::Zero();
-      bool fly_u = false, fly_v = false;
-      const bool has_u = px.tangent(u, v, z, 1, 0, tu, fly_u), has_v = px.tangent(u, v, z, 0, 1, tv, fly_v);
-      if (fly_u || fly_v) continue;
-      const Eigen::Vector3d p_C = px.ray(u, v, z);
-      Eigen::Vector3d n_C = Eigen::Vector3d::Zero();
-      if (has_u && has_v) {
-        n_C = tu.cross(tv);
-        const double len = n_C.norm();
-        n_C = len > 0.0 ? Eigen::Vector3d(n_C / len) : Eigen::Vector3d::Zero();
-        if (n_C.dot(p_C) > 0.0) n_C = -n_C;  // towards the camera
+    const float* row = f.depth.depth_m.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(W);
+    const bool has_up = v > 0, has_down = v + 1 < H;
+    const float* up = has_up ? row - W : row;  // off the image: this row, flagged absent
+    const float* down = has_down ? row + W : row;
+    const double y = rays.y_of_v[static_cast<std::size_t>(v)];
+    const double y_up = has_up ? rays.y_of_v[static_cast<std::size_t>(v - 1)] : 0.0;
+    const double y_down = has_down ? rays.y_of_v[static_cast<std::size_t>(v + 1)] : 0.0;
+    Sample* out = row_samples.data();
+    std::size_t n = 0;
+    for (int u = 0; u < W; u += stride) {  // pass 1
+      const float zf = row[u];
+      if (!(zf > zmin && zf < zmax)) continue;  // also rejects NaN
+      const double z = zf;
+      const double tol = edge_ratio * z + edge_quad * z * z;
+      const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, zmin, zmax);
+      const Side sv = smoother(up[u], has_up, down[u], has_down, z, tol, zmin, zmax);
+      if (su.flying || sv.flying) continue;
+      const double x = xs[u];
+      Sample& s = out[n++];
+      s.p = Eigen::Vector3d(x * z, y * z, z);
+      s.n = Eigen::Vector3d::Zero();  // normalises to zero: no orientation, as without a tangent pair
+      if (su.side != 0 && sv.side != 0) {
+        const double zu = row[u + su.side];
+        const Eigen::Vector3d tu = (Eigen::Vector3d(xs[u + su.side] * zu, y * zu, zu) - s.p) * su.side;
+        const double zv = (sv.side < 0 ? up : down)[u];
+        const Eigen::Vector3d tv = (Eigen::Vector3d(x * zv, (sv.side < 0 ? y_up : y_down) * zv, zv) - s.p) * sv.side;
+        s.n = tu.cross(tv);
       }
-      const Eigen::Vector3d p_W = R * p_C + t;
-      if (on_robot(bp, p_W)) continue;
-      const std::uint64_t key = kf.key(p_W, camera);
+    }
+    for (std::size_t i = 0; i < n; ++i) {  // pass 2
+      Sample& s = out[i];
+      const double len = s.n.norm();
+      Eigen::Vector3d n_C = len > 0.0 ? Eigen::Vector3d(s.n / len) : Eigen::Vector3d::Zero();
+      n_C *= n_C.dot(s.p) > 0.0 ? -1.0 : 1.0;  // towards the camera (x -1 is the exact negation, without a branch)
+      s.n = R * n_C;
+      s.p = R * s.p + t;
+      s.key = kf.key(s.p, camera);
+    }
+    for (std::size_t i = 0; i < n; ++i) {  // pass 3
+      const Sample& s = out[i];
+      if (masked && on_robot(bp, s.p)) continue;
+      const std::uint64_t key = s.key;
       if (run.w > 0.0 && key != run_key) {
         acc.add(run_key, run);
         run = VoxelSum{};
       }
       run_key = key;
-      run.add(p_W, R * n_C);
+      run.add(s.p, s.n);
     }
   }
   if (run.w > 0.0) acc.add(run_key, run);
@@ -160,7 +204,8 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // in a parallel loop): such a nested call finds the tables busy and uses fresh ones.
   struct Tables {
     std::vector<VoxelAccumulator> bands;
-    std::vector<std::pair<std::uint64_t, std::uint64_t>> order;  // merge scratch
+    std::vector<RayTable> rays;  // per frame
+    MergeScratch merge;
     std::vector<VoxelSum> merged;
     bool busy = false;
   };
@@ -174,22 +219,26 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   } release{t.busy};
   std::vector<VoxelAccumulator>& acc = t.bands;
   if (acc.size() < bands.size()) acc.resize(bands.size());
-  for (std::size_t i = 0; i < bands.size(); ++i) acc[i].reset(std::min(expected / kBands + 16, kBandVoxels));
+  if (t.rays.size() < frames.size()) t.rays.resize(frames.size());
+  for (std::size_t c = 0; c < frames.size(); ++c) t.rays[c].build(frames[c].intrinsics);
   tbb::parallel_for(std::size_t(0), bands.size(), [&](std::size_t i) {
     const Band& b = bands[i];
-    accumulate_rows(*b.frame, bp, b.stride, b.camera, kf, b.v0, b.v1, acc[i]);
+    acc[i].reset(std::min(expected / kBands + 16, kBandVoxels));  // its pages are touched by the thread that fills it
+    accumulate_rows(*b.frame, bp, t.rays[b.camera], b.stride, b.camera, kf, b.v0, b.v1, acc[i]);
   });
   // Per voxel, the bands' sums merge in band order, then the cameras' unless their surfaces face
   // opposite ways.
-  merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.order, t.merged);
+  merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.merge, t.merged);
   const std::vector<VoxelSum>& merged = t.merged;
   FramePoints out;
   out.points_W.resize(3, static_cast<Eigen::Index>(merged.size()));
   out.normals_W.resize(3, static_cast<Eigen::Index>(merged.size()));
-  for (std::size_t k = 0; k < merged.size(); ++k) {
-    out.points_W.col(static_cast<Eigen::Index>(k)) = merged[k].centroid();
-    out.normals_W.col(static_cast<Eigen::Index>(k)) = merged[k].normal();
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, merged.size(), 2048), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      out.points_W.col(static_cast<Eigen::Index>(k)) = merged[k].centroid();
+      out.normals_W.col(static_cast<Eigen::Index>(k)) = merged[k].normal();
+    }
+  });
   return out;
 }
 

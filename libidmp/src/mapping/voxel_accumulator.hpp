@@ -2,6 +2,7 @@
 // Open-addressing table voxel key -> running sums of positions and normals; far cheaper than
 // std::unordered_map for ~1e5 inserts per frame, which is the hot spot of back-projection.
 #include <Eigen/Core>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <bit>
@@ -39,6 +40,7 @@ class VoxelAccumulator {
     if (cap > keys_.size()) {
       keys_.assign(cap, kEmpty);
       index_.resize(cap);
+      shift_ = 64 - std::countr_zero(cap);
     } else {
       std::fill(keys_.begin(), keys_.end(), kEmpty);
     }
@@ -48,7 +50,7 @@ class VoxelAccumulator {
   std::size_t size() const { return sums_.size(); }
   void add(std::uint64_t key, const VoxelSum& s) {
     const std::size_t mask = keys_.size() - 1;
-    std::size_t i = slot(key, mask);
+    std::size_t i = slot(key);
     while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
     if (keys_[i] == kEmpty) {  // a new voxel
       keys_[i] = key;
@@ -67,17 +69,16 @@ class VoxelAccumulator {
  private:
   static constexpr std::uint64_t kEmpty = ~0ull;
   // The top bits of the Fibonacci product depend on every key bit (the low ones only on the low bits,
-  // which left the x coordinate out of the hash).
-  static std::size_t slot(std::uint64_t key, std::size_t mask) {
-    const int bits = std::popcount(mask);
-    return bits == 0 ? 0 : static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
-  }
+  // which left the x coordinate out of the hash). shift_ = 64 - log2(capacity), kept with the table:
+  // std::popcount per add is a library call on the baseline x86-64 target.
+  std::size_t slot(std::uint64_t key) const { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_); }
   void grow() {  // only the slots move: the dense sums stay where they are
     keys_.assign(keys_.size() * 2, kEmpty);
     index_.resize(keys_.size());
+    shift_ = 64 - std::countr_zero(keys_.size());
     const std::size_t mask = keys_.size() - 1;
     for (std::size_t j = 0; j < dense_keys_.size(); ++j) {
-      std::size_t i = slot(dense_keys_[j], mask);
+      std::size_t i = slot(dense_keys_[j]);
       while (keys_[i] != kEmpty) i = (i + 1) & mask;
       keys_[i] = dense_keys_[j];
       index_[i] = static_cast<std::uint32_t>(j);
@@ -85,38 +86,79 @@ class VoxelAccumulator {
   }
   std::vector<std::uint64_t> keys_;
   std::vector<std::uint32_t> index_;
+  int shift_ = 64;
   std::vector<std::uint64_t> dense_keys_;
   std::vector<VoxelSum> sums_;
+};
+
+/// Scratch of merge_sorted, kept by the caller from frame to frame.
+struct MergeScratch {
+  using Entry = std::pair<std::uint64_t, std::uint64_t>;  // key, table << 32 | index in the table
+  std::vector<Entry> order, spare;
+  std::vector<std::size_t> chunk_begin;
+  std::vector<std::vector<VoxelSum>> chunk_out;
 };
 
 /// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
 /// depend on how the work was split into threads) and writes the sums in key order into out, where
 /// keys equal above the low `tag_bits` (one voxel, several tags) merge unless their normals point
-/// opposite ways. order is scratch; both keep their memory across calls.
-inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
-                         std::vector<std::pair<std::uint64_t, std::uint64_t>>& order, std::vector<VoxelSum>& out) {
-  order.clear();
-  for (std::size_t t = 0; t < tables.size(); ++t) {
+/// opposite ways. Each table's keys are sorted in parallel, the sorted runs merged pairwise (the order
+/// is that of one sort of (key, table, index): the entries are unique), and the voxels merged in
+/// parallel chunks that end at voxel boundaries, concatenated in key order.
+inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m, std::vector<VoxelSum>& out) {
+  using Entry = MergeScratch::Entry;
+  std::vector<std::size_t> off(tables.size() + 1, 0);
+  for (std::size_t t = 0; t < tables.size(); ++t) off[t + 1] = off[t] + tables[t].size();
+  m.order.resize(off.back());
+  m.spare.resize(off.back());
+  tbb::parallel_for(std::size_t(0), tables.size(), [&](std::size_t t) {
     const auto keys = tables[t].keys();
-    for (std::size_t i = 0; i < keys.size(); ++i) order.emplace_back(keys[i], std::uint64_t(t) << 32 | i);
+    Entry* e = m.order.data() + off[t];
+    for (std::size_t i = 0; i < keys.size(); ++i) e[i] = {keys[i], std::uint64_t(t) << 32 | i};
+    std::sort(e, e + keys.size());
+  });
+  for (std::size_t width = 1; width < tables.size(); width *= 2) {  // runs [off[a], off[a + width]) pairwise
+    const std::size_t pairs = (tables.size() + 2 * width - 1) / (2 * width);
+    tbb::parallel_for(std::size_t(0), pairs, [&](std::size_t p) {
+      const std::size_t a = 2 * width * p, b = std::min(a + width, tables.size()), c = std::min(a + 2 * width, tables.size());
+      std::merge(m.order.begin() + static_cast<std::ptrdiff_t>(off[a]), m.order.begin() + static_cast<std::ptrdiff_t>(off[b]),
+                 m.order.begin() + static_cast<std::ptrdiff_t>(off[b]), m.order.begin() + static_cast<std::ptrdiff_t>(off[c]),
+                 m.spare.begin() + static_cast<std::ptrdiff_t>(off[a]));
+    });
+    m.order.swap(m.spare);
   }
-  std::sort(order.begin(), order.end());  // by key, then table: the merge order above
+  const std::vector<Entry>& order = m.order;
+  // Chunks of about equal size, each starting at a new voxel (key above the tag bits).
+  constexpr std::size_t kChunks = 8;
+  m.chunk_begin.assign(1, 0);
+  for (std::size_t c = 1; c < kChunks; ++c) {
+    std::size_t k = std::max(order.size() * c / kChunks, m.chunk_begin.back());
+    while (k > m.chunk_begin.back() && k < order.size() && (order[k].first >> tag_bits) == (order[k - 1].first >> tag_bits)) ++k;
+    m.chunk_begin.push_back(k);
+  }
+  m.chunk_begin.push_back(order.size());
+  m.chunk_out.resize(kChunks);
+  tbb::parallel_for(std::size_t(0), kChunks, [&](std::size_t c) {
+    std::vector<VoxelSum>& dst = m.chunk_out[c];
+    dst.clear();
+    std::size_t group = 0;  // first output of the current voxel
+    std::uint64_t prev = 0;
+    bool first = true;
+    for (std::size_t k = m.chunk_begin[c]; k < m.chunk_begin[c + 1];) {
+      const std::uint64_t key = order[k].first;
+      VoxelSum s;
+      for (; k < order.size() && order[k].first == key; ++k)
+        s.add(tables[order[k].second >> 32].sums()[order[k].second & 0xffffffffu]);
+      if (first || (key >> tag_bits) != (prev >> tag_bits)) group = dst.size();
+      prev = key, first = false;
+      std::size_t j = group;
+      while (j < dst.size() && dst[j].n.dot(s.n) < 0.0) ++j;
+      if (j < dst.size()) dst[j].add(s);
+      else dst.push_back(s);
+    }
+  });
   out.clear();
-  std::size_t group = 0;  // first output of the current voxel
-  std::uint64_t prev = 0;
-  bool first = true;
-  for (std::size_t k = 0; k < order.size();) {
-    const std::uint64_t key = order[k].first;
-    VoxelSum s;
-    for (; k < order.size() && order[k].first == key; ++k)
-      s.add(tables[order[k].second >> 32].sums()[order[k].second & 0xffffffffu]);
-    if (first || (key >> tag_bits) != (prev >> tag_bits)) group = out.size();
-    prev = key, first = false;
-    std::size_t j = group;
-    while (j < out.size() && out[j].n.dot(s.n) < 0.0) ++j;
-    if (j < out.size()) out[j].add(s);
-    else out.push_back(s);
-  }
+  for (const auto& c : m.chunk_out) out.insert(out.end(), c.begin(), c.end());
 }
 
 }  // namespace idmp::detail

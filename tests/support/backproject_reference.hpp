@@ -1,0 +1,131 @@
+#pragma once
+// Reference back-projection: the algorithm of detail::backproject_downsample written the plain way
+// (one pixel at a time, divisions per ray, std::map per row band, a full sort-free merge through an
+// ordered map). It adds every voxel's samples in the same order as the library (pixel order within
+// a run, runs in pixel order within a row band, bands in order), so a correct fast path must match it
+// bit for bit. Used by test_mapping_backproject and as the baseline of perf/bench_backproject.
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <span>
+#include <vector>
+
+#include "backproject.hpp"
+
+namespace idmp::test {
+
+struct RefSum {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
+  double w = 0.0;
+  void add(const RefSum& o) { p += o.p, n += o.n, w += o.w; }
+};
+
+inline detail::FramePoints reference_backproject(std::span<const DepthFrame> frames, const detail::BackprojectParams& bp) {
+  if (frames.empty()) return {};
+  constexpr int kBands = 8, kAxisBits = 20, kCameraBits = 4;
+  constexpr std::int64_t kHalf = std::int64_t(1) << (kAxisBits - 1);
+  const Eigen::Vector3d origin = (frames[0].T_W_C.translation() / bp.voxel_m).array().floor().matrix() * bp.voxel_m;
+  const double inv = 1.0 / bp.voxel_m;
+  auto key_of = [&](const Eigen::Vector3d& p, unsigned cam) {
+    std::uint64_t k = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto c = static_cast<std::int64_t>(std::floor((p[a] - origin[a]) * inv));
+      k = k << kAxisBits | static_cast<std::uint64_t>(std::clamp<std::int64_t>(c + kHalf, 0, 2 * kHalf - 1));
+    }
+    return k << kCameraBits | cam;
+  };
+  std::vector<std::map<std::uint64_t, RefSum>> bands;
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    const DepthFrame& f = frames[c];
+    const auto& K = f.intrinsics;
+    const int stride = bp.pixel_stride > 0 ? bp.pixel_stride : detail::auto_pixel_stride(K, bp.voxel_m);
+    const int rows = (K.height + stride - 1) / stride;
+    auto valid = [&](float z) { return z > K.depth_min_m && z < K.depth_max_m; };
+    auto ray = [&](int u, int v, double z) { return Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z); };
+    const Eigen::Matrix3d R = f.T_W_C.linear();
+    const Eigen::Vector3d t = f.T_W_C.translation();
+    for (int b = 0; b < kBands; ++b) {
+      auto& table = bands.emplace_back();
+      std::uint64_t run_key = 0;
+      RefSum run;
+      auto flush = [&] {
+        if (run.w > 0.0) table[run_key].add(run);  // a new entry starts at zero, as in the library
+        run = RefSum{};
+      };
+      for (int v = rows * b / kBands * stride; v < rows * (b + 1) / kBands * stride; v += stride)
+        for (int u = 0; u < K.width; u += stride) {
+          const double z = f.depth.at(u, v);
+          if (!valid(static_cast<float>(z))) continue;
+          const double tol = bp.edge_ratio * z + 4.0 * bp.noise_m_per_m2 * z * z;
+          Eigen::Vector3d tan[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+          bool has[2] = {false, false}, flying = false;
+          for (int axis = 0; axis < 2; ++axis) {
+            const int du = axis == 0, dv = axis == 1;
+            double best = tol;
+            int side = 0, seen = 0;
+            for (int s = -1; s <= 1; s += 2) {
+              const int un = u + s * du, vn = v + s * dv;
+              if (un < 0 || vn < 0 || un >= K.width || vn >= K.height || !valid(f.depth.at(un, vn))) continue;
+              ++seen;
+              const double jump = std::abs(f.depth.at(un, vn) - z);
+              if (jump <= best) best = jump, side = s;
+            }
+            flying = flying || (seen == 2 && side == 0);
+            has[axis] = side != 0;
+            if (side != 0) tan[axis] = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;
+          }
+          if (flying) continue;
+          const Eigen::Vector3d p_C = ray(u, v, z);
+          Eigen::Vector3d n_C = Eigen::Vector3d::Zero();
+          if (has[0] && has[1]) {
+            n_C = tan[0].cross(tan[1]);
+            const double len = n_C.norm();
+            n_C = len > 0.0 ? Eigen::Vector3d(n_C / len) : Eigen::Vector3d::Zero();
+            if (n_C.dot(p_C) > 0.0) n_C = -n_C;
+          }
+          const Eigen::Vector3d p_W = R * p_C + t;
+          bool masked = false;
+          for (const RobotSphere& s : bp.mask_W) {
+            const double r = s.radius_m + bp.mask_margin_m;
+            masked = masked || (p_W - s.center_W).squaredNorm() <= r * r;
+          }
+          if (masked) continue;
+          const std::uint64_t key = key_of(p_W, static_cast<unsigned>(c));
+          if (key != run_key) flush();
+          run_key = key;
+          run.p += p_W, run.n += R * n_C, run.w += 1.0;
+        }
+      flush();
+    }
+  }
+  // Per key: 0 + band 0 + band 1 + ...; then a voxel's cameras merge unless their normals oppose.
+  std::map<std::uint64_t, RefSum> all;
+  for (const auto& table : bands)
+    for (const auto& [k, s] : table) all[k].add(s);
+  std::vector<RefSum> out;
+  std::size_t group = 0;
+  std::uint64_t prev = 0;
+  bool first = true;
+  for (const auto& [key, s] : all) {
+    if (first || (key >> kCameraBits) != (prev >> kCameraBits)) group = out.size();
+    prev = key, first = false;
+    std::size_t j = group;
+    while (j < out.size() && out[j].n.dot(s.n) < 0.0) ++j;
+    if (j < out.size()) out[j].add(s);
+    else out.push_back(s);
+  }
+  detail::FramePoints fp;
+  fp.points_W.resize(3, static_cast<Eigen::Index>(out.size()));
+  fp.normals_W.resize(3, static_cast<Eigen::Index>(out.size()));
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    fp.points_W.col(static_cast<Eigen::Index>(k)) = out[k].p / out[k].w;
+    const double len = out[k].n.norm();
+    fp.normals_W.col(static_cast<Eigen::Index>(k)) = len > 0.3 * out[k].w ? Eigen::Vector3d(out[k].n / len) : Eigen::Vector3d::Zero();
+  }
+  return fp;
+}
+
+}  // namespace idmp::test
