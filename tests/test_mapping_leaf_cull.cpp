@@ -163,3 +163,23 @@ TEST(LeafCull, EmptyStoreAndNoFrustum) {
   EXPECT_TRUE(cull_leaves_octree(one, {}).empty());
   EXPECT_TRUE(embree.cull(one, {}).empty());
 }
+
+// ViewTest (the mapper's per-point cull, inverse pose computed once) answers exactly as in_view, also
+// for points on the frustum's faces where rounding decides.
+TEST(MappingLeafCull, ViewTestAnswersExactlyAsInView) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  std::size_t inside = 0, total = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const Cam c = random_cam(rng);
+    const ViewTest view(c.frame, c.far_pad_m);
+    for (int i = 0; i < 2000; ++i) {
+      const Eigen::Vector3d p = i % 2 ? on_face(c, rng) : c.frame.T_W_C * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const bool want = in_view(c.frame, p, c.far_pad_m);
+      ASSERT_EQ(view.contains(p), want) << "trial " << trial << " point " << i;
+      inside += want, ++total;
+    }
+  }
+  EXPECT_GT(inside, total / 10);  // both answers occur often
+  EXPECT_LT(inside, total * 9 / 10);
+}

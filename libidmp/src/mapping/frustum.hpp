@@ -30,4 +30,24 @@ bool project(const DepthFrame& frame, const Eigen::Vector3d& p_W, int* u, int* v
 /// True if p_W projects inside the image within [depth_min, depth_max + far_pad_m].
 bool in_view(const DepthFrame& frame, const Eigen::Vector3d& p_W, double far_pad_m);
 
+/// in_view for many points of one frame: the same test with the inverse pose computed once (the
+/// answers are identical: it is the same transform). Immutable: any thread may call contains().
+class ViewTest {
+ public:
+  ViewTest(const DepthFrame& frame, double far_pad_m)
+      : K_(frame.intrinsics), T_C_W_(frame.T_W_C.inverse()), z_far_(frame.intrinsics.depth_max_m + far_pad_m) {}
+  bool contains(const Eigen::Vector3d& p_W) const {
+    const Eigen::Vector3d p_C = T_C_W_ * p_W;
+    if (!(p_C.z() > 1e-9)) return false;
+    const double uf = K_.fx * p_C.x() / p_C.z() + K_.cx, vf = K_.fy * p_C.y() / p_C.z() + K_.cy;
+    if (!(uf >= 0 && vf >= 0 && uf < K_.width && vf < K_.height)) return false;
+    return p_C.z() >= K_.depth_min_m && p_C.z() <= z_far_;
+  }
+
+ private:
+  PinholeIntrinsics K_;
+  Eigen::Isometry3d T_C_W_;
+  double z_far_;
+};
+
 }  // namespace idmp::detail

@@ -26,19 +26,28 @@ bool any_intersects(const std::vector<Frustum>& fr, const Eigen::Vector3d& lo, c
 }  // namespace
 
 std::vector<CellKey> cull_leaves_octree(const PointStore& store, const std::vector<Frustum>& frustums) {
-  std::unordered_map<CellKey, std::vector<CellKey>, CellKeyHash> groups;
+  // Leaves grouped by super-cell through one sort of (super-cell, leaf) pairs: a hash map of vectors
+  // cost an allocation per super-cell and per growth every frame.
+  std::vector<std::pair<CellKey, CellKey>> by_super;
+  by_super.reserve(store.leaves().size());
   for (const auto& kv : store.leaves())
-    groups[{fdiv(kv.first.x, kSuper), fdiv(kv.first.y, kSuper), fdiv(kv.first.z, kSuper)}].push_back(kv.first);
+    by_super.push_back({{fdiv(kv.first.x, kSuper), fdiv(kv.first.y, kSuper), fdiv(kv.first.z, kSuper)}, kv.first});
+  std::sort(by_super.begin(), by_super.end());
   std::vector<CellKey> out;
   const double S = store.leaf_size_m() * kSuper;
-  for (const auto& g : groups) {
-    const Eigen::Vector3d lo(g.first.x * S, g.first.y * S, g.first.z * S);
-    if (!any_intersects(frustums, lo, lo + Eigen::Vector3d::Constant(S))) continue;
-    for (const auto& k : g.second) {
-      Eigen::Vector3d a, b;
-      leaf_box(store, k, &a, &b);
-      if (any_intersects(frustums, a, b)) out.push_back(k);
+  for (std::size_t i = 0; i < by_super.size();) {
+    const CellKey g = by_super[i].first;
+    std::size_t end = i;
+    while (end < by_super.size() && by_super[end].first == g) ++end;
+    const Eigen::Vector3d lo(g.x * S, g.y * S, g.z * S);
+    if (any_intersects(frustums, lo, lo + Eigen::Vector3d::Constant(S))) {
+      for (; i < end; ++i) {
+        Eigen::Vector3d a, b;
+        leaf_box(store, by_super[i].second, &a, &b);
+        if (any_intersects(frustums, a, b)) out.push_back(by_super[i].second);
+      }
     }
+    i = end;
   }
   std::sort(out.begin(), out.end());
   return out;

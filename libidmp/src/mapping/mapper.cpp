@@ -1,5 +1,6 @@
 #include "idmp/mapper.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <chrono>
@@ -80,11 +81,17 @@ void cull_to_view(const MapperConfig& cfg, const PointStore& store, std::span<co
   cand.clear();
   for (const auto& k : leaves)
     for (PointId id : store.leaf_points(k)) cand.push_back(id);
+  std::vector<detail::ViewTest> views;  // in_view with each frame's inverse pose computed once
+  for (const auto& f : frames) views.emplace_back(f, far_pad);
   std::vector<char>& inside = scratch.inside;
   inside.assign(cand.size(), 0);
-  tbb::parallel_for(std::size_t(0), cand.size(), [&](std::size_t i) {
-    for (const auto& f : frames)
-      if (detail::in_view(f, store.position(cand[i]), far_pad)) inside[i] = 1;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      for (const auto& v : views)
+        if (v.contains(store.position(cand[i]))) {
+          inside[i] = 1;
+          break;
+        }
   });
   detail::ViewPoints& view = scratch.view;
   view.ids.clear();
