@@ -42,11 +42,15 @@ CameraView make_view(const DepthFrame& f, bool nr_ok, double clear_range_m, doub
   const Eigen::Isometry3d T_CW = f.T_W_C.inverse();
   c.R_CW = T_CW.linear();
   c.t_CW = T_CW.translation();
+  // One pass over the image without a branch per pixel (a max and an or: the same answer in any
+  // order); the branchy loop was the largest part of integrate() outside mark_brick at 2 cm.
   float zmax = 0;
   bool any_no_return = false;
-  for (float m : f.depth.depth_m) {
-    if (valid_depth(K, m)) zmax = std::max(zmax, m);
-    else any_no_return = any_no_return || no_return(K, m);
+  const double dmin = K.depth_min_m, dmax = K.depth_max_m;  // locals: no reload per pixel (aliasing)
+  for (const float m : f.depth.depth_m) {
+    const bool valid = m > dmin && m < dmax;  // valid_depth
+    zmax = valid && m > zmax ? m : zmax;
+    any_no_return |= !valid && (!(m > 0) || m >= dmax);  // no_return
   }
   c.no_return_ok = nr_ok && clear_range_m > 0 && any_no_return;
   c.range_m = std::max(zmax > 0 ? zmax + half_voxel_m : 0.0, c.no_return_ok ? clear_range_m : 0.0);
@@ -230,6 +234,12 @@ void ObservedSpace::integrate(std::span<const DepthFrame> frames, std::span<cons
     // the far end of the range), which the centre test misses at grazing angles and silhouettes.
     const auto& K = frames[c].intrinsics;
     const int stride = std::clamp(static_cast<int>(std::min(K.fx, K.fy) * v / (2.0 * K.depth_max_m)), 1, 16);
+    // Neighbouring pixels mostly fall into one brick: its lookup (pending, then the record) is kept.
+    // The pointer stays valid: unordered_map never moves its elements, and it is refreshed whenever
+    // this brick enters pending.
+    CellKey last_bk;
+    const ObservedBrick* last = nullptr;
+    bool have_last = false;
     for (int pv = 0; pv < K.height; pv += stride)
       for (int pu = 0; pu < K.width; pu += stride) {
         const float m = frames[c].depth.at(pu, pv);
@@ -237,11 +247,13 @@ void ObservedSpace::integrate(std::span<const DepthFrame> frames, std::span<cons
         const Eigen::Vector3d p_W = frames[c].T_W_C * Eigen::Vector3d((pu - K.cx) / K.fx * m, (pv - K.cy) / K.fy * m, m);
         const CellKey vox = cur->voxel_of(p_W), bk = ObservedSnapshot::brick_of(vox);
         const auto l = ObservedSnapshot::local_of(vox);
-        const ObservedBrick* b = existing(bk);
+        const ObservedBrick* b = have_last && bk == last_bk ? last : existing(bk);
+        last_bk = bk, last = b, have_last = true;
         if (b && b->test(l[0], l[1], l[2])) continue;
-        ObservedBrick nb = b ? *b : ObservedBrick{};
-        nb.set(l[0], l[1], l[2]);
-        pending[bk] = nb;
+        ObservedBrick& dst = pending[bk];  // a brick enters pending with its old bits plus the new one
+        if (&dst != b) dst = b ? *b : ObservedBrick{};
+        dst.set(l[0], l[1], l[2]);
+        last = &dst;
       }
   }
   if (pending.empty()) return;  // nothing new: the published snapshot stays
