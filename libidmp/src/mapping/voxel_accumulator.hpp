@@ -52,15 +52,8 @@ class VoxelAccumulator {
     const std::size_t mask = keys_.size() - 1;
     std::size_t i = slot(key);
     while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
-    if (keys_[i] == kEmpty) {  // a new voxel
-      keys_[i] = key;
-      index_[i] = static_cast<std::uint32_t>(sums_.size());
-      dense_keys_.push_back(key);
-      sums_.emplace_back().add(s);  // 0 + x, as every sum starts
-      if (sums_.size() * 2 > keys_.size()) grow();
-      return;
-    }
-    sums_[index_[i]].add(s);
+    if (keys_[i] == kEmpty) insert_at(i, key, s);
+    else sums_[index_[i]].add(s);
   }
   /// The voxels in first-add order.
   std::span<const std::uint64_t> keys() const { return dense_keys_; }
@@ -71,6 +64,14 @@ class VoxelAccumulator {
   // The top bits of the Fibonacci product depend on every key bit (the low ones only on the low bits,
   // which left the x coordinate out of the hash). shift_ = 64 - log2(capacity), kept with the table:
   // std::popcount per add is a library call on the baseline x86-64 target.
+  // A new voxel: out of line, so that the common path (an existing voxel) inlines into the caller.
+  [[gnu::noinline]] void insert_at(std::size_t i, std::uint64_t key, const VoxelSum& s) {
+    keys_[i] = key;
+    index_[i] = static_cast<std::uint32_t>(sums_.size());
+    dense_keys_.push_back(key);
+    sums_.emplace_back().add(s);  // 0 + x, as every sum starts
+    if (sums_.size() * 2 > keys_.size()) grow();
+  }
   std::size_t slot(std::uint64_t key) const { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_); }
   void grow() {  // only the slots move: the dense sums stay where they are
     keys_.assign(keys_.size() * 2, kEmpty);
