@@ -174,7 +174,7 @@ TEST(FieldReference, IsolatedLeafFitIsTheDenseSolve) {
   const auto snap = f.snapshot();
   ASSERT_EQ(snap->num_leaves(), 1u);
   const LeafModel& m = *detail::FieldAccess::leaves(*snap)[0];
-  const Eigen::Matrix3Xd& T = m.gp.training_points();
+  const Eigen::Matrix3Xd T = m.training_points();
   const Eigen::Index n = T.cols();
   ASSERT_GE(n, 10);
   const double l = cfg.length_scale_m;
@@ -189,7 +189,6 @@ TEST(FieldReference, IsolatedLeafFitIsTheDenseSolve) {
   const double tol = kSafety * cond * 1e-7 * alpha.cwiseAbs().maxCoeff();
   ASSERT_EQ(m.size(), static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
-    EXPECT_NEAR(m.gp.alpha()[i], alpha[i], tol) << "point " << i;
-    EXPECT_NEAR(m.alpha[static_cast<std::size_t>(i)], alpha[i], tol + 1e-7 * std::abs(alpha[i]));
+    EXPECT_NEAR(m.alpha[static_cast<std::size_t>(i)], alpha[i], tol + 1e-7 * std::abs(alpha[i])) << "point " << i;
   }
 }

@@ -124,7 +124,7 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
 
 /// Latent GP variance 1 - k*^T (K + (s^2 + jitter) I)^-1 k* of one leaf, dense, in double.
 inline double reference_variance(const LeafModel& m, const FieldConfig& cfg, const Eigen::Vector3d& x_W) {
-  const Eigen::Matrix3Xd& P = m.gp.training_points();
+  const Eigen::Matrix3Xd P = m.training_points();
   const Eigen::Index n = P.cols();
   const double l = cfg.length_scale_m;
   auto k = [&](double r) {

@@ -177,7 +177,7 @@ double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eige
   if (signed_d) *signed_d = acc.side < 0.0 ? -d : d;
   if (var) {
     const LeafModel* m = acc.nearest_leaf >= 0 ? leaves[static_cast<std::size_t>(acc.nearest_leaf)].get() : nullptr;
-    *var = m ? m->gp.variance(x - m->origin_W) : 1.0;
+    *var = m ? m->variance(x - m->origin_W) : 1.0;
   }
   return d;
 }

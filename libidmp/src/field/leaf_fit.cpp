@@ -92,7 +92,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   auto it = ctx.thinned->find(key);
   if (it == ctx.thinned->end() || it->second.points_W.empty()) return nullptr;
   const auto& own = it->second.points_W;
-  auto m = std::make_shared<LeafModel>();
+  auto m = LeafModel::create(own.size());
   m->key = key;
   m->origin_W = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
@@ -105,12 +105,12 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
         margin_L.push(nb.points_W[j] - m->origin_W, static_cast<float>(1.0 / nb.rowsum[j]));
   });
   const auto n = static_cast<Eigen::Index>(own.size());
-  std::vector<double> km(own.size(), 0.0);
+  thread_local std::vector<double> km;
+  km.assign(own.size(), 0.0);
   cut_sums(ctx.kernel, ctx.reach_m, own_L, margin_L, true, km);
-  Eigen::VectorXd rhs(n);
+  thread_local Eigen::VectorXd rhs, alpha;
+  rhs.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
-  Eigen::Matrix3Xd train_L(3, n);
-  for (Eigen::Index i = 0; i < n; ++i) train_L.col(i) = own[static_cast<std::size_t>(i)] - m->origin_W;
   // Per-thread Gram storage (the upper triangle is never read, so it is not cleared: zeroing n^2
   // doubles per leaf was a visible memset): no n x n block per leaf for malloc.
   thread_local std::vector<double> k_buf;
@@ -118,19 +118,20 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   Eigen::Map<Eigen::MatrixXd> K(k_buf.data(), n, n);
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
-  m->gp.fit(train_L, ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), &rhs);
+  m->gp.fit(ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), rhs, alpha);
   if (alpha_m_out) *alpha_m_out = margin_L.w;
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
-  m->x = own_L.x, m->y = own_L.y, m->z = own_L.z;
+  // These float coordinates are also the GP's training set (LeafModel::variance).
+  std::copy(own_L.x.begin(), own_L.x.end(), m->x.begin());
+  std::copy(own_L.y.begin(), own_L.y.end(), m->y.begin());
+  std::copy(own_L.z.begin(), own_L.z.end(), m->z.begin());
   const auto& nrm = it->second.normals_W;
-  m->nx.resize(own.size()), m->ny.resize(own.size()), m->nz.resize(own.size());
   for (std::size_t i = 0; i < own.size(); ++i)
     m->nx[i] = nrm[i].x(), m->ny[i] = nrm[i].y(), m->nz[i] = nrm[i].z();
-  m->alpha.resize(own.size());
   m->box_min_W = own[0];
   m->box_max_W = own[0];
   for (std::size_t i = 0; i < own.size(); ++i) {
-    m->alpha[i] = static_cast<float>(m->gp.alpha()[static_cast<Eigen::Index>(i)]);
+    m->alpha[i] = static_cast<float>(alpha[static_cast<Eigen::Index>(i)]);
     m->box_min_W = m->box_min_W.cwiseMin(own[i]);
     m->box_max_W = m->box_max_W.cwiseMax(own[i]);
   }

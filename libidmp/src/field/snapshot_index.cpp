@@ -21,7 +21,7 @@ struct Block {
 // Writes the blocks at out[at], boxes[at] onwards (advancing at): ceil((e - b) / kL) of them.
 void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32_t>& idx, std::uint32_t b,
                   std::uint32_t e, std::vector<Block>& out, std::vector<BvhBox>& boxes, std::size_t& at) {
-  const std::vector<float>* c[3] = {&m.x, &m.y, &m.z};
+  const std::span<float>* c[3] = {&m.x, &m.y, &m.z};
   float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
   for (std::uint32_t i = b; i < e; ++i)
     for (int a = 0; a < 3; ++a)
