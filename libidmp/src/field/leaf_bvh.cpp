@@ -7,11 +7,11 @@ namespace {
 
 struct Builder {
   const std::vector<BvhBox>& boxes;
-  std::vector<std::int32_t> ids;  // input boxes, permuted in place by the splits
-  std::vector<BvhNode> nodes;
+  std::vector<std::int32_t>& ids;  // input boxes, permuted in place by the splits
+  std::vector<BvhNode>& nodes;
   std::vector<std::int32_t>& order;
 
-  std::vector<float> c2;  // per box: lo + hi (twice the centre) on each axis, for the splits
+  std::vector<float>& c2;  // per box: lo + hi (twice the centre) on each axis, for the splits
   float centre2(std::int32_t i, int a) const {
     return c2[3 * static_cast<std::size_t>(i) + static_cast<std::size_t>(a)];
   }
@@ -84,18 +84,24 @@ struct Builder {
 
 }  // namespace
 
-std::vector<BvhNode> build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>& order) {
+void build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>& order, std::vector<BvhNode>& nodes) {
   order.clear();
-  if (boxes.empty()) return {};
-  Builder b{boxes, {}, {}, order, {}};
+  nodes.clear();
+  if (boxes.empty()) return;
+  // The split scratch and the node array keep their capacity across builds (one or two per update):
+  // megabyte blocks freed and reallocated slightly larger every frame fragment the heap.
+  thread_local std::vector<std::int32_t> ids;
+  thread_local std::vector<float> c2;
+  Builder b{boxes, ids, nodes, order, c2};
+  reserve_grown(b.ids, boxes.size());
+  reserve_grown(b.c2, 3 * boxes.size());
   b.ids.resize(boxes.size());
   b.c2.resize(3 * boxes.size());
   for (std::size_t i = 0; i < boxes.size(); ++i)
     for (int a = 0; a < 3; ++a) b.c2[3 * i + static_cast<std::size_t>(a)] = boxes[i].lo[a] + boxes[i].hi[a];
   for (std::size_t i = 0; i < boxes.size(); ++i) b.ids[i] = static_cast<std::int32_t>(i);
-  b.nodes.reserve(boxes.size() / 4 + 1);
+  reserve_grown(b.nodes, boxes.size() / 4 + 1);
   b.build(0, boxes.size());
-  return std::move(b.nodes);
 }
 
 }  // namespace idmp::detail

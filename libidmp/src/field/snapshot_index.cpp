@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
 #include "field/leaf_model.hpp"
 
@@ -49,33 +50,94 @@ void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32
   split_blocks(m, leaf, idx, mid, e, out, boxes, at);
 }
 
+// Indexes whose snapshots are gone, kept with their arrays' capacity for the next build. An update
+// builds one or two (the map's and the mapper's Frustum Field's) while the previous map index is still
+// published; taking their memory back instead of freeing it keeps ~5 MB per update at 2 cm out of the
+// heap's churn (blocks freed and reallocated a little larger each frame leave holes, RESULTS §34).
+class IndexRecycler {
+ public:
+  static constexpr std::size_t kKeep = 3;
+  // The kept index that fits n blocks most tightly, else the largest (it grows), else a new one.
+  std::unique_ptr<SnapshotIndex> take(std::size_t n) {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::size_t best = free_.size();
+    for (std::size_t i = 0; i < free_.size(); ++i) {
+      const std::size_t c = free_[i]->blocks.capacity();
+      if (best == free_.size()) { best = i; continue; }
+      const std::size_t cb = free_[best]->blocks.capacity();
+      const bool fits = c >= n, best_fits = cb >= n;
+      if ((fits && (!best_fits || c < cb)) || (!fits && !best_fits && c > cb)) best = i;
+    }
+    if (best == free_.size()) return std::make_unique<SnapshotIndex>();
+    std::unique_ptr<SnapshotIndex> ix = std::move(free_[best]);
+    free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(best));
+    return ix;
+  }
+  void give(SnapshotIndex* ix) noexcept {
+    std::unique_ptr<SnapshotIndex> owned(ix);
+    std::lock_guard<std::mutex> lock(mu_);
+    if (free_.size() < kKeep) free_.push_back(std::move(owned));  // else freed here
+  }
+
+ private:
+  std::mutex mu_;
+  std::vector<std::unique_ptr<SnapshotIndex>> free_;
+};
+
+// Never destroyed: snapshots held by static objects may die after main returns.
+IndexRecycler& recycler() {
+  static IndexRecycler* r = new IndexRecycler();
+  return *r;
+}
+
 }  // namespace
 
 std::shared_ptr<const SnapshotIndex> build_snapshot_index(
     const std::vector<std::shared_ptr<const LeafModel>>& leaves) {
-  auto ix = std::make_shared<SnapshotIndex>();
   // Each leaf's points and blocks get a fixed range up front (a leaf of n points makes ceil(n / kL)
   // blocks), so the leaves split in parallel into one flat array, in leaf order whatever the threads.
-  std::vector<std::uint32_t> first_point(leaves.size() + 1, 0);
-  std::vector<std::size_t> first_block(leaves.size() + 1, 0);
+  // The build scratch stays with the calling thread (an update builds its indexes on one thread).
+  // (References, not the names, go into the parallel bodies: a worker thread has its own instances.)
+  thread_local std::vector<std::uint32_t> first_point_tl, idx_tl;
+  thread_local std::vector<std::size_t> first_block_tl;
+  thread_local std::vector<Block> blocks_tl;
+  thread_local std::vector<BvhBox> boxes_tl;
+  thread_local std::vector<std::int32_t> order_tl;
+  std::vector<std::uint32_t>& first_point = first_point_tl;
+  std::vector<std::uint32_t>& idx = idx_tl;
+  std::vector<std::size_t>& first_block = first_block_tl;
+  std::vector<Block>& blocks = blocks_tl;
+  std::vector<BvhBox>& boxes = boxes_tl;
+  std::vector<std::int32_t>& order = order_tl;
+  reserve_grown(first_point, leaves.size() + 1);
+  reserve_grown(first_block, leaves.size() + 1);
+  first_point.assign(leaves.size() + 1, 0);
+  first_block.assign(leaves.size() + 1, 0);
   for (std::size_t li = 0; li < leaves.size(); ++li) {
     const auto n = static_cast<std::uint32_t>(leaves[li]->size());
     first_point[li + 1] = first_point[li] + n;
     first_block[li + 1] = first_block[li] + (n + kL - 1) / kL;
   }
-  std::vector<std::uint32_t> idx(first_point.back());
-  std::vector<Block> blocks(first_block.back());
-  std::vector<BvhBox> boxes(first_block.back());
+  const std::size_t nb = first_block.back();
+  reserve_grown(idx, first_point.back());
+  reserve_grown(blocks, nb);
+  reserve_grown(boxes, nb);
+  idx.resize(first_point.back());
+  blocks.resize(nb);
+  boxes.resize(nb);
   tbb::parallel_for(std::size_t(0), leaves.size(), [&](std::size_t li) {
     const std::uint32_t b = first_point[li], e = first_point[li + 1];
     for (std::uint32_t i = b; i < e; ++i) idx[i] = i - b;
     std::size_t at = first_block[li];
     if (e > b) split_blocks(*leaves[li], static_cast<std::int32_t>(li), idx, b, e, blocks, boxes, at);
   });
-  std::vector<std::int32_t> order;
-  ix->nodes = build_wide_bvh(boxes, order);
+  std::shared_ptr<SnapshotIndex> ix(recycler().take(nb).release(), [](SnapshotIndex* p) { recycler().give(p); });
+  reserve_grown(order, nb);
+  build_wide_bvh(boxes, order, ix->nodes);
   // Points in traversal order, so the blocks a query touches sit close together in memory.
-  const std::size_t nb = order.size();
+  reserve_grown(ix->blocks, nb);
+  reserve_grown(ix->normals, nb);
+  reserve_grown(ix->boxes, nb);
   ix->blocks.resize(nb);
   ix->normals.resize(nb);
   ix->boxes.resize(nb);
