@@ -7,11 +7,23 @@
 
 namespace idmp {
 
+namespace {
+// Bytes of all cached variance factors in the process. A 10k-point variance sample over a 2 cm room
+// map factors nearly every leaf (11 MB for 3.7k leaves, more than the leaves themselves); beyond this
+// budget a factor is computed for the query and dropped, which costs time, never accuracy (the same
+// float factor either way).
+constexpr std::size_t kFactorCacheBytes = 4u << 20;
+std::atomic<std::size_t> g_factor_bytes{0};
+std::size_t factor_bytes(std::size_t n) { return sizeof(float) * n * (n + 1) / 2; }
+}  // namespace
+
 void LocalGP::fit(const KernelParams& params, const Eigen::Ref<const Eigen::MatrixXd>& K, const Eigen::VectorXd& rhs,
                   Eigen::VectorXd& alpha) {
   params_ = params;
+  if (chol_L_) g_factor_bytes -= factor_bytes(n_);
   chol_L_.reset();
   const Eigen::Index n = K.rows();
+  n_ = static_cast<std::size_t>(n);
   jitter_ = 0.0;
   double extra = 0.0;
   thread_local std::vector<double> a_buf;  // grows to the largest leaf, never shrinks
@@ -39,43 +51,65 @@ void LocalGP::fit(const KernelParams& params, const Eigen::Ref<const Eigen::Matr
   alpha = rhs.cwiseQuotient(A.rowwise().sum());
 }
 
-std::shared_ptr<const float[]> LocalGP::factor(const Points& P) const {
-  if (auto f = std::atomic_load(&chol_L_)) return f;
+std::size_t LocalGP::cached_factor_bytes() { return g_factor_bytes.load(); }
+std::size_t LocalGP::factor_cache_budget() { return kFactorCacheBytes; }
+
+LocalGP::~LocalGP() {
+  if (chol_L_) g_factor_bytes -= factor_bytes(n_);
+}
+
+void LocalGP::compute_factor(const Points& P, float* packed) const {
   const auto n = static_cast<Eigen::Index>(P.n);
-  const std::size_t len = P.n * (P.n + 1) / 2;
-  std::shared_ptr<float[]> packed = std::make_shared<float[]>(len, 0.f);  // one block with its count
+  std::fill(packed, packed + P.n * (P.n + 1) / 2, 0.f);
   if (jitter_ < 0.0) {  // the diagonal fallback of fit(): k(0) = 1 on the diagonal
     for (Eigen::Index i = 0; i < n; ++i) packed[static_cast<std::size_t>(i * (i + 3) / 2)] = static_cast<float>(std::sqrt(1.0 + params_.noise_var));
-  } else {
-    // The Gram matrix in double from the float training points (the fit's came from the same points
-    // in float arithmetic): closer to the exact variance of the GP the alphas belong to.
-    thread_local std::vector<double> a_buf;
-    a_buf.resize(static_cast<std::size_t>(n * n));
-    Eigen::Map<Eigen::MatrixXd> A(a_buf.data(), n, n);
-    auto p = [&](Eigen::Index i) { return Eigen::Vector3d(P.x[i], P.y[i], P.z[i]); };
-    for (double extra = jitter_;; extra = extra == 0.0 ? 1e-8 : extra * 100.0) {
-      for (Eigen::Index j = 0; j < n; ++j) {
-        A(j, j) = 1.0 + params_.noise_var + extra;
-        for (Eigen::Index i = j + 1; i < n; ++i) A(i, j) = kernel_value(params_, (p(i) - p(j)).squaredNorm());
-      }
-      Eigen::Ref<Eigen::MatrixXd> A_ref(A);
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A_ref);
-      // The fit's jitter factors its float Gram; should the double one need more, it grows as in fit().
-      if (llt.info() == Eigen::Success || extra > 1.0) break;
-    }
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j <= i; ++j) packed[static_cast<std::size_t>(i * (i + 1) / 2 + j)] = static_cast<float>(A(i, j));
+    return;
   }
-  std::shared_ptr<const float[]> f = std::move(packed);
-  std::atomic_store(&chol_L_, f);  // a concurrent first call stores an identical factor
-  return f;
+  // The Gram matrix in double from the float training points (the fit's came from the same points
+  // in float arithmetic): closer to the exact variance of the GP the alphas belong to.
+  thread_local std::vector<double> a_buf;
+  a_buf.resize(static_cast<std::size_t>(n * n));
+  Eigen::Map<Eigen::MatrixXd> A(a_buf.data(), n, n);
+  auto p = [&](Eigen::Index i) { return Eigen::Vector3d(P.x[i], P.y[i], P.z[i]); };
+  for (double extra = jitter_;; extra = extra == 0.0 ? 1e-8 : extra * 100.0) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      A(j, j) = 1.0 + params_.noise_var + extra;
+      for (Eigen::Index i = j + 1; i < n; ++i) A(i, j) = kernel_value(params_, (p(i) - p(j)).squaredNorm());
+    }
+    Eigen::Ref<Eigen::MatrixXd> A_ref(A);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A_ref);
+    // The fit's jitter factors its float Gram; should the double one need more, it grows as in fit().
+    if (llt.info() == Eigen::Success || extra > 1.0) break;
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j <= i; ++j) packed[static_cast<std::size_t>(i * (i + 1) / 2 + j)] = static_cast<float>(A(i, j));
+}
+
+const float* LocalGP::factor(const Points& P, std::vector<float>& scratch) const {
+  // Once set, the cache stays until the GP dies (fit() runs before the leaf is published), so the
+  // pointer outlives the copy atomic_load returns.
+  if (auto f = std::atomic_load(&chol_L_)) return f.get();
+  const std::size_t len = P.n * (P.n + 1) / 2, bytes = factor_bytes(P.n);
+  if (g_factor_bytes.fetch_add(bytes) + bytes <= kFactorCacheBytes) {
+    std::shared_ptr<float[]> packed = std::make_shared<float[]>(len);
+    compute_factor(P, packed.get());
+    std::shared_ptr<const float[]> f = std::move(packed), expected;
+    // A concurrent first call may have cached an identical factor first: use that one.
+    if (std::atomic_compare_exchange_strong(&chol_L_, &expected, f)) return f.get();
+    g_factor_bytes -= bytes;
+    return expected.get();
+  }
+  g_factor_bytes -= bytes;
+  scratch.resize(len);
+  compute_factor(P, scratch.data());
+  return scratch.data();
 }
 
 double LocalGP::variance(const Points& P, const Eigen::Vector3d& x) const {
   const auto n = static_cast<Eigen::Index>(P.n);
   if (n == 0) return 1.0;
-  const auto f = factor(P);
-  const float* L = f.get();
+  thread_local std::vector<float> scratch;
+  const float* L = factor(P, scratch);
   // Forward substitution y = L^-1 k* over the packed rows, in double; variance = 1 - |y|^2.
   thread_local std::vector<double> y;
   y.resize(static_cast<std::size_t>(n));

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "field/kernel.hpp"
 
@@ -13,7 +14,8 @@ namespace idmp {
 /// them once, as float SoA in the leaf frame: the alphas were fitted to those float coordinates). The
 /// Cholesky factor is rebuilt on the first variance() call and then cached as a packed float triangle
 /// (not kept from the fit: an n x n double factor per leaf was most of the map's memory, and maps are
-/// mostly queried without variance).
+/// mostly queried without variance) while all cached factors of the process stay within 4 MB; beyond,
+/// each variance() call refactors (slower, same answer).
 ///
 /// Thread safety: fit() mutates; all const members (variance() included, whose cache is published
 /// atomically; concurrent first calls compute the same factor) are safe to call concurrently.
@@ -29,6 +31,9 @@ class LocalGP {
   };
 
   LocalGP() = default;
+  LocalGP(const LocalGP&) = delete;  // the factor cache is accounted per GP
+  LocalGP& operator=(const LocalGP&) = delete;
+  ~LocalGP();
 
   /// Solves (K + s^2 I) alpha = rhs with the Gram matrix K(i, j) = k(x_i, x_j) (without noise) in
   /// caller-owned storage (only its lower triangle is read). The factorisation works in a per-thread
@@ -42,14 +47,20 @@ class LocalGP {
   /// Latent predictive variance k(0) - k*^T (K + s^2 I)^-1 k* at x (the training points' frame); P
   /// must be the points the fit's K came from.
   double variance(const Points& P, const Eigen::Vector3d& x) const;
+  /// Bytes of all variance factors cached in the process, and their budget (for tests and tools).
+  static std::size_t cached_factor_bytes();
+  static std::size_t factor_cache_budget();
 
  private:
   /// Lower triangular factor of K + (s^2 + jitter) I (K in double from the training points), rows
   /// packed: L(i, j) at i (i + 1) / 2 + j. Float halves the bytes again; the solve runs in double.
-  std::shared_ptr<const float[]> factor(const Points& P) const;
+  /// Cached while the process-wide factor budget lasts, else written to scratch (local_gp.cpp).
+  const float* factor(const Points& P, std::vector<float>& scratch) const;
+  void compute_factor(const Points& P, float* packed) const;
 
   KernelParams params_{FieldConfig{}};
-  mutable std::shared_ptr<const float[]> chol_L_;  // null until the first variance()
+  mutable std::shared_ptr<const float[]> chol_L_;  // null until the first cached variance()
+  std::size_t n_ = 0;                              // training points of the fit
   double jitter_ = 0.0;
 };
 
