@@ -54,9 +54,12 @@ void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32
 // builds one or two (the map's and the mapper's Frustum Field's) while the previous map index is still
 // published; taking their memory back instead of freeing it keeps ~5 MB per update at 2 cm out of the
 // heap's churn (blocks freed and reallocated a little larger each frame leave holes, RESULTS §34).
+// Thread safety: take and give lock one mutex (snapshots die on any thread). What it keeps stays
+// allocated for the process's life (at most kKeep indexes of the largest map built).
 class IndexRecycler {
  public:
   static constexpr std::size_t kKeep = 3;
+  IndexRecycler() { free_.reserve(kKeep); }  // give() must not allocate (it runs in a deleter)
   // The kept index that fits n blocks most tightly, else the largest (it grows), else a new one.
   std::unique_ptr<SnapshotIndex> take(std::size_t n) {
     std::lock_guard<std::mutex> lock(mu_);
