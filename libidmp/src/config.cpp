@@ -33,6 +33,9 @@ struct FieldLimits {
   // noise_var is relative to the kernel amplitude 1: above 1 the noise swamps the surface, below 1e-8
   // the leaf solves are so ill-conditioned that the alphas (and distances) are round-off.
   static constexpr double min_noise_var = 1e-8, max_noise_var = 1.0;
+  // A fitted position may lag its point by refit_move_tol_m: beyond half a resolution the field would
+  // answer for a surface displaced by a voxel's worth.
+  static constexpr double max_refit_move_tol = 0.5;  // x resolution_m
 };
 
 std::string num(double v) {
@@ -72,6 +75,7 @@ FieldConfig FieldConfig::at_resolution(double res) const {
   c.leaf_size_m *= s;
   c.margin_m *= s;
   c.min_spacing_m *= s;
+  c.refit_move_tol_m *= s;
   return c;
 }
 
@@ -95,6 +99,7 @@ void FieldConfig::validate() const {
   require_ratio("leaf_size_m", leaf_size_m, resolution_m, "resolution_m", L::min_leaf_size, L::max_leaf_size);
   require_ratio("min_spacing_m", min_spacing_m, resolution_m, "resolution_m", L::min_min_spacing, L::max_leaf_size);
   require_ratio("margin_m", margin_m, length_scale_m, "length_scale_m", 0.0, L::max_margin);
+  require_ratio("refit_move_tol_m", refit_move_tol_m, resolution_m, "resolution_m", 0.0, L::max_refit_move_tol);
   if (!(length_scale_m <= L::max_length_scale_leaf * leaf_size_m))
     throw InvalidInput("config: length_scale_m = " + num(length_scale_m) + " must be <= leaf_size_m = " +
                        num(leaf_size_m) + " (the kernel would reach across too many leaves)");

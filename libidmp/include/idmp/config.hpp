@@ -19,6 +19,9 @@ struct FieldRatios {
   static constexpr double leaf_size = 6.0;
   static constexpr double margin = 2.0;  // in length scales
   static constexpr double min_spacing = 0.5;
+  // 0: exact refits. On 7-Scenes 0:200 a tolerance of 0.1 / 0.2 / 0.5 resolutions cut the leaves fitted per
+  // update by only 1.2 / 2.9 / 6.8% at 2 cm (inserts keep dirtying the view, perf/RESULTS.md section 33).
+  static constexpr double refit_move_tol = 0.0;
 };
 
 struct FieldConfig {
@@ -40,6 +43,11 @@ struct FieldConfig {
   double margin_m = FieldRatios::margin * FieldRatios::length_scale * kDefaultResolution_m;
   /// Kernel terms below this fraction of the largest are dropped in queries (sets the search radius).
   double truncation_tol = 1e-7;
+  /// A move() that keeps a point within this distance of the position its leaf was last fitted with
+  /// does not refit anything: the fits keep that position until the point strays farther. So the field
+  /// answers for points each within this distance of where they are, never farther. 0 (default) refits
+  /// after every move. Inserts and removes always refit. At most 0.5 x resolution_m.
+  double refit_move_tol_m = FieldRatios::refit_move_tol * kDefaultResolution_m;
 
   /// This config with resolution_m = res and every length that defaults to a multiple of the
   /// resolution scaled by res / resolution_m (explicitly changed values are scaled the same way).
@@ -60,6 +68,7 @@ struct FieldConfig {
     f("leaf_size_m", leaf_size_m);
     f("margin_m", margin_m);
     f("truncation_tol", truncation_tol);
+    f("refit_move_tol_m", refit_move_tol_m);
   }
 };
 

@@ -77,7 +77,7 @@ struct DistanceField::Impl {
 };
 
 DistanceField::Impl::Impl(const FieldConfig& cfg)
-    : cfg_(cfg), kp_((cfg.validate(), cfg)), store_(cfg.min_spacing_m, leaf_cells(cfg)) {
+    : cfg_(cfg), kp_((cfg.validate(), cfg)), store_(cfg.min_spacing_m, leaf_cells(cfg), cfg.refit_move_tol_m) {
   // Row sums reach kernel values down to 1e-4 (SE: 4.3 l; Matern decays slower: 7.3 l).
   reach_m_ = (cfg_.kernel == KernelType::SquaredExponential ? std::sqrt(2.0 * std::log(1e4)) : 7.3) * cfg_.length_scale_m;
   margin_leaves_ = std::max(1, static_cast<int>(std::ceil((cfg_.margin_m + reach_m_) / store_.leaf_size_m())));
@@ -137,7 +137,7 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
   thread_local std::vector<Cand> c;  // per-thread scratch, reused across leaves
   c.clear();
   for (PointId id : ids) {
-    const Eigen::Vector3d& p = store_.position(id);
+    const Eigen::Vector3d p = store_.fitted_position(id);  // a move within refit_move_tol_m is not seen
     const CellKey v = store_.voxel_of(p);
     c.push_back({v, (p - store_.voxel_center(v)).squaredNorm(), p, store_.normal(id)});
   }

@@ -18,8 +18,10 @@ std::int32_t cell(double v, double size) {
 }
 }  // namespace
 
-PointStore::PointStore(double voxel_m, int leaf_cells) : voxel_m_(voxel_m), leaf_cells_(std::max(1, leaf_cells)) {
+PointStore::PointStore(double voxel_m, int leaf_cells, double move_tol_m)
+    : voxel_m_(voxel_m), leaf_cells_(std::max(1, leaf_cells)), move_tol2_(move_tol_m * move_tol_m) {
   if (!(voxel_m > 0.0) || !std::isfinite(voxel_m)) throw InvalidInput("PointStore: voxel_m must be positive");
+  if (!(move_tol_m >= 0.0) || !std::isfinite(move_tol_m)) throw InvalidInput("PointStore: move_tol_m must be >= 0");
 }
 
 CellKey PointStore::voxel_of(const Eigen::Vector3d& p) const {
@@ -47,6 +49,7 @@ PointId PointStore::insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& no
   } else {
     id = static_cast<PointId>(slots_.size());
     slots_.emplace_back();
+    if (move_tol2_ > 0.0) fit_W_.emplace_back();
   }
   slots_[id].p_W = p_W;
   slots_[id].n_W = normal_W;
@@ -68,9 +71,13 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
   if (!p_W.allFinite()) throw InvalidInput("PointStore::move: new position of id " + std::to_string(id) + " is not finite");
   const CellKey leaf = leaf_of(p_W);
   if (leaf == leaf_of(slots_[id].p_W)) {
-    changed_.push_back(slots_[id].p_W);
-    changed_.push_back(p_W);
+    const Eigen::Vector3d fit = fitted_position(id);
     slots_[id].p_W = p_W;
+    // Within the tolerance of where the fits saw it: they keep that position (no change listed).
+    if (move_tol2_ > 0.0 && (p_W - fit).squaredNorm() <= move_tol2_) return;
+    changed_.push_back(fit);
+    changed_.push_back(p_W);
+    if (move_tol2_ > 0.0) fit_W_[id] = p_W;
     dirty_.insert(leaf);
     return;
   }
@@ -81,6 +88,7 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
 
 void PointStore::attach(PointId id) {
   Slot& s = slots_[id];
+  if (move_tol2_ > 0.0) fit_W_[id] = s.p_W;  // fitted where it is now
   changed_.push_back(s.p_W);
   const CellKey leaf = leaf_of(s.p_W);
   auto& bucket = leaves_[leaf];
@@ -91,7 +99,7 @@ void PointStore::attach(PointId id) {
 
 void PointStore::detach(PointId id) {
   Slot& s = slots_[id];
-  changed_.push_back(s.p_W);
+  changed_.push_back(fitted_position(id));  // where the fits saw it
   const CellKey leaf = leaf_of(s.p_W);
   auto it = leaves_.find(leaf);
   auto& bucket = it->second;

@@ -14,21 +14,35 @@ namespace idmp {
 ///
 /// Thread safety: none for mutation; concurrent const access is safe. Tracks which leaves changed
 /// (gained, lost or moved points) since the last take_dirty().
+///
+/// Move tolerance (move_tol_m > 0): each point also has a fitted position, where the field's fits last
+/// saw it. A move that keeps the point within move_tol_m of its fitted position (and in its leaf) only
+/// updates position(); it neither dirties the leaf nor lists a change, and the fits keep reading
+/// fitted_position(). A move beyond it (or an insert, a remove, a move to another leaf) is a change as
+/// with move_tol_m = 0 and resets the fitted position to the new one. So the fitted position never lies
+/// more than move_tol_m from the point, however many small moves accumulate.
 class PointStore {
  public:
-  PointStore(double voxel_m, int leaf_cells);
+  PointStore(double voxel_m, int leaf_cells, double move_tol_m = 0.0);
 
   /// normal_W: unit surface normal towards the free side, or zero when unknown.
   PointId insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& normal_W = Eigen::Vector3f::Zero());
   /// Room for n more points without regrowing the slot array (a fresh store filled in one batch, such
   /// as the mapper's per-update Frustum Field, then allocates it once instead of doubling through it).
-  void reserve_more(std::size_t n) { slots_.reserve(slots_.size() + (n > free_.size() ? n - free_.size() : 0)); }
+  void reserve_more(std::size_t n) {
+    slots_.reserve(slots_.size() + (n > free_.size() ? n - free_.size() : 0));
+    if (move_tol2_ > 0.0) fit_W_.reserve(slots_.capacity());
+  }
   /// Throws InvalidInput if id is not a live point.
   void remove(PointId id);
   void move(PointId id, const Eigen::Vector3d& p_W);
 
   bool alive(PointId id) const { return id < slots_.size() && slots_[id].index != kDead; }
   const Eigen::Vector3d& position(PointId id) const { return slots_[id].p_W; }
+  /// Where the fits last saw the point: position() unless a move within the tolerance is pending.
+  Eigen::Vector3d fitted_position(PointId id) const {
+    return fit_W_.empty() ? slots_[id].p_W : fit_W_[id];
+  }
   const Eigen::Vector3f& normal(PointId id) const { return slots_[id].n_W; }
   std::size_t size() const { return live_; }
 
@@ -47,8 +61,8 @@ class PointStore {
 
   /// Leaves changed since the last call (including leaves that became empty), then clears the set.
   std::vector<CellKey> take_dirty();
-  /// Positions (old and new) of every point inserted, removed or moved since the last call, then
-  /// clears the list. Lets the field refit exactly the leaves within reach of a change.
+  /// Fitted positions (old and new) of every point inserted, removed or moved (beyond the move
+  /// tolerance) since the last call, then clears the list. Lets the field refit exactly the leaves within reach of a change.
   std::vector<Eigen::Vector3d> take_changed_positions();
   /// All live ids, ascending.
   std::vector<PointId> ids() const;
@@ -67,7 +81,12 @@ class PointStore {
 
   double voxel_m_;
   int leaf_cells_;
+  double move_tol2_;  // squared move tolerance, m^2
   std::vector<Slot> slots_;
+  // Per slot: the fitted position, exact (a float offset from p_W rounded points on a voxel face into
+  // the next voxel). Only allocated when move_tol_m > 0: exact fields (the default, the Frustum Field)
+  // keep 40 bytes per point.
+  std::vector<Eigen::Vector3d> fit_W_;
   std::vector<PointId> free_;
   std::size_t live_ = 0;
   LeafMap leaves_;

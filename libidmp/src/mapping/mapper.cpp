@@ -57,6 +57,7 @@ detail::FramePoints current_points(const MapperConfig& cfg, std::span<const Dept
 std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W) {
   FieldConfig ff_cfg = cfg.field;
   ff_cfg.truncation_tol = cfg.frustum_truncation_tol;
+  ff_cfg.refit_move_tol_m = 0.0;  // it never moves a point: no fitted positions to keep
   auto ff = std::make_unique<DistanceField>(ff_cfg);
   ff->insert(points_W);
   ff->refit();
