@@ -37,8 +37,9 @@ void run(const SequenceReader& reader, std::size_t first, std::size_t end, const
   }
   std::printf("tol_m %.5f  refit_leaves median %.0f total %.0f  train_points %zu  ms median: ff %.2f query %.2f "
               "refit %.2f total %.2f\n",
-              cfg.field.refit_move_tol_m, median(leaves), sum_leaves, static_cast<std::size_t>(m.training_points().cols()),
-              median(ff), median(query), median(refit), median(total));
+              cfg.field.refit_move_tol_m, median(leaves), sum_leaves,
+              static_cast<std::size_t>(m.training_points().cols()), median(ff), median(query), median(refit),
+              median(total));
 }
 }  // namespace
 

@@ -53,7 +53,8 @@ Walk walk(DistanceField& f, const std::vector<PointId>& ids, const Eigen::Matrix
       const Eigen::Vector3d dir = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
       if (!only || (*only)[i]) w.now[i] += step_m * dir;
       to.col(static_cast<Eigen::Index>(i)) = w.now[i];
-      if ((w.now[i] - w.fit[i]).norm() > tol_m || store.leaf_of(w.now[i]) != store.leaf_of(w.fit[i])) w.fit[i] = w.now[i];
+      const bool strayed = (w.now[i] - w.fit[i]).norm() > tol_m;
+      if (strayed || store.leaf_of(w.now[i]) != store.leaf_of(w.fit[i])) w.fit[i] = w.now[i];
     }
     f.move(ids, to);
     w.fitted += f.refit().fitted_leaves;

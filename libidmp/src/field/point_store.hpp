@@ -62,7 +62,8 @@ class PointStore {
   /// Leaves changed since the last call (including leaves that became empty), then clears the set.
   std::vector<CellKey> take_dirty();
   /// Fitted positions (old and new) of every point inserted, removed or moved (beyond the move
-  /// tolerance) since the last call, then clears the list. Lets the field refit exactly the leaves within reach of a change.
+  /// tolerance) since the last call, then clears the list. Lets the field refit exactly the leaves
+  /// within reach of a change.
   std::vector<Eigen::Vector3d> take_changed_positions();
   /// All live ids, ascending.
   std::vector<PointId> ids() const;
