@@ -9,6 +9,7 @@
 #include "field/field_access.hpp"
 #include "fusion.hpp"
 #include "removal.hpp"
+#include "view_alignment.hpp"
 
 namespace idmp::detail {
 namespace {
@@ -26,11 +27,51 @@ enum class Action : std::uint8_t { Keep, Fuse, Snap, Remove };
 // none of the dynamic demo's removals).
 constexpr double kFullNeighbourhoodShare = 0.9;
 
+// The view's residual pose error (view_alignment.hpp) is trusted when it moves some point of the view by
+// at least kMinShift times removal_pose_tolerance_m (below, it is estimation noise: a moving object or
+// depth noise in an exactly posed view; using it there only flipped borderline evidence) and by at most
+// kMaxShift times it (a tracker glitch of a few cm, not a lost track).
+constexpr double kMinShift = 0.3, kMaxShift = 6.0;
+
+std::vector<ViewCorrection> view_corrections(const MapperConfig& cfg, std::span<const DepthFrame> frames,
+                                             const ViewPoints& view) {
+  // Map points within the immediate gap of a current surface take part; residuals are weighed on the
+  // scale of the fusion band.
+  std::vector<ViewCorrection> corr = estimate_view_corrections(
+      frames, view, {cfg.removal_immediate_gap_m, cfg.eta_fuse_m, kMaxShift * cfg.removal_pose_tolerance_m, 200});
+  for (ViewCorrection& c : corr)
+    if (c.valid && c.max_shift_m < kMinShift * cfg.removal_pose_tolerance_m) c = ViewCorrection{};
+  return corr;
+}
+
+// Evidence of camera c at the point, allowing for the view's rigid residual pose error: seen-through or
+// no-return evidence counts only if it holds at the point and where the residual motion puts it too
+// (perf/RESULTS.md section 35: on 7-Scenes frame 122, misregistered by 36 mm / 1.4 deg, this keeps 1,200
+// points the plain rule deleted). near_surface: the corrected point lies within the noise of a surface.
+CameraEvidence evidence_allowing_for_pose(const DepthFrame& f, const Eigen::Vector3d& p, const RemovalParams& rp,
+                                          bool no_return_ok, const ViewCorrection& corr, double d, const Eigen::Vector3d& g,
+                                          double near_m, bool& near_surface) {
+  CameraEvidence e = removal_evidence(f, p, rp, no_return_ok);
+  near_surface = false;
+  if (!corr.valid || (e.kind != Evidence::SeenThrough && e.kind != Evidence::NoReturn)) return e;
+  const Eigen::Vector3d s = corr.shift(p);
+  if (!(std::abs(d + g.dot(s)) > near_m)) {  // the Frustum Field distance where the correction puts it (linear)
+    near_surface = true;
+    return {};
+  }
+  const CameraEvidence e2 = removal_evidence(f, p + s, rp, no_return_ok);
+  if (e2.kind != e.kind) return e2.kind == Evidence::Supported ? e2 : CameraEvidence{};
+  e.gap_m = std::min(e.gap_m, e2.gap_m);
+  e.valid_share = std::min(e.valid_share, e2.valid_share);
+  return e;
+}
+
 // What happens to each map point in view. Updates the no-return votes and the since-surface counters of
 // the points it judges.
 std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                    std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
                                    const ViewPoints& view, PointCounters pc) {
+  const std::vector<ViewCorrection> corr = view_corrections(cfg, frames, view);
   const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
                                  cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
   const std::vector<PointId>& ids = view.ids;
@@ -65,7 +106,14 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
         since = 0;
         continue;
       }
-      const detail::CameraEvidence e = detail::removal_evidence(f, p, rp, no_return_ok[c] != 0);
+      bool near_surface = false;
+      const Eigen::Vector3d g(view.grad[3 * i], view.grad[3 * i + 1], view.grad[3 * i + 2]);
+      const detail::CameraEvidence e = evidence_allowing_for_pose(f, p, rp, no_return_ok[c] != 0, corr[c], d[i], g,
+                                                                  std::max(cfg.eta_dyn_m, sigma3), near_surface);
+      if (near_surface) {  // within this camera's noise of a surface once its residual pose error is allowed for
+        since = 0;
+        continue;
+      }
       if (e.kind == detail::Evidence::Supported) {
         through = immediate = no_return = false;
         since = 0;
