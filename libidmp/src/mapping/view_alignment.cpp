@@ -15,6 +15,7 @@ constexpr int kAnneal = 3;           // the first rounds widen the robust scale 
 constexpr double kPrior = 0.01;      // ridge on each unknown, relative to the total weight: keeps the
                                      // directions the view does not constrain (a single plane) at zero
 constexpr double kLever_m = 1.0;     // rotation unknowns are scaled to a 1 m lever
+constexpr std::size_t kMaxPoints = 2000;
 }  // namespace
 
 std::vector<ViewCorrection> estimate_view_corrections(std::span<const DepthFrame> frames, const ViewPoints& view,
@@ -25,8 +26,12 @@ std::vector<ViewCorrection> estimate_view_corrections(std::span<const DepthFrame
     ViewCorrection& vc = out[c];
     vc.c = frames[c].T_W_C.translation();
     sel.clear();
-    for (std::size_t i = 0; i < view.ids.size(); ++i)
-      if (view.d_m[i] < p.band_m && in_view(frames[c], view.points_W.col(static_cast<Eigen::Index>(i)), 0.0))
+    // Six unknowns need a few thousand points, not the whole view: a fixed stride keeps the cost flat
+    // (and deterministic). With one camera every view point is in its frustum already.
+    const std::size_t stride = std::max<std::size_t>(1, view.ids.size() / kMaxPoints);
+    for (std::size_t i = 0; i < view.ids.size(); i += stride)
+      if (view.d_m[i] < p.band_m &&
+          (frames.size() == 1 || in_view(frames[c], view.points_W.col(static_cast<Eigen::Index>(i)), 0.0)))
         sel.push_back(i);
     if (sel.size() < p.min_points) continue;
     using Vec6 = Eigen::Matrix<double, 6, 1>;
