@@ -55,6 +55,10 @@ struct MapperConfig {
   /// deeper from later views, 2 cm / 1 deg halves the false removal (4.2% -> 2.0% of inserted points,
   /// frames 0-249 at 2 cm) but widens the band around current surfaces where no-return evidence cannot
   /// clear, and arm_workcell then keeps 1% ghosts (0.03% at the defaults). Ghosts clearing wins.
+  /// Beyond this tolerance, each update estimates the view's rigid residual pose error from the map points
+  /// near the current surfaces and requires seen-through and no-return evidence to hold where that motion
+  /// puts the point too; the motion is used when it moves some point by 0.3-6 times the translation
+  /// tolerance (perf/RESULTS.md section 35; a misregistered frame no longer deletes what it misplaces).
   double removal_pose_tolerance_m = 0.01;
   double removal_pose_tolerance_rad = 0.0087;  // 0.5 deg
   /// Seen-through evidence removes a point when every reading around it lies at least
