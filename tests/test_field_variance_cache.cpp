@@ -1,4 +1,4 @@
-// The variance factor cache of the leaf GPs has a process-wide byte budget (field/local_gp.cpp): past
+// The variance factor cache of the leaf GPs has a byte budget per map (field/local_gp.hpp): past
 // it, a variance query refactors its leaf instead of caching. Under test: the answers are bit-identical
 // whether the factor was cached or recomputed, they equal a dense double GP solve over the leaf's
 // training points (support/field_reference.hpp) within float rounding, and the budget holds.
@@ -7,6 +7,7 @@
 
 #include <random>
 
+#include "field/field_access.hpp"
 #include "field/local_gp.hpp"
 #include "idmp/distance_field.hpp"
 #include "support/field_reference.hpp"
@@ -45,31 +46,37 @@ TEST(FieldVarianceCache, SameAnswerCachedOrRecomputed) {
   small.refit();
   const auto snap = small.snapshot();
   const Eigen::Matrix3Xd Q = sphere(4, 300, Eigen::Vector3d(5.0, 5.0, 5.0), 0.17);
+  detail::FactorBudget& budget = *detail::FieldAccess::memory(small).factors;
+  ASSERT_EQ(budget.limit, detail::FactorBudget::kDefaultBytes);
 
-  std::vector<double> recomputed;
-  std::size_t small_cached = 0;
+  // No room in the budget: every factor is computed for the query and dropped.
+  budget.limit = 0;
+  const std::vector<double> recomputed = variances(*snap, Q);
+  EXPECT_EQ(budget.bytes.load(), 0u);
+  budget.limit = detail::FactorBudget::kDefaultBytes;
+  std::shared_ptr<detail::FactorBudget> big_budget;
   {
-    // Fill the budget with a large field's factors: one query per ~leaf over the plane.
+    // A second map fills its own budget (one query per ~leaf over a dense plane) and leaves the
+    // first one's alone: budgets are per map, never process-wide.
     DistanceField big(cfg);
     big.insert(plane(1.6, 0.01, 0.0));
     big.refit();
+    big_budget = detail::FieldAccess::memory(big).factors;
+    ASSERT_NE(big_budget.get(), &budget);
     Eigen::Matrix3Xd G(3, 400);
     for (int i = 0; i < 20; ++i)
       for (int j = 0; j < 20; ++j) G.col(i * 20 + j) = Eigen::Vector3d(0.04 + 0.08 * i, 0.04 + 0.08 * j, 0.01);
     variances(*big.snapshot(), G);
-    const std::size_t full = LocalGP::cached_factor_bytes();
-    EXPECT_LE(full, LocalGP::factor_cache_budget());
-    // The next leaf of 140 points (40 KB) must not fit any more, so the small field's are recomputed.
-    ASSERT_GT(full + 64 * 1024, LocalGP::factor_cache_budget()) << "the plane did not fill the factor budget";
-    recomputed = variances(*snap, Q);
-    // Small leaves may still fit into what is left; nothing goes beyond the budget.
-    EXPECT_LE(LocalGP::cached_factor_bytes(), LocalGP::factor_cache_budget());
-    small_cached = LocalGP::cached_factor_bytes() - full;
-    EXPECT_LT(small_cached, 64u * 1024u);
+    const std::size_t full = big_budget->bytes.load();
+    EXPECT_LE(full, big_budget->limit);
+    // The next leaf of 140 points (40 KB) must not fit any more.
+    ASSERT_GT(full + 64 * 1024, big_budget->limit) << "the plane did not fill the factor budget";
+    EXPECT_EQ(budget.bytes.load(), 0u) << "the other map's factors were counted in this map's budget";
   }
-  EXPECT_EQ(LocalGP::cached_factor_bytes(), small_cached) << "factors of destroyed leaves still counted";
+  EXPECT_EQ(big_budget->bytes.load(), 0u) << "factors of destroyed leaves still counted";
   const std::vector<double> first = variances(*snap, Q);  // now cached
-  EXPECT_GT(LocalGP::cached_factor_bytes(), 0u);
+  EXPECT_GT(budget.bytes.load(), 0u);
+  EXPECT_LE(budget.bytes.load(), budget.limit);
   const std::vector<double> cached = variances(*snap, Q);  // read from the cache
   int compared = 0;
   for (Eigen::Index i = 0; i < Q.cols(); ++i) {

@@ -26,8 +26,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // refit): its right-hand side then differs by <= this in every entry, well below the depth noise.
 constexpr double kMarginAlphaTol = 1e-4;
 int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::lround(c.leaf_size_m / c.min_spacing_m))); }
-std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves) {
-  return std::make_shared<const FieldSnapshot>(std::make_shared<const detail::SnapshotState>(cfg, std::move(leaves)));
+std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves,
+                                                   const detail::FieldMemory& mem) {
+  return std::make_shared<const FieldSnapshot>(
+      std::make_shared<const detail::SnapshotState>(cfg, std::move(leaves), mem.indexes));
 }
 // The changed positions that fall into one leaf.
 struct ChangeGroup {
@@ -74,6 +76,7 @@ struct DistanceField::Impl {
   std::unordered_map<CellKey, detail::ThinnedLeaf, CellKeyHash> thinned_;
   std::unordered_map<CellKey, std::shared_ptr<const LeafModel>, CellKeyHash> models_;
   std::shared_ptr<const FieldSnapshot> snapshot_;
+  detail::FieldMemory memory_;  // shared with the snapshots and leaf GPs (field_memory.hpp)
 };
 
 DistanceField::Impl::Impl(const FieldConfig& cfg)
@@ -81,7 +84,7 @@ DistanceField::Impl::Impl(const FieldConfig& cfg)
   // Row sums reach kernel values down to 1e-4 (SE: 4.3 l; Matern decays slower: 7.3 l).
   reach_m_ = (cfg_.kernel == KernelType::SquaredExponential ? std::sqrt(2.0 * std::log(1e4)) : 7.3) * cfg_.length_scale_m;
   margin_leaves_ = std::max(1, static_cast<int>(std::ceil((cfg_.margin_m + reach_m_) / store_.leaf_size_m())));
-  std::atomic_store(&snapshot_, make_snapshot(cfg_, {}));
+  std::atomic_store(&snapshot_, make_snapshot(cfg_, {}, memory_));
 }
 
 std::vector<PointId> DistanceField::Impl::insert(const PointsRef& points_W) {
@@ -210,7 +213,7 @@ RefitStats DistanceField::Impl::refit() {
                            (cand[i].second <= reach_r || t->second.rowsum.size() != t->second.points_W.size()));
   }
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
-  const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings};
+  const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings, memory_.factors};
   std::vector<detail::ThinnedLeaf*> fit_slots(keys.size(), nullptr);
   for (std::size_t i = 0; i < keys.size(); ++i)
     if (auto t = thinned_.find(keys[i]); t != thinned_.end()) fit_slots[i] = &t->second;
@@ -239,7 +242,7 @@ RefitStats DistanceField::Impl::refit() {
   for (const auto& kv : models_) all.push_back(kv.second);
   // Deterministic leaf order keeps the BVH, and so every query, independent of hash-map history.
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a->key < b->key; });
-  auto snap = make_snapshot(cfg_, std::move(all));
+  auto snap = make_snapshot(cfg_, std::move(all), memory_);
   st.train_points = snap->num_training_points();
   std::atomic_store(&snapshot_, std::shared_ptr<const FieldSnapshot>(std::move(snap)));
   st.index_ms = ms_since(t0);
@@ -263,5 +266,7 @@ double DistanceField::leaf_size_m() const { return impl_->store_.leaf_size_m(); 
 const FieldConfig& DistanceField::config() const { return impl_->cfg_; }
 
 const PointStore& detail::FieldAccess::store(const DistanceField& f) { return f.impl_->store_; }
+const detail::FieldMemory& detail::FieldAccess::memory(const DistanceField& f) { return f.impl_->memory_; }
+void detail::FieldAccess::share_memory(DistanceField& f, const FieldMemory& from) { f.impl_->memory_ = from; }
 
 }  // namespace idmp

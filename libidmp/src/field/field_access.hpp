@@ -4,6 +4,7 @@
 #include <memory>
 #include <vector>
 
+#include "field/field_memory.hpp"
 #include "field/leaf_model.hpp"
 #include "field/point_store.hpp"
 #include "idmp/distance_field.hpp"
@@ -12,6 +13,10 @@ namespace idmp::detail {
 
 struct FieldAccess {
   static const PointStore& store(const DistanceField& f);
+  /// The field's variance budget and index recycler; share_memory makes f draw from another field's
+  /// (the mapper's Frustum Fields reuse the map's index storage). Call before f's first refit.
+  static const FieldMemory& memory(const DistanceField& f);
+  static void share_memory(DistanceField& f, const FieldMemory& from);
   static const std::vector<std::shared_ptr<const LeafModel>>& leaves(const FieldSnapshot& s);
 };
 

@@ -67,7 +67,8 @@ std::vector<std::uint32_t> morton_order(const PointsRef& P) {
 
 namespace detail {
 
-SnapshotState::SnapshotState(const FieldConfig& c, std::vector<std::shared_ptr<const LeafModel>> fitted)
+SnapshotState::SnapshotState(const FieldConfig& c, std::vector<std::shared_ptr<const LeafModel>> fitted,
+                             const std::shared_ptr<IndexRecycler>& recycler)
     : cfg(c), kp(c), leaves(std::move(fitted)) {
   const double lc = std::log(1.0 / c.truncation_tol);
   prune = c.kernel == KernelType::SquaredExponential ? 2.0 * lc * c.length_scale_m * c.length_scale_m
@@ -79,7 +80,7 @@ SnapshotState::SnapshotState(const FieldConfig& c, std::vector<std::shared_ptr<c
     box_min_W = i == 0 ? m.box_min_W : box_min_W.cwiseMin(m.box_min_W);
     box_max_W = i == 0 ? m.box_max_W : box_max_W.cwiseMax(m.box_max_W);
   }
-  index = build_snapshot_index(leaves);
+  index = build_snapshot_index(leaves, recycler);
   const double l = c.length_scale_m;
   ks = KernelSetup{c.kernel != KernelType::SquaredExponential, l, prune, static_cast<float>(1.0 / (2.0 * l * l)),
                    static_cast<float>(std::sqrt(3.0) / l)};

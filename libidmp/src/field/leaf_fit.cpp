@@ -118,7 +118,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   Eigen::Map<Eigen::MatrixXd> K(k_buf.data(), n, n);
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
-  m->gp.fit(ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), rhs, alpha);
+  m->gp.fit(ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), rhs, alpha, ctx.factor_budget);
   if (alpha_m_out) *alpha_m_out = margin_L.w;
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
   // These float coordinates are also the GP's training set (LeafModel::variance).

@@ -28,6 +28,7 @@ struct LeafFitContext {
   double margin_m;
   double reach_m;  ///< kernel negligible (< 1e-4) beyond this
   int rings;       ///< neighbour leaves searched in each direction
+  std::shared_ptr<FactorBudget> factor_budget;  ///< the leaf GPs' variance cache budget (null: no cache)
   Eigen::Vector3d center(const CellKey& k) const {
     return {(k.x + 0.5) * leaf_size_m, (k.y + 0.5) * leaf_size_m, (k.z + 0.5) * leaf_size_m};
   }

@@ -8,20 +8,15 @@
 namespace idmp {
 
 namespace {
-// Bytes of all cached variance factors in the process. A 10k-point variance sample over a 2 cm room
-// map factors nearly every leaf (11 MB for 3.7k leaves, more than the leaves themselves); beyond this
-// budget a factor is computed for the query and dropped, which costs time, never accuracy (the same
-// float factor either way).
-constexpr std::size_t kFactorCacheBytes = 4u << 20;
-std::atomic<std::size_t> g_factor_bytes{0};
 std::size_t factor_bytes(std::size_t n) { return sizeof(float) * n * (n + 1) / 2; }
 }  // namespace
 
 void LocalGP::fit(const KernelParams& params, const Eigen::Ref<const Eigen::MatrixXd>& K, const Eigen::VectorXd& rhs,
-                  Eigen::VectorXd& alpha) {
+                  Eigen::VectorXd& alpha, std::shared_ptr<detail::FactorBudget> budget) {
   params_ = params;
-  if (chol_L_) g_factor_bytes -= factor_bytes(n_);
+  if (chol_L_) budget_->bytes -= factor_bytes(n_);
   chol_L_.reset();
+  budget_ = std::move(budget);
   const Eigen::Index n = K.rows();
   n_ = static_cast<std::size_t>(n);
   jitter_ = 0.0;
@@ -51,11 +46,8 @@ void LocalGP::fit(const KernelParams& params, const Eigen::Ref<const Eigen::Matr
   alpha = rhs.cwiseQuotient(A.rowwise().sum());
 }
 
-std::size_t LocalGP::cached_factor_bytes() { return g_factor_bytes.load(); }
-std::size_t LocalGP::factor_cache_budget() { return kFactorCacheBytes; }
-
 LocalGP::~LocalGP() {
-  if (chol_L_) g_factor_bytes -= factor_bytes(n_);
+  if (chol_L_) budget_->bytes -= factor_bytes(n_);
 }
 
 void LocalGP::compute_factor(const Points& P, float* packed) const {
@@ -90,16 +82,16 @@ const float* LocalGP::factor(const Points& P, std::vector<float>& scratch) const
   // pointer outlives the copy atomic_load returns.
   if (auto f = std::atomic_load(&chol_L_)) return f.get();
   const std::size_t len = P.n * (P.n + 1) / 2, bytes = factor_bytes(P.n);
-  if (g_factor_bytes.fetch_add(bytes) + bytes <= kFactorCacheBytes) {
+  if (budget_ && budget_->bytes.fetch_add(bytes) + bytes <= budget_->limit) {
     std::shared_ptr<float[]> packed = std::make_shared<float[]>(len);
     compute_factor(P, packed.get());
     std::shared_ptr<const float[]> f = std::move(packed), expected;
     // A concurrent first call may have cached an identical factor first: use that one.
     if (std::atomic_compare_exchange_strong(&chol_L_, &expected, f)) return f.get();
-    g_factor_bytes -= bytes;
+    budget_->bytes -= bytes;
     return expected.get();
   }
-  g_factor_bytes -= bytes;
+  if (budget_) budget_->bytes -= bytes;
   scratch.resize(len);
   compute_factor(P, scratch.data());
   return scratch.data();

@@ -4,8 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
-
+#include "field/field_memory.hpp"
 #include "field/leaf_model.hpp"
 
 namespace idmp::detail {
@@ -50,53 +49,10 @@ void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32
   split_blocks(m, leaf, idx, mid, e, out, boxes, at);
 }
 
-// Indexes whose snapshots are gone, kept with their arrays' capacity for the next build. An update
-// builds one or two (the map's and the mapper's Frustum Field's) while the previous map index is still
-// published; taking their memory back instead of freeing it keeps ~5 MB per update at 2 cm out of the
-// heap's churn (blocks freed and reallocated a little larger each frame leave holes, RESULTS §34).
-// Thread safety: take and give lock one mutex (snapshots die on any thread). What it keeps stays
-// allocated for the process's life (at most kKeep indexes of the largest map built).
-class IndexRecycler {
- public:
-  static constexpr std::size_t kKeep = 3;
-  IndexRecycler() { free_.reserve(kKeep); }  // give() must not allocate (it runs in a deleter)
-  // The kept index that fits n blocks most tightly, else the largest (it grows), else a new one.
-  std::unique_ptr<SnapshotIndex> take(std::size_t n) {
-    std::lock_guard<std::mutex> lock(mu_);
-    std::size_t best = free_.size();
-    for (std::size_t i = 0; i < free_.size(); ++i) {
-      const std::size_t c = free_[i]->blocks.capacity();
-      if (best == free_.size()) { best = i; continue; }
-      const std::size_t cb = free_[best]->blocks.capacity();
-      const bool fits = c >= n, best_fits = cb >= n;
-      if ((fits && (!best_fits || c < cb)) || (!fits && !best_fits && c > cb)) best = i;
-    }
-    if (best == free_.size()) return std::make_unique<SnapshotIndex>();
-    std::unique_ptr<SnapshotIndex> ix = std::move(free_[best]);
-    free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(best));
-    return ix;
-  }
-  void give(SnapshotIndex* ix) noexcept {
-    std::unique_ptr<SnapshotIndex> owned(ix);
-    std::lock_guard<std::mutex> lock(mu_);
-    if (free_.size() < kKeep) free_.push_back(std::move(owned));  // else freed here
-  }
-
- private:
-  std::mutex mu_;
-  std::vector<std::unique_ptr<SnapshotIndex>> free_;
-};
-
-// Never destroyed: snapshots held by static objects may die after main returns.
-IndexRecycler& recycler() {
-  static IndexRecycler* r = new IndexRecycler();
-  return *r;
-}
-
 }  // namespace
 
-std::shared_ptr<const SnapshotIndex> build_snapshot_index(
-    const std::vector<std::shared_ptr<const LeafModel>>& leaves) {
+std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std::shared_ptr<const LeafModel>>& leaves,
+                                                         const std::shared_ptr<IndexRecycler>& recycler) {
   // Each leaf's points and blocks get a fixed range up front (a leaf of n points makes ceil(n / kL)
   // blocks), so the leaves split in parallel into one flat array, in leaf order whatever the threads.
   // The build scratch stays with the calling thread (an update builds its indexes on one thread).
@@ -134,7 +90,10 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(
     std::size_t at = first_block[li];
     if (e > b) split_blocks(*leaves[li], static_cast<std::int32_t>(li), idx, b, e, blocks, boxes, at);
   });
-  std::shared_ptr<SnapshotIndex> ix(recycler().take(nb).release(), [](SnapshotIndex* p) { recycler().give(p); });
+  // The deleter holds the recycler: the index returns its arrays even after the field is gone.
+  std::shared_ptr<SnapshotIndex> ix =
+      recycler ? std::shared_ptr<SnapshotIndex>(recycler->take(nb).release(), [r = recycler](SnapshotIndex* q) { r->give(q); })
+               : std::make_shared<SnapshotIndex>();
   reserve_grown(order, nb);
   build_wide_bvh(boxes, order, ix->nodes);
   // Points in traversal order, so the blocks a query touches sit close together in memory.

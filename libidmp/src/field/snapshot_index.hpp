@@ -51,9 +51,11 @@ struct FieldSum {
   std::int32_t nearest_leaf;  // -1 if none
 };
 
-/// Lays out the (non-empty) leaves' points; leaf indices refer to positions in `leaves`.
-std::shared_ptr<const SnapshotIndex> build_snapshot_index(
-    const std::vector<std::shared_ptr<const LeafModel>>& leaves);
+class IndexRecycler;
+/// Lays out the (non-empty) leaves' points; leaf indices refer to positions in `leaves`. The arrays
+/// come from, and go back to, recycler (null: fresh arrays, freed with the index).
+std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std::shared_ptr<const LeafModel>>& leaves,
+                                                         const std::shared_ptr<IndexRecycler>& recycler);
 
 /// Points per packet of accumulate_packet (neighbours after a Morton sort).
 inline constexpr int kPacketSize = 16;

@@ -11,7 +11,9 @@
 namespace idmp::detail {
 /// Immutable once built; evaluate() is safe from any number of threads.
 struct SnapshotState {
-  SnapshotState(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves);
+  /// recycler: where the query index takes its arrays from and returns them to (null: fresh arrays).
+  SnapshotState(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves,
+                const std::shared_ptr<IndexRecycler>& recycler = nullptr);
 
   /// One point: the packet path with a packet of one, so it equals the point's answer in any batch.
   double evaluate(const Eigen::Vector3d& x, Eigen::Vector3d* grad, double* var, double* signed_d) const;

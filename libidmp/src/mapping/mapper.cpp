@@ -54,12 +54,15 @@ detail::FramePoints current_points(const MapperConfig& cfg, std::span<const Dept
                                                  cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m});
 }
 
-// 2. The Frustum Field: a field of the current points only.
-std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W) {
+// 2. The Frustum Field: a field of the current points only. Its snapshot index takes its arrays from
+// the map's recycler, so the per-frame index does not leave a hole in the heap every frame.
+std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W,
+                                             const DistanceField& map) {
   FieldConfig ff_cfg = cfg.field;
   ff_cfg.truncation_tol = cfg.frustum_truncation_tol;
   ff_cfg.refit_move_tol_m = 0.0;  // it never moves a point: no fitted positions to keep
   auto ff = std::make_unique<DistanceField>(ff_cfg);
+  detail::FieldAccess::share_memory(*ff, detail::FieldAccess::memory(map));
   ff->insert(points_W);
   ff->refit();
   return ff;
@@ -186,7 +189,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
-  std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W);
+  std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W, field_);
   st.ms_frustum_field = ms_since(t0);
 
   cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_, *scratch_);
