@@ -39,17 +39,7 @@ sim::Scenario room(bool with_box) {
       {"cabinet", sim::BoxShape{{0.25, 0.2, 0.45}}, fixed({-1.0, 1.2, 0.45})},
   };
   if (with_box) sc.objects.push_back({"box", sim::BoxShape{{0.12, 0.1, 0.12}}, jump({0.1, 0.35, 0.89}, {3.1, 0.35, 0.89}, kBoxGone_s)});
-  sim::SimCamera cam = camera({0, 0, 0}, {0, 1, 0}, 0.0, 5);
-  cam.noise_sigma_m = 0.001;
-  cam.noise_sigma_per_m2 = 0.0015;
-  std::vector<sim::Keyframe> keys;
-  const double duration = sc.frames * sc.dt_s;
-  for (int k = 0; k <= 6; ++k) {
-    const double a = -0.5 + 1.0 * k / 6.0;
-    keys.push_back({duration * k / 6.0, sim::look_at({1.4 * std::sin(a), 0.4 - 1.4 * std::cos(a), 1.5}, {0.0, 0.5, 0.7})});
-  }
-  cam.motion = sim::Motion::keyframed(keys);
-  sc.cameras.push_back(cam);
+  sc.cameras.push_back(table_arc_camera(sc.frames * sc.dt_s, 5, 6, -0.5, 1.0));
   return sc;
 }
 

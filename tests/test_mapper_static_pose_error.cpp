@@ -30,20 +30,8 @@ sim::Scenario static_room() {
       {"box", sim::BoxShape{{0.1, 0.08, 0.12}}, fixed({0.15, 0.35, 0.89})},
       {"cabinet", sim::BoxShape{{0.25, 0.2, 0.45}}, fixed({-1.0, 1.2, 0.45})},
   };
-  // The camera walks an arc in front of the table at head height, always looking at the table, so the
-  // same surfaces are seen from baselines up to ~1.5 m and at changing incidence.
-  sim::SimCamera cam = camera({0, 0, 0}, {0, 1, 0}, 0.0, 17);
-  cam.noise_sigma_m = 0.001;
-  cam.noise_sigma_per_m2 = 0.0015;
-  std::vector<sim::Keyframe> keys;
-  const double duration = sc.frames * sc.dt_s;
-  for (int k = 0; k <= 8; ++k) {
-    const double a = -0.6 + 1.2 * k / 8.0;
-    const Eigen::Vector3d eye(1.4 * std::sin(a), 0.4 - 1.4 * std::cos(a), 1.5);
-    keys.push_back({duration * k / 8.0, sim::look_at(eye, {0.0, 0.5, 0.7})});
-  }
-  cam.motion = sim::Motion::keyframed(keys);
-  sc.cameras.push_back(cam);
+  // Same surfaces seen from baselines up to ~1.5 m and at changing incidence.
+  sc.cameras.push_back(table_arc_camera(sc.frames * sc.dt_s, 17, 8, -0.6, 1.2));
   return sc;
 }
 

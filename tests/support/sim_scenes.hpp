@@ -1,5 +1,8 @@
 #pragma once
 // Small simulator scenes for mapper tests (fixed seeds, generated here, no files).
+#include <cmath>
+#include <vector>
+
 #include "idmp/sim/scenario.hpp"
 
 namespace idmp::test {
@@ -24,6 +27,24 @@ inline sim::SimCamera camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& 
 /// Object that sits at `a` until t_move, then jumps (step interpolation) to `b`.
 inline sim::Motion jump(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t_move) {
   return sim::Motion::keyframed({{0.0, at(a)}, {t_move, at(b)}}, sim::Motion::Interpolation::Step);
+}
+
+/// Camera with Kinect-like depth noise (1 mm + 1.5 mm per m^2) walking an arc at head height 1.4 m in front
+/// of a table at (0, 0.5, 0.7), always looking at it: n_keys + 1 keyframes over duration_s, the arc angle
+/// going from a0_rad to a0_rad + span_rad. Later views then see earlier points from baselines up to ~1.5 m.
+inline sim::SimCamera table_arc_camera(double duration_s, std::uint64_t seed, int n_keys, double a0_rad,
+                                       double span_rad) {
+  sim::SimCamera cam = camera({0, 0, 0}, {0, 1, 0}, 0.0, seed);
+  cam.noise_sigma_m = 0.001;
+  cam.noise_sigma_per_m2 = 0.0015;
+  std::vector<sim::Keyframe> keys;
+  for (int k = 0; k <= n_keys; ++k) {
+    const double a = a0_rad + span_rad * k / n_keys;
+    const Eigen::Vector3d eye(1.4 * std::sin(a), 0.4 - 1.4 * std::cos(a), 1.5);
+    keys.push_back({duration_s * k / n_keys, sim::look_at(eye, {0.0, 0.5, 0.7})});
+  }
+  cam.motion = sim::Motion::keyframed(keys);
+  return cam;
 }
 
 }  // namespace idmp::test
