@@ -10,20 +10,12 @@
 using namespace idmp;
 using namespace idmp::test;
 
-namespace {
-Eigen::Matrix3Xd mixed_scene() {
-  std::vector<Eigen::Vector3d> v = sphere_samples({0.3, 0.1, 0.25}, 0.12, 0.015);
-  for (const auto& p : box_samples({-0.2, 0.0, 0.1}, {0.15, 0.2, 0.1}, 0.015)) v.push_back(p);
-  return to_matrix(v);
-}
-}  // namespace
-
 TEST(FieldProperties, GradientMatchesCentralDifferences) {
   for (KernelType kt : {KernelType::SquaredExponential, KernelType::Matern32}) {
     FieldConfig cfg;
     cfg.kernel = kt;
     DistanceField f(cfg);
-    f.insert(mixed_scene());
+    f.insert(sphere_and_box_points());
     f.refit();
     auto snap = f.snapshot();
     std::mt19937 rng(11);
@@ -89,7 +81,7 @@ TEST(FieldProperties, ContinuousAcrossLeafBorders) {
     return std::min(ds, db);
   };
   DistanceField f;
-  f.insert(mixed_scene());
+  f.insert(sphere_and_box_points());
   f.refit();
   auto snap = f.snapshot();
   const double L = f.leaf_size_m();
@@ -119,7 +111,7 @@ TEST(FieldProperties, ContinuousAcrossLeafBorders) {
 }
 
 TEST(FieldProperties, IncrementalEqualsBatch) {
-  const Eigen::Matrix3Xd pts = mixed_scene();
+  const Eigen::Matrix3Xd pts = sphere_and_box_points();
   DistanceField inc;
   std::vector<PointId> ids;
   const Eigen::Index n = pts.cols(), chunk = (n + 9) / 10;

@@ -13,11 +13,6 @@ using namespace idmp;
 using namespace idmp::test;
 
 namespace {
-Eigen::Matrix3Xd scene() {
-  std::vector<Eigen::Vector3d> v = sphere_samples({0.3, 0.1, 0.25}, 0.12, 0.015);
-  for (const auto& p : box_samples({-0.2, 0.0, 0.1}, {0.15, 0.2, 0.1}, 0.015)) v.push_back(p);
-  return to_matrix(v);
-}
 
 double worst_difference(const DistanceField& a, const DistanceField& b) {
   std::mt19937 rng(5);
@@ -64,7 +59,7 @@ Walk walk(DistanceField& f, const std::vector<PointId>& ids, const Eigen::Matrix
 }  // namespace
 
 TEST(FieldRefitTol, SmallMovesKeepFittedPositionsWithinTolerance) {
-  const Eigen::Matrix3Xd pts = scene();
+  const Eigen::Matrix3Xd pts = sphere_and_box_points();
   FieldConfig cfg;
   cfg.refit_move_tol_m = 0.25 * cfg.resolution_m;  // 5 mm
   DistanceField f(cfg);
@@ -97,7 +92,7 @@ TEST(FieldRefitTol, SmallMovesKeepFittedPositionsWithinTolerance) {
 }
 
 TEST(FieldRefitTol, FewerLeavesFittedThanExactRefits) {
-  const Eigen::Matrix3Xd pts = scene();
+  const Eigen::Matrix3Xd pts = sphere_and_box_points();
   FieldConfig tol_cfg;
   tol_cfg.refit_move_tol_m = 0.25 * tol_cfg.resolution_m;
   FieldConfig exact_cfg = tol_cfg;
@@ -125,7 +120,7 @@ TEST(FieldRefitTol, FewerLeavesFittedThanExactRefits) {
 }
 
 TEST(FieldRefitTol, MoveBeyondToleranceIsRefitted) {
-  const Eigen::Matrix3Xd pts = scene();
+  const Eigen::Matrix3Xd pts = sphere_and_box_points();
   FieldConfig cfg;
   cfg.refit_move_tol_m = 0.25 * cfg.resolution_m;
   DistanceField f(cfg);

@@ -31,13 +31,8 @@ sim::Scenario room(bool with_box) {
   sim::Scenario sc;
   sc.frames = kFrames;
   auto fixed = [](const Eigen::Vector3d& p) { return sim::Motion::fixed(at(p)); };
-  sc.objects = {
-      {"floor", sim::BoxShape{{1.6, 1.6, 0.02}}, fixed({0.0, 0.0, -0.02})},
-      {"back_wall", sim::BoxShape{{1.6, 0.02, 1.2}}, fixed({0.0, 1.6, 1.2})},
-      {"side_wall", sim::BoxShape{{0.02, 1.6, 1.2}}, fixed({-1.6, 0.0, 1.2})},
-      {"table", sim::BoxShape{{0.5, 0.35, 0.02}}, fixed({0.0, 0.4, 0.75})},
-      {"cabinet", sim::BoxShape{{0.25, 0.2, 0.45}}, fixed({-1.0, 1.2, 0.45})},
-  };
+  sc.objects = table_room();
+  sc.objects.push_back({"cabinet", sim::BoxShape{{0.25, 0.2, 0.45}}, fixed({-1.0, 1.2, 0.45})});
   if (with_box) sc.objects.push_back({"box", sim::BoxShape{{0.12, 0.1, 0.12}}, jump({0.1, 0.35, 0.89}, {3.1, 0.35, 0.89}, kBoxGone_s)});
   sc.cameras.push_back(table_arc_camera(sc.frames * sc.dt_s, 5, 6, -0.5, 1.0));
   return sc;

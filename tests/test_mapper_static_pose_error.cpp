@@ -21,15 +21,10 @@ sim::Scenario static_room() {
   sim::Scenario sc;
   sc.frames = 40;
   auto fixed = [](const Eigen::Vector3d& p) { return sim::Motion::fixed(at(p)); };
-  sc.objects = {
-      {"floor", sim::BoxShape{{1.6, 1.6, 0.02}}, fixed({0.0, 0.0, -0.02})},
-      {"back_wall", sim::BoxShape{{1.6, 0.02, 1.2}}, fixed({0.0, 1.6, 1.2})},
-      {"side_wall", sim::BoxShape{{0.02, 1.6, 1.2}}, fixed({-1.6, 0.0, 1.2})},
-      {"table", sim::BoxShape{{0.5, 0.35, 0.02}}, fixed({0.0, 0.4, 0.75})},
-      {"table_leg", sim::BoxShape{{0.04, 0.04, 0.37}}, fixed({0.0, 0.4, 0.37})},
-      {"box", sim::BoxShape{{0.1, 0.08, 0.12}}, fixed({0.15, 0.35, 0.89})},
-      {"cabinet", sim::BoxShape{{0.25, 0.2, 0.45}}, fixed({-1.0, 1.2, 0.45})},
-  };
+  sc.objects = table_room();
+  sc.objects.insert(sc.objects.end(), {{"table_leg", sim::BoxShape{{0.04, 0.04, 0.37}}, fixed({0.0, 0.4, 0.37})},
+                                       {"box", sim::BoxShape{{0.1, 0.08, 0.12}}, fixed({0.15, 0.35, 0.89})},
+                                       {"cabinet", sim::BoxShape{{0.25, 0.2, 0.45}}, fixed({-1.0, 1.2, 0.45})}});
   // Same surfaces seen from baselines up to ~1.5 m and at changing incidence.
   sc.cameras.push_back(table_arc_camera(sc.frames * sc.dt_s, 17, 8, -0.6, 1.2));
   return sc;

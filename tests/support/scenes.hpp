@@ -89,4 +89,11 @@ inline std::vector<Eigen::Vector3d> box_samples(const Eigen::Vector3d& c, const 
   return v;
 }
 
+/// A sphere (r 0.12 m) beside a box, both sampled at 1.5 cm: curved and flat surfaces, edges and corners.
+inline Eigen::Matrix3Xd sphere_and_box_points() {
+  std::vector<Eigen::Vector3d> v = sphere_samples({0.3, 0.1, 0.25}, 0.12, 0.015);
+  for (const auto& p : box_samples({-0.2, 0.0, 0.1}, {0.15, 0.2, 0.1}, 0.015)) v.push_back(p);
+  return to_matrix(v);
+}
+
 }  // namespace idmp::test

@@ -29,6 +29,18 @@ inline sim::Motion jump(const Eigen::Vector3d& a, const Eigen::Vector3d& b, doub
   return sim::Motion::keyframed({{0.0, at(a)}, {t_move, at(b)}}, sim::Motion::Interpolation::Step);
 }
 
+/// Static room of the pose-error tests: floor, back and side walls, and a table at (0, 0.4, 0.75).
+/// Callers append their own objects after these.
+inline std::vector<sim::SimObject> table_room() {
+  auto fixed = [](const Eigen::Vector3d& p) { return sim::Motion::fixed(at(p)); };
+  return {
+      {"floor", sim::BoxShape{{1.6, 1.6, 0.02}}, fixed({0.0, 0.0, -0.02})},
+      {"back_wall", sim::BoxShape{{1.6, 0.02, 1.2}}, fixed({0.0, 1.6, 1.2})},
+      {"side_wall", sim::BoxShape{{0.02, 1.6, 1.2}}, fixed({-1.6, 0.0, 1.2})},
+      {"table", sim::BoxShape{{0.5, 0.35, 0.02}}, fixed({0.0, 0.4, 0.75})},
+  };
+}
+
 /// Camera with Kinect-like depth noise (1 mm + 1.5 mm per m^2) walking an arc at head height 1.4 m in front
 /// of a table at (0, 0.5, 0.7), always looking at it: n_keys + 1 keyframes over duration_s, the arc angle
 /// going from a0_rad to a0_rad + span_rad. Later views then see earlier points from baselines up to ~1.5 m.
