@@ -219,16 +219,19 @@ RefitStats DistanceField::Impl::refit() {
     if (auto t = thinned_.find(keys[i]); t != thinned_.end()) fit_slots[i] = &t->second;
   // In place (a row sum reads only thinned points, never another leaf's row sums): each leaf keeps its
   // vector rather than swapping in a fresh one every frame.
+  // Each leaf's neighbourhood is looked up once, here, and shared by its row sums, keep test and fit.
+  std::vector<detail::LeafHood> hoods(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
-    if (need_rowsums[i]) detail::leaf_rowsums(ctx, keys[i], fit_slots[i]->rowsum);
+    detail::find_hood(ctx, keys[i], hoods[i]);
+    if (need_rowsums[i]) detail::leaf_rowsums(ctx, keys[i], hoods[i], fit_slots[i]->rowsum);
   });
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
-    if (may_keep[i] && detail::margin_alphas_within(ctx, keys[i], kMarginAlphaTol)) {
+    if (may_keep[i] && detail::margin_alphas_within(ctx, keys[i], hoods[i], kMarginAlphaTol)) {
       fitted[i] = models_.at(keys[i]);
       return;
     }
-    fitted[i] = detail::fit_leaf(ctx, keys[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr);
+    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr);
   });
   for (std::size_t i = 0; i < keys.size(); ++i) {
     if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);

@@ -2,39 +2,47 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 #include "pair_sums.hpp"
 
 namespace idmp::detail {
 namespace {
 
+// Float SoA in a leaf's frame, written by index into storage that only grows (per-thread scratch):
+// push_back into four vectors per point was a visible share of the gathers.
 struct SoA {
   std::vector<float> x, y, z, w;
-  void clear() { x.clear(), y.clear(), z.clear(), w.clear(); }
-  void push(const Eigen::Vector3d& p_L, float weight = 1.f) {
-    x.push_back(static_cast<float>(p_L.x()));
-    y.push_back(static_cast<float>(p_L.y()));
-    z.push_back(static_cast<float>(p_L.z()));
-    w.push_back(weight);
+  std::size_t n = 0;
+  void reset(std::size_t cap) {
+    if (x.size() < cap) x.resize(cap), y.resize(cap), z.resize(cap), w.resize(cap);
+    n = 0;
   }
-  std::size_t size() const { return x.size(); }
+  void put(const Eigen::Vector3d& p_L, float weight = 1.f) {
+    x[n] = static_cast<float>(p_L.x()), y[n] = static_cast<float>(p_L.y()), z[n] = static_cast<float>(p_L.z());
+    w[n++] = weight;
+  }
+  // Writes the point and keeps it only if keep: no branch to mispredict in the gathers, which keep
+  // about half of the points they scan. Needs room for one more point.
+  void put_if(bool keep, const Eigen::Vector3d& p_L, float weight = 1.f) {
+    x[n] = static_cast<float>(p_L.x()), y[n] = static_cast<float>(p_L.y()), z[n] = static_cast<float>(p_L.z());
+    w[n] = weight;
+    n += keep;
+  }
+  std::size_t size() const { return n; }
 };
 
-double box_dist2(const Eigen::Vector3d& p_W, const Eigen::Vector3d& center_W, double half) {
-  return ((p_W - center_W).cwiseAbs().array() - half).cwiseMax(0.0).matrix().squaredNorm();
+// Squared distance of d = p - centre from the box of half-edge half around the centre.
+inline double box_dist2(const Eigen::Vector3d& d, double half) {
+  const double ax = std::max(std::abs(d.x()) - half, 0.0), ay = std::max(std::abs(d.y()) - half, 0.0),
+               az = std::max(std::abs(d.z()) - half, 0.0);
+  return ax * ax + ay * ay + az * az;
 }
 
-// Visits the thinned neighbour leaves (not the leaf itself) whose cell lies within dist of the
-// leaf's cell; the callback gets the neighbour.
-template <class F>
-void for_neighbours(const LeafFitContext& ctx, const CellKey& key, F&& f) {
-  for (int dz = -ctx.rings; dz <= ctx.rings; ++dz)
-    for (int dy = -ctx.rings; dy <= ctx.rings; ++dy)
-      for (int dx = -ctx.rings; dx <= ctx.rings; ++dx) {
-        if (!dx && !dy && !dz) continue;
-        auto nb = ctx.thinned->find({key.x + dx, key.y + dy, key.z + dz});
-        if (nb != ctx.thinned->end()) f(nb->second);
-      }
+std::size_t hood_points(const LeafHood& h) {
+  std::size_t n = 0;
+  for (const ThinnedLeaf* nb : h.nbs) n += nb->points_W.size();
+  return n;
 }
 
 bool matern_kernel(const KernelParams& k) { return k.type == KernelType::Matern32; }
@@ -48,62 +56,73 @@ void cut_sums(const KernelParams& kp, double reach, const SoA& a, const SoA& b, 
 
 }  // namespace
 
-void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, std::vector<double>& rs) {
-  const ThinnedLeaf& leaf = ctx.thinned->at(key);
+void find_hood(const LeafFitContext& ctx, const CellKey& key, LeafHood& out) {
+  out.nbs.clear();
+  auto self = ctx.thinned->find(key);
+  out.self = self == ctx.thinned->end() ? nullptr : &self->second;
+  for (int dz = -ctx.rings; dz <= ctx.rings; ++dz)
+    for (int dy = -ctx.rings; dy <= ctx.rings; ++dy)
+      for (int dx = -ctx.rings; dx <= ctx.rings; ++dx) {
+        if (!dx && !dy && !dz) continue;
+        auto nb = ctx.thinned->find({key.x + dx, key.y + dy, key.z + dz});
+        if (nb != ctx.thinned->end()) out.nbs.push_back(&nb->second);
+      }
+}
+
+void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, std::vector<double>& rs) {
+  const ThinnedLeaf& leaf = *hood.self;
   const Eigen::Vector3d o = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, r2 = ctx.reach_m * ctx.reach_m;
   // Per-thread scratch, reused across leaves: allocation was a visible share of the fit time.
   thread_local SoA own, all;
-  own.clear(), all.clear();
+  own.reset(leaf.points_W.size());
+  all.reset(leaf.points_W.size() + hood_points(hood));
   for (const auto& p : leaf.points_W) {
-    own.push(p - o);
-    all.push(p - o);
+    own.put(p - o);
+    all.put(p - o);
   }
-  for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
-    for (const auto& p : nb.points_W)
-      if (box_dist2(p, o, half) <= r2) all.push(p - o);
-  });
+  for (const ThinnedLeaf* nb : hood.nbs)
+    for (const auto& p : nb->points_W) {
+      const Eigen::Vector3d d = p - o;
+      all.put_if(box_dist2(d, half) <= r2, d);
+    }
   rs.assign(own.size(), ctx.kernel.noise_var);
   cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
 }
 
-bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, double tol) {
-  const ThinnedLeaf& leaf = ctx.thinned->at(key);
+bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, double tol) {
+  const ThinnedLeaf& leaf = *hood.self;
   const Eigen::Vector3d o = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
   // The same gather as fit_leaf's, so the j-th alpha is the j-th margin point's.
   std::size_t j = 0;
   double drift = 0.0;
-  bool same = true;
-  for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
-    for (std::size_t q = 0; q < nb.points_W.size() && same; ++q) {
-      if (box_dist2(nb.points_W[q], o, half) > m2) continue;
-      if (j >= leaf.fit_alpha_m.size()) {
-        same = false;
-        break;
-      }
-      drift += std::abs(static_cast<double>(static_cast<float>(1.0 / nb.rowsum[q])) - leaf.fit_alpha_m[j++]);
+  for (const ThinnedLeaf* nb : hood.nbs)
+    for (std::size_t q = 0; q < nb->points_W.size(); ++q) {
+      if (box_dist2(nb->points_W[q] - o, half) > m2) continue;
+      if (j >= leaf.fit_alpha_m.size()) return false;
+      drift += std::abs(static_cast<double>(static_cast<float>(1.0 / nb->rowsum[q])) - leaf.fit_alpha_m[j++]);
     }
-  });
-  return same && j == leaf.fit_alpha_m.size() && drift <= tol;
+  return j == leaf.fit_alpha_m.size() && drift <= tol;
 }
 
-std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, std::vector<float>* alpha_m_out) {
-  auto it = ctx.thinned->find(key);
-  if (it == ctx.thinned->end() || it->second.points_W.empty()) return nullptr;
-  const auto& own = it->second.points_W;
+std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
+                                          std::vector<float>* alpha_m_out) {
+  if (!hood.self || hood.self->points_W.empty()) return nullptr;
+  const auto& own = hood.self->points_W;
   auto m = LeafModel::create(own.size());
   m->key = key;
   m->origin_W = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
   thread_local SoA own_L, margin_L;
-  own_L.clear(), margin_L.clear();
-  for (const auto& p : own) own_L.push(p - m->origin_W);
-  for_neighbours(ctx, key, [&](const ThinnedLeaf& nb) {
-    for (std::size_t j = 0; j < nb.points_W.size(); ++j)
-      if (box_dist2(nb.points_W[j], m->origin_W, half) <= m2)
-        margin_L.push(nb.points_W[j] - m->origin_W, static_cast<float>(1.0 / nb.rowsum[j]));
-  });
+  own_L.reset(own.size());
+  margin_L.reset(hood_points(hood));
+  for (const auto& p : own) own_L.put(p - m->origin_W);
+  for (const ThinnedLeaf* nb : hood.nbs)
+    for (std::size_t j = 0; j < nb->points_W.size(); ++j) {
+      const Eigen::Vector3d d = nb->points_W[j] - m->origin_W;
+      margin_L.put_if(box_dist2(d, half) <= m2, d, static_cast<float>(1.0 / nb->rowsum[j]));
+    }
   const auto n = static_cast<Eigen::Index>(own.size());
   thread_local std::vector<double> km;
   km.assign(own.size(), 0.0);
@@ -119,13 +138,13 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
   m->gp.fit(ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), rhs, alpha, ctx.factor_budget);
-  if (alpha_m_out) *alpha_m_out = margin_L.w;
+  if (alpha_m_out) alpha_m_out->assign(margin_L.w.begin(), margin_L.w.begin() + static_cast<std::ptrdiff_t>(margin_L.size()));
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
   // These float coordinates are also the GP's training set (LeafModel::variance).
-  std::copy(own_L.x.begin(), own_L.x.end(), m->x.begin());
-  std::copy(own_L.y.begin(), own_L.y.end(), m->y.begin());
-  std::copy(own_L.z.begin(), own_L.z.end(), m->z.begin());
-  const auto& nrm = it->second.normals_W;
+  std::copy_n(own_L.x.begin(), own.size(), m->x.begin());
+  std::copy_n(own_L.y.begin(), own.size(), m->y.begin());
+  std::copy_n(own_L.z.begin(), own.size(), m->z.begin());
+  const auto& nrm = hood.self->normals_W;
   for (std::size_t i = 0; i < own.size(); ++i)
     m->nx[i] = nrm[i].x(), m->ny[i] = nrm[i].y(), m->nz[i] = nrm[i].z();
   m->box_min_W = own[0];

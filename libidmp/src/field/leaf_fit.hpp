@@ -34,19 +34,29 @@ struct LeafFitContext {
   }
 };
 
+/// The thinned leaves around one leaf: itself (null when it has no thinned points) and its neighbours
+/// within ctx.rings that have some, in a fixed scan order (which fixes the order of the margin alphas).
+/// Looked up once per refit and shared by the row sums, the keep test and the fit: the hash look-ups
+/// (26 per pass, cache misses mostly) were ~3% of an update at 2 cm when each pass repeated them.
+struct LeafHood {
+  const ThinnedLeaf* self = nullptr;
+  std::vector<const ThinnedLeaf*> nbs;
+};
+void find_hood(const LeafFitContext& ctx, const CellKey& key, LeafHood& out);
+
 /// Row sums of the leaf's own points against every thinned point within reach, into out (its memory
 /// reused). Reads only the thinned points, so every leaf's row sums may be computed in parallel in place.
-void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, std::vector<double>& out);
+void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, std::vector<double>& out);
 
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
 /// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,
 /// receives the alpha_m used.
-std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key,
+std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
                                           std::vector<float>* alpha_m_out = nullptr);
 
 /// Whether the leaf's model may be kept: its own and margin points are the same as at its last fit (the
 /// caller knows that), and the margin alphas have moved by at most tol in sum (sum_j |d alpha_m_j|),
 /// which bounds the change of every right-hand side entry 1 - (K_om alpha_m)_i by tol (k <= 1).
-bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, double tol);
+bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, double tol);
 
 }  // namespace idmp::detail

@@ -1,5 +1,7 @@
 #include "field/local_gp.hpp"
 
+#include "field/small_chol.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -28,11 +30,11 @@ void LocalGP::fit(const KernelParams& params, const Eigen::Ref<const Eigen::Matr
     A.triangularView<Eigen::Lower>() = K;
     A.diagonal().array() += params.noise_var + extra;
     // In place (the factor lands in A's lower triangle): no copy. It is dropped after the solve;
-    // factor() rebuilds it for the variance.
-    Eigen::Ref<Eigen::MatrixXd> A_ref(A);
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(A_ref);
-    if (llt.info() == Eigen::Success) {
-      alpha = llt.solve(rhs);
+    // factor() rebuilds it for the variance. The SIMD unit's factorisation, not Eigen's LLT: this
+    // unit is built for the baseline CPU, where Eigen's packets hold two doubles.
+    if (detail::cholesky_lower_inplace(a_buf.data(), static_cast<std::size_t>(n))) {
+      alpha = rhs;
+      detail::cholesky_solve_inplace(a_buf.data(), static_cast<std::size_t>(n), alpha.data());
       if (alpha.allFinite()) {
         jitter_ = extra;
         return;

@@ -1,11 +1,34 @@
 #include "field/pair_sums.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "field/fast_exp.hpp"
 
 namespace idmp::detail {
 namespace {
+
+// The vector width the loops below are padded to (16 floats: one AVX-512 register, two AVX ones).
+// Without the padding the compiler's scalar remainder loop ran up to 15 kernels per row one at a time,
+// ~20% of a row sum's time for the few hundred points a leaf sees.
+constexpr std::size_t kPad = 16;
+// A padding point: farther than any reach from every real point (which lie within metres of their
+// leaf's centre), so its kernel is cut off; its weight is 0 as well.
+constexpr float kFar = 1e6f;
+
+std::size_t padded(std::size_t n) { return (n + kPad - 1) / kPad * kPad; }
+
+// Per-thread copies of one point set with padding points after it.
+struct Padded {
+  std::vector<float> x, y, z, w;
+  /// The n points, then padding points up to m >= n entries.
+  void fill(const float* px, const float* py, const float* pz, const float* pw, std::size_t n, std::size_t m) {
+    x.assign(px, px + n), y.assign(py, py + n), z.assign(pz, pz + n);
+    x.resize(m, kFar), y.resize(m, kFar), z.resize(m, kFar);
+    if (pw) w.assign(pw, pw + n), w.resize(m, 0.f);
+  }
+};
 
 template <bool kMatern, bool kWeighted>
 void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
@@ -34,33 +57,55 @@ void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* a
 
 }  // namespace
 
-void kernel_matrix(const PairSumArgs& k, const float* x, const float* y, const float* z, std::size_t n, double* K) {
+namespace {
+// The Gram matrix's columns (see kernel_matrix). The kernel choice is a template parameter: read
+// through the args reference inside the loop, the bool stopped GCC 12 from vectorising it at all.
+template <bool kMatern>
+void gram(const PairSumArgs& k, const float* x, const float* y, const float* z, std::size_t n, double* K) {
   const float half_inv_l2 = 0.5f * k.inv_l * k.inv_l, s3 = std::sqrt(3.0f) * k.inv_l;
+  thread_local Padded p;
+  thread_local std::vector<float> v;
+  p.fill(x, y, z, nullptr, n, n + kPad);  // room for every column's padded run below
+  v.resize(n + kPad);
+  const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
+  float* pv = v.data();
   for (std::size_t c = 0; c < n; ++c) {
     const float xc = x[c], yc = y[c], zc = z[c];
+    // Rows c.. in whole vectors (the padding points' values are computed and dropped): a scalar
+    // remainder loop of exps would cost as much as the vector part for the ~50-point columns of a leaf.
+    const std::size_t end = c + padded(n - c);
+#pragma omp simd
+    for (std::size_t r = c; r < end; ++r) {
+      const float dx = px[r] - xc, dy = py[r] - yc, dz = pz[r] - zc;
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      if constexpr (kMatern) {
+        const float u = std::sqrt(r2) * s3;
+        pv[r] = (1.f + u) * exp_nonpos<float>(-u);
+      } else {
+        pv[r] = exp_nonpos<float>(-r2 * half_inv_l2);
+      }
+    }
     double* col = K + c * n;
 #pragma omp simd
-    for (std::size_t r = c; r < n; ++r) {
-      const float dx = x[r] - xc, dy = y[r] - yc, dz = z[r] - zc;
-      const float r2 = dx * dx + dy * dy + dz * dz;
-      float v;
-      if (k.matern) {
-        const float u = std::sqrt(r2) * s3;
-        v = (1.f + u) * exp_nonpos<float>(-u);
-      } else {
-        v = exp_nonpos<float>(-r2 * half_inv_l2);
-      }
-      col[r] = static_cast<double>(v);
-    }
+    for (std::size_t r = c; r < n; ++r) col[r] = static_cast<double>(pv[r]);
   }
+}
+}  // namespace
+
+void kernel_matrix(const PairSumArgs& k, const float* x, const float* y, const float* z, std::size_t n, double* K) {
+  (k.matern ? gram<true> : gram<false>)(k, x, y, z, n, K);
 }
 
 void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
                const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
+  thread_local Padded b;
+  b.fill(bx, by, bz, w, nb, padded(nb));
+  const float* pw = w ? b.w.data() : nullptr;
+  const std::size_t m = padded(nb);
   if (k.matern)
-    (w ? sums<true, true> : sums<true, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
+    (w ? sums<true, true> : sums<true, false>)(k, ax, ay, az, na, b.x.data(), b.y.data(), b.z.data(), pw, m, out);
   else
-    (w ? sums<false, true> : sums<false, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
+    (w ? sums<false, true> : sums<false, false>)(k, ax, ay, az, na, b.x.data(), b.y.data(), b.z.data(), pw, m, out);
 }
 
 }  // namespace idmp::detail
