@@ -71,6 +71,7 @@ struct DistanceField::Impl {
   void move(std::span<const PointId> ids, const PointsRef& new_points_W);
   RefitStats refit();
   void thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const;
+  void carry_rowsums(const detail::ThinnedLeaf& before, detail::ThinnedLeaf& now, detail::ThinnedChanges& changes) const;
 
   FieldConfig cfg_;
   KernelParams kp_;
@@ -161,6 +162,42 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
     if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
 }
 
+// Diffs a leaf's thinned points before and after its re-thinning (both in voxel order, one point per
+// voxel): a point at the same position keeps its row sum, the others are listed as removed / added and
+// their new row sums marked NaN (to be summed in full).
+void DistanceField::Impl::carry_rowsums(const detail::ThinnedLeaf& before, detail::ThinnedLeaf& now,
+                                        detail::ThinnedChanges& changes) const {
+  const auto& old_p = before.points_W;
+  const auto& new_p = now.points_W;
+  const bool have_old = before.rowsum.size() == old_p.size();
+  now.rowsum.assign(new_p.size(), std::numeric_limits<double>::quiet_NaN());
+  std::size_t i = 0, j = 0;
+  while (i < old_p.size() || j < new_p.size()) {
+    if (j == new_p.size()) {
+      changes.removed_W.push_back(old_p[i++]);
+      continue;
+    }
+    if (i == old_p.size()) {
+      changes.added_W.push_back(new_p[j++]);
+      continue;
+    }
+    const CellKey vo = store_.voxel_of(old_p[i]), vn = store_.voxel_of(new_p[j]);
+    if (vo < vn) {
+      changes.removed_W.push_back(old_p[i++]);
+    } else if (vn < vo) {
+      changes.added_W.push_back(new_p[j++]);
+    } else {
+      if (old_p[i] == new_p[j] && have_old) {
+        now.rowsum[j] = before.rowsum[i];
+      } else {
+        changes.removed_W.push_back(old_p[i]);
+        changes.added_W.push_back(new_p[j]);
+      }
+      ++i, ++j;
+    }
+  }
+}
+
 RefitStats DistanceField::Impl::refit() {
   RefitStats st;
   auto t0 = std::chrono::steady_clock::now();
@@ -183,12 +220,12 @@ RefitStats DistanceField::Impl::refit() {
   tbb::parallel_for(std::size_t(0), dirty.size(), [&](std::size_t i) {
     if (slots[i]) {
       thin_leaf(dirty[i], *slots[i]);
-      detail::carry_rowsums(store_, before[i], *slots[i], changes[i]);
+      carry_rowsums(before[i], *slots[i], changes[i]);
     } else {
       changes[i].removed_W = std::move(before[i].points_W);
     }
   });
-  detail::ChangesMap changes_at;
+  std::unordered_map<CellKey, const detail::ThinnedChanges*, CellKeyHash> changes_at;
   for (std::size_t i = 0; i < dirty.size(); ++i)
     if (!changes[i].empty()) changes_at.emplace(dirty[i], &changes[i]);
   // A change reaches the row sums of thinned points within reach of it (and the voxel it may have
@@ -245,7 +282,14 @@ RefitStats DistanceField::Impl::refit() {
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
     detail::find_hood(ctx, keys[i], hoods[i]);
     if (!need_rowsums[i]) return;
-    detail::update_rowsums(ctx, keys[i], hoods[i], changes_at, kRowsumFullEvery, *fit_slots[i]);
+    thread_local std::vector<const detail::ThinnedChanges*> near;
+    near.clear();
+    for (int dz = -fit_rings; dz <= fit_rings; ++dz)
+      for (int dy = -fit_rings; dy <= fit_rings; ++dy)
+        for (int dx = -fit_rings; dx <= fit_rings; ++dx)
+          if (auto c = changes_at.find({keys[i].x + dx, keys[i].y + dy, keys[i].z + dz}); c != changes_at.end())
+            near.push_back(c->second);
+    detail::update_rowsums(ctx, keys[i], hoods[i], near, kRowsumFullEvery, *fit_slots[i]);
   });
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {

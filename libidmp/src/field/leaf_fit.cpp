@@ -91,50 +91,8 @@ void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood&
   cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
 }
 
-// Diffs a leaf's thinned points before and after its re-thinning (both in voxel order, one point per
-// voxel): a point at the same position keeps its row sum, the others are listed as removed / added and
-// their new row sums marked NaN (to be summed in full).
-void carry_rowsums(const PointStore& store, const ThinnedLeaf& before, ThinnedLeaf& now, ThinnedChanges& changes) {
-  const auto& old_p = before.points_W;
-  const auto& new_p = now.points_W;
-  const bool have_old = before.rowsum.size() == old_p.size();
-  now.rowsum.assign(new_p.size(), std::numeric_limits<double>::quiet_NaN());
-  std::size_t i = 0, j = 0;
-  while (i < old_p.size() || j < new_p.size()) {
-    if (j == new_p.size()) {
-      changes.removed_W.push_back(old_p[i++]);
-      continue;
-    }
-    if (i == old_p.size()) {
-      changes.added_W.push_back(new_p[j++]);
-      continue;
-    }
-    const CellKey vo = store.voxel_of(old_p[i]), vn = store.voxel_of(new_p[j]);
-    if (vo < vn) {
-      changes.removed_W.push_back(old_p[i++]);
-    } else if (vn < vo) {
-      changes.added_W.push_back(new_p[j++]);
-    } else {
-      if (old_p[i] == new_p[j] && have_old) {
-        now.rowsum[j] = before.rowsum[i];
-      } else {
-        changes.removed_W.push_back(old_p[i]);
-        changes.added_W.push_back(new_p[j]);
-      }
-      ++i, ++j;
-    }
-  }
-}
-
 void update_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
-                    const ChangesMap& changes_at, std::uint32_t full_every, ThinnedLeaf& leaf) {
-  thread_local std::vector<const ThinnedChanges*> changes;  // those within rings, the leaf's own included
-  changes.clear();
-  for (int dz = -ctx.rings; dz <= ctx.rings; ++dz)
-    for (int dy = -ctx.rings; dy <= ctx.rings; ++dy)
-      for (int dx = -ctx.rings; dx <= ctx.rings; ++dx)
-        if (auto c = changes_at.find({key.x + dx, key.y + dy, key.z + dz}); c != changes_at.end())
-          changes.push_back(c->second);
+                    std::span<const ThinnedChanges* const> changes, std::uint32_t full_every, ThinnedLeaf& leaf) {
   const std::size_t n = leaf.points_W.size();
   std::vector<double>& rs = leaf.rowsum;
   if (rs.size() != n) rs.assign(n, std::numeric_limits<double>::quiet_NaN());
@@ -152,9 +110,11 @@ void update_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHoo
   thread_local std::vector<double> sum;
   if (!kept.empty()) {
     std::size_t total = 0;
-    for (const ThinnedChanges* c : changes) total += c->added_W.size() + c->removed_W.size();
+    for (const ThinnedChanges* c : changes)
+      if (c) total += c->added_W.size() + c->removed_W.size();
     b.reset(total);
     for (const ThinnedChanges* c : changes) {
+      if (!c) continue;
       for (const auto& p : c->added_W) {
         const Eigen::Vector3d d = p - o;
         b.put_if(box_dist2(d, half) <= r2, d, 1.f);

@@ -2,12 +2,12 @@
 // Fitting one leaf's local GP from the thinned training points of it and its neighbours.
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <unordered_map>
 #include <vector>
 
 #include "field/kernel.hpp"
 #include "field/leaf_model.hpp"
-#include "field/point_store.hpp"
 
 namespace idmp::detail {
 
@@ -60,23 +60,15 @@ void find_hood(const LeafFitContext& ctx, const CellKey& key, LeafHood& out);
 /// reused). Reads only the thinned points, so every leaf's row sums may be computed in parallel in place.
 void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, std::vector<double>& out);
 
-/// The dirty leaves' changes of one refit, by leaf (leaves without changes absent).
-using ChangesMap = std::unordered_map<CellKey, const ThinnedChanges*, CellKeyHash>;
-
-/// Diffs a leaf's thinned points before and after its re-thinning (both in voxel order, one point per
-/// voxel): a point at the same position keeps its row sum in now.rowsum, the others are listed in
-/// changes as removed / added and their row sums set to NaN (update_rowsums sums them in full).
-void carry_rowsums(const PointStore& store, const ThinnedLeaf& before, ThinnedLeaf& now, ThinnedChanges& changes);
-
-/// Brings the leaf's row sums up to date after the thinned changes of the leaves within ctx.rings (the
-/// leaf itself included) in changes_at. leaf.rowsum holds the previous
+/// Brings the leaf's row sums up to date after the thinned changes listed (those of every leaf within
+/// ctx.rings, the leaf itself included; null entries are skipped). leaf.rowsum holds the previous
 /// values, NaN for points new in the leaf: those are summed in full, the others get +k(x, a) for each
 /// added point a and -k(x, r) for each removed point r within reach. The terms are the same float
 /// kernel values a full sum adds (pair_sums.hpp), so the result equals leaf_rowsums up to the double
 /// rounding of the accumulation; every full_every-th call (and when most points are new) sums all
 /// of them in full instead, which bounds the drift.
-void update_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, const ChangesMap& changes_at,
-                    std::uint32_t full_every, ThinnedLeaf& leaf);
+void update_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
+                    std::span<const ThinnedChanges* const> changes, std::uint32_t full_every, ThinnedLeaf& leaf);
 
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
 /// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,
