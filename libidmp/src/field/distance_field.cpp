@@ -11,7 +11,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdint>
 #include <limits>
 #include <string>
 #include <unordered_set>
@@ -26,10 +25,6 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // A leaf whose margin alphas moved by at most this much in sum since its fit keeps its model (see
 // refit): its right-hand side then differs by <= this in every entry, well below the depth noise.
 constexpr double kMarginAlphaTol = 1e-4;
-// Every this many updates of a leaf's row sums they are summed in full rather than by differences:
-// bounds the rounding drift of the differences (tests/test_field_refit_incremental.cpp) at a cost of
-// one full sum per leaf in this many.
-constexpr std::uint32_t kRowsumFullEvery = 32;
 int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::lround(c.leaf_size_m / c.min_spacing_m))); }
 std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves,
                                                    const detail::FieldMemory& mem) {
@@ -71,7 +66,6 @@ struct DistanceField::Impl {
   void move(std::span<const PointId> ids, const PointsRef& new_points_W);
   RefitStats refit();
   void thin_leaf(const CellKey& key, detail::ThinnedLeaf& out) const;
-  void carry_rowsums(const detail::ThinnedLeaf& before, detail::ThinnedLeaf& now, detail::ThinnedChanges& changes) const;
 
   FieldConfig cfg_;
   KernelParams kp_;
@@ -162,72 +156,20 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
     if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
 }
 
-// Diffs a leaf's thinned points before and after its re-thinning (both in voxel order, one point per
-// voxel): a point at the same position keeps its row sum, the others are listed as removed / added and
-// their new row sums marked NaN (to be summed in full).
-void DistanceField::Impl::carry_rowsums(const detail::ThinnedLeaf& before, detail::ThinnedLeaf& now,
-                                        detail::ThinnedChanges& changes) const {
-  const auto& old_p = before.points_W;
-  const auto& new_p = now.points_W;
-  const bool have_old = before.rowsum.size() == old_p.size();
-  now.rowsum.assign(new_p.size(), std::numeric_limits<double>::quiet_NaN());
-  std::size_t i = 0, j = 0;
-  while (i < old_p.size() || j < new_p.size()) {
-    if (j == new_p.size()) {
-      changes.removed_W.push_back(old_p[i++]);
-      continue;
-    }
-    if (i == old_p.size()) {
-      changes.added_W.push_back(new_p[j++]);
-      continue;
-    }
-    const CellKey vo = store_.voxel_of(old_p[i]), vn = store_.voxel_of(new_p[j]);
-    if (vo < vn) {
-      changes.removed_W.push_back(old_p[i++]);
-    } else if (vn < vo) {
-      changes.added_W.push_back(new_p[j++]);
-    } else {
-      if (old_p[i] == new_p[j] && have_old) {
-        now.rowsum[j] = before.rowsum[i];
-      } else {
-        changes.removed_W.push_back(old_p[i]);
-        changes.added_W.push_back(new_p[j]);
-      }
-      ++i, ++j;
-    }
-  }
-}
-
 RefitStats DistanceField::Impl::refit() {
   RefitStats st;
   auto t0 = std::chrono::steady_clock::now();
   const std::vector<CellKey> dirty = store_.take_dirty();
   st.dirty_leaves = dirty.size();
-  // Entries are created serially, then filled in parallel (no rehash while threads write). The dirty
-  // leaves' previous thinned points and row sums are kept aside: diffed against the new ones they give
-  // the changes that the row sums within reach are updated by (detail::update_rowsums).
+  // Entries are created serially, then filled in parallel (no rehash while threads write).
   std::vector<detail::ThinnedLeaf*> slots(dirty.size(), nullptr);
-  std::vector<detail::ThinnedLeaf> before(dirty.size());
   for (std::size_t i = 0; i < dirty.size(); ++i) {
-    if (auto t = thinned_.find(dirty[i]); t != thinned_.end()) {
-      before[i].points_W = std::move(t->second.points_W);
-      before[i].rowsum = std::move(t->second.rowsum);
-    }
     if (store_.leaf_points(dirty[i]).empty()) thinned_.erase(dirty[i]);
     else slots[i] = &thinned_[dirty[i]];
   }
-  std::vector<detail::ThinnedChanges> changes(dirty.size());
   tbb::parallel_for(std::size_t(0), dirty.size(), [&](std::size_t i) {
-    if (slots[i]) {
-      thin_leaf(dirty[i], *slots[i]);
-      carry_rowsums(before[i], *slots[i], changes[i]);
-    } else {
-      changes[i].removed_W = std::move(before[i].points_W);
-    }
+    if (slots[i]) thin_leaf(dirty[i], *slots[i]);
   });
-  std::unordered_map<CellKey, const detail::ThinnedChanges*, CellKeyHash> changes_at;
-  for (std::size_t i = 0; i < dirty.size(); ++i)
-    if (!changes[i].empty()) changes_at.emplace(dirty[i], &changes[i]);
   // A change reaches the row sums of thinned points within reach of it (and the voxel it may have
   // re-thinned), and the fits of leaves holding those points or it in their margin: refit exactly the
   // leaves whose box lies within that radius of a changed position.
@@ -281,15 +223,7 @@ RefitStats DistanceField::Impl::refit() {
   std::vector<detail::LeafHood> hoods(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
     detail::find_hood(ctx, keys[i], hoods[i]);
-    if (!need_rowsums[i]) return;
-    thread_local std::vector<const detail::ThinnedChanges*> near;
-    near.clear();
-    for (int dz = -fit_rings; dz <= fit_rings; ++dz)
-      for (int dy = -fit_rings; dy <= fit_rings; ++dy)
-        for (int dx = -fit_rings; dx <= fit_rings; ++dx)
-          if (auto c = changes_at.find({keys[i].x + dx, keys[i].y + dy, keys[i].z + dz}); c != changes_at.end())
-            near.push_back(c->second);
-    detail::update_rowsums(ctx, keys[i], hoods[i], near, kRowsumFullEvery, *fit_slots[i]);
+    if (need_rowsums[i]) detail::leaf_rowsums(ctx, keys[i], hoods[i], fit_slots[i]->rowsum);
   });
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
@@ -336,13 +270,6 @@ const FieldConfig& DistanceField::config() const { return impl_->cfg_; }
 
 const PointStore& detail::FieldAccess::store(const DistanceField& f) { return f.impl_->store_; }
 const detail::FieldMemory& detail::FieldAccess::memory(const DistanceField& f) { return f.impl_->memory_; }
-std::vector<detail::FieldAccess::RowSum> detail::FieldAccess::rowsums(const DistanceField& f) {
-  std::vector<RowSum> out;
-  for (const auto& kv : f.impl_->thinned_)
-    for (std::size_t i = 0; i < kv.second.points_W.size(); ++i)
-      out.push_back({kv.second.points_W[i], kv.second.rowsum[i], kv.second.rowsum_age});
-  return out;
-}
 void detail::FieldAccess::share_memory(DistanceField& f, const FieldMemory& from) { f.impl_->memory_ = from; }
 
 }  // namespace idmp

@@ -1,7 +1,6 @@
 #pragma once
 // Library-internal access to the field's private parts, for the mapper, tests and benchmarks that pin
 // the fast paths. Not installed: users see only DistanceField / FieldSnapshot.
-#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -19,14 +18,6 @@ struct FieldAccess {
   static const FieldMemory& memory(const DistanceField& f);
   static void share_memory(DistanceField& f, const FieldMemory& from);
   static const std::vector<std::shared_ptr<const LeafModel>>& leaves(const FieldSnapshot& s);
-  /// Every thinned training point with its cached row sum and its leaf's rowsum_age (leaf_fit.hpp), in
-  /// no particular order: lets tests compare the incremental row sums with a full sum.
-  struct RowSum {
-    Eigen::Vector3d p_W;
-    double rowsum;
-    std::uint32_t age;
-  };
-  static std::vector<RowSum> rowsums(const DistanceField& f);
 };
 
 }  // namespace idmp::detail

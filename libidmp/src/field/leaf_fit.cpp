@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <limits>
 
 #include "pair_sums.hpp"
 
@@ -89,64 +88,6 @@ void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood&
     }
   rs.assign(own.size(), ctx.kernel.noise_var);
   cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
-}
-
-void update_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
-                    std::span<const ThinnedChanges* const> changes, std::uint32_t full_every, ThinnedLeaf& leaf) {
-  const std::size_t n = leaf.points_W.size();
-  std::vector<double>& rs = leaf.rowsum;
-  if (rs.size() != n) rs.assign(n, std::numeric_limits<double>::quiet_NaN());
-  thread_local std::vector<std::size_t> kept, fresh;
-  kept.clear(), fresh.clear();
-  for (std::size_t j = 0; j < n; ++j) (std::isnan(rs[j]) ? fresh : kept).push_back(j);
-  if (++leaf.rowsum_age >= full_every || 2 * fresh.size() > n) {
-    leaf_rowsums(ctx, key, hood, rs);
-    leaf.rowsum_age = 0;
-    return;
-  }
-  const Eigen::Vector3d o = ctx.center(key);
-  const double half = 0.5 * ctx.leaf_size_m, r2 = ctx.reach_m * ctx.reach_m;
-  thread_local SoA a, b;
-  thread_local std::vector<double> sum;
-  if (!kept.empty()) {
-    std::size_t total = 0;
-    for (const ThinnedChanges* c : changes)
-      if (c) total += c->added_W.size() + c->removed_W.size();
-    b.reset(total);
-    for (const ThinnedChanges* c : changes) {
-      if (!c) continue;
-      for (const auto& p : c->added_W) {
-        const Eigen::Vector3d d = p - o;
-        b.put_if(box_dist2(d, half) <= r2, d, 1.f);
-      }
-      for (const auto& p : c->removed_W) {
-        const Eigen::Vector3d d = p - o;
-        b.put_if(box_dist2(d, half) <= r2, d, -1.f);
-      }
-    }
-    if (b.size() > 0) {
-      a.reset(kept.size());
-      for (std::size_t j : kept) a.put(leaf.points_W[j] - o);
-      sum.assign(kept.size(), 0.0);
-      cut_sums(ctx.kernel, ctx.reach_m, a, b, true, sum);
-      for (std::size_t m = 0; m < kept.size(); ++m) rs[kept[m]] += sum[m];
-    }
-  }
-  if (!fresh.empty()) {
-    // The new points' sums in full, as leaf_rowsums gathers them (own points first, then neighbours).
-    b.reset(n + hood_points(hood));
-    for (const auto& p : leaf.points_W) b.put(p - o);
-    for (const ThinnedLeaf* nb : hood.nbs)
-      for (const auto& p : nb->points_W) {
-        const Eigen::Vector3d d = p - o;
-        b.put_if(box_dist2(d, half) <= r2, d);
-      }
-    a.reset(fresh.size());
-    for (std::size_t j : fresh) a.put(leaf.points_W[j] - o);
-    sum.assign(fresh.size(), ctx.kernel.noise_var);
-    cut_sums(ctx.kernel, ctx.reach_m, a, b, false, sum);
-    for (std::size_t m = 0; m < fresh.size(); ++m) rs[fresh[m]] = sum[m];
-  }
 }
 
 bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, double tol) {

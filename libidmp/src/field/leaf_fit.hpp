@@ -1,8 +1,6 @@
 #pragma once
 // Fitting one leaf's local GP from the thinned training points of it and its neighbours.
-#include <cstdint>
 #include <memory>
-#include <span>
 #include <unordered_map>
 #include <vector>
 
@@ -20,16 +18,6 @@ struct ThinnedLeaf {
   /// The margin alphas (1 / rowsum of each margin point, in fit_leaf's order) the leaf's current model
   /// was fitted with: what a refit compares today's against.
   std::vector<float> fit_alpha_m;
-  /// Refits since the row sums were last summed in full (update_rowsums keeps them up to date by
-  /// differences in between; the periodic full sum bounds the rounding drift).
-  std::uint32_t rowsum_age = 0;
-};
-
-/// The thinned points one refit added to and removed from one leaf (world frame): what the row sums
-/// within reach of them change by.
-struct ThinnedChanges {
-  std::vector<Eigen::Vector3d> added_W, removed_W;
-  bool empty() const { return added_W.empty() && removed_W.empty(); }
 };
 using ThinnedMap = std::unordered_map<CellKey, ThinnedLeaf, CellKeyHash>;
 
@@ -59,16 +47,6 @@ void find_hood(const LeafFitContext& ctx, const CellKey& key, LeafHood& out);
 /// Row sums of the leaf's own points against every thinned point within reach, into out (its memory
 /// reused). Reads only the thinned points, so every leaf's row sums may be computed in parallel in place.
 void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, std::vector<double>& out);
-
-/// Brings the leaf's row sums up to date after the thinned changes listed (those of every leaf within
-/// ctx.rings, the leaf itself included; null entries are skipped). leaf.rowsum holds the previous
-/// values, NaN for points new in the leaf: those are summed in full, the others get +k(x, a) for each
-/// added point a and -k(x, r) for each removed point r within reach. The terms are the same float
-/// kernel values a full sum adds (pair_sums.hpp), so the result equals leaf_rowsums up to the double
-/// rounding of the accumulation; every full_every-th call (and when most points are new) sums all
-/// of them in full instead, which bounds the drift.
-void update_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
-                    std::span<const ThinnedChanges* const> changes, std::uint32_t full_every, ThinnedLeaf& leaf);
 
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
 /// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,

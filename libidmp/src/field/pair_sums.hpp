@@ -12,8 +12,7 @@ struct PairSumArgs {
 };
 
 /// out[i] += sum_j w_j k(a_i, b_j) over the pairs within reach; w = nullptr means all weights 1 (row
-/// sums). Each term is a float kernel value (w_j k in float) added in double, so a term computed for
-/// the same two float points is the same bits in every call. Both sets share one origin. A dense loop beats filtering b per block of a for the few
+/// sums). Both sets share one origin. A dense loop beats filtering b per block of a for the few
 /// hundred points a leaf sees: the filter's scalar pass cost more than the kernels it saved.
 void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
                const float* by, const float* bz, const float* w, std::size_t nb, double* out);

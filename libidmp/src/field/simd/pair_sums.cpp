@@ -36,10 +36,7 @@ void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* a
   const float half_inv_l2 = 0.5f * k.inv_l * k.inv_l, s3 = std::sqrt(3.0f) * k.inv_l, reach2 = k.reach2;
   for (std::size_t i = 0; i < na; ++i) {
     const float x = ax[i], y = ay[i], z = az[i];
-    // Accumulated in double: a row sum is then the same (to double rounding) whether it is summed at
-    // once or kept up to date term by term (leaf_fit.cpp, update_rowsums), whose kernel values are
-    // these same floats.
-    double s = 0.0;
+    float s = 0.f;
 #pragma omp simd reduction(+ : s)
     for (std::size_t j = 0; j < nb; ++j) {
       const float dx = bx[j] - x, dy = by[j] - y, dz = bz[j] - z;
@@ -52,7 +49,7 @@ void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* a
         v = exp_nonpos<float>(-r2 * half_inv_l2);
       }
       if constexpr (kWeighted) v *= w[j];
-      s += r2 <= reach2 ? static_cast<double>(v) : 0.0;
+      s += r2 <= reach2 ? v : 0.f;
     }
     out[i] += s;
   }
