@@ -116,13 +116,20 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
   thread_local SoA own_L, margin_L;
   own_L.reset(own.size());
-  margin_L.reset(hood_points(hood));
+  const std::size_t cap = hood_points(hood);
+  margin_L.reset(cap);
+  // The margin points' row sums are gathered alongside and inverted afterwards, only for the points
+  // kept and in one vector loop: a division per scanned point cost more than the scan.
+  thread_local std::vector<double> rs_m;
+  if (rs_m.size() < cap) rs_m.resize(cap);
   for (const auto& p : own) own_L.put(p - m->origin_W);
   for (const ThinnedLeaf* nb : hood.nbs)
     for (std::size_t j = 0; j < nb->points_W.size(); ++j) {
       const Eigen::Vector3d d = nb->points_W[j] - m->origin_W;
-      margin_L.put_if(box_dist2(d, half) <= m2, d, static_cast<float>(1.0 / nb->rowsum[j]));
+      rs_m[margin_L.size()] = nb->rowsum[j];
+      margin_L.put_if(box_dist2(d, half) <= m2, d);
     }
+  for (std::size_t j = 0; j < margin_L.size(); ++j) margin_L.w[j] = static_cast<float>(1.0 / rs_m[j]);
   const auto n = static_cast<Eigen::Index>(own.size());
   thread_local std::vector<double> km;
   km.assign(own.size(), 0.0);
