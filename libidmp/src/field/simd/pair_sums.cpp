@@ -9,12 +9,13 @@
 namespace idmp::detail {
 namespace {
 
-// The vector width the loops below are padded to (16 floats: one AVX-512 register, two AVX ones).
-// Without the padding the compiler's scalar remainder loop ran up to 15 kernels per row one at a time,
-// ~20% of a row sum's time for the few hundred points a leaf sees.
+// The vector width the Gram matrix's column loops are padded to (16 floats: one AVX-512 register,
+// two AVX ones). Without the padding the compiler's scalar remainder loop ran up to 15 kernels per
+// column one at a time. The row sums (sums below) are not padded: that would change the order of their
+// float reduction, and with it the row sums, the margin alphas and the field in the last bits (the
+// gradients by up to 3.5e-5 on 7-Scenes); unpadded, the field stays bit-identical to the scalar code's.
 constexpr std::size_t kPad = 16;
-// A padding point: farther than any reach from every real point (which lie within metres of their
-// leaf's centre), so its kernel is cut off; its weight is 0 as well.
+// A padding point: far from every real point (which lie within metres of their leaf's centre).
 constexpr float kFar = 1e6f;
 
 std::size_t padded(std::size_t n) { return (n + kPad - 1) / kPad * kPad; }
@@ -98,14 +99,10 @@ void kernel_matrix(const PairSumArgs& k, const float* x, const float* y, const f
 
 void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
                const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
-  thread_local Padded b;
-  b.fill(bx, by, bz, w, nb, padded(nb));
-  const float* pw = w ? b.w.data() : nullptr;
-  const std::size_t m = padded(nb);
   if (k.matern)
-    (w ? sums<true, true> : sums<true, false>)(k, ax, ay, az, na, b.x.data(), b.y.data(), b.z.data(), pw, m, out);
+    (w ? sums<true, true> : sums<true, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
   else
-    (w ? sums<false, true> : sums<false, false>)(k, ax, ay, az, na, b.x.data(), b.y.data(), b.z.data(), pw, m, out);
+    (w ? sums<false, true> : sums<false, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
 }
 
 }  // namespace idmp::detail
