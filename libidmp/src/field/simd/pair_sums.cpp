@@ -20,14 +20,13 @@ constexpr float kFar = 1e6f;
 
 std::size_t padded(std::size_t n) { return (n + kPad - 1) / kPad * kPad; }
 
-// Per-thread copies of one point set with padding points after it.
+// A per-thread copy of one point set with padding points after it.
 struct Padded {
-  std::vector<float> x, y, z, w;
+  std::vector<float> x, y, z;
   /// The n points, then padding points up to m >= n entries.
-  void fill(const float* px, const float* py, const float* pz, const float* pw, std::size_t n, std::size_t m) {
+  void fill(const float* px, const float* py, const float* pz, std::size_t n, std::size_t m) {
     x.assign(px, px + n), y.assign(py, py + n), z.assign(pz, pz + n);
     x.resize(m, kFar), y.resize(m, kFar), z.resize(m, kFar);
-    if (pw) w.assign(pw, pw + n), w.resize(m, 0.f);
   }
 };
 
@@ -66,7 +65,7 @@ void gram(const PairSumArgs& k, const float* x, const float* y, const float* z, 
   const float half_inv_l2 = 0.5f * k.inv_l * k.inv_l, s3 = std::sqrt(3.0f) * k.inv_l;
   thread_local Padded p;
   thread_local std::vector<float> v;
-  p.fill(x, y, z, nullptr, n, n + kPad);  // room for every column's padded run below
+  p.fill(x, y, z, n, n + kPad);  // room for every column's padded run below
   v.resize(n + kPad);
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   float* pv = v.data();
