@@ -60,7 +60,7 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std:
   thread_local std::vector<std::uint32_t> first_point_tl, idx_tl;
   thread_local std::vector<std::size_t> first_block_tl;
   thread_local std::vector<Block> blocks_tl;
-  thread_local std::vector<BvhBox> boxes_tl;
+  thread_local std::vector<BvhBox> boxes_tl;  // the blocks' boxes go into the BVH nodes only
   thread_local std::vector<std::int32_t> order_tl;
   std::vector<std::uint32_t>& first_point = first_point_tl;
   std::vector<std::uint32_t>& idx = idx_tl;
@@ -98,29 +98,60 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std:
   build_wide_bvh(boxes, order, ix->nodes);
   // Points in traversal order, so the blocks a query touches sit close together in memory.
   reserve_grown(ix->blocks, nb);
-  reserve_grown(ix->normals, nb);
-  reserve_grown(ix->boxes, nb);
   ix->blocks.resize(nb);
-  ix->normals.resize(nb);
-  ix->boxes.resize(nb);
+  // Lanes name their point in the leaf as 16 bits; a leaf beyond that lays its normals out now.
+  bool small_leaves = true;
+  for (std::size_t li = 0; li < leaves.size(); ++li) small_leaves = small_leaves && first_point[li + 1] - first_point[li] <= 65536;
+  SnapshotIndex::Normals& normals = ix->normals;
+  normals.owner_ = ix.get(), normals.leaves_ = &leaves;
+  normals.ready_.store(false, std::memory_order_relaxed);
+  if (!small_leaves) {
+    reserve_grown(normals.data_, nb);
+    normals.data_.resize(nb);
+  }
   tbb::parallel_for(std::size_t(0), nb, [&](std::size_t k) {
     const Block& bk = blocks[static_cast<std::size_t>(order[k])];
     const LeafModel& m = *leaves[static_cast<std::size_t>(bk.leaf)];
     SnapshotIndex::Block& out = ix->blocks[k];
     out.leaf = bk.leaf;
-    ix->boxes[k] = boxes[static_cast<std::size_t>(order[k])];
+    out.count = static_cast<std::uint16_t>(bk.count);
     for (int a = 0; a < 3; ++a) out.origin[a] = m.origin_W[a];
     for (std::size_t j = 0; j < kL; ++j) {
       // Padding repeats the block's first point with alpha 0: same nearest point, zero term.
       const std::uint32_t i = idx[bk.first + (j < bk.count ? j : 0)];
       out.x[j] = m.x[i], out.y[j] = m.y[i], out.z[j] = m.z[i];
       out.alpha[j] = j < bk.count ? m.alpha[i] : 0.f;
-      const bool real = j < bk.count && !m.nx.empty();
-      SnapshotIndex::BlockNormals& bn = ix->normals[k];
-      bn.nx[j] = real ? m.nx[i] : 0.f, bn.ny[j] = real ? m.ny[i] : 0.f, bn.nz[j] = real ? m.nz[i] : 0.f;
+      out.point[j] = static_cast<std::uint16_t>(i);  // (unused when !small_leaves)
+      if (!small_leaves) {
+        const bool real = j < bk.count && !m.nx.empty();
+        SnapshotIndex::BlockNormals& bn = normals.data_[k];
+        bn.nx[j] = real ? m.nx[i] : 0.f, bn.ny[j] = real ? m.ny[i] : 0.f, bn.nz[j] = real ? m.nz[i] : 0.f;
+      }
     }
   });
+  if (!small_leaves) normals.ready_.store(true, std::memory_order_release);
   return ix;
+}
+
+// Serial on purpose: it runs inside a query, possibly in a TBB task; a parallel loop here could pick up
+// another query's task on this thread, which would wait for this lock forever.
+void SnapshotIndex::Normals::build() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (ready_.load(std::memory_order_relaxed)) return;
+  const std::vector<SnapshotIndex::Block>& blocks = owner_->blocks;
+  reserve_grown(data_, blocks.size());
+  data_.resize(blocks.size());
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    const SnapshotIndex::Block& bk = blocks[k];
+    const LeafModel& m = *(*leaves_)[static_cast<std::size_t>(bk.leaf)];
+    BlockNormals& bn = data_[k];
+    for (std::size_t j = 0; j < kL; ++j) {
+      const bool real = j < bk.count && !m.nx.empty();  // padding lanes: normal 0
+      const std::uint16_t i = bk.point[j];
+      bn.nx[j] = real ? m.nx[i] : 0.f, bn.ny[j] = real ? m.ny[i] : 0.f, bn.nz[j] = real ? m.nz[i] : 0.f;
+    }
+  }
+  ready_.store(true, std::memory_order_release);
 }
 
 }  // namespace idmp::detail
