@@ -133,7 +133,8 @@ int run_run_command(const std::vector<std::string>& args) {
   write_frames_csv_header(frames_csv);
 
   // 2. The mapping loop.
-  idmp::Mapper mapper(cfg);
+  auto mapper_owned = std::make_unique<idmp::Mapper>(cfg);
+  idmp::Mapper& mapper = *mapper_owned;
   RunReport report;
   Progress progress(range.end - range.begin, a.has("quiet"));
   std::vector<double> d, g, v, sd;
@@ -162,11 +163,17 @@ int run_run_command(const std::vector<std::string>& args) {
   if (!frames_csv) a.fail("--out: writing frames.csv failed (disk full?)");
   progress.finish();
 
-  // 3. Final outputs.
+  // 3. Final outputs. Everything they need from the mapper is taken first; then the mapper goes (its
+  // point store, surface index, per-point counters and update scratch: ~15 MB at 2 cm, RESULTS
+  // section 40), so that the sample queries' variance factors and the outputs reuse those bytes instead
+  // of raising the peak. The snapshot keeps the field's leaves and index alive on its own.
   const auto snap = mapper.snapshot();
+  const auto observed = mapper.observed();
   const Eigen::Matrix3Xd points = mapper.training_points();
+  const Eigen::Matrix3Xd normals = a.has("save-map") ? mapper.training_normals() : Eigen::Matrix3Xd();
+  mapper_owned.reset();
   if (!queries) report.measure_sample_queries(*snap, points);
-  if (const auto p = a.get("save-map")) idmp::save_map(*p, cfg, points, mapper.training_normals(), mapper.observed().get());
+  if (const auto p = a.get("save-map")) idmp::save_map(*p, cfg, points, normals, observed.get());
   if (const auto p = a.get("save-points")) idmp::write_points_ply(*p, points);
   for (const SliceSpec& s : slices) {
     char name[64];
@@ -181,10 +188,10 @@ int run_run_command(const std::vector<std::string>& args) {
                           {"threads", threads},
                           {"version", kVersion},
                           {"config", nlohmann::ordered_json::parse(idmp::config_to_json(cfg))},
-                          {"observed", {{"voxel_m", mapper.observed()->voxel_m()},
-                                        {"voxels", mapper.observed()->num_observed_voxels()},
-                                        {"bricks", mapper.observed()->num_bricks()},
-                                        {"bytes", mapper.observed()->memory_bytes()}}}};
+                          {"observed", {{"voxel_m", observed->voxel_m()},
+                                        {"voxels", observed->num_observed_voxels()},
+                                        {"bricks", observed->num_bricks()},
+                                        {"bytes", observed->memory_bytes()}}}};
   if (robot) extra["robot"] = robot->summary();
   report.write_summary((fs::path(out_dir) / "summary.json").string(), points.cols(), extra);
   return 0;

@@ -1,6 +1,5 @@
 #include "backproject.hpp"
 
-#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -206,7 +205,6 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
     std::vector<VoxelAccumulator> bands;
     std::vector<RayTable> rays;  // per frame
     MergeScratch merge;
-    std::vector<VoxelSum> merged;
     bool busy = false;
   };
   thread_local Tables cached;
@@ -228,17 +226,9 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   });
   // Per voxel, the bands' sums merge in band order, then the cameras' unless their surfaces face
   // opposite ways.
-  merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.merge, t.merged);
-  const std::vector<VoxelSum>& merged = t.merged;
   FramePoints out;
-  out.points_W.resize(3, static_cast<Eigen::Index>(merged.size()));
-  out.normals_W.resize(3, static_cast<Eigen::Index>(merged.size()));
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, merged.size(), 2048), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t k = r.begin(); k != r.end(); ++k) {
-      out.points_W.col(static_cast<Eigen::Index>(k)) = merged[k].centroid();
-      out.normals_W.col(static_cast<Eigen::Index>(k)) = merged[k].normal();
-    }
-  });
+  merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.merge, out.points_W,
+               out.normals_W);
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <utility>
 #include <vector>
@@ -96,17 +97,20 @@ class VoxelAccumulator {
 struct MergeScratch {
   using Entry = std::pair<std::uint64_t, std::uint64_t>;  // key, table << 32 | index in the table
   std::vector<Entry> order, spare;
-  std::vector<std::size_t> chunk_begin;
-  std::vector<std::vector<VoxelSum>> chunk_out;
+  std::vector<std::size_t> chunk_begin, chunk_count;
 };
 
 /// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
-/// depend on how the work was split into threads) and writes the sums in key order into out, where
-/// keys equal above the low `tag_bits` (one voxel, several tags) merge unless their normals point
-/// opposite ways. Each table's keys are sorted in parallel, the sorted runs merged pairwise (the order
-/// is that of one sort of (key, table, index): the entries are unique), and the voxels merged in
-/// parallel chunks that end at voxel boundaries, concatenated in key order.
-inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m, std::vector<VoxelSum>& out) {
+/// depend on how the work was split into threads) and writes the merged voxels' centroids and normals
+/// (VoxelSum::centroid, normal) in key order into points_W and normals_W, where keys equal above the
+/// low `tag_bits` (one voxel, several tags) merge unless their normals point opposite ways. Each
+/// table's keys are sorted in parallel, the sorted runs merged pairwise (the order is that of one sort
+/// of (key, table, index): the entries are unique), and the voxels merged in parallel chunks that end
+/// at voxel boundaries. A chunk writes its voxels straight into the output, from the column of its
+/// first entry (a chunk has at most one voxel per entry); the chunks then close up in order. (Per-chunk
+/// arrays of sums and their concatenation held 112 bytes per voxel from frame to frame: RESULTS 40.)
+inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m,
+                         Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W) {
   using Entry = MergeScratch::Entry;
   std::vector<std::size_t> off(tables.size() + 1, 0);
   for (std::size_t t = 0; t < tables.size(); ++t) off[t + 1] = off[t] + tables[t].size();
@@ -138,11 +142,23 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
     m.chunk_begin.push_back(k);
   }
   m.chunk_begin.push_back(order.size());
-  m.chunk_out.resize(kChunks);
+  m.chunk_count.assign(kChunks, 0);
+  points_W.resize(3, static_cast<Eigen::Index>(order.size()));
+  normals_W.resize(3, static_cast<Eigen::Index>(order.size()));
   tbb::parallel_for(std::size_t(0), kChunks, [&](std::size_t c) {
-    std::vector<VoxelSum>& dst = m.chunk_out[c];
-    dst.clear();
-    std::size_t group = 0;  // first output of the current voxel
+    Eigen::Index at = static_cast<Eigen::Index>(m.chunk_begin[c]);
+    // The current voxel's outputs (one per orientation: a handful at most), written when it ends.
+    VoxelSum group[8];
+    std::vector<VoxelSum> more;  // beyond 8 orientations in one voxel (not seen in practice)
+    std::size_t ng = 0;
+    auto flush = [&] {
+      for (std::size_t j = 0; j < ng; ++j, ++at) {
+        const VoxelSum& g = j < 8 ? group[j] : more[j - 8];
+        points_W.col(at) = g.centroid();
+        normals_W.col(at) = g.normal();
+      }
+      ng = 0, more.clear();
+    };
     std::uint64_t prev = 0;
     bool first = true;
     for (std::size_t k = m.chunk_begin[c]; k < m.chunk_begin[c + 1];) {
@@ -150,16 +166,29 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
       VoxelSum s;
       for (; k < order.size() && order[k].first == key; ++k)
         s.add(tables[order[k].second >> 32].sums()[order[k].second & 0xffffffffu]);
-      if (first || (key >> tag_bits) != (prev >> tag_bits)) group = dst.size();
+      if (first || (key >> tag_bits) != (prev >> tag_bits)) flush();
       prev = key, first = false;
-      std::size_t j = group;
-      while (j < dst.size() && dst[j].n.dot(s.n) < 0.0) ++j;
-      if (j < dst.size()) dst[j].add(s);
-      else dst.push_back(s);
+      std::size_t j = 0;
+      while (j < ng && (j < 8 ? group[j] : more[j - 8]).n.dot(s.n) < 0.0) ++j;
+      if (j < ng) (j < 8 ? group[j] : more[j - 8]).add(s);
+      else if (ng < 8) group[ng++] = s;
+      else more.push_back(s), ++ng;
     }
+    flush();
+    m.chunk_count[c] = static_cast<std::size_t>(at) - m.chunk_begin[c];
   });
-  out.clear();
-  for (const auto& c : m.chunk_out) out.insert(out.end(), c.begin(), c.end());
+  // Close up: chunk c's voxels move left to just after chunk c - 1's (columns are 3 doubles).
+  Eigen::Index n = 0;
+  for (std::size_t c = 0; c < kChunks; ++c) {
+    const auto from = static_cast<Eigen::Index>(m.chunk_begin[c]), len = static_cast<Eigen::Index>(m.chunk_count[c]);
+    if (from != n && len > 0) {
+      std::memmove(points_W.col(n).data(), points_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
+      std::memmove(normals_W.col(n).data(), normals_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
+    }
+    n += len;
+  }
+  points_W.conservativeResize(3, n);
+  normals_W.conservativeResize(3, n);
 }
 
 }  // namespace idmp::detail
