@@ -47,21 +47,27 @@ PointId PointStore::insert(const Eigen::Vector3d& p_W, const Eigen::Vector3f& no
     id = free_.back();
     free_.pop_back();
   } else {
-    id = static_cast<PointId>(slots_.size());
-    slots_.emplace_back();
-    if (move_tol2_ > 0.0) fit_W_.emplace_back();
+    id = new_slot();
   }
-  slots_[id].p_W = p_W;
-  slots_[id].n_W = normal_W;
+  slot(id).p_W = p_W;
+  slot(id).n_W = normal_W;
   attach(id);
   ++live_;
+  return id;
+}
+
+PointId PointStore::new_slot() {
+  const auto id = static_cast<PointId>(num_slots_);
+  if (num_slots_ == chunks_.size() * kChunk) chunks_.push_back(std::make_unique<Slot[]>(kChunk));
+  ++num_slots_;
+  if (move_tol2_ > 0.0) fit_W_.emplace_back();
   return id;
 }
 
 void PointStore::remove(PointId id) {
   if (!alive(id)) throw InvalidInput("PointStore::remove: id " + std::to_string(id) + " is not a live point");
   detach(id);
-  slots_[id].index = kDead;
+  slot(id).index = kDead;
   free_.push_back(id);
   --live_;
 }
@@ -70,9 +76,9 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
   if (!alive(id)) throw InvalidInput("PointStore::move: id " + std::to_string(id) + " is not a live point");
   if (!p_W.allFinite()) throw InvalidInput("PointStore::move: new position of id " + std::to_string(id) + " is not finite");
   const CellKey leaf = leaf_of(p_W);
-  if (leaf == leaf_of(slots_[id].p_W)) {
+  if (leaf == leaf_of(slot(id).p_W)) {
     const Eigen::Vector3d fit = fitted_position(id);
-    slots_[id].p_W = p_W;
+    slot(id).p_W = p_W;
     // Within the tolerance of where the fits saw it: they keep that position (no change listed).
     if (move_tol2_ > 0.0 && (p_W - fit).squaredNorm() <= move_tol2_) return;
     changed_.push_back(fit);
@@ -82,12 +88,12 @@ void PointStore::move(PointId id, const Eigen::Vector3d& p_W) {
     return;
   }
   detach(id);
-  slots_[id].p_W = p_W;
+  slot(id).p_W = p_W;
   attach(id);
 }
 
 void PointStore::attach(PointId id) {
-  Slot& s = slots_[id];
+  Slot& s = slot(id);
   if (move_tol2_ > 0.0) fit_W_[id] = s.p_W;  // fitted where it is now
   changed_.push_back(s.p_W);
   const CellKey leaf = leaf_of(s.p_W);
@@ -98,14 +104,14 @@ void PointStore::attach(PointId id) {
 }
 
 void PointStore::detach(PointId id) {
-  Slot& s = slots_[id];
+  Slot& s = slot(id);
   changed_.push_back(fitted_position(id));  // where the fits saw it
   const CellKey leaf = leaf_of(s.p_W);
   auto it = leaves_.find(leaf);
   auto& bucket = it->second;
   const PointId last = bucket.back();
   bucket[s.index] = last;
-  slots_[last].index = s.index;
+  slot(last).index = s.index;
   bucket.pop_back();
   dirty_.insert(leaf);
   if (bucket.empty()) leaves_.erase(it);
@@ -133,8 +139,8 @@ std::vector<Eigen::Vector3d> PointStore::take_changed_positions() {
 std::vector<PointId> PointStore::ids() const {
   std::vector<PointId> out;
   out.reserve(live_);
-  for (PointId i = 0; i < slots_.size(); ++i)
-    if (slots_[i].index != kDead) out.push_back(i);
+  for (PointId i = 0; i < num_slots_; ++i)
+    if (slot(i).index != kDead) out.push_back(i);
   return out;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // The mutable set of training points, bucketed into octree leaves on a regular (hashed) grid.
 #include <Eigen/Core>
+#include <memory>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
@@ -30,20 +31,21 @@ class PointStore {
   /// Room for n more points without regrowing the slot array (a fresh store filled in one batch, such
   /// as the mapper's per-update Frustum Field, then allocates it once instead of doubling through it).
   void reserve_more(std::size_t n) {
-    slots_.reserve(slots_.size() + (n > free_.size() ? n - free_.size() : 0));
-    if (move_tol2_ > 0.0) fit_W_.reserve(slots_.capacity());
+    const std::size_t slots = num_slots_ + (n > free_.size() ? n - free_.size() : 0);
+    chunks_.reserve((slots + kChunk - 1) / kChunk);
+    if (move_tol2_ > 0.0) fit_W_.reserve(slots);
   }
   /// Throws InvalidInput if id is not a live point.
   void remove(PointId id);
   void move(PointId id, const Eigen::Vector3d& p_W);
 
-  bool alive(PointId id) const { return id < slots_.size() && slots_[id].index != kDead; }
-  const Eigen::Vector3d& position(PointId id) const { return slots_[id].p_W; }
+  bool alive(PointId id) const { return id < num_slots_ && slot(id).index != kDead; }
+  const Eigen::Vector3d& position(PointId id) const { return slot(id).p_W; }
   /// Where the fits last saw the point: position() unless a move within the tolerance is pending.
   Eigen::Vector3d fitted_position(PointId id) const {
-    return fit_W_.empty() ? slots_[id].p_W : fit_W_[id];
+    return fit_W_.empty() ? slot(id).p_W : fit_W_[id];
   }
-  const Eigen::Vector3f& normal(PointId id) const { return slots_[id].n_W; }
+  const Eigen::Vector3f& normal(PointId id) const { return slot(id).n_W; }
   std::size_t size() const { return live_; }
 
   double voxel_m() const { return voxel_m_; }
@@ -77,13 +79,21 @@ class PointStore {
     Eigen::Vector3f n_W = Eigen::Vector3f::Zero();
     std::uint32_t index = kDead;  // position in leaves_[leaf_of(p_W)]; kDead when not alive
   };
+  // Slots live in fixed chunks of kChunk that never move: no capacity doubling (a vector of slots kept
+  // up to twice its 40 bytes per point, 5.2 MB for 101k points at 2 cm) and no copy and freed block
+  // (a hole in the heap) each time it grows. RESULTS section 40.
+  static constexpr std::size_t kChunkBits = 11, kChunk = std::size_t(1) << kChunkBits;  // 80 KB
+  Slot& slot(PointId id) { return chunks_[id >> kChunkBits][id & (kChunk - 1)]; }
+  const Slot& slot(PointId id) const { return chunks_[id >> kChunkBits][id & (kChunk - 1)]; }
+  PointId new_slot();
   void attach(PointId id);
   void detach(PointId id);
 
   double voxel_m_;
   int leaf_cells_;
   double move_tol2_;  // squared move tolerance, m^2
-  std::vector<Slot> slots_;
+  std::vector<std::unique_ptr<Slot[]>> chunks_;
+  std::size_t num_slots_ = 0;
   // Per slot: the fitted position, exact (a float offset from p_W rounded points on a voxel face into
   // the next voxel). Only allocated when move_tol_m > 0: exact fields (the default, the Frustum Field)
   // keep 40 bytes per point.
