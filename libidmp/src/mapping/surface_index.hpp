@@ -10,7 +10,6 @@
 #include <Eigen/Core>
 
 #include <limits>
-#include <unordered_map>
 #include <vector>
 
 #include "idmp/types.hpp"
@@ -29,9 +28,9 @@ class SurfaceIndex {
   PointId find(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, const Normals& normals) const {
     CellKey k;
     if (!key(p_W, k)) return kNone;
-    const auto it = voxels_.find(k);
-    if (it == voxels_.end()) return kNone;
-    for (PointId id : it->second.ids)
+    const Entry* e = voxels_.find(k);
+    if (!e) return kNone;
+    for (PointId id : e->ids)
       if (id != kNone && agrees(normals(id), n_W)) return id;
     return kNone;
   }
@@ -41,11 +40,12 @@ class SurfaceIndex {
   bool claim(PointId id, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, const Normals& normals) {
     CellKey k;
     if (!key(p_W, k) || find(p_W, n_W, normals) != kNone) return false;
-    Slot& s = voxels_[k];
+    Entry& s = voxels_.insert(k);
     PointId* free = s.ids[0] == kNone ? &s.ids[0] : s.ids[1] == kNone ? &s.ids[1] : nullptr;
     if (!free) return false;
     *free = id;
-    if (owned_.size() <= id) owned_.resize(2 * static_cast<std::size_t>(id) + 16, CellKey{kUnowned, 0, 0});
+    // Grown by a quarter, not doubled: 12 bytes per id, ~1.2 MB at 2 cm (RESULTS section 40).
+    if (owned_.size() <= id) owned_.resize(static_cast<std::size_t>(id) + id / 4 + 16, CellKey{kUnowned, 0, 0});
     owned_[id] = k;
     return true;
   }
@@ -58,9 +58,8 @@ class SurfaceIndex {
     CellKey k;
     const bool owns = id < owned_.size() && owned_[id].x != kUnowned;
     if (!key(p_W, k) || (owns && k == owned_[id])) return;
-    const auto it = voxels_.find(k);
-    const bool room = it == voxels_.end() || (find(p_W, n_W, normals) == kNone &&
-                                              (it->second.ids[0] == kNone || it->second.ids[1] == kNone));
+    const Entry* e = voxels_.find(k);
+    const bool room = !e || (find(p_W, n_W, normals) == kNone && (e->ids[0] == kNone || e->ids[1] == kNone));
     if (!room && owns) return;
     release(id);
     claim(id, p_W, n_W, normals);
@@ -73,8 +72,41 @@ class SurfaceIndex {
 
  private:
   static constexpr std::int32_t kUnowned = std::numeric_limits<std::int32_t>::min();
-  struct Slot {
-    PointId ids[2] = {kNone, kNone};
+  struct Entry {
+    CellKey key;
+    PointId ids[2];  // both kNone: an empty slot of the table
+    bool empty() const { return ids[0] == kNone && ids[1] == kNone; }
+  };
+  // Open addressing with linear probing and backward-shift erase, 20 bytes per slot at a load of
+  // 3/8 to 3/4: std::unordered_map took a 48-byte node plus a bucket per voxel (~4.7 MB for the 82k
+  // voxels of 7-Scenes at 2 cm; RESULTS section 40). Only find, insert and erase are needed.
+  class VoxelTable {
+   public:
+    const Entry* find(const CellKey& k) const {
+      if (slots_.empty()) return nullptr;
+      for (std::size_t i = home(k);; i = (i + 1) & mask_) {
+        const Entry& e = slots_[i];
+        if (e.empty()) return nullptr;
+        if (e.key == k) return &e;
+      }
+    }
+    /// The entry of k, added (with no ids) if absent. Invalidates pointers from find.
+    Entry& insert(const CellKey& k);
+    /// Removes e (an entry of this table whose ids are both kNone).
+    void erase(const Entry* e);
+    std::size_t size() const { return size_; }
+    void clear() { slots_.clear(), slots_.shrink_to_fit(), size_ = 0, mask_ = 0; }
+
+   private:
+    std::size_t home(const CellKey& k) const {
+      const std::uint64_t h = (std::uint64_t(std::uint32_t(k.x)) * 0x9E3779B97F4A7C15ull) ^
+                              (std::uint64_t(std::uint32_t(k.y)) * 0xC2B2AE3D27D4EB4Full) ^
+                              (std::uint64_t(std::uint32_t(k.z)) * 0x165667B19E3779F9ull);
+      return static_cast<std::size_t>(h ^ (h >> 29)) & mask_;
+    }
+    void rehash(std::size_t capacity);
+    std::vector<Entry> slots_;
+    std::size_t size_ = 0, mask_ = 0;
   };
   static bool agrees(const Eigen::Vector3f& a, const Eigen::Vector3d& b) {
     return a.squaredNorm() < 0.25f || b.squaredNorm() < 0.25 || a.cast<double>().dot(b) > -0.7;  // only near-opposite faces stay apart: far normals are noisy
@@ -88,7 +120,7 @@ class SurfaceIndex {
   }
 
   double inv_;
-  std::unordered_map<CellKey, Slot, CellKeyHash> voxels_;
+  VoxelTable voxels_;
   std::vector<CellKey> owned_;  // per PointId: its voxel, x = kUnowned if none
 };
 
