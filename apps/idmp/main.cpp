@@ -1,6 +1,9 @@
 // `idmp` entry point: dispatches to the subcommands and turns every failure into one stderr line and a
 // non-zero exit code (2 = bad argument or input, 1 = anything else), never a crash.
+#include <malloc.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <new>
@@ -55,9 +58,23 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
   return 2;
 }
 
+// A CLI choice, not the library's (which never tunes the allocator): blocks of 256 KB and more get their
+// own mappings, returned to the system when freed. glibc's default threshold starts at 128 KB but rises
+// to the size of every larger block freed (up to 32 MB), after which a mapper's per-frame arrays (the
+// Frustum Field's, the back-projection's, the refit's) are carved from the heap between long-lived
+// blocks and leave holes there that stay resident: with the fixed threshold, `idmp run` at 2 cm on
+// 7-Scenes 0:200 peaks ~10 MB lower at the same user CPU (RESULTS section 40). IDMP_MALLOC_DEFAULTS=1
+// keeps glibc's defaults (for that comparison).
+void tune_allocator() {
+  const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
+  if (keep && *keep && std::string(keep) != "0") return;
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  tune_allocator();
   if (argc < 2) {
     std::cerr << "idmp: missing command (run, query, slice, config, simulate, plan; see 'idmp help')\n";
     return 2;
