@@ -58,17 +58,17 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
   return 2;
 }
 
-// A CLI choice, not the library's (which never tunes the allocator): blocks of 256 KB and more get their
+// A CLI choice, not the library's (which never tunes the allocator): blocks of 1 MB and more get their
 // own mappings, returned to the system when freed. glibc's default threshold starts at 128 KB but rises
-// to the size of every larger block freed (up to 32 MB), after which a mapper's per-frame arrays (the
-// Frustum Field's, the back-projection's, the refit's) are carved from the heap between long-lived
-// blocks and leave holes there that stay resident: with the fixed threshold, `idmp run` at 2 cm on
-// 7-Scenes 0:200 peaks ~10 MB lower at the same user CPU (RESULTS section 40). IDMP_MALLOC_DEFAULTS=1
-// keeps glibc's defaults (for that comparison).
+// to the size of every larger block freed (up to 32 MB); after that the per-frame blocks of about 1 MB
+// (each depth image read, 1.2 MB at 640 x 480) are carved from the heap between long-lived blocks and
+// leave holes there that stay resident. With the fixed threshold `idmp run` at 2 cm on 7-Scenes 0:200
+// peaks ~4-6 MB lower; 256 KB saved ~8 MB more but cost 10x the page faults and ~10 % update time
+// (RESULTS section 40). IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for that comparison).
 void tune_allocator() {
   const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
   if (keep && *keep && std::string(keep) != "0") return;
-  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  mallopt(M_MMAP_THRESHOLD, 1024 * 1024);
 }
 
 }  // namespace
