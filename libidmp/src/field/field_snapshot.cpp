@@ -218,7 +218,13 @@ double FieldSnapshot::query_one(const Eigen::Vector3d& x_W, Eigen::Vector3d* gra
   return s_->evaluate(x_W, gradient_W, variance, signed_distance);
 }
 
-void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) const {
+std::vector<std::uint32_t> FieldSnapshot::coherent_order(const PointsRef& points_W) {
+  require_finite(points_W, "coherent_order points_W");
+  return morton_order(points_W);
+}
+
+namespace {
+void check_query_args(const PointsRef& points_W, const QueryOutputs& out) {
   const auto n = static_cast<std::size_t>(points_W.cols());
   auto check = [&](std::size_t got, std::size_t want, const char* name) {
     if (got != 0 && got != want)
@@ -230,10 +236,35 @@ void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) co
   check(out.variance.size(), n, "variance");
   check(out.signed_distance.size(), n, "signed_distance");
   require_finite(points_W, "query points_W");
-  if (n == 0) return;
+}
+}  // namespace
+
+void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out) const {
+  check_query_args(points_W, out);
   // Morton order, so that a packet holds near neighbours (shared traversal). Answers do not depend on
   // the order or the packets; only the speed does.
-  const std::vector<std::uint32_t> order = morton_order(points_W);
+  query_in_order(points_W, out, morton_order(points_W));
+}
+
+void FieldSnapshot::query(const PointsRef& points_W, const QueryOutputs& out, std::span<const std::uint32_t> order) const {
+  check_query_args(points_W, out);
+  const auto n = static_cast<std::size_t>(points_W.cols());
+  if (order.size() != n)
+    throw InvalidInput("query: order has " + std::to_string(order.size()) + " entries, expected " + std::to_string(n));
+  std::vector<char> seen(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (order[k] >= n || seen[order[k]])
+      throw InvalidInput("query: order[" + std::to_string(k) + "] = " + std::to_string(order[k]) +
+                         " is out of range or repeated (not a permutation of the columns)");
+    seen[order[k]] = 1;
+  }
+  query_in_order(points_W, out, order);
+}
+
+void FieldSnapshot::query_in_order(const PointsRef& points_W, const QueryOutputs& out,
+                                   std::span<const std::uint32_t> order) const {
+  const auto n = static_cast<std::size_t>(points_W.cols());
+  if (n == 0) return;
   const std::size_t np = (n + detail::kPacketSize - 1) / detail::kPacketSize;
   const bool want_g = !out.gradient.empty(), want_v = !out.variance.empty(), want_s = !out.signed_distance.empty();
   auto body = [&](std::size_t pb, std::size_t pe) {

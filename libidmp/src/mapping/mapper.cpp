@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <chrono>
 #include <cmath>
@@ -24,6 +25,7 @@ struct UpdateScratch {
   std::vector<PointId> cand;
   std::vector<char> inside;
   ViewPoints view;
+  std::vector<std::uint32_t> view_order;  // the query's visiting order of view.points_W (Morton)
 };
 }  // namespace detail
 
@@ -104,13 +106,16 @@ void cull_to_view(const MapperConfig& cfg, const PointStore& store, std::span<co
   view.points_W.resize(3, static_cast<Eigen::Index>(view.ids.size()));
   for (std::size_t i = 0; i < view.ids.size(); ++i)
     view.points_W.col(static_cast<Eigen::Index>(i)) = store.position(view.ids[i]);
+  // The query's Morton sort is serial: done here, it runs beside the Frustum Field fit (update()).
+  scratch.view_order = FieldSnapshot::coherent_order(view.points_W);
 }
 
-// 4. One batch query of the Frustum Field at the map points in view. Fills d_m and grad.
-void query_view(const DistanceField& ff, detail::ViewPoints& view) {
+// 4. One batch query of the Frustum Field at the map points in view, in the order the cull computed
+// (the same answers as any order). Fills d_m and grad.
+void query_view(const DistanceField& ff, detail::ViewPoints& view, const std::vector<std::uint32_t>& order) {
   view.d_m.resize(view.ids.size());
   view.grad.resize(3 * view.ids.size());
-  ff.query(view.points_W, {view.d_m, view.grad, {}});
+  ff.snapshot()->query(view.points_W, {view.d_m, view.grad, {}}, order);
 }
 
 // 5. The map rules (fusion, visibility-checked removal, insertion; map_rules.cpp), and the observed
@@ -189,14 +194,26 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
-  std::unique_ptr<DistanceField> ff = frustum_field(cfg_, samples.points_W, field_);
-  st.ms_frustum_field = ms_since(t0);
-
-  cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_, *scratch_);
+  // Stages 2 and 3 are independent (the cull reads only the map and the poses), so they run side by
+  // side: the Frustum Field's serial parts (its point store inserts, sorts, BVH build) leave a thread
+  // idle that the cull, itself mostly serial, fills. Each keeps its own time; both only read the map,
+  // and each result does not depend on which thread computes it.
+  std::unique_ptr<DistanceField> ff;
+  tbb::parallel_invoke(
+      [&] {
+        auto t = Clock::now();
+        ff = frustum_field(cfg_, samples.points_W, field_);
+        st.ms_frustum_field = ms_since(t);
+      },
+      [&] {
+        auto t = Clock::now();
+        cull_to_view(cfg_, detail::FieldAccess::store(field_), frames, embree_, *scratch_);
+        st.ms_cull = ms_since(t);
+      });
   detail::ViewPoints& view = scratch_->view;
-  st.ms_cull = ms_since(t0);
+  ms_since(t0);
 
-  query_view(*ff, view);
+  query_view(*ff, view, scratch_->view_order);
   ff.reset();  // the Frustum Field is done: its bytes go before the rules and the refit allocate theirs
   st.ms_query = ms_since(t0);
 

@@ -132,8 +132,8 @@ struct Packet {
     for (std::size_t o = 0; o < size; o += 64) __builtin_prefetch(p + o);
   }
 
-  // Depth-first over nodes, the nearest child node (to the packet's box) first. A child is kept if the
-  // packet's box is within the widest bound and some point is within its own. A node's block children
+  // Depth-first over nodes, the nearest child node (to the packet's box) first. A child node is kept if
+  // the packet's box is within the widest bound, a block if some point is within its own. A node's block children
   // are visited at once, nearest first, tested per point on the node's own lanes (the same floats as
   // the block's box): no stack round trip and no second fetch of the box.
   void traverse() {
@@ -155,11 +155,15 @@ struct Packet {
       int blk[kBvhWidth], nb = 0;
       for (unsigned r = m; r != 0; r &= r - 1) {
         const int c = __builtin_ctz(r);
+        // A node child is kept on the packet-box test alone: per-point tests of nodes pruned almost
+        // nothing the packet box did not (an extra ~2 nodes per 16 points), and cost a box test per
+        // point and child. Blocks are tested per point (their distances go into the candidates).
+        if (nd.child[c] >= 0) continue;
         const BvhBox cb{{nd.lo[0][c], nd.lo[1][c], nd.lo[2][c]}, {nd.hi[0][c], nd.hi[1][c], nd.hi[2][c]}};
         pd[c] = box_d2(cb);
         if ((le_mask(pd[c], reach_v) & valid) == 0) {
           m &= ~(1u << c);
-        } else if (nd.child[c] < 0) {
+        } else {
           m &= ~(1u << c);
           prefetch(nd.child[c]);
           int j = nb++;  // insertion by packet-box distance (ties: child order)
@@ -174,7 +178,7 @@ struct Packet {
       int nearest = top;
       for (unsigned r = m; r != 0; r &= ~(1u << (31 - __builtin_clz(r)))) {
         const int c = 31 - __builtin_clz(r);
-        if ((le_mask(pd[c], reach_v) & valid) == 0) continue;  // bounds may have tightened
+        if (d2[c] > reach_max) continue;  // the bound may have tightened
         prefetch(nd.child[c]);
         nearest = d2[c] < stack_d2[nearest] || nearest == top ? top : nearest;
         stack[top] = nd.child[c], stack_d2[top++] = d2[c];
