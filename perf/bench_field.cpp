@@ -119,6 +119,23 @@ void BM_QueryDistGrad(benchmark::State& state) {
   per_point_counter(state, q);
 }
 
+// The same query with its Morton order computed beforehand, outside the timing (FieldSnapshot::
+// coherent_order; the mapper computes it beside the Frustum Field fit): the difference to
+// BM_QueryDistGrad is the serial sort's share of a batch. Answers are the same bit for bit.
+void BM_QueryPreordered(benchmark::State& state) {
+  auto& f = fx();
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads_arg(state));
+  const auto& q = query_set(state);
+  const auto n = static_cast<std::size_t>(q.cols());
+  const std::vector<std::uint32_t> order = FieldSnapshot::coherent_order(q);
+  std::vector<double> d(n), g(3 * n);
+  for (auto _ : state) {
+    f.snap->query(q, {d, g, {}}, order);
+    benchmark::DoNotOptimize(d.data());
+  }
+  per_point_counter(state, q);
+}
+
 // The same, timed with the process's CPU time (all threads): with 2 threads the CPU column then shows
 // the total work, so the parallel overhead is visible even when the machine is shared (wall time is
 // then mostly waiting for a core).
@@ -176,6 +193,7 @@ void BM_FitAll(benchmark::State& state) {
 // Arguments: threads (the kd-tree runs on one), then the query set (see query_set).
 BENCHMARK(BM_KdTree1NN)->ArgsProduct({{1}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGrad)->ArgsProduct({{1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_QueryPreordered)->ArgsProduct({{1, 2}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_QueryDistGradProc)->ArgsProduct({{1, 2}, {3}})->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 BENCHMARK(BM_QueryDistGradVar)->Args({1, 0})->Args({2, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FitAll)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
