@@ -132,7 +132,9 @@ struct RobotSphere {
   double radius_m = 0.0;
 };
 
-/// What one update did, with the time of each stage in milliseconds.
+/// What one update did, with the time of each stage in milliseconds. The Frustum Field fit and the cull
+/// run side by side on two or more threads, each timed on its own, so the stage times may add up to
+/// more than ms_total.
 struct UpdateStats {
   std::size_t points_in = 0;  ///< downsampled points of the frame(s)
   std::size_t fused = 0, removed = 0, inserted = 0;
