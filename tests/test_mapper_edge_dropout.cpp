@@ -106,12 +106,9 @@ TEST(MapperEdgeDropout, BoxSlidingAwayUnderTheSameHolesLeavesNoGhosts) {
     const Eigen::Matrix3Xd P = m.training_points();
     std::vector<double> gt(static_cast<std::size_t>(P.cols()));
     s.ground_truth(f, P, gt);
-    int in_box = 0, ghosts = 0;
-    for (Eigen::Index i = 0; i < P.cols(); ++i) {
-      const bool inside = (P.col(i).array() > lo.array()).all() && (P.col(i).array() < hi.array()).all();
-      in_box += inside && ((P.col(i) - kBoxCentre).cwiseAbs() - kBoxHalf).maxCoeff() < 0.02;
-      ghosts += inside && gt[static_cast<std::size_t>(i)] > 0.025;  // off every surface present now
-    }
+    const auto [in_box, ghosts] = region_census(
+        P, gt, [&](const Eigen::Vector3d& p) { return (p.array() > lo.array()).all() && (p.array() < hi.array()).all(); },
+        [](const Eigen::Vector3d& p) { return ((p - kBoxCentre).cwiseAbs() - kBoxHalf).maxCoeff() < 0.02; });
     if (f == 14) box_before = in_box, ghosts_before = ghosts;  // noise outliers of the static scene
     if (f > 14 && ghosts > worst) worst = ghosts, worst_frame = f;
   }

@@ -139,12 +139,9 @@ TEST(MapperPoseOffset, BoxTakenAwayStillLeavesInTheFrameThatShowsItGone) {
     const Eigen::Matrix3Xd P = m.training_points();
     std::vector<double> gt(static_cast<std::size_t>(P.cols()));
     s.ground_truth(f, P, gt);
-    int in_box = 0, ghosts = 0;
-    for (Eigen::Index i = 0; i < P.cols(); ++i) {
-      const bool inside = ((P.col(i) - box_c).cwiseAbs() - half).maxCoeff() < 0.02;
-      in_box += inside;
-      ghosts += inside && gt[static_cast<std::size_t>(i)] > 0.025;  // off every surface present now
-    }
+    const auto [in_box, ghosts] = region_census(
+        P, gt, [&](const Eigen::Vector3d& p) { return ((p - box_c).cwiseAbs() - half).maxCoeff() < 0.02; },
+        [](const Eigen::Vector3d&) { return true; });
     if (f == 20) box_before = in_box;
     // Frame 21 is the first without the box (sim time 2.1 s): its old points must be gone in it.
     if (f >= 21) {

@@ -59,4 +59,23 @@ inline sim::SimCamera table_arc_camera(double duration_s, std::uint64_t seed, in
   return cam;
 }
 
+/// Census of the training points P in a region (inside(p)): how many lie on an object (on_object(p)),
+/// and how many are ghosts, more than ghost_m from every surface present now (gt: the simulator's exact
+/// distance of each point). What the moved- and removed-object tests count every frame.
+struct RegionCensus {
+  int on_object = 0;
+  int ghosts = 0;
+};
+template <class Inside, class OnObject>
+RegionCensus region_census(const Eigen::Matrix3Xd& P, const std::vector<double>& gt, Inside inside, OnObject on_object,
+                           double ghost_m = 0.025) {
+  RegionCensus c;
+  for (Eigen::Index i = 0; i < P.cols(); ++i) {
+    if (!inside(P.col(i))) continue;
+    c.on_object += on_object(P.col(i)) ? 1 : 0;
+    c.ghosts += gt[static_cast<std::size_t>(i)] > ghost_m ? 1 : 0;
+  }
+  return c;
+}
+
 }  // namespace idmp::test
