@@ -55,8 +55,11 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
         if (run.w > 0.0) table[run_key].add(run);  // a new entry starts at zero, as in the library
         run = RefSum{};
       };
-      for (int v = rows * b / kBands * stride; v < rows * (b + 1) / kBands * stride; v += stride)
-        for (int u = 0; u < K.width; u += stride) {
+      // The kept pixel of each stride x stride block: (phase % stride, phase / stride % stride).
+      const int du0 = static_cast<int>(bp.phase % static_cast<unsigned>(stride));
+      const int dv0 = static_cast<int>(bp.phase / static_cast<unsigned>(stride) % static_cast<unsigned>(stride));
+      for (int v = rows * b / kBands * stride + dv0; v < std::min(rows * (b + 1) / kBands * stride + dv0, K.height); v += stride)
+        for (int u = du0; u < K.width; u += stride) {
           const double z = f.depth.at(u, v);
           if (!valid(static_cast<float>(z))) continue;
           const double tol = bp.edge_ratio * z + 4.0 * bp.noise_m_per_m2 * z * z;

@@ -84,7 +84,10 @@ struct MapperConfig {
   double self_filter_margin_m = 0.03;
   /// Back-projection keeps every pixel_stride-th pixel in u and v before downsampling (0 = auto:
   /// about three pixels per voxel side at 3 m: every pixel at 2 cm, every third at 5 cm; sparser
-  /// sampling left voxels at grazing views unobserved and made centroids noisier).
+  /// sampling left voxels at grazing views unobserved and made centroids noisier). Above 1, the kept
+  /// pixel of each pixel_stride x pixel_stride block moves every update, so a view samples every pixel
+  /// within pixel_stride^2 updates (on 7-Scenes at 5 cm the fixed lattice never sampled 10% of the
+  /// observed voxels: perf/RESULTS.md section 45).
   int pixel_stride = 0;
   /// Fusion moves a point by d / (1 + n) after n earlier fusions (a running mean of the observed
   /// surfaces), with n capped here so the map keeps following slow changes.
@@ -223,6 +226,7 @@ class Mapper {
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
   std::unique_ptr<detail::SurfaceIndex> index_;  // the point of each observed surface voxel
   std::unique_ptr<detail::UpdateScratch> scratch_;  // per-update buffers, kept for their capacity
+  unsigned updates_ = 0;  // updates so far: the phase of the back-projection's pixel lattice
 
   void grow_per_point(PointId id);
   ObservedSpace observed_{ObservedConfig::at_resolution(cfg_.field.resolution_m, cfg_.no_return_clear_range_m)};

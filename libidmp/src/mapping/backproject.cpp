@@ -108,7 +108,9 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
   std::vector<Sample> row_samples(static_cast<std::size_t>(W / stride + 1));
   std::uint64_t run_key = 0;
   VoxelSum run;
-  for (int v = v0; v < v1; v += stride) {
+  const int du0 = static_cast<int>(bp.phase % static_cast<unsigned>(stride));
+  const int dv0 = static_cast<int>(bp.phase / static_cast<unsigned>(stride) % static_cast<unsigned>(stride));
+  for (int v = v0 + dv0; v < std::min(v1 + dv0, H); v += stride) {
     const float* row = f.depth.depth_m.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(W);
     const bool has_up = v > 0, has_down = v + 1 < H;
     const float* up = has_up ? row - W : row;  // off the image: this row, flagged absent
@@ -118,7 +120,7 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
     const double y_down = has_down ? rays.y_of_v[static_cast<std::size_t>(v + 1)] : 0.0;
     Sample* out = row_samples.data();
     std::size_t n = 0;
-    for (int u = 0; u < W; u += stride) {  // pass 1
+    for (int u = du0; u < W; u += stride) {  // pass 1
       const float zf = row[u];
       if (!(zf > zmin && zf < zmax)) continue;  // also rejects NaN
       const double z = zf;

@@ -22,6 +22,10 @@ struct BackprojectParams {
   /// Self-filter: readings within radius + mask_margin_m of one of these spheres are dropped.
   std::span<const RobotSphere> mask_W{};
   double mask_margin_m = 0.0;
+  /// Which pixels of each stride x stride block are kept: the one at (phase % stride, phase / stride %
+  /// stride). The mapper advances it every update, so a static view samples every pixel within stride^2
+  /// updates instead of the same lattice forever (voxels hit by only a few pixels are then observed).
+  unsigned phase = 0;
 };
 
 struct FramePoints {

@@ -50,10 +50,11 @@ void validate_inputs(std::span<const DepthFrame> frames, std::span<const RobotSp
 }
 
 // 1. Current points, downsampled to the training resolution (readings on the robot dropped).
+// At a pixel stride above 1 the kept pixel of each block moves every update (phase).
 detail::FramePoints current_points(const MapperConfig& cfg, std::span<const DepthFrame> frames,
-                                   std::span<const RobotSphere> robot_W) {
+                                   std::span<const RobotSphere> robot_W, unsigned phase) {
   return detail::backproject_downsample(frames, {cfg.field.resolution_m, cfg.pixel_stride, cfg.depth_edge_ratio,
-                                                 cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m});
+                                                 cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase});
 }
 
 // 2. The Frustum Field: a field of the current points only. Its snapshot index takes its arrays from
@@ -190,7 +191,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   const auto t_start = Clock::now();
   auto t0 = t_start;
 
-  const detail::FramePoints samples = current_points(cfg_, frames, robot_W);
+  const detail::FramePoints samples = current_points(cfg_, frames, robot_W, updates_++);
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
