@@ -4,6 +4,9 @@
 // 7-Scenes at 5 cm (stride 3) 10% of the observed voxels (perf/RESULTS.md section 45).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
