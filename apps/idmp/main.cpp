@@ -64,11 +64,18 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
 // (each depth image read, 1.2 MB at 640 x 480) are carved from the heap between long-lived blocks and
 // leave holes there that stay resident. With the fixed threshold `idmp run` at 2 cm on 7-Scenes 0:200
 // peaks ~4-6 MB lower; 256 KB saved ~8 MB more but cost 10x the page faults and ~10 % update time
-// (RESULTS section 40). IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for that comparison).
+// (RESULTS section 40).
+// One arena for every thread: glibc gives each thread that allocates its own arena (here the TBB worker's:
+// its leaf fits, Frustum Field leaves and back-projection bands), and the holes that blocks freed by the
+// other thread leave in it (a leaf fitted on the worker dies on whichever thread drops the snapshot)
+// cannot be reused by the main thread's allocations, nor the main arena's by the worker's. With one arena
+// they can: 2 cm peak ~3-4 MB lower at the same update time (RESULTS section 44).
+// IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for those comparisons).
 void tune_allocator() {
   const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
   if (keep && *keep && std::string(keep) != "0") return;
   mallopt(M_MMAP_THRESHOLD, 1024 * 1024);
+  mallopt(M_ARENA_MAX, 1);
 }
 
 }  // namespace

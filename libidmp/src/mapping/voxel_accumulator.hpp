@@ -95,58 +95,64 @@ class VoxelAccumulator {
 
 /// Scratch of merge_sorted, kept by the caller from frame to frame.
 struct MergeScratch {
-  using Entry = std::pair<std::uint64_t, std::uint64_t>;  // key, table << 32 | index in the table
-  std::vector<Entry> order, spare;
-  std::vector<std::size_t> chunk_begin, chunk_count;
+  std::vector<std::uint32_t> perm;     // per table, its voxels' dense indices in key order (4 bytes per voxel)
+  std::vector<std::uint64_t> sample;   // every kSampleStep-th sorted key of each table: the chunk splits
+  std::vector<std::size_t> bounds;     // (chunks + 1) x tables: where each chunk starts in each table's perm
+  std::vector<std::size_t> chunk_count;
 };
 
 /// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
 /// depend on how the work was split into threads) and writes the merged voxels' centroids and normals
 /// (VoxelSum::centroid, normal) in key order into points_W and normals_W, where keys equal above the
 /// low `tag_bits` (one voxel, several tags) merge unless their normals point opposite ways. Each
-/// table's keys are sorted in parallel, the sorted runs merged pairwise (the order is that of one sort
-/// of (key, table, index): the entries are unique), and the voxels merged in parallel chunks that end
-/// at voxel boundaries. A chunk writes its voxels straight into the output, from the column of its
-/// first entry (a chunk has at most one voxel per entry); the chunks then close up in order. (Per-chunk
-/// arrays of sums and their concatenation held 112 bytes per voxel from frame to frame: RESULTS 40.)
+/// table's voxels are sorted by key in parallel (a permutation of its dense indices), then the voxels
+/// are merged in parallel chunks, each a k-way merge of the tables' sorted runs over a range of voxel
+/// keys: the visiting order is that of one sort of (key, table), the entries being unique. A chunk
+/// writes its voxels straight into the output, from the column of its first entry (a chunk has at most
+/// one voxel per entry); the chunks then close up in order. (The merged (key, table, index) array and
+/// its merge buffer held 32 bytes per entry from frame to frame, 2.6 MB at 2 cm: RESULTS 44.)
 inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m,
                          Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W) {
-  using Entry = MergeScratch::Entry;
-  std::vector<std::size_t> off(tables.size() + 1, 0);
-  for (std::size_t t = 0; t < tables.size(); ++t) off[t + 1] = off[t] + tables[t].size();
-  m.order.resize(off.back());
-  m.spare.resize(off.back());
-  tbb::parallel_for(std::size_t(0), tables.size(), [&](std::size_t t) {
-    const auto keys = tables[t].keys();
-    Entry* e = m.order.data() + off[t];
-    for (std::size_t i = 0; i < keys.size(); ++i) e[i] = {keys[i], std::uint64_t(t) << 32 | i};
-    std::sort(e, e + keys.size());
+  const std::size_t T = tables.size();
+  std::vector<std::size_t> off(T + 1, 0);
+  for (std::size_t t = 0; t < T; ++t) off[t + 1] = off[t] + tables[t].size();
+  m.perm.resize(off.back());
+  tbb::parallel_for(std::size_t(0), T, [&](std::size_t t) {
+    const std::uint64_t* keys = tables[t].keys().data();
+    std::uint32_t* p = m.perm.data() + off[t];
+    const std::size_t n = tables[t].size();
+    for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<std::uint32_t>(i);
+    std::sort(p, p + n, [keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });  // keys unique
   });
-  for (std::size_t width = 1; width < tables.size(); width *= 2) {  // runs [off[a], off[a + width]) pairwise
-    const std::size_t pairs = (tables.size() + 2 * width - 1) / (2 * width);
-    tbb::parallel_for(std::size_t(0), pairs, [&](std::size_t p) {
-      const std::size_t a = 2 * width * p, b = std::min(a + width, tables.size()), c = std::min(a + 2 * width, tables.size());
-      std::merge(m.order.begin() + static_cast<std::ptrdiff_t>(off[a]), m.order.begin() + static_cast<std::ptrdiff_t>(off[b]),
-                 m.order.begin() + static_cast<std::ptrdiff_t>(off[b]), m.order.begin() + static_cast<std::ptrdiff_t>(off[c]),
-                 m.spare.begin() + static_cast<std::ptrdiff_t>(off[a]));
-    });
-    m.order.swap(m.spare);
+  auto key_at = [&](std::size_t t, std::size_t i) { return tables[t].keys()[m.perm[off[t] + i]]; };
+  // Chunks of about equal size, split at voxel keys (above the tag bits) drawn from a sample of every
+  // table's sorted keys, so that a voxel never straddles two chunks.
+  constexpr std::size_t kChunks = 8, kSampleStep = 32;
+  m.sample.clear();
+  for (std::size_t t = 0; t < T; ++t)
+    for (std::size_t i = 0; i < tables[t].size(); i += kSampleStep) m.sample.push_back(key_at(t, i) >> tag_bits);
+  std::sort(m.sample.begin(), m.sample.end());
+  m.bounds.assign((kChunks + 1) * T, 0);
+  for (std::size_t t = 0; t < T; ++t) m.bounds[kChunks * T + t] = tables[t].size();
+  for (std::size_t c = 1; c < kChunks && !m.sample.empty(); ++c) {
+    const std::uint64_t v = m.sample[m.sample.size() * c / kChunks];
+    for (std::size_t t = 0; t < T; ++t) {
+      const std::uint32_t* p = m.perm.data() + off[t];
+      const std::uint64_t* keys = tables[t].keys().data();
+      m.bounds[c * T + t] = static_cast<std::size_t>(
+          std::lower_bound(p, p + tables[t].size(), v, [&](std::uint32_t i, std::uint64_t x) { return (keys[i] >> tag_bits) < x; }) - p);
+    }
   }
-  const std::vector<Entry>& order = m.order;
-  // Chunks of about equal size, each starting at a new voxel (key above the tag bits).
-  constexpr std::size_t kChunks = 8;
-  m.chunk_begin.assign(1, 0);
-  for (std::size_t c = 1; c < kChunks; ++c) {
-    std::size_t k = std::max(order.size() * c / kChunks, m.chunk_begin.back());
-    while (k > m.chunk_begin.back() && k < order.size() && (order[k].first >> tag_bits) == (order[k - 1].first >> tag_bits)) ++k;
-    m.chunk_begin.push_back(k);
-  }
-  m.chunk_begin.push_back(order.size());
   m.chunk_count.assign(kChunks, 0);
-  points_W.resize(3, static_cast<Eigen::Index>(order.size()));
-  normals_W.resize(3, static_cast<Eigen::Index>(order.size()));
+  points_W.resize(3, static_cast<Eigen::Index>(off.back()));
+  normals_W.resize(3, static_cast<Eigen::Index>(off.back()));
+  auto chunk_first = [&](std::size_t c) {
+    std::size_t at = 0;
+    for (std::size_t t = 0; t < T; ++t) at += m.bounds[c * T + t];
+    return at;
+  };
   tbb::parallel_for(std::size_t(0), kChunks, [&](std::size_t c) {
-    Eigen::Index at = static_cast<Eigen::Index>(m.chunk_begin[c]);
+    Eigen::Index at = static_cast<Eigen::Index>(chunk_first(c));
     // The current voxel's outputs (one per orientation: a handful at most), written when it ends.
     VoxelSum group[8];
     std::vector<VoxelSum> more;  // beyond 8 orientations in one voxel (not seen in practice)
@@ -159,13 +165,27 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
       }
       ng = 0, more.clear();
     };
+    // Each table's next entry in this chunk, and its key.
+    std::vector<std::size_t> pos(m.bounds.begin() + static_cast<std::ptrdiff_t>(c * T),
+                                 m.bounds.begin() + static_cast<std::ptrdiff_t>((c + 1) * T));
+    const std::size_t* end = m.bounds.data() + (c + 1) * T;
+    std::vector<std::uint64_t> head(T);
+    for (std::size_t t = 0; t < T; ++t)
+      if (pos[t] < end[t]) head[t] = key_at(t, pos[t]);
     std::uint64_t prev = 0;
     bool first = true;
-    for (std::size_t k = m.chunk_begin[c]; k < m.chunk_begin[c + 1];) {
-      const std::uint64_t key = order[k].first;
+    for (;;) {
+      bool any = false;
+      std::uint64_t key = 0;
+      for (std::size_t t = 0; t < T; ++t)
+        if (pos[t] < end[t] && (!any || head[t] < key)) key = head[t], any = true;
+      if (!any) break;
       VoxelSum s;
-      for (; k < order.size() && order[k].first == key; ++k)
-        s.add(tables[order[k].second >> 32].sums()[order[k].second & 0xffffffffu]);
+      for (std::size_t t = 0; t < T; ++t)  // equal keys in table order
+        if (pos[t] < end[t] && head[t] == key) {
+          s.add(tables[t].sums()[m.perm[off[t] + pos[t]]]);
+          if (++pos[t] < end[t]) head[t] = key_at(t, pos[t]);
+        }
       if (first || (key >> tag_bits) != (prev >> tag_bits)) flush();
       prev = key, first = false;
       std::size_t j = 0;
@@ -175,12 +195,12 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
       else more.push_back(s), ++ng;
     }
     flush();
-    m.chunk_count[c] = static_cast<std::size_t>(at) - m.chunk_begin[c];
+    m.chunk_count[c] = static_cast<std::size_t>(at) - chunk_first(c);
   });
   // Close up: chunk c's voxels move left to just after chunk c - 1's (columns are 3 doubles).
   Eigen::Index n = 0;
   for (std::size_t c = 0; c < kChunks; ++c) {
-    const auto from = static_cast<Eigen::Index>(m.chunk_begin[c]), len = static_cast<Eigen::Index>(m.chunk_count[c]);
+    const auto from = static_cast<Eigen::Index>(chunk_first(c)), len = static_cast<Eigen::Index>(m.chunk_count[c]);
     if (from != n && len > 0) {
       std::memmove(points_W.col(n).data(), points_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
       std::memmove(normals_W.col(n).data(), normals_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
