@@ -69,12 +69,16 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
 // its leaf fits, Frustum Field leaves and back-projection bands), and the holes that blocks freed by the
 // other thread leave in it (a leaf fitted on the worker dies on whichever thread drops the snapshot)
 // cannot be reused by the main thread's allocations, nor the main arena's by the worker's. With one arena
-// they can: 2 cm peak ~3-4 MB lower at the same update time (RESULTS section 44).
+// they can. A fixed mmap threshold also fixes the trim threshold at glibc's 128 KB (the dynamic one would
+// follow it to 2 MB): with one arena every free of a block near the top of the heap then handed its pages
+// back, and the next frame faulted them in again (twice main's page faults); 2 MB keeps main's count.
+// Together: 2 cm peak ~4-6 MB lower (RESULTS section 44).
 // IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for those comparisons).
 void tune_allocator() {
   const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
   if (keep && *keep && std::string(keep) != "0") return;
   mallopt(M_MMAP_THRESHOLD, 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 2 * 1024 * 1024);
   mallopt(M_ARENA_MAX, 1);
 }
 

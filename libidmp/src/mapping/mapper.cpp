@@ -190,7 +190,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   const auto t_start = Clock::now();
   auto t0 = t_start;
 
-  const detail::FramePoints samples = current_points(cfg_, frames, robot_W);
+  detail::FramePoints samples = current_points(cfg_, frames, robot_W);
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
@@ -220,6 +220,11 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
                                                 {field_, *index_, {observations_, clear_votes_, since_surface_}});
   st.fused = counts.fused, st.removed = counts.removed, st.inserted = counts.inserted;
+  // The rules were the last readers of the samples and the view's positions: their blocks go before the
+  // refit allocates its own (~3 MB at 2 cm off the update's peak, RESULTS section 44). Both are allocated
+  // afresh every frame anyway (an Eigen matrix keeps no spare capacity).
+  samples = detail::FramePoints{};
+  view.points_W.resize(3, 0);
   st.ms_rules = ms_since(t0);
 
   // 6. Refit the dirty leaves and publish: DistanceField::refit swaps in the new snapshot atomically.
