@@ -27,8 +27,9 @@ struct VoxelSum {
   }
 };
 
-/// The sums live densely in first-add order; the hash slots hold only key and index (12 bytes per slot
-/// instead of 64), so the tables, kept from frame to frame, take about a third of the memory.
+/// The sums live densely in first-add order; the hash slots hold only the dense index (4 bytes per slot;
+/// the key is read from the dense keys), so the tables, kept from frame to frame, take little memory
+/// beyond the sums (RESULTS 44: the slots held the key too, 12 bytes per slot).
 class VoxelAccumulator {
  public:
   explicit VoxelAccumulator(std::size_t expected = 0) { reset(expected); }
@@ -38,22 +39,21 @@ class VoxelAccumulator {
   void reset(std::size_t expected) {
     std::size_t cap = 64;
     while (cap < 2 * expected) cap <<= 1;
-    if (cap > keys_.size()) {
-      keys_.assign(cap, kEmpty);
-      index_.resize(cap);
+    if (cap > index_.size()) {
+      index_.assign(cap, kEmpty);
       shift_ = 64 - std::countr_zero(cap);
     } else {
-      std::fill(keys_.begin(), keys_.end(), kEmpty);
+      std::fill(index_.begin(), index_.end(), kEmpty);
     }
     dense_keys_.clear();
     sums_.clear();
   }
   std::size_t size() const { return sums_.size(); }
   void add(std::uint64_t key, const VoxelSum& s) {
-    const std::size_t mask = keys_.size() - 1;
+    const std::size_t mask = index_.size() - 1;
     std::size_t i = slot(key);
-    while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
-    if (keys_[i] == kEmpty) insert_at(i, key, s);
+    while (index_[i] != kEmpty && dense_keys_[index_[i]] != key) i = (i + 1) & mask;
+    if (index_[i] == kEmpty) insert_at(i, key, s);
     else sums_[index_[i]].add(s);
   }
   /// The voxels in first-add order.
@@ -61,33 +61,29 @@ class VoxelAccumulator {
   std::span<const VoxelSum> sums() const { return sums_; }
 
  private:
-  static constexpr std::uint64_t kEmpty = ~0ull;
+  static constexpr std::uint32_t kEmpty = ~0u;
   // The top bits of the Fibonacci product depend on every key bit (the low ones only on the low bits,
   // which left the x coordinate out of the hash). shift_ = 64 - log2(capacity), kept with the table:
   // std::popcount per add is a library call on the baseline x86-64 target.
   // A new voxel: out of line, so that the common path (an existing voxel) inlines into the caller.
   [[gnu::noinline]] void insert_at(std::size_t i, std::uint64_t key, const VoxelSum& s) {
-    keys_[i] = key;
     index_[i] = static_cast<std::uint32_t>(sums_.size());
     dense_keys_.push_back(key);
     sums_.emplace_back().add(s);  // 0 + x, as every sum starts
-    if (sums_.size() * 2 > keys_.size()) grow();
+    if (sums_.size() * 2 > index_.size()) grow();
   }
   std::size_t slot(std::uint64_t key) const { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_); }
   void grow() {  // only the slots move: the dense sums stay where they are
-    keys_.assign(keys_.size() * 2, kEmpty);
-    index_.resize(keys_.size());
-    shift_ = 64 - std::countr_zero(keys_.size());
-    const std::size_t mask = keys_.size() - 1;
+    index_.assign(index_.size() * 2, kEmpty);
+    shift_ = 64 - std::countr_zero(index_.size());
+    const std::size_t mask = index_.size() - 1;
     for (std::size_t j = 0; j < dense_keys_.size(); ++j) {
       std::size_t i = slot(dense_keys_[j]);
-      while (keys_[i] != kEmpty) i = (i + 1) & mask;
-      keys_[i] = dense_keys_[j];
+      while (index_[i] != kEmpty) i = (i + 1) & mask;
       index_[i] = static_cast<std::uint32_t>(j);
     }
   }
-  std::vector<std::uint64_t> keys_;
-  std::vector<std::uint32_t> index_;
+  std::vector<std::uint32_t> index_;  // per slot: the voxel's position in the dense arrays, kEmpty if none
   int shift_ = 64;
   std::vector<std::uint64_t> dense_keys_;
   std::vector<VoxelSum> sums_;
