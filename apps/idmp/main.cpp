@@ -65,14 +65,12 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
 // leave holes there that stay resident. With the fixed threshold `idmp run` at 2 cm on 7-Scenes 0:200
 // peaks ~4-6 MB lower; 256 KB saved ~8 MB more but cost 10x the page faults and ~10 % update time
 // (RESULTS section 40).
-// One arena for every thread: glibc gives each thread that allocates its own arena (here the TBB worker's:
-// its leaf fits, Frustum Field leaves and back-projection bands), and the holes that blocks freed by the
-// other thread leave in it (a leaf fitted on the worker dies on whichever thread drops the snapshot)
-// cannot be reused by the main thread's allocations, nor the main arena's by the worker's. With one arena
-// they can. A fixed mmap threshold also fixes the trim threshold at glibc's 128 KB (the dynamic one would
-// follow it to 2 MB): with one arena every free of a block near the top of the heap then handed its pages
-// back, and the next frame faulted them in again (twice main's page faults); 2 MB keeps main's count.
-// Together: 2 cm peak ~4-6 MB lower (RESULTS section 44).
+// A fixed mmap threshold also fixes the trim threshold at glibc's 128 KB (the dynamic one would follow it
+// to 2 MB): since the update frees its samples and view before the refit (RESULTS section 44), frees near
+// the top of the heap then handed pages back that the next frame faulted in again (2.3x main's page faults
+// and sys time at 2 cm). A 2 MB trim threshold and one arena for every thread (the TBB worker's holes and
+// the main thread's reusable by either) bring the faults below main's; the 2 cm peak is the same as with
+// the mmap threshold alone, 5 cm ~0.5 MB lower (RESULTS section 44).
 // IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for those comparisons).
 void tune_allocator() {
   const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
