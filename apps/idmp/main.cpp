@@ -64,11 +64,20 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
 // (each depth image read, 1.2 MB at 640 x 480) are carved from the heap between long-lived blocks and
 // leave holes there that stay resident. With the fixed threshold `idmp run` at 2 cm on 7-Scenes 0:200
 // peaks ~4-6 MB lower; 256 KB saved ~8 MB more but cost 10x the page faults and ~10 % update time
-// (RESULTS section 40). IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for that comparison).
+// (RESULTS section 40).
+// A fixed mmap threshold also fixes the trim threshold at glibc's 128 KB (the dynamic one would follow it
+// to 2 MB): since the update frees its samples and view before the refit (RESULTS section 44), frees near
+// the top of the heap then handed pages back that the next frame faulted in again (2.3x main's page faults
+// and sys time at 2 cm). A 2 MB trim threshold and one arena for every thread (the TBB worker's holes and
+// the main thread's reusable by either) bring the faults below main's; the 2 cm peak is the same as with
+// the mmap threshold alone, 5 cm ~0.5 MB lower (RESULTS section 44).
+// IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for those comparisons).
 void tune_allocator() {
   const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
   if (keep && *keep && std::string(keep) != "0") return;
   mallopt(M_MMAP_THRESHOLD, 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 2 * 1024 * 1024);
+  mallopt(M_ARENA_MAX, 1);
 }
 
 }  // namespace
