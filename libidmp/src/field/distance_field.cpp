@@ -2,8 +2,10 @@
 
 #include "field/field_access.hpp"
 #include "field/leaf_fit.hpp"
+#include "field/refit_candidates.hpp"
 #include "field/snapshot_state.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -31,31 +33,6 @@ std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::
   return std::make_shared<const FieldSnapshot>(
       std::make_shared<const detail::SnapshotState>(cfg, std::move(leaves), mem.indexes));
 }
-// The changed positions that fall into one leaf.
-struct ChangeGroup {
-  Eigen::AlignedBox3d box;
-  std::vector<Eigen::Vector3d> points;
-};
-
-// Appends (leaf, distance) for every leaf (size L) within radius of one of g's points. The distance is
-// the nearest point's, except that any value <= near_r stands for all of them (only thresholds at or
-// above near_r are read).
-void add_candidates(const ChangeGroup& g, double L, double radius, double near_r,
-                    std::vector<std::pair<CellKey, double>>& cand) {
-  const Eigen::Vector3d lo = (g.box.min().array() - radius) / L, hi = (g.box.max().array() + radius) / L;
-  for (auto z = static_cast<std::int32_t>(std::floor(lo.z())); z <= static_cast<std::int32_t>(std::floor(hi.z())); ++z)
-    for (auto y = static_cast<std::int32_t>(std::floor(lo.y())); y <= static_cast<std::int32_t>(std::floor(hi.y())); ++y)
-      for (auto x = static_cast<std::int32_t>(std::floor(lo.x())); x <= static_cast<std::int32_t>(std::floor(hi.x())); ++x) {
-        const Eigen::AlignedBox3d leaf(Eigen::Vector3d(x, y, z) * L, Eigen::Vector3d(x + 1, y + 1, z + 1) * L);
-        if (g.box.exteriorDistance(leaf) > radius) continue;
-        double best = std::numeric_limits<double>::infinity();
-        for (const Eigen::Vector3d& p : g.points) {
-          best = std::min(best, leaf.exteriorDistance(p));
-          if (best <= near_r) break;
-        }
-        if (best <= radius) cand.emplace_back(CellKey{x, y, z}, best);
-      }
-}
 }  // namespace
 
 struct DistanceField::Impl {
@@ -76,6 +53,7 @@ struct DistanceField::Impl {
   std::unordered_map<CellKey, detail::ThinnedLeaf, CellKeyHash> thinned_;
   std::unordered_map<CellKey, std::shared_ptr<const LeafModel>, CellKeyHash> models_;
   std::shared_ptr<const FieldSnapshot> snapshot_;
+  std::vector<std::uint32_t> cand_grid_;  // refit's scratch (nearest_per_leaf), kept for its capacity
   detail::FieldMemory memory_;  // shared with the snapshots and leaf GPs (field_memory.hpp)
 };
 
@@ -150,10 +128,25 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
     if (a.d2 != b.d2) return a.d2 < b.d2;
     return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
   });
-  out.points_W.clear();
-  out.normals_W.clear();
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
+  // Compared with the previous thinning as it is overwritten: a dirty leaf often keeps its training
+  // points (the change was a point that is not its voxel's nearest to the centre, or moved back).
+  bool changed = false;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (i != 0 && c[i].voxel == c[i - 1].voxel) continue;
+    if (k < out.points_W.size()) {
+      changed = changed || out.points_W[k] != c[i].p || out.normals_W[k] != c[i].n;
+      out.points_W[k] = c[i].p, out.normals_W[k] = c[i].n;
+    } else {
+      changed = true;
+      out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
+    }
+    ++k;
+  }
+  changed = changed || k != out.points_W.size();
+  out.points_W.resize(k);
+  out.normals_W.resize(k);
+  out.own_changed = out.own_changed || changed;
 }
 
 RefitStats DistanceField::Impl::refit() {
@@ -188,35 +181,32 @@ RefitStats DistanceField::Impl::refit() {
     // A fresh field (e.g. the mapper's Frustum Field): every leaf is new.
     for (const auto& kv : thinned_) cand.emplace_back(kv.first, 0.0);
   } else {
-    // The changes grouped per leaf; a neighbour within radius of a group's box is then tested against
-    // the group's points one by one, so its distance is to the nearest change, not to the group's box
-    // (which decides force_r below; on 7-Scenes the set itself shrinks by only ~1%).
-    std::unordered_map<CellKey, ChangeGroup, CellKeyHash> groups;
-    for (const Eigen::Vector3d& p : changed) {
-      ChangeGroup& g = groups[store_.leaf_of(p)];
-      g.box.extend(p);
-      g.points.push_back(p);
-    }
-    for (const auto& kv : groups) add_candidates(kv.second, L, radius, force_r, cand);
+    // Per leaf box of changes, the leaves within radius with the distance to the nearest change.
+    detail::add_change_candidates(changed, store_, L, radius, force_r, cand);
   }
-  std::sort(cand.begin(), cand.end());  // by key, nearest change first
+  detail::nearest_per_leaf(cand, cand_grid_);
+  // Each candidate's entries looked up in parallel (read-only), then compacted in key order.
+  std::vector<detail::ThinnedLeaf*> cand_slot(cand.size(), nullptr);
+  std::vector<char> cand_model(cand.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      if (auto t = thinned_.find(cand[i].first); t != thinned_.end()) cand_slot[i] = &t->second;
+      cand_model[i] = models_.count(cand[i].first) != 0;
+    }
+  });
   std::vector<CellKey> keys;
   std::vector<char> need_rowsums, may_keep;
+  std::vector<detail::ThinnedLeaf*> fit_slots;
   for (std::size_t i = 0; i < cand.size(); ++i) {
-    if (i > 0 && cand[i].first == cand[i - 1].first) continue;
-    const CellKey& k = cand[i].first;
-    auto t = thinned_.find(k);
-    if (t == thinned_.end() && !models_.count(k)) continue;
-    keys.push_back(k);
-    may_keep.push_back(cand[i].second > force_r && t != thinned_.end() && models_.count(k));
-    need_rowsums.push_back(t != thinned_.end() &&
-                           (cand[i].second <= reach_r || t->second.rowsum.size() != t->second.points_W.size()));
+    detail::ThinnedLeaf* t = cand_slot[i];
+    if (!t && !cand_model[i]) continue;
+    keys.push_back(cand[i].first);
+    fit_slots.push_back(t);
+    may_keep.push_back(cand[i].second > force_r && t && cand_model[i]);
+    need_rowsums.push_back(t && (cand[i].second <= reach_r || t->rowsum.size() != t->points_W.size()));
   }
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
   const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings, memory_.factors};
-  std::vector<detail::ThinnedLeaf*> fit_slots(keys.size(), nullptr);
-  for (std::size_t i = 0; i < keys.size(); ++i)
-    if (auto t = thinned_.find(keys[i]); t != thinned_.end()) fit_slots[i] = &t->second;
   // In place (a row sum reads only thinned points, never another leaf's row sums): each leaf keeps its
   // vector rather than swapping in a fresh one every frame.
   // Each leaf's neighbourhood is looked up once, here, and shared by its row sums, keep test and fit.
@@ -231,9 +221,12 @@ RefitStats DistanceField::Impl::refit() {
       fitted[i] = models_.at(keys[i]);
       return;
     }
-    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr);
+    const auto prev = models_.find(keys[i]);
+    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i],
+                                 prev == models_.end() ? nullptr : prev->second);
   });
   for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (fit_slots[i]) fit_slots[i]->own_changed = false;  // the model now belongs to these own points
     if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);
     else models_.erase(keys[i]);
   }
