@@ -206,7 +206,8 @@ RefitStats DistanceField::Impl::refit() {
     need_rowsums.push_back(t && (cand[i].second <= reach_r || t->rowsum.size() != t->points_W.size()));
   }
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
-  const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings, memory_.factors};
+  const detail::LeafFitContext ctx{&thinned_, kp_,       store_.leaf_size_m(), cfg_.margin_m, reach_m_,
+                                   fit_rings, memory_.factors, !models_.empty()};
   // In place (a row sum reads only thinned points, never another leaf's row sums): each leaf keeps its
   // vector rather than swapping in a fresh one every frame.
   // Each leaf's neighbourhood is looked up once, here, and shared by its row sums, keep test and fit.

@@ -139,7 +139,8 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
     slot->fit_alpha_m.assign(margin_L.w.begin(), margin_L.w.begin() + static_cast<std::ptrdiff_t>(margin_L.size()));
     const bool same_rhs = slot->fit_rhs.size() == own.size() && std::equal(slot->fit_rhs.begin(), slot->fit_rhs.end(), rhs.data());
     if (prev && !slot->own_changed && same_rhs && prev->size() == own.size()) return prev;
-    if (!same_rhs) slot->fit_rhs.assign(rhs.data(), rhs.data() + n);
+    if (!ctx.keep_rhs) slot->fit_rhs.clear();
+    else if (!same_rhs) slot->fit_rhs.assign(rhs.data(), rhs.data() + n);
   }
   auto m = LeafModel::create(own.size());
   m->key = key;

@@ -34,6 +34,9 @@ struct LeafFitContext {
   double reach_m;  ///< kernel negligible (< 1e-4) beyond this
   int rings;       ///< neighbour leaves searched in each direction
   std::shared_ptr<FactorBudget> factor_budget;  ///< the leaf GPs' variance cache budget (null: no cache)
+  /// Whether fits record their right-hand side for a later reuse (ThinnedLeaf::fit_rhs): not in a
+  /// fresh field's first refit (the mapper's Frustum Fields are refitted once).
+  bool keep_rhs = true;
   Eigen::Vector3d center(const CellKey& k) const {
     return {(k.x + 0.5) * leaf_size_m, (k.y + 0.5) * leaf_size_m, (k.z + 0.5) * leaf_size_m};
   }

@@ -121,16 +121,27 @@ void query_view(const DistanceField& ff, detail::ViewPoints& view, const std::ve
 // 5. The map rules (fusion, visibility-checked removal, insertion; map_rules.cpp), and the observed
 // space. Both use the no-return rule only for cameras whose share of valid pixels has not collapsed
 // (covered, blinded, unplugged) against their recent frames.
+// The Frustum Field (ff) is done by now: it is destroyed beside the rules (its ~1k leaves and maps
+// took ~0.5 ms serially), before the refit allocates its own.
 detail::RuleCounts apply_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                std::span<const RobotSphere> robot_W, const detail::FramePoints& samples,
                                const detail::ViewPoints& view, std::vector<detail::FrameHealth>& health,
-                               ObservedSpace& observed, detail::MapState map) {
+                               ObservedSpace& observed, detail::MapState map, std::unique_ptr<DistanceField>& ff) {
   if (health.size() < frames.size()) health.resize(frames.size());
   std::vector<char> no_return_ok(frames.size(), 0);
   for (std::size_t c = 0; c < frames.size(); ++c)
     no_return_ok[c] = cfg.no_return_clear_range_m > 0.0 && health[c].admit(detail::valid_share(frames[c]));
-  observed.integrate(frames, no_return_ok);
-  return detail::apply_map_rules(cfg, frames, robot_W, no_return_ok, samples, view, map);
+  // The observed space shares nothing with the map rules (it reads only the frames and the flags), so
+  // it runs beside them: the rules are mostly serial (fusion, removal and insertion bookkeeping) and
+  // leave the second thread idle. Each result is the same on any thread.
+  detail::RuleCounts counts;
+  tbb::parallel_invoke(
+      [&] {
+        ff.reset();
+        observed.integrate(frames, no_return_ok);
+      },
+      [&] { counts = detail::apply_map_rules(cfg, frames, robot_W, no_return_ok, samples, view, map); });
+  return counts;
 }
 }  // namespace
 
@@ -214,11 +225,10 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   ms_since(t0);
 
   query_view(*ff, view, scratch_->view_order);
-  ff.reset();  // the Frustum Field is done: its bytes go before the rules and the refit allocate theirs
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
-                                                {field_, *index_, {observations_, clear_votes_, since_surface_}});
+                                                {field_, *index_, {observations_, clear_votes_, since_surface_}}, ff);
   st.fused = counts.fused, st.removed = counts.removed, st.inserted = counts.inserted;
   st.ms_rules = ms_since(t0);
 
