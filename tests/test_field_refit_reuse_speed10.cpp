@@ -12,7 +12,10 @@
 
 #include <Eigen/Geometry>
 
+#include <cstring>
+
 #include "field/field_access.hpp"
+#include "field/leaf_bvh.hpp"
 #include "field/refit_candidates.hpp"
 #include "idmp/distance_field.hpp"
 
@@ -201,5 +204,36 @@ TEST(FieldRefitReuse, ChangeCandidatesMatchBruteForce) {
     ASSERT_TRUE(got.count(key));
     if (d > near_r) EXPECT_EQ(got.at(key), d);
     else EXPECT_LE(got.at(key), near_r);
+  }
+}
+
+// The BVH's parallel build against its serial one: the same nodes and item order, byte for byte, for
+// random boxes (clustered like leaf blocks, with duplicates) of sizes around the parallel threshold.
+TEST(FieldRefitReuse, ParallelBvhBuildEqualsSerial) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<float> u(-2.f, 2.f), s(0.001f, 0.05f);
+  for (std::size_t n : {std::size_t{2047}, std::size_t{2048}, std::size_t{5000}, std::size_t{33000}}) {
+    std::vector<detail::BvhBox> boxes(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i % 97 == 5) {
+        boxes[i] = boxes[i - 1];
+        continue;
+      }
+      for (int a = 0; a < 3; ++a) {
+        const float c = u(rng), h = s(rng);
+        boxes[i].lo[a] = c - h, boxes[i].hi[a] = c + h;
+      }
+    }
+    std::vector<std::int32_t> order_s, order_p;
+    std::vector<detail::BvhNode> nodes_s, nodes_p;
+    detail::build_wide_bvh(boxes, order_s, nodes_s, false);
+    {
+      tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      detail::build_wide_bvh(boxes, order_p, nodes_p, true);
+    }
+    EXPECT_EQ(order_p, order_s) << n;
+    ASSERT_EQ(nodes_p.size(), nodes_s.size()) << n;
+    EXPECT_EQ(std::memcmp(nodes_p.data(), nodes_s.data(), nodes_s.size() * sizeof(detail::BvhNode)), 0) << n;
+    EXPECT_EQ(order_s.size(), n);
   }
 }

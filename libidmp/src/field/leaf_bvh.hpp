@@ -26,7 +26,9 @@ struct BvhBox {
 
 /// Builds the tree over boxes by median splits of the box centres into nodes (its memory reused);
 /// node 0 is the root (no nodes for no boxes). Items are renumbered in depth-first order: order[k] is
-/// the input box of item k, so the caller can lay its data out in traversal order.
-void build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>& order, std::vector<BvhNode>& nodes);
+/// the input box of item k, so the caller can lay its data out in traversal order. Large trees build
+/// the root's subtrees in parallel (parallel = false: never), with the same nodes and order bit for bit.
+void build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>& order, std::vector<BvhNode>& nodes,
+                    bool parallel = true);
 
 }  // namespace idmp::detail
