@@ -128,25 +128,10 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
     if (a.d2 != b.d2) return a.d2 < b.d2;
     return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
   });
-  // Compared with the previous thinning as it is overwritten: a dirty leaf often keeps its training
-  // points (the change was a point that is not its voxel's nearest to the centre, or moved back).
-  bool changed = false;
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (i != 0 && c[i].voxel == c[i - 1].voxel) continue;
-    if (k < out.points_W.size()) {
-      changed = changed || out.points_W[k] != c[i].p || out.normals_W[k] != c[i].n;
-      out.points_W[k] = c[i].p, out.normals_W[k] = c[i].n;
-    } else {
-      changed = true;
-      out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
-    }
-    ++k;
-  }
-  changed = changed || k != out.points_W.size();
-  out.points_W.resize(k);
-  out.normals_W.resize(k);
-  out.own_changed = out.own_changed || changed;
+  out.points_W.clear();
+  out.normals_W.clear();
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
 }
 
 RefitStats DistanceField::Impl::refit() {
@@ -206,8 +191,7 @@ RefitStats DistanceField::Impl::refit() {
     need_rowsums.push_back(t && (cand[i].second <= reach_r || t->rowsum.size() != t->points_W.size()));
   }
   const int fit_rings = static_cast<int>(std::ceil(std::max(reach_m_, cfg_.margin_m) / store_.leaf_size_m()));
-  const detail::LeafFitContext ctx{&thinned_, kp_,       store_.leaf_size_m(), cfg_.margin_m, reach_m_,
-                                   fit_rings, memory_.factors, !models_.empty()};
+  const detail::LeafFitContext ctx{&thinned_, kp_, store_.leaf_size_m(), cfg_.margin_m, reach_m_, fit_rings, memory_.factors};
   // In place (a row sum reads only thinned points, never another leaf's row sums): each leaf keeps its
   // vector rather than swapping in a fresh one every frame.
   // Each leaf's neighbourhood is looked up once, here, and shared by its row sums, keep test and fit.
@@ -222,12 +206,9 @@ RefitStats DistanceField::Impl::refit() {
       fitted[i] = models_.at(keys[i]);
       return;
     }
-    const auto prev = models_.find(keys[i]);
-    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i],
-                                 prev == models_.end() ? nullptr : prev->second);
+    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr);
   });
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    if (fit_slots[i]) fit_slots[i]->own_changed = false;  // the model now belongs to these own points
     if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);
     else models_.erase(keys[i]);
   }

@@ -107,10 +107,12 @@ bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, const L
 }
 
 std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
-                                          ThinnedLeaf* slot, const std::shared_ptr<const LeafModel>& prev) {
+                                          std::vector<float>* alpha_m_out) {
   if (!hood.self || hood.self->points_W.empty()) return nullptr;
   const auto& own = hood.self->points_W;
-  const Eigen::Vector3d origin_W = ctx.center(key);
+  auto m = LeafModel::create(own.size());
+  m->key = key;
+  m->origin_W = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
   thread_local SoA own_L, margin_L;
   own_L.reset(own.size());
@@ -120,10 +122,10 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   // kept and in one vector loop: a division per scanned point cost more than the scan.
   thread_local std::vector<double> rs_m;
   if (rs_m.size() < cap) rs_m.resize(cap);
-  for (const auto& p : own) own_L.put(p - origin_W);
+  for (const auto& p : own) own_L.put(p - m->origin_W);
   for (const ThinnedLeaf* nb : hood.nbs)
     for (std::size_t j = 0; j < nb->points_W.size(); ++j) {
-      const Eigen::Vector3d d = nb->points_W[j] - origin_W;
+      const Eigen::Vector3d d = nb->points_W[j] - m->origin_W;
       rs_m[margin_L.size()] = nb->rowsum[j];
       margin_L.put_if(box_dist2(d, half) <= m2, d);
     }
@@ -135,16 +137,6 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   thread_local Eigen::VectorXd rhs, alpha;
   rhs.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) rhs[i] = 1.0 - km[static_cast<std::size_t>(i)];
-  if (slot) {
-    slot->fit_alpha_m.assign(margin_L.w.begin(), margin_L.w.begin() + static_cast<std::ptrdiff_t>(margin_L.size()));
-    const bool same_rhs = slot->fit_rhs.size() == own.size() && std::equal(slot->fit_rhs.begin(), slot->fit_rhs.end(), rhs.data());
-    if (prev && !slot->own_changed && same_rhs && prev->size() == own.size()) return prev;
-    if (!ctx.keep_rhs) slot->fit_rhs.clear();
-    else if (!same_rhs) slot->fit_rhs.assign(rhs.data(), rhs.data() + n);
-  }
-  auto m = LeafModel::create(own.size());
-  m->key = key;
-  m->origin_W = origin_W;
   // Per-thread Gram storage (the upper triangle is never read, so it is not cleared: zeroing n^2
   // doubles per leaf was a visible memset): no n x n block per leaf for malloc.
   thread_local std::vector<double> k_buf;
@@ -153,6 +145,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   kernel_matrix({matern_kernel(ctx.kernel), static_cast<float>(1.0 / ctx.kernel.length_scale_m), 0.f}, own_L.x.data(),
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
   m->gp.fit(ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), rhs, alpha, ctx.factor_budget);
+  if (alpha_m_out) alpha_m_out->assign(margin_L.w.begin(), margin_L.w.begin() + static_cast<std::ptrdiff_t>(margin_L.size()));
   // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
   // These float coordinates are also the GP's training set (LeafModel::variance).
   std::copy_n(own_L.x.begin(), own.size(), m->x.begin());

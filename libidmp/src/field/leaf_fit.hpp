@@ -18,11 +18,6 @@ struct ThinnedLeaf {
   /// The margin alphas (1 / rowsum of each margin point, in fit_leaf's order) the leaf's current model
   /// was fitted with: what a refit compares today's against.
   std::vector<float> fit_alpha_m;
-  /// The right-hand side 1 - K_om alpha_m the current model was solved with, and whether the own points
-  /// (or normals) changed since that fit: with the same own points and a bit-equal right-hand side a
-  /// fresh fit would give the same model bit for bit, so the model is reused (fit_leaf).
-  std::vector<double> fit_rhs;
-  bool own_changed = true;
 };
 using ThinnedMap = std::unordered_map<CellKey, ThinnedLeaf, CellKeyHash>;
 
@@ -34,9 +29,6 @@ struct LeafFitContext {
   double reach_m;  ///< kernel negligible (< 1e-4) beyond this
   int rings;       ///< neighbour leaves searched in each direction
   std::shared_ptr<FactorBudget> factor_budget;  ///< the leaf GPs' variance cache budget (null: no cache)
-  /// Whether fits record their right-hand side for a later reuse (ThinnedLeaf::fit_rhs): not in a
-  /// fresh field's first refit (the mapper's Frustum Fields are refitted once).
-  bool keep_rhs = true;
   Eigen::Vector3d center(const CellKey& k) const {
     return {(k.x + 0.5) * leaf_size_m, (k.y + 0.5) * leaf_size_m, (k.z + 0.5) * leaf_size_m};
   }
@@ -57,14 +49,10 @@ void find_hood(const LeafFitContext& ctx, const CellKey& key, LeafHood& out);
 void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood, std::vector<double>& out);
 
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
-/// Needs the row sums of every margin point. Returns null for an empty leaf. slot, when given (the
-/// leaf's own entry, i.e. hood.self), receives the alpha_m and right-hand side used; prev is the
-/// leaf's current model (may be null): it is returned as it is when slot says the own points are
-/// unchanged since it was fitted and the right-hand side is bit-equal to its fit's, which is exactly
-/// the model a fresh fit would give (the Gram matrix and the solve depend on nothing else).
+/// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,
+/// receives the alpha_m used.
 std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
-                                          ThinnedLeaf* slot = nullptr,
-                                          const std::shared_ptr<const LeafModel>& prev = nullptr);
+                                          std::vector<float>* alpha_m_out = nullptr);
 
 /// Whether the leaf's model may be kept: its own and margin points are the same as at its last fit (the
 /// caller knows that), and the margin alphas have moved by at most tol in sum (sum_j |d alpha_m_j|),

@@ -1,11 +1,12 @@
-// The refit's exact shortcuts (session 10): a leaf whose own training points and right-hand side are
-// unchanged keeps its model object, and the candidate leaves are found in parallel and reduced through
-// a grid. Each must give the field a fresh fit gives, bit for bit, on any thread count.
+// The refit's parallel bookkeeping (session 10): the candidate leaves found in parallel and reduced
+// through a grid, and the BVH built in parallel. Each must give the field a fresh fit gives, bit for
+// bit, on any thread count.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
 #include <algorithm>
 #include <map>
+#include <span>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -63,12 +64,6 @@ Answers answers(const DistanceField& f) {
   return a;
 }
 
-std::map<CellKey, const LeafModel*> models(const DistanceField& f) {
-  std::map<CellKey, const LeafModel*> out;
-  for (const auto& m : detail::FieldAccess::leaves(*f.snapshot())) out[m->key] = m.get();
-  return out;
-}
-
 Eigen::Matrix3Xd positions(const DistanceField& f) {
   const PointStore& s = detail::FieldAccess::store(f);
   const auto ids = s.ids();
@@ -86,13 +81,21 @@ void expect_same(const Answers& a, const Answers& b) {
 }
 
 struct Rounds {
-  std::size_t kept_in_invisible = 0, leaves = 0, refit_in_invisible = 0, new_in_visible = 0;
-  Answers after_visible, fresh_after_visible;
+  std::size_t leaves = 0, refit_invisible = 0, refit_visible = 0;
+  Answers after_invisible, after_visible, fresh_after_invisible, fresh_after_visible;
 };
 
-// Round 1 fits the sphere; rounds 2 and 3 each add a point farther from its voxel's centre than the
-// voxel's point (the leaf is dirty, its thinning is not changed); round 4 moves a training point by
-// 1.5 mm (a changed training set, within the forced radius of all eight leaves).
+Answers fresh_answers(const DistanceField& f) {
+  DistanceField fresh{FieldConfig{}};
+  fresh.insert(positions(f));
+  fresh.refit();
+  return answers(fresh);
+}
+
+// Round 1 fits the sphere; round 2 adds a point farther from its voxel's centre than the voxel's point
+// (the leaf is dirty, its thinning is not changed); round 3 moves a training point by 1.5 mm (a changed
+// training set, within the forced radius of all eight leaves). After each, the incremental field must
+// equal a fresh field of the same points bit for bit.
 Rounds run_rounds() {
   Rounds r;
   DistanceField f{FieldConfig{}};
@@ -101,44 +104,39 @@ Rounds run_rounds() {
   r.leaves = f.refit().fitted_leaves;
   const PointStore& store = detail::FieldAccess::store(f);
   const Eigen::Vector3d c = store.voxel_center(store.voxel_of(pts.col(0)));
-  // Twice: a fresh field's first refit records no right-hand sides, so the first such round refits.
   f.insert(Eigen::Matrix3Xd(c + Eigen::Vector3d(0.0045, -0.0045, 0.0045)));
-  f.refit();
-  const auto before = models(f);
-  f.insert(Eigen::Matrix3Xd(c + Eigen::Vector3d(-0.0045, 0.0045, 0.0045)));
-  r.refit_in_invisible = f.refit().fitted_leaves;
-  const auto after = models(f);
-  for (const auto& kv : after) r.kept_in_invisible += before.count(kv.first) && before.at(kv.first) == kv.second;
+  r.refit_invisible = f.refit().fitted_leaves;
+  r.after_invisible = answers(f);
+  r.fresh_after_invisible = fresh_answers(f);
   // The point with the largest |x|, moved away from the corner along x by 1.5 mm (same leaf).
   Eigen::Index near = 0;
   for (Eigen::Index i = 1; i < pts.cols(); ++i)
     if (std::abs(pts(0, i)) > std::abs(pts(0, near))) near = i;
   const Eigen::Vector3d moved = pts.col(near) + Eigen::Vector3d(pts(0, near) > 0 ? 0.0015 : -0.0015, 0, 0);
   f.move(std::span<const PointId>(&ids[static_cast<std::size_t>(near)], 1), Eigen::Matrix3Xd(moved));
-  f.refit();
-  for (const auto& kv : models(f)) r.new_in_visible += !after.count(kv.first) || after.at(kv.first) != kv.second;
+  r.refit_visible = f.refit().fitted_leaves;
   r.after_visible = answers(f);
-  DistanceField fresh{FieldConfig{}};
-  fresh.insert(positions(f));
-  fresh.refit();
-  r.fresh_after_visible = answers(fresh);
+  r.fresh_after_visible = fresh_answers(f);
   return r;
 }
 
 }  // namespace
 
-TEST(FieldRefitReuse, UnchangedTrainingSetsKeepTheirModelsAndChangedOnesEqualAFreshFit) {
+TEST(FieldRefitSpeed10, IncrementalRefitsEqualAFreshFit) {
   const Rounds r = run_rounds();
   EXPECT_EQ(r.leaves, 8u);
-  // The invisible change reached every leaf, and none needed a new model.
-  EXPECT_EQ(r.refit_in_invisible, r.leaves);
-  EXPECT_EQ(r.kept_in_invisible, r.leaves);
-  // The visible one changed the right-hand sides: new models, and a field equal to a fresh one's.
-  EXPECT_GE(r.new_in_visible, r.leaves / 2);
+  // Both changes reached every leaf (all within the forced radius), and the fields equal fresh ones.
+  EXPECT_EQ(r.refit_invisible, r.leaves);
+  EXPECT_EQ(r.refit_visible, r.leaves);
+  expect_same(r.after_invisible, r.fresh_after_invisible);
   expect_same(r.after_visible, r.fresh_after_visible);
+  // The move did change the field (the comparison can tell fields apart).
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < r.after_visible.d.size(); ++i) moved += r.after_visible.d[i] != r.after_invisible.d[i];
+  EXPECT_GT(moved, 0u);
 }
 
-TEST(FieldRefitReuse, SameFieldOnOneAndTwoThreads) {
+TEST(FieldRefitSpeed10, SameFieldOnOneAndTwoThreads) {
   Rounds one, two;
   {
     tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
@@ -148,13 +146,13 @@ TEST(FieldRefitReuse, SameFieldOnOneAndTwoThreads) {
     tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
     two = run_rounds();
   }
-  EXPECT_EQ(one.kept_in_invisible, two.kept_in_invisible);
+  expect_same(one.after_invisible, two.after_invisible);
   expect_same(one.after_visible, two.after_visible);
 }
 
 // The grid reduction against sorting by (key, distance) and keeping each key's first entry, for a
 // small key box (the grid) and a wide one (the sorting fallback), with repeated keys and distances.
-TEST(FieldRefitReuse, NearestPerLeafEqualsSortAndUnique) {
+TEST(FieldRefitSpeed10, NearestPerLeafEqualsSortAndUnique) {
   std::mt19937 rng(3);
   for (int span : {6, 2000}) {
     std::uniform_int_distribution<int> k(-span, span);
@@ -176,7 +174,7 @@ TEST(FieldRefitReuse, NearestPerLeafEqualsSortAndUnique) {
 
 // The candidates against a brute force over every leaf and every change: the same leaves, and the
 // exact nearest distance wherever it exceeds near_r (below it, any value <= near_r may stand).
-TEST(FieldRefitReuse, ChangeCandidatesMatchBruteForce) {
+TEST(FieldRefitSpeed10, ChangeCandidatesMatchBruteForce) {
   DistanceField f{FieldConfig{}};
   const PointStore& store = detail::FieldAccess::store(f);
   const double L = store.leaf_size_m(), radius = 0.143, near_r = 0.057;
@@ -209,7 +207,7 @@ TEST(FieldRefitReuse, ChangeCandidatesMatchBruteForce) {
 
 // The BVH's parallel build against its serial one: the same nodes and item order, byte for byte, for
 // random boxes (clustered like leaf blocks, with duplicates) of sizes around the parallel threshold.
-TEST(FieldRefitReuse, ParallelBvhBuildEqualsSerial) {
+TEST(FieldRefitSpeed10, ParallelBvhBuildEqualsSerial) {
   std::mt19937 rng(41);
   std::uniform_real_distribution<float> u(-2.f, 2.f), s(0.001f, 0.05f);
   for (std::size_t n : {std::size_t{2047}, std::size_t{2048}, std::size_t{5000}, std::size_t{33000}}) {
