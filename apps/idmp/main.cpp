@@ -68,16 +68,16 @@ int dispatch(const std::string& cmd, const std::vector<std::string>& rest) {
 // A fixed mmap threshold also fixes the trim threshold at glibc's 128 KB (the dynamic one would follow it
 // to 2 MB): since the update frees its samples and view before the refit (RESULTS section 44), frees near
 // the top of the heap then handed pages back that the next frame faulted in again (2.3x main's page faults
-// and sys time at 2 cm). A 2 MB trim threshold and one arena for every thread (the TBB worker's holes and
-// the main thread's reusable by either) bring the faults below main's; the 2 cm peak is the same as with
-// the mmap threshold alone, 5 cm ~0.5 MB lower (RESULTS section 44).
+// and sys time at 2 cm). A 2 MB trim threshold brings them back down. One arena for every thread
+// (M_ARENA_MAX 1) saved another ~1.5 MB at 2 cm, but the Frustum Field's workers, which allocate side by
+// side, then contend for its one lock: that stage took 2-4 ms longer and the update ~7% (RESULTS section 46), so
+// each thread keeps its own arena.
 // IDMP_MALLOC_DEFAULTS=1 keeps glibc's defaults (for those comparisons).
 void tune_allocator() {
   const char* keep = std::getenv("IDMP_MALLOC_DEFAULTS");
   if (keep && *keep && std::string(keep) != "0") return;
   mallopt(M_MMAP_THRESHOLD, 1024 * 1024);
   mallopt(M_TRIM_THRESHOLD, 2 * 1024 * 1024);
-  mallopt(M_ARENA_MAX, 1);
 }
 
 }  // namespace
