@@ -7,8 +7,8 @@
 # Environment: IDMP_BIN (default build/bin/idmp), DATA (default ../shared/data/7scenes-redkitchen beside the
 # repo), OUT (default build/memory), RESOLUTIONS (default "0.02 0.05"), STATIC_RES (default 0.02).
 # Prints one line per run: name, frames, resolution, peak RSS in MB, update_ms_median, train_points.
-# The idmp CLI fixes glibc's mmap threshold at 1 MB, its trim threshold at 2 MB and uses one malloc arena
-# (apps/idmp/main.cpp, RESULTS sections 40 and 44); IDMP_MALLOC_DEFAULTS=1 perf/memory.sh measures with
+# The idmp CLI fixes glibc's mmap threshold at 1 MB and its trim threshold at 2 MB
+# (apps/idmp/main.cpp, RESULTS sections 40, 44 and 46); IDMP_MALLOC_DEFAULTS=1 perf/memory.sh measures with
 # glibc's defaults instead (the heap alone).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
