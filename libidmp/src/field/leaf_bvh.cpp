@@ -137,14 +137,11 @@ void build_wide_bvh(const std::vector<BvhBox>& boxes, std::vector<std::int32_t>&
   nodes.emplace_back();
   std::vector<std::pair<std::size_t, std::size_t>> groups;
   b.child_groups(0, boxes.size(), groups);
-  // Named through references: inside the tasks a thread_local name would be the worker's own.
-  thread_local std::vector<std::vector<BvhNode>> sub_nodes_tl(kBvhWidth);
-  thread_local std::vector<std::vector<std::int32_t>> sub_order_tl(kBvhWidth);
-  std::vector<std::vector<BvhNode>>& sub_nodes = sub_nodes_tl;
-  std::vector<std::vector<std::int32_t>>& sub_order = sub_order_tl;
+  // Per-call scratch (a few hundred KB at most): no hidden per-thread state outliving the build.
+  std::vector<std::vector<BvhNode>> sub_nodes(kBvhWidth);
+  std::vector<std::vector<std::int32_t>> sub_order(kBvhWidth);
   tbb::this_task_arena::isolate([&] {
     tbb::parallel_for(std::size_t(0), groups.size(), [&](std::size_t c) {
-      sub_nodes[c].clear(), sub_order[c].clear();
       if (groups[c].second - groups[c].first == 1) return;
       Builder sb{boxes, b.ids, sub_nodes[c], sub_order[c], b.c2};
       sb.build(groups[c].first, groups[c].second);
