@@ -99,3 +99,30 @@ TEST(PlanOmpl, CheckerContract) {
   for (int i = 0; i < 200; ++i) EXPECT_TRUE(checker->isValid(a.get()));
   swapper.join();
 }
+
+// The seed fixes each call's sampling: the same request gives the same path, whatever OMPL calls ran
+// before it in the process (a differently seeded plan in between moves OMPL's process-wide generator).
+TEST(PlanOmpl, SameSeedSamePathWhateverRanBefore) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  const RobotModel m = make_ur5();
+  const TableBall s = scene(m, ur5_q(0.0));
+  PlanRequest req;
+  req.planner = PlannerKind::RRTConnect;
+  req.start_rad = ur5_q(-0.9);
+  req.goal_rad = ur5_q(0.9);
+  req.ompl.seed = 7;
+  const PlanResult a = idmp::plan::plan(m, *s.field, req);
+  PlanRequest other = req;
+  other.ompl.seed = 8;
+  const PlanResult c = idmp::plan::plan(m, *s.field, other);
+  const PlanResult b = idmp::plan::plan(m, *s.field, req);
+  ASSERT_TRUE(a.success);
+  ASSERT_TRUE(b.success);
+  ASSERT_TRUE(c.success);
+  ASSERT_EQ(a.q_rad.size(), b.q_rad.size());
+  for (std::size_t i = 0; i < a.q_rad.size(); ++i) EXPECT_EQ(a.q_rad[i], b.q_rad[i]) << "state " << i;
+  // Another seed samples differently (else this test could not tell seeding from a fixed stream).
+  bool differs = a.q_rad.size() != c.q_rad.size();
+  for (std::size_t i = 0; !differs && i < a.q_rad.size(); ++i) differs = a.q_rad[i] != c.q_rad[i];
+  EXPECT_TRUE(differs);
+}

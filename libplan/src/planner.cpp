@@ -6,15 +6,14 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
-#include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
 #include <cmath>
 #include <sstream>
-#include <mutex>
 
 #include "idmp/plan/ompl_field.hpp"
 #include "idmp/plan/unknown_space.hpp"
+#include "ompl_seeded.hpp"
 #include "plan_internal.hpp"
 #include "idmp/types.hpp"
 
@@ -63,9 +62,8 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
                                               const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states,
                                               std::string* reason) {
   cfg.validate();
-  static std::once_flag seeded;
-  if (cfg.seed != 0) std::call_once(seeded, [&] { ompl::RNG::setSeed(cfg.seed); });
   ob::SpaceInformationPtr si = make_space_information(robot);
+  if (cfg.seed != 0) seed_state_samplers(si, cfg.seed);
   // A start or goal closer than the margin (but clear) would make the request unsolvable: shrink it.
   SphereBatch ends;
   evaluate_spheres(robot, field, {start, goal}, false, ends);
@@ -81,7 +79,9 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
   from_eigen(start, s.get());
   from_eigen(goal, g.get());
   pdef->setStartAndGoalStates(s, g);
-  auto rrt = std::make_shared<og::RRTConnect>(si);
+  std::shared_ptr<og::RRTConnect> rrt;
+  if (cfg.seed != 0) rrt = std::make_shared<SeededRRTConnect>(si, cfg.seed);
+  else rrt = std::make_shared<og::RRTConnect>(si);
   if (cfg.range_rad > 0) rrt->setRange(cfg.range_rad);
   rrt->setProblemDefinition(pdef);
   rrt->setup();
@@ -96,7 +96,10 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
     return {};
   }
   auto& path = *pdef->getSolutionPath()->as<og::PathGeometric>();
-  if (cfg.simplify) og::PathSimplifier(si).simplify(path, cfg.simplify_time_s);
+  if (cfg.simplify) {
+    if (cfg.seed != 0) SeededSimplifier(si, cfg.seed).simplify(path, cfg.simplify_time_s);
+    else og::PathSimplifier(si).simplify(path, cfg.simplify_time_s);
+  }
   path.interpolate(static_cast<unsigned>(std::max<int>(output_states, static_cast<int>(path.getStateCount()))));
   std::vector<Eigen::VectorXd> out;
   for (std::size_t i = 0; i < path.getStateCount(); ++i) out.push_back(to_eigen(path.getState(i), robot.dof()));

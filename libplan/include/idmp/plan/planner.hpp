@@ -38,7 +38,7 @@ struct OmplConfig {
   double range_rad = 0.0;
   bool simplify = true;             ///< shortcut + smooth the solution (re-validated by the checker)
   double simplify_time_s = 0.2;     ///< bound on the simplification
-  std::uint32_t seed = 1;           ///< OMPL's global RNG seed, set once per process (0: leave unseeded)
+  std::uint32_t seed = 1;           ///< seeds each call's sampling: same request, same path (0: OMPL's random seeding)
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
   template <class F>
@@ -134,7 +134,7 @@ std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& fie
 
 /// Plans on one map. Throws InvalidInput for a bad start/goal (size, NaN, limits). A start or goal in
 /// collision is a failed result with the reason, found before any planner runs.
-/// Thread safety: reentrant (no shared state except OMPL's process-wide RNG seeding).
+/// Thread safety: reentrant (with seed 0, OMPL's process-wide seed generator is shared, and locked by OMPL).
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& request);
 
 /// Uniform time stamps such that no joint exceeds its velocity limit between waypoints.
