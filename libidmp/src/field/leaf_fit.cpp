@@ -5,6 +5,7 @@
 #include <cstddef>
 
 #include "pair_sums.hpp"
+#include "snapshot_index.hpp"
 
 namespace idmp::detail {
 namespace {
@@ -146,8 +147,9 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
                 own_L.y.data(), own_L.z.data(), own.size(), K.data());
   m->gp.fit(ctx.kernel, Eigen::Ref<const Eigen::MatrixXd>(K), rhs, alpha, ctx.factor_budget);
   if (alpha_m_out) alpha_m_out->assign(margin_L.w.begin(), margin_L.w.begin() + static_cast<std::ptrdiff_t>(margin_L.size()));
-  // The snapshot regroups the points into its own SIMD blocks, so they stay in thinning order here.
-  // These float coordinates are also the GP's training set (LeafModel::variance).
+  // The snapshot regroups the points into its own SIMD blocks (in the block order laid out below, once
+  // per model), so they stay in thinning order here. These float coordinates are also the GP's training
+  // set (LeafModel::variance).
   std::copy_n(own_L.x.begin(), own.size(), m->x.begin());
   std::copy_n(own_L.y.begin(), own.size(), m->y.begin());
   std::copy_n(own_L.z.begin(), own.size(), m->z.begin());
@@ -161,6 +163,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
     m->box_min_W = m->box_min_W.cwiseMin(own[i]);
     m->box_max_W = m->box_max_W.cwiseMax(own[i]);
   }
+  order_blocks(*m);
   return m;
 }
 

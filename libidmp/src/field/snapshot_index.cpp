@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include "field/field_memory.hpp"
 #include "field/leaf_model.hpp"
 
@@ -13,82 +14,102 @@ constexpr std::size_t kL = SnapshotIndex::kLanes;
 
 struct Block {
   std::int32_t leaf;
-  std::uint32_t first, count;  // into the flat idx array
+  std::uint32_t first, count;  // into the leaf's block order
 };
 
 // Orders idx[b, e) (indices into leaf m) into the fewest blocks of kL (all full but the last) by splits
-// on the longest axis, the left part a multiple of kL of about half. Appends each block and its box.
-// Writes the blocks at out[at], boxes[at] onwards (advancing at): ceil((e - b) / kL) of them.
-void split_blocks(const LeafModel& m, std::int32_t leaf, std::vector<std::uint32_t>& idx, std::uint32_t b,
-                  std::uint32_t e, std::vector<Block>& out, std::vector<BvhBox>& boxes, std::size_t& at) {
+// on the longest axis, the left part a multiple of kL of about half, so block k is idx[kL k, kL k + kL).
+void split_blocks(const LeafModel& m, std::vector<std::uint32_t>& idx, std::uint32_t b, std::uint32_t e) {
+  if (e - b <= kL) return;
   const std::span<float>* c[3] = {&m.x, &m.y, &m.z};
   float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
   for (std::uint32_t i = b; i < e; ++i)
     for (int a = 0; a < 3; ++a)
       lo[a] = std::min(lo[a], (*c[a])[idx[i]]), hi[a] = std::max(hi[a], (*c[a])[idx[i]]);
-  if (e - b <= kL) {
-    // World-frame float box, padded so that rounding of the box or the query never cuts a point off.
-    // origin + v rounds monotonically in v, so the leaf-frame extremes give the world-frame ones.
-    BvhBox box;
-    for (int a = 0; a < 3; ++a) {
-      const double l = m.origin_W[a] + double(lo[a]), h = m.origin_W[a] + double(hi[a]);
-      const double pad = 1e-6 * (1.0 + std::max(std::abs(l), std::abs(h)));
-      box.lo[a] = static_cast<float>(l - pad), box.hi[a] = static_cast<float>(h + pad);
-    }
-    out[at] = {leaf, b, e - b};
-    boxes[at++] = box;
-    return;
-  }
   int axis = 0;
   for (int a = 1; a < 3; ++a)
     if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
   const auto mid = static_cast<std::uint32_t>(b + kL * ((e - b + 2 * kL - 1) / (2 * kL)));
   std::nth_element(idx.begin() + b, idx.begin() + mid, idx.begin() + e,
                    [&](std::uint32_t i, std::uint32_t j) { return (*c[axis])[i] < (*c[axis])[j]; });
-  split_blocks(m, leaf, idx, b, mid, out, boxes, at);
-  split_blocks(m, leaf, idx, mid, e, out, boxes, at);
+  split_blocks(m, idx, b, mid);
+  split_blocks(m, idx, mid, e);
+}
+
+// World-frame float box of block [first, first + count) of leaf m's block order, padded so that rounding
+// of the box or the query never cuts a point off. origin + v rounds monotonically in v, so the
+// leaf-frame extremes give the world-frame ones.
+BvhBox block_box(const LeafModel& m, std::uint32_t first, std::uint32_t count) {
+  float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+  for (std::uint32_t k = first; k < first + count; ++k) {
+    const std::uint32_t i = m.block_point(k);
+    const float v[3] = {m.x[i], m.y[i], m.z[i]};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+  }
+  BvhBox box;
+  for (int a = 0; a < 3; ++a) {
+    const double l = m.origin_W[a] + double(lo[a]), h = m.origin_W[a] + double(hi[a]);
+    const double pad = 1e-6 * (1.0 + std::max(std::abs(l), std::abs(h)));
+    box.lo[a] = static_cast<float>(l - pad), box.hi[a] = static_cast<float>(h + pad);
+  }
+  return box;
 }
 
 }  // namespace
 
+void order_blocks(LeafModel& m) {
+  thread_local std::vector<std::uint32_t> idx;  // per-thread scratch (fits run in parallel)
+  const auto n = static_cast<std::uint32_t>(m.size());
+  idx.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) idx[i] = i;
+  split_blocks(m, idx, 0, n);
+  for (std::uint32_t k = 0; k < n; ++k) {
+    if (m.block_order_wide.empty()) m.block_order[k] = static_cast<std::uint16_t>(idx[k]);
+    else m.block_order_wide[k] = idx[k];
+  }
+  m.blocks_ordered = true;
+}
+
 std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std::shared_ptr<const LeafModel>>& leaves,
                                                          const std::shared_ptr<IndexRecycler>& recycler) {
-  // Each leaf's points and blocks get a fixed range up front (a leaf of n points makes ceil(n / kL)
-  // blocks), so the leaves split in parallel into one flat array, in leaf order whatever the threads.
+  // Each leaf's blocks get a fixed range up front (a leaf of n points makes ceil(n / kL) blocks), so
+  // the leaves lay out their blocks in parallel into one flat array, in leaf order whatever the threads.
+  // Each leaf's points come in its own block order (order_blocks, made with its fit): a map's refit
+  // changes about half of its leaves, and splitting every leaf again was ~4% of an update's CPU.
   // The build scratch stays with the calling thread (an update builds its indexes on one thread).
   // (References, not the names, go into the parallel bodies: a worker thread has its own instances.)
-  thread_local std::vector<std::uint32_t> first_point_tl, idx_tl;
   thread_local std::vector<std::size_t> first_block_tl;
   thread_local std::vector<Block> blocks_tl;
   thread_local std::vector<BvhBox> boxes_tl;  // the blocks' boxes go into the BVH nodes only
   thread_local std::vector<std::int32_t> order_tl;
-  std::vector<std::uint32_t>& first_point = first_point_tl;
-  std::vector<std::uint32_t>& idx = idx_tl;
   std::vector<std::size_t>& first_block = first_block_tl;
   std::vector<Block>& blocks = blocks_tl;
   std::vector<BvhBox>& boxes = boxes_tl;
   std::vector<std::int32_t>& order = order_tl;
-  reserve_grown(first_point, leaves.size() + 1);
   reserve_grown(first_block, leaves.size() + 1);
-  first_point.assign(leaves.size() + 1, 0);
   first_block.assign(leaves.size() + 1, 0);
+  // Lanes name their point in the leaf as 16 bits; a leaf beyond that lays its normals out now.
+  bool small_leaves = true;
   for (std::size_t li = 0; li < leaves.size(); ++li) {
-    const auto n = static_cast<std::uint32_t>(leaves[li]->size());
-    first_point[li + 1] = first_point[li] + n;
-    first_block[li + 1] = first_block[li] + (n + kL - 1) / kL;
+    const LeafModel& m = *leaves[li];
+    if (!m.blocks_ordered) throw std::logic_error("build_snapshot_index: a leaf model without its block order");
+    first_block[li + 1] = first_block[li] + (m.size() + kL - 1) / kL;
+    small_leaves = small_leaves && m.size() <= 65536;
   }
   const std::size_t nb = first_block.back();
-  reserve_grown(idx, first_point.back());
   reserve_grown(blocks, nb);
   reserve_grown(boxes, nb);
-  idx.resize(first_point.back());
   blocks.resize(nb);
   boxes.resize(nb);
   tbb::parallel_for(std::size_t(0), leaves.size(), [&](std::size_t li) {
-    const std::uint32_t b = first_point[li], e = first_point[li + 1];
-    for (std::uint32_t i = b; i < e; ++i) idx[i] = i - b;
+    const LeafModel& m = *leaves[li];
+    const auto n = static_cast<std::uint32_t>(m.size());
     std::size_t at = first_block[li];
-    if (e > b) split_blocks(*leaves[li], static_cast<std::int32_t>(li), idx, b, e, blocks, boxes, at);
+    for (std::uint32_t first = 0; first < n; first += kL, ++at) {
+      const std::uint32_t count = std::min<std::uint32_t>(kL, n - first);
+      blocks[at] = {static_cast<std::int32_t>(li), first, count};
+      boxes[at] = block_box(m, first, count);
+    }
   });
   // The deleter holds the recycler: the index returns its arrays even after the field is gone.
   std::shared_ptr<SnapshotIndex> ix =
@@ -99,9 +120,6 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std:
   // Points in traversal order, so the blocks a query touches sit close together in memory.
   reserve_grown(ix->blocks, nb);
   ix->blocks.resize(nb);
-  // Lanes name their point in the leaf as 16 bits; a leaf beyond that lays its normals out now.
-  bool small_leaves = true;
-  for (std::size_t li = 0; li < leaves.size(); ++li) small_leaves = small_leaves && first_point[li + 1] - first_point[li] <= 65536;
   SnapshotIndex::Normals& normals = ix->normals;
   normals.owner_ = ix.get(), normals.leaves_ = &leaves;
   normals.ready_.store(false, std::memory_order_relaxed);
@@ -118,7 +136,7 @@ std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std:
     for (int a = 0; a < 3; ++a) out.origin[a] = m.origin_W[a];
     for (std::size_t j = 0; j < kL; ++j) {
       // Padding repeats the block's first point with alpha 0: same nearest point, zero term.
-      const std::uint32_t i = idx[bk.first + (j < bk.count ? j : 0)];
+      const std::uint32_t i = m.block_point(bk.first + (j < bk.count ? j : 0));
       out.x[j] = m.x[i], out.y[j] = m.y[i], out.z[j] = m.z[i];
       out.alpha[j] = j < bk.count ? m.alpha[i] : 0.f;
       out.point[j] = static_cast<std::uint16_t>(i);  // (unused when !small_leaves)

@@ -18,7 +18,12 @@ namespace idmp::detail {
 
 class IndexRecycler;
 struct SnapshotIndex;
-/// Lays out the (non-empty) leaves' points; leaf indices refer to positions in
+/// Fills m's block order (LeafModel::block_order): its points split on the longest axis into the
+/// fewest blocks of SnapshotIndex::kLanes. Call once, after the points are set, before m is shared.
+void order_blocks(LeafModel& m);
+
+/// Lays out the (non-empty) leaves' points, each leaf's in its block order (order_blocks; a leaf
+/// without one is a logic_error); leaf indices refer to positions in
 /// `leaves`, which must outlive the index (the snapshot holds both). The arrays come from, and go back
 /// to, recycler (null: fresh arrays, freed with the index).
 std::shared_ptr<const SnapshotIndex> build_snapshot_index(const std::vector<std::shared_ptr<const LeafModel>>& leaves,
