@@ -128,6 +128,16 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
     if (a.d2 != b.d2) return a.d2 < b.d2;
     return std::lexicographical_compare(a.p.data(), a.p.data() + 3, b.p.data(), b.p.data() + 3);
   });
+  // Exactly as many as the leaf keeps: grown by push_back and reused across re-thinnings, the
+  // vectors held ~50% spare (1.8 MB of the 2 cm map's 3.5 MB of thinned points, RESULTS section 47).
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) kept += i == 0 || c[i].voxel != c[i - 1].voxel;
+  if (out.points_W.capacity() != kept) {
+    std::vector<Eigen::Vector3d>().swap(out.points_W);
+    std::vector<Eigen::Vector3f>().swap(out.normals_W);
+    out.points_W.reserve(kept);
+    out.normals_W.reserve(kept);
+  }
   out.points_W.clear();
   out.normals_W.clear();
   for (std::size_t i = 0; i < c.size(); ++i)
