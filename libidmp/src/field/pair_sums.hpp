@@ -17,6 +17,10 @@ struct PairSumArgs {
 void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
                const float* by, const float* bz, const float* w, std::size_t nb, double* out);
 
+/// The same sums by the plain loop the fast paths must equal bit for bit (for tests).
+void pair_sums_reference(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na,
+                         const float* bx, const float* by, const float* bz, const float* w, std::size_t nb, double* out);
+
 /// K(i, j) = k(p_i, p_j) for i >= j (lower triangle of the column-major n x n matrix; the upper
 /// one is left untouched), no cut-off: the leaf's own Gram matrix for its Cholesky solve.
 void kernel_matrix(const PairSumArgs& k, const float* x, const float* y, const float* z, std::size_t n, double* K);

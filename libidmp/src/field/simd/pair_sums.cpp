@@ -55,6 +55,65 @@ void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* a
   }
 }
 
+
+#ifdef __AVX512F__
+// The SE row sums (unweighted; ~8% of a 2 cm update's CPU) with the arithmetic of sums<false, false>
+// as GCC 12 vectorises it for AVX-512: element j of every whole 16-chunk adds into lane j % 16, the
+// remaining elements one by one into lane 0, then s = 0 + lane 0 + ... + lane 15. Two shortcuts keep
+// every sum bit for bit (pair_sums_reference is that loop; tests compare the two):
+// - a chunk with no pair within reach would add +0 to every lane (the lanes are >= +0), so it is
+//   skipped: ~44% of the chunks on 7-Scenes at 2 cm (each leaf's points against all within reach of
+//   its box, most of them beyond reach of a given point);
+// - the remainder's kernels (a scalar loop in the plain code, ~20% of its time) are computed 16 wide
+//   on a padded copy (the same operations per element), then added to lane 0 in order.
+constexpr std::size_t kSumLanes = 16;
+void rowsums_se(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na,
+                const float* bx, const float* by, const float* bz, std::size_t nb, double* out) {
+  const float half_inv_l2 = 0.5f * k.inv_l * k.inv_l, reach2 = k.reach2;
+  constexpr std::size_t W = kSumLanes;
+  const std::size_t whole = nb / W * W, rem = nb - whole;
+  alignas(64) float tx[W], ty[W], tz[W];
+  for (std::size_t l = 0; l < W; ++l) {
+    tx[l] = l < rem ? bx[whole + l] : kFar, ty[l] = l < rem ? by[whole + l] : kFar;
+    tz[l] = l < rem ? bz[whole + l] : kFar;
+  }
+  for (std::size_t i = 0; i < na; ++i) {
+    const float x = ax[i], y = ay[i], z = az[i];
+    alignas(64) float lane[W] = {};
+    for (std::size_t j0 = 0; j0 < whole; j0 += W) {
+      const float *px = bx + j0, *py = by + j0, *pz = bz + j0;
+      int near = 0;
+#pragma omp simd reduction(| : near)
+      for (std::size_t l = 0; l < W; ++l) {
+        const float dx = px[l] - x, dy = py[l] - y, dz = pz[l] - z;
+        near |= dx * dx + dy * dy + dz * dz <= reach2;
+      }
+      if (!near) continue;
+#pragma omp simd
+      for (std::size_t l = 0; l < W; ++l) {
+        const float dx = px[l] - x, dy = py[l] - y, dz = pz[l] - z;
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        const float v = exp_nonpos<float>(-r2 * half_inv_l2);
+        lane[l] += r2 <= reach2 ? v : 0.f;
+      }
+    }
+    if (rem) {
+      alignas(64) float tv[W];
+#pragma omp simd
+      for (std::size_t l = 0; l < W; ++l) {
+        const float dx = tx[l] - x, dy = ty[l] - y, dz = tz[l] - z;
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        const float v = exp_nonpos<float>(-r2 * half_inv_l2);
+        tv[l] = r2 <= reach2 ? v : 0.f;
+      }
+      for (std::size_t l = 0; l < rem; ++l) lane[0] += tv[l];
+    }
+    float s = 0.f;
+    for (std::size_t l = 0; l < W; ++l) s += lane[l];
+    out[i] += s;
+  }
+}
+#endif
 }  // namespace
 
 namespace {
@@ -96,12 +155,23 @@ void kernel_matrix(const PairSumArgs& k, const float* x, const float* y, const f
   (k.matern ? gram<true> : gram<false>)(k, x, y, z, n, K);
 }
 
-void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
-               const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
+void pair_sums_reference(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na,
+                         const float* bx, const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
   if (k.matern)
     (w ? sums<true, true> : sums<true, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
   else
     (w ? sums<false, true> : sums<false, false>)(k, ax, ay, az, na, bx, by, bz, w, nb, out);
+}
+
+void pair_sums(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na, const float* bx,
+               const float* by, const float* bz, const float* w, std::size_t nb, double* out) {
+#ifdef __AVX512F__
+  if (!k.matern && !w) {
+    rowsums_se(k, ax, ay, az, na, bx, by, bz, nb, out);
+    return;
+  }
+#endif
+  pair_sums_reference(k, ax, ay, az, na, bx, by, bz, w, nb, out);
 }
 
 }  // namespace idmp::detail
