@@ -1,5 +1,5 @@
-// The SE row sums' fast path (session 11: chunks with no pair within reach skipped, the remainder
-// computed 16 wide) must give the plain loop's sums bit for bit, for every size of the two sets
+// The SE row sums' fast path (session 11: the remainder after the whole 16-chunks computed 16 wide)
+// must give the plain loop's sums bit for bit, for every size of the two sets
 // (whole 16-chunks, remainders, fewer than 16 points, none), clustered sets where whole chunks lie
 // beyond reach and where none do, and a reach that cuts nothing or everything. Matern and weighted
 // sums share the dispatch and are checked too.

@@ -57,15 +57,14 @@ void sums(const PairSumArgs& k, const float* ax, const float* ay, const float* a
 
 
 #ifdef __AVX512F__
-// The SE row sums (unweighted; ~8% of a 2 cm update's CPU) with the arithmetic of sums<false, false>
+// The SE row sums (unweighted; ~7% of a 2 cm update's CPU) with the arithmetic of sums<false, false>
 // as GCC 12 vectorises it for AVX-512: element j of every whole 16-chunk adds into lane j % 16, the
-// remaining elements one by one into lane 0, then s = 0 + lane 0 + ... + lane 15. Two shortcuts keep
-// every sum bit for bit (pair_sums_reference is that loop; tests compare the two):
-// - a chunk with no pair within reach would add +0 to every lane (the lanes are >= +0), so it is
-//   skipped: ~44% of the chunks on 7-Scenes at 2 cm (each leaf's points against all within reach of
-//   its box, most of them beyond reach of a given point);
-// - the remainder's kernels (a scalar loop in the plain code, ~20% of its time) are computed 16 wide
-//   on a padded copy (the same operations per element), then added to lane 0 in order.
+// remaining elements one by one into lane 0, then s = 0 + lane 0 + ... + lane 15 (pair_sums_reference
+// is that loop; tests compare the two bit for bit). The remainder's kernels, a scalar loop there
+// (7.5 of ~415 elements per row on 7-Scenes at 2 cm, but ~20% of the time), are computed 16 wide on a
+// padded copy with the same operations per element, then added to lane 0 in order: ~10% less time
+// (RESULTS section 47). Skipping the 16-chunks with no pair within reach (44% of them; each would add
+// +0 to every lane) gave the same bits but was slower: the per-chunk branch mispredicts.
 constexpr std::size_t kSumLanes = 16;
 void rowsums_se(const PairSumArgs& k, const float* ax, const float* ay, const float* az, std::size_t na,
                 const float* bx, const float* by, const float* bz, std::size_t nb, double* out) {
@@ -82,13 +81,6 @@ void rowsums_se(const PairSumArgs& k, const float* ax, const float* ay, const fl
     alignas(64) float lane[W] = {};
     for (std::size_t j0 = 0; j0 < whole; j0 += W) {
       const float *px = bx + j0, *py = by + j0, *pz = bz + j0;
-      int near = 0;
-#pragma omp simd reduction(| : near)
-      for (std::size_t l = 0; l < W; ++l) {
-        const float dx = px[l] - x, dy = py[l] - y, dz = pz[l] - z;
-        near |= dx * dx + dy * dy + dz * dz <= reach2;
-      }
-      if (!near) continue;
 #pragma omp simd
       for (std::size_t l = 0; l < W; ++l) {
         const float dx = px[l] - x, dy = py[l] - y, dz = pz[l] - z;
