@@ -76,8 +76,16 @@ struct MapperConfig {
   /// nothing, and clearing them makes phantom free space, which is worse for safety than a ghost; so
   /// the range is short, the evidence must cover the neighbourhood and repeat, and a camera whose
   /// share of valid pixels collapses (covered, blinded, unplugged) clears nothing. 0 = off.
+  /// Each point remembers when it was last on or near a current surface, and the mapper the cameras'
+  /// poses since. A camera that has not moved since then (within a tenth of the removal pose
+  /// tolerances) clears also within the pose reach of a current surface, where a moving camera's
+  /// evidence does not count (its pose error may displace a static edge by that much; a fixed camera's
+  /// cannot, between its own views). A camera that has moved needs no_return_moving_frames more
+  /// updates: a static dark or specular patch drops out from some viewpoints only (perf/RESULTS.md
+  /// section 49: 7-Scenes false removal 2.7% -> 1.6% at 2 cm, arm_workcell ghosts 36 -> 24).
   double no_return_clear_range_m = 2.0;
   int no_return_clear_frames = 2;
+  int no_return_moving_frames = 4;
   /// Robot self-filter (update() with robot spheres): readings within a sphere's radius plus this margin
   /// are not mapped, and map points in that zone are removed (the robot occupies that space). The
   /// margin covers depth noise, joint-state latency and sphere-model error. A robot property: not rescaled.
@@ -117,6 +125,7 @@ struct MapperConfig {
     f("removal_immediate_gap_m", removal_immediate_gap_m);
     f("no_return_clear_range_m", no_return_clear_range_m);
     f("no_return_clear_frames", no_return_clear_frames);
+    f("no_return_moving_frames", no_return_moving_frames);
     f("self_filter_margin_m", self_filter_margin_m);
     f("pixel_stride", pixel_stride);
     f("fuse_max_observations", fuse_max_observations);
@@ -181,6 +190,7 @@ struct UpdateStats {
 namespace detail {
 class EmbreeLeafCuller;
 class FrameHealth;
+struct PoseLog;
 class SurfaceIndex;
 struct UpdateScratch;
 }
@@ -226,6 +236,7 @@ class Mapper {
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
   std::unique_ptr<detail::SurfaceIndex> index_;  // the point of each observed surface voxel
   std::unique_ptr<detail::UpdateScratch> scratch_;  // per-update buffers, kept for their capacity
+  std::unique_ptr<detail::PoseLog> poses_;  // the cameras' recent poses (the no-return rule)
   unsigned updates_ = 0;  // updates so far: the phase of the back-projection's pixel lattice
 
   void grow_per_point(PointId id);

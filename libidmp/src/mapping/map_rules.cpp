@@ -33,6 +33,10 @@ constexpr double kFullNeighbourhoodShare = 0.9;
 // kMaxShift times it (a tracker glitch of a few cm, not a lost track).
 constexpr double kMinShift = 0.3, kMaxShift = 6.0;
 
+// A camera is still between two updates when it moved by at most this share of the removal pose
+// tolerances (1 mm, 0.05 deg at the defaults): the pose error then is the same in both views.
+constexpr double kStillShare = 0.1;
+
 std::vector<ViewCorrection> view_corrections(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                              const ViewPoints& view) {
   // Map points within the immediate gap of a current surface take part; residuals are weighed on the
@@ -70,7 +74,7 @@ CameraEvidence evidence_allowing_for_pose(const DepthFrame& f, const Eigen::Vect
 // the points it judges.
 std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                    std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
-                                   const ViewPoints& view, PointCounters pc) {
+                                   const ViewPoints& view, PointCounters pc, const PoseLog& poses) {
   const std::vector<ViewCorrection> corr = view_corrections(cfg, frames, view);
   const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
                                  cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
@@ -97,7 +101,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     }
     // Removal needs positive evidence: the Frustum Field has no surface near the point, and a camera
     // saw its space empty (readings behind it, or no return at all) with no camera seeing it there.
-    bool through = false, immediate = false, no_return = false;
+    bool through = false, immediate = false, no_return = false, still = false;
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const DepthFrame& f = frames[c];
       const double z = (p - f.T_W_C.translation()).norm();
@@ -115,7 +119,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
         continue;
       }
       if (e.kind == detail::Evidence::Supported) {
-        through = immediate = no_return = false;
+        through = immediate = no_return = still = false;
         since = 0;
         break;
       }
@@ -124,10 +128,17 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       // complete, or the current surface itself is far (below).
       immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg.removal_immediate_gap_m &&
                                 e.valid_share > kFullNeighbourhoodShare);
+      if (e.kind != detail::Evidence::NoReturn) continue;
       // A point a pose error away from a current surface may be its displaced edge: no-return
       // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
-      const double pose_reach = cfg.removal_pose_tolerance_m + z * cfg.removal_pose_tolerance_rad;
-      no_return = no_return || (e.kind == detail::Evidence::NoReturn && d[i] > cfg.eta_dyn_m + pose_reach);
+      // Unless the camera has not moved since the point was last on or near a surface: the pose error
+      // is then the same in both views and displaces nothing between them (a fixed camera watching an
+      // arm withdraw along its own axis: the vacated points lie 2-6 cm from the arm, perf/RESULTS.md
+      // section 49).
+      const bool still_c = !poses.moved(c, since_before, kStillShare * cfg.removal_pose_tolerance_m,
+                                        kStillShare * cfg.removal_pose_tolerance_rad);
+      const double pose_reach = still_c ? 0.0 : cfg.removal_pose_tolerance_m + z * cfg.removal_pose_tolerance_rad;
+      if (d[i] > cfg.eta_dyn_m + pose_reach) no_return = true, still = still || still_c;
     }
     votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
     // A surface that returned until the update before its no-return streak began (dark, specular or
@@ -135,7 +146,11 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
     // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
     const bool straight_from_surface = since_before <= votes;  // no update between the surface and the streak
-    const int needed = cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0);
+    // A moving camera sees a static dark, specular or edge patch drop out from some viewpoints only (on
+    // 7-Scenes every no-return false removal came from a camera that had moved since the point last
+    // returned): it needs no_return_moving_frames more updates, open space stays dark from every view.
+    const int needed = cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) +
+                       (still ? 0 : cfg.no_return_moving_frames);
     if (immediate || (no_return && !through && votes >= needed)) act[i] = Action::Remove;
     else if (through) act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : Action::Remove;
   });
@@ -270,13 +285,30 @@ void grow_per_point(PointCounters pc, PointId id) {
     pc.since_surface.resize(pc.observations.size(), kSinceSurfaceUnknown);
 }
 
+void PoseLog::record(std::span<const DepthFrame> frames) {
+  std::vector<Eigen::Isometry3d> poses;
+  for (const DepthFrame& f : frames) poses.push_back(f.T_W_C);
+  updates.push_back(std::move(poses));
+  if (updates.size() > kSinceSurfaceUnknown) updates.pop_front();
+}
+
+bool PoseLog::moved(std::size_t c, int ago, double max_m, double max_rad) const {
+  if (ago < 0 || ago >= kSinceSurfaceUnknown || static_cast<std::size_t>(ago) >= updates.size()) return true;
+  const std::vector<Eigen::Isometry3d>& then = updates[updates.size() - 1 - static_cast<std::size_t>(ago)];
+  const std::vector<Eigen::Isometry3d>& now = updates.back();
+  if (c >= then.size() || c >= now.size()) return true;
+  if ((then[c].translation() - now[c].translation()).norm() > max_m) return true;
+  return Eigen::AngleAxisd(then[c].rotation().transpose() * now[c].rotation()).angle() > max_rad;
+}
+
 RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                            std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
                            const FramePoints& samples, const ViewPoints& view, MapState& map) {
   for (PointId id : view.ids) grow_per_point(map.pc, id);
   // Every point ages by one update; decide_actions resets the ones on or near a current surface.
   for (std::uint8_t& s : map.pc.since_surface) s = static_cast<std::uint8_t>(s + (s < kSinceSurfaceUnknown));
-  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc);
+  map.poses.record(frames);
+  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc, map.poses);
   RuleCounts counts = fuse_and_remove(cfg, view, act, map);
   std::size_t fused = 0;
   counts.inserted = insert_novel(cfg, frames, samples, map, fused);

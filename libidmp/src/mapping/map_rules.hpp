@@ -3,7 +3,10 @@
 // removal, and insertion of the samples no map point stands for yet.
 #include <Eigen/Core>
 
+#include <Eigen/Geometry>
+
 #include <cstdint>
+#include <deque>
 #include <span>
 #include <vector>
 
@@ -24,11 +27,27 @@ struct PointCounters {
 /// since_surface of a point whose history is unknown (restored from a map file), and the saturation.
 inline constexpr std::uint8_t kSinceSurfaceUnknown = 255;
 
-/// The mapper's state the rules change: the field, the voxel owners and the per-point counters.
+/// The cameras' poses in the last updates (newest last, one entry per update, one pose per camera
+/// index), so a rule can tell whether a camera moved since a point was last on or near a current
+/// surface (since_surface updates ago). ~32 kB per camera: no per-point cost.
+struct PoseLog {
+  std::deque<std::vector<Eigen::Isometry3d>> updates;
+
+  /// Appends this update's poses (keeps as many updates as since_surface can count).
+  void record(std::span<const DepthFrame> frames);
+  /// Whether camera c moved by more than max_m or rotated by more than max_rad between `ago` updates
+  /// back and the newest; true when unknown (too long ago, the point's history unknown, or the camera
+  /// absent then).
+  bool moved(std::size_t c, int ago, double max_m, double max_rad) const;
+};
+
+/// The mapper's state the rules change: the field, the voxel owners, the per-point counters and the
+/// pose log.
 struct MapState {
   DistanceField& field;
   SurfaceIndex& index;
   PointCounters pc;
+  PoseLog& poses;
 };
 
 /// Grows the per-point counters to cover id (amortised: doubles); new entries are zero (since_surface:

@@ -150,7 +150,8 @@ Mapper::Mapper(const MapperConfig& cfg)
     : cfg_((cfg.validate(), cfg)),
       field_(cfg.field),
       index_(std::make_unique<detail::SurfaceIndex>(cfg.field.resolution_m)),
-      scratch_(std::make_unique<detail::UpdateScratch>()) {}
+      scratch_(std::make_unique<detail::UpdateScratch>()),
+      poses_(std::make_unique<detail::PoseLog>()) {}
 
 void Mapper::grow_per_point(PointId id) { detail::grow_per_point({observations_, clear_votes_, since_surface_}, id); }
 Mapper::~Mapper() = default;
@@ -229,7 +230,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
-                                                {field_, *index_, {observations_, clear_votes_, since_surface_}}, ff);
+                                                {field_, *index_, {observations_, clear_votes_, since_surface_}, *poses_}, ff);
   st.fused = counts.fused, st.removed = counts.removed, st.inserted = counts.inserted;
   // The rules were the last readers of the samples and the view's positions: their blocks go before the
   // refit allocates its own (~3 MB at 2 cm off the update's peak, RESULTS section 44). Both are allocated

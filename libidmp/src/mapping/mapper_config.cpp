@@ -84,6 +84,8 @@ void MapperConfig::validate() const {
   if (self_filter_margin_m > 1.0) throw InvalidInput("config: self_filter_margin_m = " + g(self_filter_margin_m) + " m is more than 1 m");
   if (no_return_clear_frames < 1 || no_return_clear_frames > 255)
     throw InvalidInput("config: no_return_clear_frames must be in [1, 255]");
+  if (no_return_moving_frames < 0 || no_return_moving_frames > 250)
+    throw InvalidInput("config: no_return_moving_frames must be in [0, 250]");
   if (!(frustum_truncation_tol >= MapperLimits::min_truncation_tol && frustum_truncation_tol < 1.0))
     throw InvalidInput("config: frustum_truncation_tol must be in [" + g(MapperLimits::min_truncation_tol) + ", 1)");
   if (pixel_stride < 0 || pixel_stride > 64) throw InvalidInput("config: pixel_stride must be in [0, 64] (0 = auto)");
