@@ -82,7 +82,7 @@ struct MapperConfig {
   /// evidence does not count (its pose error may displace a static edge by that much; a fixed camera's
   /// cannot, between its own views). A camera that has moved needs no_return_moving_frames more
   /// updates: a static dark or specular patch drops out from some viewpoints only (perf/RESULTS.md
-  /// section 49: 7-Scenes false removal 2.7% -> 1.6% at 2 cm, arm_workcell ghosts 36 -> 24).
+  /// section 49: 7-Scenes false removal 2.7% -> 1.6% at 2 cm, arm_workcell ghosts > 5 cm 36 -> 21).
   double no_return_clear_range_m = 2.0;
   int no_return_clear_frames = 2;
   int no_return_moving_frames = 4;
