@@ -131,13 +131,11 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       if (e.kind != detail::Evidence::NoReturn) continue;
       // A point a pose error away from a current surface may be its displaced edge: no-return
       // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
-      // Unless the camera has not moved since the point was last on or near a surface: the pose error
-      // is then the same in both views and displaces nothing between them (a fixed camera watching an
-      // arm withdraw along its own axis: the vacated points lie 2-6 cm from the arm, perf/RESULTS.md
-      // section 49).
-      const bool still_c = !poses.moved(c, since_before, kStillShare * cfg.removal_pose_tolerance_m,
-                                        kStillShare * cfg.removal_pose_tolerance_rad);
-      const double pose_reach = still_c ? 0.0 : cfg.removal_pose_tolerance_m + z * cfg.removal_pose_tolerance_rad;
+      // Unless the camera has not moved since the point was last on or near a surface: the pose error is
+      // the same in both views then (a fixed camera watching an arm withdraw: RESULTS section 49).
+      const double tol_m = cfg.removal_pose_tolerance_m, tol_rad = cfg.removal_pose_tolerance_rad;
+      const bool still_c = !poses.moved(c, since_before, kStillShare * tol_m, kStillShare * tol_rad);
+      const double pose_reach = still_c ? 0.0 : tol_m + z * tol_rad;
       if (d[i] > cfg.eta_dyn_m + pose_reach) no_return = true, still = still || still_c;
     }
     votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
@@ -146,11 +144,9 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
     // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
     const bool straight_from_surface = since_before <= votes;  // no update between the surface and the streak
-    // A moving camera sees a static dark, specular or edge patch drop out from some viewpoints only (on
-    // 7-Scenes every no-return false removal came from a camera that had moved since the point last
-    // returned): it needs no_return_moving_frames more updates, open space stays dark from every view.
-    const int needed = cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) +
-                       (still ? 0 : cfg.no_return_moving_frames);
+    // A moving camera sees a static dark, specular or edge patch drop out from some viewpoints only, open
+    // space from all (every 7-Scenes no-return false removal came from a moved camera): more updates.
+    const int needed = cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) + (still ? 0 : cfg.no_return_moving_frames);
     if (immediate || (no_return && !through && votes >= needed)) act[i] = Action::Remove;
     else if (through) act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : Action::Remove;
   });
@@ -283,22 +279,6 @@ void grow_per_point(PointCounters pc, PointId id) {
   if (pc.clear_votes.size() < pc.observations.size()) pc.clear_votes.resize(pc.observations.size(), 0);
   if (pc.since_surface.size() < pc.observations.size())
     pc.since_surface.resize(pc.observations.size(), kSinceSurfaceUnknown);
-}
-
-void PoseLog::record(std::span<const DepthFrame> frames) {
-  std::vector<Eigen::Isometry3d> poses;
-  for (const DepthFrame& f : frames) poses.push_back(f.T_W_C);
-  updates.push_back(std::move(poses));
-  if (updates.size() > kSinceSurfaceUnknown) updates.pop_front();
-}
-
-bool PoseLog::moved(std::size_t c, int ago, double max_m, double max_rad) const {
-  if (ago < 0 || ago >= kSinceSurfaceUnknown || static_cast<std::size_t>(ago) >= updates.size()) return true;
-  const std::vector<Eigen::Isometry3d>& then = updates[updates.size() - 1 - static_cast<std::size_t>(ago)];
-  const std::vector<Eigen::Isometry3d>& now = updates.back();
-  if (c >= then.size() || c >= now.size()) return true;
-  if ((then[c].translation() - now[c].translation()).norm() > max_m) return true;
-  return Eigen::AngleAxisd(then[c].rotation().transpose() * now[c].rotation()).angle() > max_rad;
 }
 
 RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "frustum.hpp"
+#include "map_rules.hpp"
 
 namespace idmp::detail {
 namespace {
@@ -89,6 +90,22 @@ bool FrameHealth::admit(double share) {
     if (healthy_.size() > kHealthHistory) healthy_.pop_front();
   }
   return healthy;
+}
+
+void PoseLog::record(std::span<const DepthFrame> frames) {
+  std::vector<Eigen::Isometry3d> poses;
+  for (const DepthFrame& f : frames) poses.push_back(f.T_W_C);
+  updates.push_back(std::move(poses));
+  if (updates.size() > kSinceSurfaceUnknown) updates.pop_front();
+}
+
+bool PoseLog::moved(std::size_t c, int ago, double max_m, double max_rad) const {
+  if (ago < 0 || ago >= kSinceSurfaceUnknown || static_cast<std::size_t>(ago) >= updates.size()) return true;
+  const std::vector<Eigen::Isometry3d>& then = updates[updates.size() - 1 - static_cast<std::size_t>(ago)];
+  const std::vector<Eigen::Isometry3d>& now = updates.back();
+  if (c >= then.size() || c >= now.size()) return true;
+  if ((then[c].translation() - now[c].translation()).norm() > max_m) return true;
+  return Eigen::AngleAxisd(then[c].rotation().transpose() * now[c].rotation()).angle() > max_rad;
 }
 
 }  // namespace idmp::detail
