@@ -161,26 +161,33 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
       }
       ng = 0, more.clear();
     };
-    // Each table's next entry in this chunk, and its key.
-    std::vector<std::size_t> pos(m.bounds.begin() + static_cast<std::ptrdiff_t>(c * T),
-                                 m.bounds.begin() + static_cast<std::ptrdiff_t>((c + 1) * T));
-    const std::size_t* end = m.bounds.data() + (c + 1) * T;
+    // Each table's next entry in this chunk (a pointer into its sorted run) and its key; kDone once the
+    // run is used up (a real key may equal kDone too: the pointers decide). The smallest head is a
+    // branch-free minimum (the branchy scan over the tables mispredicted at every step: ~15% of the
+    // points stage at 2 cm).
+    constexpr std::uint64_t kDone = ~std::uint64_t{0};
+    std::vector<const std::uint32_t*> at_t(T), end_t(T);
     std::vector<std::uint64_t> head(T);
-    for (std::size_t t = 0; t < T; ++t)
-      if (pos[t] < end[t]) head[t] = key_at(t, pos[t]);
+    for (std::size_t t = 0; t < T; ++t) {
+      at_t[t] = m.perm.data() + off[t] + m.bounds[c * T + t];
+      end_t[t] = m.perm.data() + off[t] + m.bounds[(c + 1) * T + t];
+      head[t] = at_t[t] < end_t[t] ? tables[t].keys()[*at_t[t]] : kDone;
+    }
     std::uint64_t prev = 0;
     bool first = true;
     for (;;) {
-      bool any = false;
-      std::uint64_t key = 0;
-      for (std::size_t t = 0; t < T; ++t)
-        if (pos[t] < end[t] && (!any || head[t] < key)) key = head[t], any = true;
-      if (!any) break;
+      std::uint64_t key = head[0];
+      for (std::size_t t = 1; t < T; ++t) key = std::min(key, head[t]);
+      if (key == kDone) {
+        bool live = false;
+        for (std::size_t t = 0; t < T; ++t) live |= at_t[t] < end_t[t];
+        if (!live) break;
+      }
       VoxelSum s;
       for (std::size_t t = 0; t < T; ++t)  // equal keys in table order
-        if (pos[t] < end[t] && head[t] == key) {
-          s.add(tables[t].sums()[m.perm[off[t] + pos[t]]]);
-          if (++pos[t] < end[t]) head[t] = key_at(t, pos[t]);
+        if (head[t] == key && at_t[t] < end_t[t]) {
+          s.add(tables[t].sums()[*at_t[t]]);
+          head[t] = ++at_t[t] < end_t[t] ? tables[t].keys()[*at_t[t]] : kDone;
         }
       if (first || (key >> tag_bits) != (prev >> tag_bits)) flush();
       prev = key, first = false;
