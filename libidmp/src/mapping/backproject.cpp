@@ -10,34 +10,13 @@
 #include <vector>
 
 #include "idmp/types.hpp"
+#include "backproject_row.hpp"
 #include "voxel_accumulator.hpp"
 
 namespace idmp::detail {
 namespace {
-constexpr int kAxisBits = 20, kCameraBits = 4;
-constexpr std::int64_t kAxisHalf = std::int64_t(1) << (kAxisBits - 1);
-
-// Voxel coordinates relative to an origin voxel, 20 bits per axis, and the camera in the low bits:
-// each camera's samples of a voxel sum apart, so the merge can keep opposite faces apart.
-struct KeyFrame {
-  Eigen::Vector3d origin_W;  // a voxel corner
-  double inv;
-  // floor(x) for |x| < 2^62, exactly (std::floor is a library call on the baseline x86-64 target);
-  // larger values are clamped first, which the key's clamp below would do anyway.
-  static std::int64_t floor_i64(double x) {
-    x = std::clamp(x, -4.0e18, 4.0e18);
-    const auto c = static_cast<std::int64_t>(x);  // rounds towards zero
-    return c - (static_cast<double>(c) > x ? 1 : 0);
-  }
-  std::uint64_t key(const Eigen::Vector3d& p_W, unsigned camera) const {
-    std::uint64_t k = 0;
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t c = floor_i64((p_W[a] - origin_W[a]) * inv);
-      k = k << kAxisBits | static_cast<std::uint64_t>(std::clamp<std::int64_t>(c + kAxisHalf, 0, 2 * kAxisHalf - 1));
-    }
-    return k << kCameraBits | (camera & ((1u << kCameraBits) - 1));
-  }
-};
+constexpr int kCameraBits = VoxelKeyFrame::kCameraBits;
+constexpr std::int64_t kAxisHalf = VoxelKeyFrame::kAxisHalf;
 }  // namespace
 
 int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
@@ -68,35 +47,13 @@ struct RayTable {
   }
 };
 
-// The smoother of the two neighbours along one image axis, zl at -1 and zh at +1 (has_l / has_h: on the
-// image): -1, +1, or 0 when neither lies within tol. flying: both are valid and both jump beyond tol (a
-// mixed pixel between two surfaces). Ties go to +1: the second side's jump is accepted when <= the
-// first's. Written without branches: on noisy depth the choice is a coin flip for the predictor.
-struct Side {
-  int side;
-  bool flying;
-};
-inline Side smoother(float zl, bool has_l, float zh, bool has_h, double z, double tol, double zmin, double zmax) {
-  constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
-  const bool vl = has_l && zl > zmin && zl < zmax, vh = has_h && zh > zmin && zh < zmax;
-  const double jl = vl ? std::abs(zl - z) : kNever, jh = vh ? std::abs(zh - z) : kNever;
-  const bool take_l = jl <= tol;
-  const bool take_h = jh <= (take_l ? jl : tol);
-  return {take_h ? 1 : (take_l ? -1 : 0), vl && vh && !take_l && !take_h};
-}
-
-// Rows [v0, v1) of one frame into acc, one row in three passes: (1) the pixel tests and tangents,
-// (2) normals and the world transform, (3) keys and voxel sums. Pass 2 has no data-dependent branch,
-// so the out-of-order core overlaps the square roots and divisions of many pixels; in one loop the
-// mispredicted branches of passes 1 and 3 (noisy edges, run ends) kept flushing them. Neighbouring
-// pixels mostly share a voxel, so a run of equal keys is summed locally and added to the table once.
-struct Sample {
-  Eigen::Vector3d p, n;  // pass 1: p_C and the tangents' cross product (zero without both); pass 2: p_W, n_W
-  std::uint64_t key;     // pass 2
-};
-
+// Rows [v0, v1) of one frame into acc, one row in three passes: (1) the pixel tests and tangents
+// (backproject_row.hpp), (2) normals, the world transform and keys (backproject_kernel.hpp), (3) voxel
+// sums. Passes 1 and 2 run two pixels per SSE2 step without a branch per pixel; the mispredicted
+// branches of pass 3 (run ends) are left alone there. Neighbouring pixels mostly share a voxel, so a
+// run of equal keys is summed locally and added to the table once.
 void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const RayTable& rays, int stride, unsigned camera,
-                     const KeyFrame& kf, int v0, int v1, VoxelAccumulator& acc) {
+                     const VoxelKeyFrame& kf, int v0, int v1, VoxelAccumulator& acc) {
   const auto& K = f.intrinsics;
   const int W = K.width, H = K.height;
   const double zmin = K.depth_min_m, zmax = K.depth_max_m;
@@ -105,7 +62,8 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
   const Eigen::Matrix3d R = f.T_W_C.linear();
   const Eigen::Vector3d t = f.T_W_C.translation();
   const bool masked = !bp.mask_W.empty();
-  std::vector<Sample> row_samples(static_cast<std::size_t>(W / stride + 1));
+  RowSamples rs;  // the row's samples, one coordinate per array (backproject_kernel.hpp)
+  rs.resize(static_cast<std::size_t>(W / stride + 1));
   std::uint64_t run_key = 0;
   VoxelSum run;
   const int du0 = static_cast<int>(bp.phase % static_cast<unsigned>(stride));
@@ -118,47 +76,19 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
     const double y = rays.y_of_v[static_cast<std::size_t>(v)];
     const double y_up = has_up ? rays.y_of_v[static_cast<std::size_t>(v - 1)] : 0.0;
     const double y_down = has_down ? rays.y_of_v[static_cast<std::size_t>(v + 1)] : 0.0;
-    Sample* out = row_samples.data();
-    std::size_t n = 0;
-    for (int u = du0; u < W; u += stride) {  // pass 1
-      const float zf = row[u];
-      if (!(zf > zmin && zf < zmax)) continue;  // also rejects NaN
-      const double z = zf;
-      const double tol = edge_ratio * z + edge_quad * z * z;
-      const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, zmin, zmax);
-      const Side sv = smoother(up[u], has_up, down[u], has_down, z, tol, zmin, zmax);
-      if (su.flying || sv.flying) continue;
-      const double x = xs[u];
-      Sample& s = out[n++];
-      s.p = Eigen::Vector3d(x * z, y * z, z);
-      s.n = Eigen::Vector3d::Zero();  // normalises to zero: no orientation, as without a tangent pair
-      if (su.side != 0 && sv.side != 0) {
-        const double zu = row[u + su.side];
-        const Eigen::Vector3d tu = (Eigen::Vector3d(xs[u + su.side] * zu, y * zu, zu) - s.p) * su.side;
-        const double zv = (sv.side < 0 ? up : down)[u];
-        const Eigen::Vector3d tv = (Eigen::Vector3d(x * zv, (sv.side < 0 ? y_up : y_down) * zv, zv) - s.p) * sv.side;
-        s.n = tu.cross(tv);
-      }
-    }
-    for (std::size_t i = 0; i < n; ++i) {  // pass 2
-      Sample& s = out[i];
-      const double len = s.n.norm();
-      Eigen::Vector3d n_C = len > 0.0 ? Eigen::Vector3d(s.n / len) : Eigen::Vector3d::Zero();
-      n_C *= n_C.dot(s.p) > 0.0 ? -1.0 : 1.0;  // towards the camera (x -1 is the exact negation, without a branch)
-      s.n = R * n_C;
-      s.p = R * s.p + t;
-      s.key = kf.key(s.p, camera);
-    }
+    const RowInput in{row, up, down, has_up, has_down, y, y_up, y_down, xs, W, stride, du0, zmin, zmax, edge_ratio, edge_quad};
+    const std::size_t n = tangents_row(in, rs);  // pass 1
+    transform_row(rs, n, R, t, kf, camera);  // pass 2
     for (std::size_t i = 0; i < n; ++i) {  // pass 3
-      const Sample& s = out[i];
-      if (masked && on_robot(bp, s.p)) continue;
-      const std::uint64_t key = s.key;
+      const Eigen::Vector3d p_W(rs.px[i], rs.py[i], rs.pz[i]);
+      if (masked && on_robot(bp, p_W)) continue;
+      const std::uint64_t key = rs.key[i];
       if (run.w > 0.0 && key != run_key) {
         acc.add(run_key, run);
         run = VoxelSum{};
       }
       run_key = key;
-      run.add(s.p, s.n);
+      run.add(p_W, Eigen::Vector3d(rs.nx[i], rs.ny[i], rs.nz[i]));
     }
   }
   if (run.w > 0.0) acc.add(run_key, run);
@@ -167,7 +97,7 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
 
 FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& bp) {
   if (frames.empty()) return {};
-  KeyFrame kf{(frames[0].T_W_C.translation() / bp.voxel_m).array().floor().matrix() * bp.voxel_m, 1.0 / bp.voxel_m};
+  VoxelKeyFrame kf{(frames[0].T_W_C.translation() / bp.voxel_m).array().floor().matrix() * bp.voxel_m, 1.0 / bp.voxel_m};
   // Every point lies within depth_max of its camera: the key range must cover that around camera 0.
   const double reach_m = (kAxisHalf - 1) * bp.voxel_m;
   for (std::size_t c = 0; c < frames.size(); ++c) {
