@@ -93,7 +93,13 @@ void cull_to_view(const MapperConfig& cfg, const PointStore& store, std::span<co
   std::vector<char>& inside = scratch.inside;
   inside.assign(cand.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cand.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i)
+    std::size_t i = r.begin();
+    for (; i + 1 < r.end(); i += 2) {  // two points per test (ViewTest::contains2: the same answers)
+      int in = 0;
+      for (const auto& v : views) in |= v.contains2(store.position(cand[i]), store.position(cand[i + 1]));
+      inside[i] = static_cast<char>(in & 1), inside[i + 1] = static_cast<char>(in >> 1);
+    }
+    for (; i < r.end(); ++i)
       for (const auto& v : views)
         if (v.contains(store.position(cand[i]))) {
           inside[i] = 1;
