@@ -41,6 +41,16 @@ TableBall scene(const RobotModel& m, const Eigen::VectorXd& mid) {
   return s;
 }
 
+// RRTConnect from one side of the ball to the other.
+PlanRequest around_ball(std::uint32_t seed) {
+  PlanRequest req;
+  req.planner = PlannerKind::RRTConnect;
+  req.start_rad = ur5_q(-0.9);
+  req.goal_rad = ur5_q(0.9);
+  req.ompl.seed = seed;
+  return req;
+}
+
 }  // namespace
 
 TEST(PlanOmpl, RrtConnectPathIsValidUnderExactFcl) {
@@ -50,11 +60,7 @@ TEST(PlanOmpl, RrtConnectPathIsValidUnderExactFcl) {
   const CollisionChecker exact(m, s.exact);
   ASSERT_TRUE(exact.in_collision(ur5_q(0.0)));  // the straight joint-space path is blocked
 
-  PlanRequest req;
-  req.planner = PlannerKind::RRTConnect;
-  req.start_rad = ur5_q(-0.9);
-  req.goal_rad = ur5_q(0.9);
-  req.ompl.seed = 42;
+  const PlanRequest req = around_ball(42);
   const PlanResult r = idmp::plan::plan(m, *s.field, req);
   std::printf("rrtconnect: success=%d states=%zu min field clearance=%.3f planning=%.0f ms\n", r.success,
               r.q_rad.size(), r.min_clearance_m, r.planning_ms);
@@ -106,11 +112,7 @@ TEST(PlanOmpl, SameSeedSamePathWhateverRanBefore) {
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   const RobotModel m = make_ur5();
   const TableBall s = scene(m, ur5_q(0.0));
-  PlanRequest req;
-  req.planner = PlannerKind::RRTConnect;
-  req.start_rad = ur5_q(-0.9);
-  req.goal_rad = ur5_q(0.9);
-  req.ompl.seed = 7;
+  const PlanRequest req = around_ball(7);
   const PlanResult a = idmp::plan::plan(m, *s.field, req);
   PlanRequest other = req;
   other.ompl.seed = 8;
