@@ -7,6 +7,7 @@
 #include <random>
 
 #include "frustum.hpp"
+#include "support/frustum_faces.hpp"
 
 using namespace idmp;
 using namespace idmp::detail;
@@ -30,20 +31,9 @@ DepthFrame random_frame(std::mt19937& g) {
 
 // A point on one of the six faces (pixel edges 0 / width / height, near, far) or anywhere near the camera.
 Eigen::Vector3d sample_point(const DepthFrame& f, double far_pad_m, std::mt19937& g) {
-  std::uniform_real_distribution<double> u01(0.0, 1.0), u(-4.0, 4.0);
-  const auto& K = f.intrinsics;
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
   if (g() % 3 == 0) return f.T_W_C * Eigen::Vector3d(u(g), u(g), u(g));
-  double px = K.width * u01(g), py = K.height * u01(g);
-  double z = K.depth_min_m + (K.depth_max_m + far_pad_m - K.depth_min_m) * u01(g);
-  switch (g() % 6) {
-    case 0: px = 0.0; break;
-    case 1: px = K.width; break;
-    case 2: py = 0.0; break;
-    case 3: py = K.height; break;
-    case 4: z = K.depth_min_m; break;
-    default: z = K.depth_max_m + far_pad_m;
-  }
-  return f.T_W_C * Eigen::Vector3d((px - K.cx) / K.fx * z, (py - K.cy) / K.fy * z, z);
+  return test::point_on_frustum_face(f, far_pad_m, g);
 }
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "leaf_cull.hpp"
+#include "support/frustum_faces.hpp"
 
 using namespace idmp;
 using namespace idmp::detail;
@@ -58,22 +59,8 @@ Cam random_cam(std::mt19937& rng) {
   return c;
 }
 
-// A point on a frustum face (an image border at some depth, or the near / far plane), where boxes straddle.
-Eigen::Vector3d on_face(const Cam& c, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  const auto& K = c.frame.intrinsics;
-  double px = K.width * u01(rng), py = K.height * u01(rng);
-  double z = K.depth_min_m + (K.depth_max_m + c.far_pad_m - K.depth_min_m) * u01(rng);
-  switch (rng() % 6) {
-    case 0: px = 0.0; break;
-    case 1: px = K.width; break;
-    case 2: py = 0.0; break;
-    case 3: py = K.height; break;
-    case 4: z = K.depth_min_m; break;
-    default: z = K.depth_max_m + c.far_pad_m;
-  }
-  return c.frame.T_W_C * Eigen::Vector3d((px - K.cx) / K.fx * z, (py - K.cy) / K.fy * z, z);
-}
+// A point on a frustum face, where boxes straddle.
+Eigen::Vector3d on_face(const Cam& c, std::mt19937& rng) { return test::point_on_frustum_face(c.frame, c.far_pad_m, rng); }
 
 // Of one box against one camera: +1 inside-or-touching every face, -1 wholly outside one, 0 a tie.
 int box_vs_cam(const Cam& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
