@@ -1,6 +1,7 @@
 #include "map_rules.hpp"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <limits>
@@ -206,30 +207,35 @@ std::size_t fuse_samples(const MapperConfig& cfg, const FramePoints& samples,
                          const std::vector<SampleMatch>& matches, MapState& map) {
   const PointStore& store = FieldAccess::store(map.field);
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
-  std::vector<std::pair<PointId, Eigen::Vector3d>> pulls;  // (point, displacement towards one sample)
+  // Each pull (a sample towards its point) as one key, point id high and sample index low: sorted, a
+  // point's pulls come together in sample order, as a stable sort of (point, displacement) pairs by
+  // point gave, with 8 bytes per pull to move instead of 32 (RESULTS section 53).
+  std::vector<std::uint64_t> pulls;
+  pulls.reserve(matches.size());
   for (std::size_t j = 0; j < matches.size(); ++j) {
     const SampleMatch& m = matches[j];
-    if (m.id == SurfaceIndex::kNone) continue;
-    const Eigen::Vector3d c = samples.points_W.col(static_cast<Eigen::Index>(j));
-    const Eigen::Vector3d delta = c - store.position(m.id);
     // A far-range sample represented by a point of another voxel (the noise match along the ray) does
     // not pull it: pulls across voxels moved 1.6% of the observed surface voxels' points out of them on
     // 7-Scenes (perf/RESULTS.md section 30). That voxel's own samples average the noise.
-    if (m.same_voxel) pulls.emplace_back(m.id, delta);
+    if (m.id != SurfaceIndex::kNone && m.same_voxel) pulls.push_back(std::uint64_t{m.id} << 32 | j);
   }
+  std::sort(pulls.begin(), pulls.end());
   // Deterministic: per point, the mean of its pulls in sample order.
-  std::stable_sort(pulls.begin(), pulls.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<PointId> moved;
   std::vector<Eigen::Vector3d> moved_to;
   for (std::size_t a = 0; a < pulls.size();) {
+    const auto id = static_cast<PointId>(pulls[a] >> 32);
+    const Eigen::Vector3d p = store.position(id);
     std::size_t b = a;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (; b < pulls.size() && pulls[b].first == pulls[a].first; ++b) sum += pulls[b].second;
-    const PointId id = pulls[a].first;
+    for (; b < pulls.size() && static_cast<PointId>(pulls[b] >> 32) == id; ++b) {
+      const Eigen::Vector3d delta = samples.points_W.col(static_cast<Eigen::Index>(pulls[b] & 0xffffffffu)) - p;
+      sum += delta;
+    }
     std::uint8_t& n = map.pc.observations[id];
     const Eigen::Vector3d step = sum / (static_cast<double>(b - a) * (1.0 + n));
     n = static_cast<std::uint8_t>(std::min<int>(n + 1, cfg.fuse_max_observations));
-    if (step.norm() >= cfg.fuse_min_step_m) moved.push_back(id), moved_to.push_back(store.position(id) + step);
+    if (step.norm() >= cfg.fuse_min_step_m) moved.push_back(id), moved_to.push_back(p + step);
     a = b;
   }
   Eigen::Matrix3Xd M(3, static_cast<Eigen::Index>(moved.size()));
@@ -239,20 +245,22 @@ std::size_t fuse_samples(const MapperConfig& cfg, const FramePoints& samples,
   return moved.size();
 }
 
-// Insertion: one point per observed surface voxel (and orientation); at far range (3 sigma of noise
-// beyond a voxel) unless a point of another voxel on the sample's ray stands for the same surface.
-// Returns how many points it inserted.
-std::size_t insert_novel(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
-                         MapState& map, std::size_t& fused) {
-  const PointStore& store = FieldAccess::store(map.field);
-  const Eigen::Matrix3Xd& P = samples.points_W;
+// Which samples are novel, and the map point each other sample stands for (matches).
+std::vector<char> match_samples(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
+                                const MapState& map, std::vector<SampleMatch>& matches) {
   std::vector<Eigen::Vector3d> cams;
   for (const auto& f : frames) cams.push_back(f.T_W_C.translation());
-  std::vector<SampleMatch> matches;
-  const std::vector<char> fresh = detail::novel_samples(
-      samples, store, map.index, cams,
-      {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2}, &matches);
-  fused = fuse_samples(cfg, samples, matches, map);
+  return detail::novel_samples(samples, FieldAccess::store(map.field), map.index, cams,
+                               {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2},
+                               &matches);
+}
+
+// Insertion: one point per observed surface voxel (and orientation); at far range (3 sigma of noise
+// beyond a voxel) unless a point of another voxel on the sample's ray stands for the same surface
+// (fresh: match_samples). Returns how many points it inserted.
+std::size_t insert_novel(const FramePoints& samples, const std::vector<char>& fresh, MapState& map) {
+  const PointStore& store = FieldAccess::store(map.field);
+  const Eigen::Matrix3Xd& P = samples.points_W;
   std::vector<Eigen::Index> ins;
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
@@ -283,15 +291,26 @@ void grow_per_point(PointCounters pc, PointId id) {
 
 RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                            std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
-                           const FramePoints& samples, const ViewPoints& view, MapState& map) {
+                           const FramePoints& samples, const ViewPoints& view, MapState& map,
+                           const std::function<void()>& beside) {
   for (PointId id : view.ids) grow_per_point(map.pc, id);
   // Every point ages by one update; decide_actions resets the ones on or near a current surface.
   for (std::uint8_t& s : map.pc.since_surface) s = static_cast<std::uint8_t>(s + (s < kSinceSurfaceUnknown));
   map.poses.record(frames);
   const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc, map.poses);
   RuleCounts counts = fuse_and_remove(cfg, view, act, map);
+  std::vector<SampleMatch> matches;
+  const std::vector<char> fresh = match_samples(cfg, frames, samples, map, matches);
+  // The sample fusion and the insertion are serial (store and index bookkeeping, ~2.5 ms at 2 cm): the
+  // caller's independent work runs beside them, so that the parallel loops above (the actions and the
+  // sample matches) had both threads (RESULTS section 53).
   std::size_t fused = 0;
-  counts.inserted = insert_novel(cfg, frames, samples, map, fused);
+  auto tail = [&] {
+    fused = fuse_samples(cfg, samples, matches, map);
+    counts.inserted = insert_novel(samples, fresh, map);
+  };
+  if (beside) tbb::parallel_invoke(beside, tail);
+  else tail();
   counts.fused += fused;
   return counts;
 }

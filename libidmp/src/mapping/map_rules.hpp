@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -67,9 +68,13 @@ struct RuleCounts {
 };
 
 /// Applies fusion, removal and insertion to the map. samples: the update's downsampled points;
-/// no_return_ok[c]: camera c may clear points by the no-return rule.
+/// no_return_ok[c]: camera c may clear points by the no-return rule. beside, if given, is the caller's
+/// work that shares nothing with the map: it runs once, beside the rules' serial tail (sample fusion
+/// and insertion), so it does not take a thread from their parallel loops. The rules' results do not
+/// depend on it or on the thread count.
 RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                            std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
-                           const FramePoints& samples, const ViewPoints& view, MapState& map);
+                           const FramePoints& samples, const ViewPoints& view, MapState& map,
+                           const std::function<void()>& beside = {});
 
 }  // namespace idmp::detail

@@ -139,16 +139,12 @@ detail::RuleCounts apply_rules(const MapperConfig& cfg, std::span<const DepthFra
   for (std::size_t c = 0; c < frames.size(); ++c)
     no_return_ok[c] = cfg.no_return_clear_range_m > 0.0 && health[c].admit(detail::valid_share(frames[c]));
   // The observed space shares nothing with the map rules (it reads only the frames and the flags), so
-  // it runs beside them: the rules are mostly serial (fusion, removal and insertion bookkeeping) and
-  // leave the second thread idle. Each result is the same on any thread.
-  detail::RuleCounts counts;
-  tbb::parallel_invoke(
-      [&] {
-        ff.reset();
-        observed.integrate(frames, no_return_ok);
-      },
-      [&] { counts = detail::apply_map_rules(cfg, frames, robot_W, no_return_ok, samples, view, map); });
-  return counts;
+  // it runs beside the rules' serial tail (fusion and insertion bookkeeping), which leaves the second
+  // thread idle. Each result is the same on any thread.
+  return detail::apply_map_rules(cfg, frames, robot_W, no_return_ok, samples, view, map, [&] {
+    ff.reset();
+    observed.integrate(frames, no_return_ok);
+  });
 }
 }  // namespace
 
