@@ -139,12 +139,14 @@ detail::RuleCounts apply_rules(const MapperConfig& cfg, std::span<const DepthFra
   for (std::size_t c = 0; c < frames.size(); ++c)
     no_return_ok[c] = cfg.no_return_clear_range_m > 0.0 && health[c].admit(detail::valid_share(frames[c]));
   // The observed space shares nothing with the map rules (it reads only the frames and the flags), so
-  // it runs beside the rules' serial tail (fusion and insertion bookkeeping), which leaves the second
-  // thread idle. Each result is the same on any thread.
-  return detail::apply_map_rules(cfg, frames, robot_W, no_return_ok, samples, view, map, [&] {
-    ff.reset();
-    observed.integrate(frames, no_return_ok);
-  });
+  // it runs beside them; its loops and the rules' share the threads. The Frustum Field's teardown is
+  // serial: it runs beside the rules' serial tail (fusion and insertion bookkeeping), where it took a
+  // thread from the rules' loops before (RESULTS section 53). Each result is the same on any thread.
+  detail::RuleCounts counts;
+  tbb::parallel_invoke([&] { observed.integrate(frames, no_return_ok); },
+                       [&] { counts = detail::apply_map_rules(cfg, frames, robot_W, no_return_ok, samples, view, map,
+                                                              [&] { ff.reset(); }); });
+  return counts;
 }
 }  // namespace
 
