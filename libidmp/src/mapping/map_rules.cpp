@@ -101,7 +101,9 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     }
     // Removal needs positive evidence: the Frustum Field has no surface near the point, and a camera
     // saw its space empty (readings behind it, or no return at all) with no camera seeing it there.
-    bool through = false, immediate = false, no_return = false, still = false;
+    const bool through_before = ClearVotes::through_before(votes);
+    bool through = false, held = false, immediate = false, no_return = false;
+    int extra = cfg.no_return_moving_frames;  // the fewest more no-return updates a camera with evidence needs
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const DepthFrame& f = frames[c];
       const double z = (p - f.T_W_C.translation()).norm();
@@ -119,36 +121,58 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
         continue;
       }
       if (e.kind == detail::Evidence::Supported) {
-        through = immediate = no_return = still = false;
+        through = held = immediate = no_return = false;
         since = 0;
         break;
       }
-      through = through || e.kind == detail::Evidence::SeenThrough;
-      // Deleted at once: every reading around the point lies far behind it, and the neighbourhood is
-      // complete, or the current surface itself is far (below).
-      immediate = immediate || (e.kind == detail::Evidence::SeenThrough && e.gap_m >= cfg.removal_immediate_gap_m &&
-                                e.valid_share > kFullNeighbourhoodShare);
+      const double tol_m = cfg.removal_pose_tolerance_m, tol_rad = cfg.removal_pose_tolerance_rad;
+      auto still_c = [&] { return !poses.moved(c, since_before, kStillShare * tol_m, kStillShare * tol_rad); };
+      if (e.kind == detail::Evidence::SeenThrough) {
+        // A camera that moved since the point was last on or near a surface sees it under another pose
+        // error than then: one view seen through is no proof (a single update of it made 70% of the
+        // 7-Scenes false removals, RESULTS section 51). It counts after seen-through or no-return evidence
+        // in the update before; until then the point is only snapped (near a surface) or kept.
+        if (!through_before && !still_c()) {
+          held = true;
+          continue;
+        }
+        through = true;
+        // Deleted at once: every reading around the point lies far behind it, and the neighbourhood is
+        // complete, or the current surface itself is far (below).
+        immediate = immediate || (e.gap_m >= cfg.removal_immediate_gap_m && e.valid_share > kFullNeighbourhoodShare);
+        continue;
+      }
       if (e.kind != detail::Evidence::NoReturn) continue;
       // A point a pose error away from a current surface may be its displaced edge: no-return
       // evidence only counts clear of that (seen-through evidence has its own neighbourhood test).
       // Unless the camera has not moved since the point was last on or near a surface: the pose error is
       // the same in both views then (a fixed camera watching an arm withdraw: RESULTS section 49).
-      const double tol_m = cfg.removal_pose_tolerance_m, tol_rad = cfg.removal_pose_tolerance_rad;
-      const bool still_c = !poses.moved(c, since_before, kStillShare * tol_m, kStillShare * tol_rad);
-      const double pose_reach = still_c ? 0.0 : tol_m + z * tol_rad;
-      if (d[i] > cfg.eta_dyn_m + pose_reach) no_return = true, still = still || still_c;
+      const bool still = still_c();
+      const double pose_reach = still ? 0.0 : tol_m + z * tol_rad;
+      if (!(d[i] > cfg.eta_dyn_m + pose_reach)) continue;
+      no_return = true;
+      // A moving camera sees a static dark, specular or edge patch drop out from some viewpoints only, open
+      // space from all: one more update per pose reach it moved since the point's last surface (at most
+      // no_return_moving_frames), so a slowly moving camera pays little (RESULTS sections 49, 51).
+      const double moved = still ? 0.0 : poses.motion_in_pose_reach(c, since_before, z, tol_m, tol_rad);
+      extra = std::min(extra, static_cast<int>(std::min<double>(cfg.no_return_moving_frames, std::floor(moved))));
     }
-    votes = no_return && !through ? static_cast<std::uint8_t>(std::min(votes + 1, 255)) : 0;
+    const bool seen_through = through || held;
+    votes = ClearVotes::next(votes, seen_through, no_return);
+    const int streak = ClearVotes::streak(votes);
     // A surface that returned until the update before its no-return streak began (dark, specular or
     // edge pixels dropping out) needs one more update of evidence than a point whose surface had
     // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
     // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
-    const bool straight_from_surface = since_before <= votes;  // no update between the surface and the streak
-    // A moving camera sees a static dark, specular or edge patch drop out from some viewpoints only, open
-    // space from all (every 7-Scenes no-return false removal came from a moved camera): more updates.
-    const int needed = cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) + (still ? 0 : cfg.no_return_moving_frames);
-    if (immediate || (no_return && !through && votes >= needed)) act[i] = Action::Remove;
-    else if (through) act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : Action::Remove;
+    const bool straight_from_surface = since_before <= streak;  // no update between the surface and the streak
+    const int needed = std::min(cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) + extra,
+                                static_cast<int>(ClearVotes::kStreakMax));
+    // No-return evidence now after the space was seen through in the update before: two updates in a row
+    // saw it empty (an object moving off into open space, seen through and then against nothing).
+    const bool confirmed = through_before && no_return;
+    if (immediate || (no_return && !seen_through && (streak >= needed || confirmed))) act[i] = Action::Remove;
+    else if (seen_through)
+      act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : (through ? Action::Remove : Action::Keep);
   });
   return act;
 }

@@ -39,6 +39,9 @@ struct PoseLog {
   /// back and the newest; true when unknown (too long ago, the point's history unknown, or the camera
   /// absent then).
   bool moved(std::size_t c, int ago, double max_m, double max_rad) const;
+  /// How far camera c moved between `ago` updates back and the newest, in units of the pose reach at
+  /// range z_m: (translation + z_m * rotation) / (tol_m + z_m * tol_rad). Infinite when unknown.
+  double motion_in_pose_reach(std::size_t c, int ago, double z_m, double tol_m, double tol_rad) const;
 };
 
 /// The mapper's state the rules change: the field, the voxel owners, the per-point counters and the

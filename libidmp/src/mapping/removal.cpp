@@ -99,13 +99,30 @@ void PoseLog::record(std::span<const DepthFrame> frames) {
   if (updates.size() > kSinceSurfaceUnknown) updates.pop_front();
 }
 
-bool PoseLog::moved(std::size_t c, int ago, double max_m, double max_rad) const {
-  if (ago < 0 || ago >= kSinceSurfaceUnknown || static_cast<std::size_t>(ago) >= updates.size()) return true;
+namespace {
+// Camera c's translation and rotation between `ago` updates back and the newest; false when unknown (too
+// long ago, the point's history unknown, or the camera absent then).
+bool camera_motion(const PoseLog& log, std::size_t c, int ago, double* t_m, double* r_rad) {
+  const auto& updates = log.updates;
+  if (ago < 0 || ago >= kSinceSurfaceUnknown || static_cast<std::size_t>(ago) >= updates.size()) return false;
   const std::vector<Eigen::Isometry3d>& then = updates[updates.size() - 1 - static_cast<std::size_t>(ago)];
   const std::vector<Eigen::Isometry3d>& now = updates.back();
-  if (c >= then.size() || c >= now.size()) return true;
-  if ((then[c].translation() - now[c].translation()).norm() > max_m) return true;
-  return Eigen::AngleAxisd(then[c].rotation().transpose() * now[c].rotation()).angle() > max_rad;
+  if (c >= then.size() || c >= now.size()) return false;
+  *t_m = (then[c].translation() - now[c].translation()).norm();
+  *r_rad = Eigen::AngleAxisd(then[c].rotation().transpose() * now[c].rotation()).angle();
+  return true;
+}
+}  // namespace
+
+bool PoseLog::moved(std::size_t c, int ago, double max_m, double max_rad) const {
+  double t_m = 0, r_rad = 0;
+  return !camera_motion(*this, c, ago, &t_m, &r_rad) || t_m > max_m || r_rad > max_rad;
+}
+
+double PoseLog::motion_in_pose_reach(std::size_t c, int ago, double z_m, double tol_m, double tol_rad) const {
+  double t_m = 0, r_rad = 0;
+  if (!camera_motion(*this, c, ago, &t_m, &r_rad)) return std::numeric_limits<double>::infinity();
+  return (t_m + z_m * r_rad) / std::max(tol_m + z_m * tol_rad, 1e-12);
 }
 
 }  // namespace idmp::detail

@@ -5,6 +5,8 @@
 // tolerance) and at the frame's health.
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <cstdint>
 #include <deque>
 
 #include "idmp/camera.hpp"
@@ -35,6 +37,21 @@ struct CameraEvidence {
 /// Evidence from one camera. no_return_ok: the frame is healthy enough for the no-return rule.
 CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W, const RemovalParams& rp,
                                 bool no_return_ok);
+
+/// A point's removal vote byte (PointCounters::clear_votes): the low 7 bits count the consecutive updates
+/// with no-return evidence (saturating at kStreakMax), the top bit records that the update before saw the
+/// point's space through. A moving camera's seen-through evidence removes a point only when it follows
+/// seen-through or no-return evidence of the update before (map_rules.cpp).
+struct ClearVotes {
+  static constexpr std::uint8_t kThroughBit = 0x80, kStreakMax = 0x7f;
+  static int streak(std::uint8_t v) { return v & kStreakMax; }
+  static bool through_before(std::uint8_t v) { return (v & kThroughBit) != 0; }
+  /// This update's byte: seen through (the streak restarts), else one more no-return update, else none.
+  static std::uint8_t next(std::uint8_t v, bool through, bool no_return) {
+    if (through) return kThroughBit;
+    return no_return ? static_cast<std::uint8_t>(std::min(streak(v) + 1, static_cast<int>(kStreakMax))) : 0;
+  }
+};
 
 /// Share of pixels with a valid reading (sampled on a coarse grid: it only feeds the health check).
 double valid_share(const DepthFrame& f);
