@@ -67,6 +67,12 @@ struct MapperConfig {
   /// object). A point seen through nearer than that is moved onto the current surface instead: real
   /// depth with pose drift and calibration error displaces static surfaces by a few cm between views,
   /// and deleting them would open phantom free space. Rescaled with the resolution (4 resolutions).
+  /// A camera that moved since the point was last on or near a surface (by more than a tenth of the
+  /// removal pose tolerances) sees it under another pose error than then: its seen-through evidence
+  /// removes the point only after seen-through or no-return evidence in the update before (until then
+  /// the point is snapped or kept). Trade-off: an object leaving in front of a moving camera goes one
+  /// update later; on 7-Scenes 0-249 at 2 cm false removal fell 1.6% -> 0.8% (perf/RESULTS.md
+  /// section 51). Fixed cameras are unchanged.
   double removal_immediate_gap_m = 0.08;
   /// No-return clearing: a map point whose whole pixel neighbourhood returned nothing (open space
   /// beyond range), within this depth of the camera, in no_return_clear_frames consecutive updates,
@@ -80,9 +86,12 @@ struct MapperConfig {
   /// poses since. A camera that has not moved since then (within a tenth of the removal pose
   /// tolerances) clears also within the pose reach of a current surface, where a moving camera's
   /// evidence does not count (its pose error may displace a static edge by that much; a fixed camera's
-  /// cannot, between its own views). A camera that has moved needs no_return_moving_frames more
-  /// updates: a static dark or specular patch drops out from some viewpoints only (perf/RESULTS.md
-  /// section 49: 7-Scenes false removal 2.7% -> 1.6% at 2 cm, arm_workcell ghosts > 5 cm 36 -> 21).
+  /// cannot, between its own views). A camera that has moved needs one more update per pose reach
+  /// (removal_pose_tolerance_m + range * removal_pose_tolerance_rad) it moved since then, at most
+  /// no_return_moving_frames more: a static dark or specular patch drops out from some viewpoints only
+  /// (perf/RESULTS.md section 49: 7-Scenes false removal 2.7% -> 1.6% at 2 cm, arm_workcell ghosts
+  /// > 5 cm 36 -> 21), and a slowly moving camera pays little (section 51). Streaks count to 127
+  /// updates at most (longer requirements act as 127).
   double no_return_clear_range_m = 2.0;
   int no_return_clear_frames = 2;
   int no_return_moving_frames = 4;
