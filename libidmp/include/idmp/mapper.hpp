@@ -69,10 +69,10 @@ struct MapperConfig {
   /// and deleting them would open phantom free space. Rescaled with the resolution (4 resolutions).
   /// A camera that moved since the point was last on or near a surface (by more than a tenth of the
   /// removal pose tolerances) sees it under another pose error than then: its seen-through evidence
-  /// removes the point only after seen-through or no-return evidence in the update before (until then
-  /// the point is snapped or kept). Trade-off: an object leaving in front of a moving camera goes one
-  /// update later; on 7-Scenes 0-249 at 2 cm false removal fell 1.6% -> 0.8% (perf/RESULTS.md
-  /// section 51). Fixed cameras are unchanged.
+  /// removes the point only if the update before saw it through as well, or if no-return evidence
+  /// follows it in the next update (until then the point is snapped or kept). Trade-off: an object
+  /// leaving in front of a moving camera goes one update later; on 7-Scenes 0-249 at 2 cm false
+  /// removal fell 1.6% -> 0.8% (perf/RESULTS.md section 51). Fixed cameras are unchanged.
   double removal_immediate_gap_m = 0.08;
   /// No-return clearing: a map point whose whole pixel neighbourhood returned nothing (open space
   /// beyond range), within this depth of the camera, in no_return_clear_frames consecutive updates,

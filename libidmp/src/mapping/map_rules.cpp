@@ -131,8 +131,9 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       if (e.kind == detail::Evidence::SeenThrough) {
         // A camera that moved since the point was last on or near a surface sees it under another pose
         // error than then: one view seen through is no proof (a single update of it made 70% of the
-        // 7-Scenes false removals, RESULTS section 51). It counts after seen-through or no-return evidence
-        // in the update before; until then the point is only snapped (near a surface) or kept.
+        // 7-Scenes false removals, RESULTS section 51). It counts after seen-through evidence in the update
+        // before (no-return evidence before does not count); until then the point is only snapped (near a
+        // surface) or kept.
         if (!through_before && !still_c()) {
           held = true;
           continue;

@@ -40,8 +40,9 @@ CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W,
 
 /// A point's removal vote byte (PointCounters::clear_votes): the low 7 bits count the consecutive updates
 /// with no-return evidence (saturating at kStreakMax), the top bit records that the update before saw the
-/// point's space through. A moving camera's seen-through evidence removes a point only when it follows
-/// seen-through or no-return evidence of the update before (map_rules.cpp).
+/// point's space through. A moving camera's seen-through evidence removes a point only when the update
+/// before saw it through as well; no-return evidence after a seen-through update removes it too
+/// (map_rules.cpp).
 struct ClearVotes {
   static constexpr std::uint8_t kThroughBit = 0x80, kStreakMax = 0x7f;
   static int streak(std::uint8_t v) { return v & kStreakMax; }
