@@ -38,6 +38,16 @@ constexpr double kMinShift = 0.3, kMaxShift = 6.0;
 // tolerances (1 mm, 0.05 deg at the defaults): the pose error then is the same in both views.
 constexpr double kStillShare = 0.1;
 
+// A moving camera that sees a point's space through, with a current surface within this many pose
+// reaches (removal_pose_tolerance_m + z * removal_pose_tolerance_rad) of the point, may be seeing a static
+// surface displaced by its pose and depth error. When the point is settled (fused in at least
+// kSettledFusions updates) or the view's residual pose error is measured (a trusted view correction),
+// that evidence does not count: the point is neither snapped nor removed. Snapping it gave its voxel up
+// for good (on 7-Scenes 0-249 at 2 cm, 6.0% of the union voxels; perf/RESULTS.md sections 52, 55).
+// A fresh point of an exactly posed view is still snapped: in simulation those are noise tails.
+constexpr double kDisplacedPoseReaches = 2.0;
+constexpr int kSettledFusions = 2;
+
 std::vector<ViewCorrection> view_corrections(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                              const ViewPoints& view) {
   // Map points within the immediate gap of a current surface take part; residuals are weighed on the
@@ -128,6 +138,9 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       }
       const double tol_m = cfg.removal_pose_tolerance_m, tol_rad = cfg.removal_pose_tolerance_rad;
       auto still_c = [&] { return !poses.moved(c, since_before, kStillShare * tol_m, kStillShare * tol_rad); };
+      if (e.kind == detail::Evidence::SeenThrough && d[i] <= kDisplacedPoseReaches * (tol_m + z * tol_rad) &&
+          (pc.observations[ids[i]] >= kSettledFusions || corr[c].valid) && !still_c())
+        continue;  // possibly the point's own surface, displaced by the pose error (above)
       if (e.kind == detail::Evidence::SeenThrough) {
         // A camera that moved since the point was last on or near a surface sees it under another pose
         // error than then: one view seen through is no proof (a single update of it made 70% of the
