@@ -97,10 +97,16 @@ void PointStore::attach(PointId id) {
   if (move_tol2_ > 0.0) fit_W_[id] = s.p_W;  // fitted where it is now
   changed_.push_back(s.p_W);
   const CellKey leaf = leaf_of(s.p_W);
-  auto& bucket = leaves_[leaf];
+  // Points come in runs of one leaf (a frame's samples in voxel order): the run's bucket is looked
+  // up, and the leaf marked dirty, once.
+  if (!last_bucket_.p || leaf != last_leaf_) {
+    last_bucket_.p = &leaves_[leaf];
+    last_leaf_ = leaf;
+    dirty_.insert(leaf);
+  }
+  auto& bucket = *last_bucket_.p;
   s.index = static_cast<std::uint32_t>(bucket.size());
   bucket.push_back(id);
-  dirty_.insert(leaf);
 }
 
 void PointStore::detach(PointId id) {
@@ -114,7 +120,10 @@ void PointStore::detach(PointId id) {
   slot(last).index = s.index;
   bucket.pop_back();
   dirty_.insert(leaf);
-  if (bucket.empty()) leaves_.erase(it);
+  if (bucket.empty()) {
+    if (last_bucket_.p == &bucket) last_bucket_.p = nullptr;
+    leaves_.erase(it);
+  }
 }
 
 std::span<const PointId> PointStore::leaf_points(const CellKey& leaf) const {
@@ -126,6 +135,7 @@ std::span<const PointId> PointStore::leaf_points(const CellKey& leaf) const {
 std::vector<CellKey> PointStore::take_dirty() {
   std::vector<CellKey> out(dirty_.begin(), dirty_.end());
   dirty_.clear();
+  last_bucket_.p = nullptr;  // its leaf is no longer marked dirty
   std::sort(out.begin(), out.end());
   return out;
 }

@@ -103,6 +103,17 @@ class PointStore {
   LeafMap leaves_;
   std::unordered_set<CellKey, CellKeyHash> dirty_;
   std::vector<Eigen::Vector3d> changed_;
+  // The bucket of the last attach (a node of leaves_: stable until that leaf is erased), whose leaf
+  // is in dirty_; null when unknown.
+  // A copy or move forgets it (it would point into the source's map).
+  struct BucketCache {
+    std::vector<PointId>* p = nullptr;
+    BucketCache() = default;
+    BucketCache(const BucketCache&) {}
+    BucketCache& operator=(const BucketCache&) { p = nullptr; return *this; }
+  };
+  BucketCache last_bucket_;
+  CellKey last_leaf_{};
 };
 
 }  // namespace idmp
