@@ -142,7 +142,6 @@ void DistanceField::Impl::thin_leaf(const CellKey& key, detail::ThinnedLeaf& out
   out.normals_W.clear();
   for (std::size_t i = 0; i < c.size(); ++i)
     if (i == 0 || c[i].voxel != c[i - 1].voxel) out.points_W.push_back(c[i].p), out.normals_W.push_back(c[i].n);
-  out.set_runs();
 }
 
 RefitStats DistanceField::Impl::refit() {

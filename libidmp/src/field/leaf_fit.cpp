@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <limits>
-#include <atomic>
 
 #include "pair_sums.hpp"
 #include "snapshot_index.hpp"
@@ -42,25 +40,6 @@ inline double box_dist2(const Eigen::Vector3d& d, double half) {
   return ax * ax + ay * ay + az * az;
 }
 
-// Whether box_dist2(p - o, half) > r2 for every point p of run r of nb, from its bounding box: per
-// axis the box point nearest o gives the smallest |p - o| - half, and every rounded step of box_dist2
-// is monotone in it, so this bound is <= each point's own value. Skipping such a run drops only points
-// the gather would have dropped: the same points in the same order.
-inline bool run_out_of_reach(const ThinnedLeaf& nb, std::size_t r, const Eigen::Vector3d& o, double half, double r2) {
-  const Eigen::Vector3d nearest = o.cwiseMax(nb.run_lo[r].cast<double>()).cwiseMin(nb.run_hi[r].cast<double>());
-  return box_dist2(nearest - o, half) > r2;
-}
-// Calls f(q) for the index q of every point of nb not in a run out of reach, in order.
-template <class F>
-inline void for_runs_in_reach(const ThinnedLeaf& nb, const Eigen::Vector3d& o, double half, double r2, F&& f) {
-  const std::size_t n = nb.points_W.size();
-  for (std::size_t r = 0, q0 = 0; q0 < n; ++r, q0 += ThinnedLeaf::kRun) {
-    const std::size_t q1 = std::min(n, q0 + ThinnedLeaf::kRun);
-    if (run_out_of_reach(nb, r, o, half, r2)) continue;
-    for (std::size_t q = q0; q < q1; ++q) f(q);
-  }
-}
-
 std::size_t hood_points(const LeafHood& h) {
   std::size_t n = 0;
   for (const ThinnedLeaf* nb : h.nbs) n += nb->points_W.size();
@@ -77,23 +56,6 @@ void cut_sums(const KernelParams& kp, double reach, const SoA& a, const SoA& b, 
 }
 
 }  // namespace
-
-void ThinnedLeaf::set_runs() {
-  const std::size_t runs = (points_W.size() + kRun - 1) / kRun;
-  run_lo.resize(runs);
-  run_hi.resize(runs);
-  for (std::size_t r = 0; r < runs; ++r) {
-    const std::size_t q0 = r * kRun, q1 = std::min(points_W.size(), q0 + kRun);
-    Eigen::Vector3d lo = points_W[q0], hi = lo;
-    for (std::size_t q = q0 + 1; q < q1; ++q) lo = lo.cwiseMin(points_W[q]), hi = hi.cwiseMax(points_W[q]);
-    for (int a = 0; a < 3; ++a) {
-      float l = static_cast<float>(lo[a]), h = static_cast<float>(hi[a]);
-      if (static_cast<double>(l) > lo[a]) l = std::nextafter(l, -std::numeric_limits<float>::infinity());
-      if (static_cast<double>(h) < hi[a]) h = std::nextafter(h, std::numeric_limits<float>::infinity());
-      run_lo[r][a] = l, run_hi[r][a] = h;
-    }
-  }
-}
 
 void find_hood(const LeafFitContext& ctx, const CellKey& key, LeafHood& out) {
   out.nbs.clear();
@@ -121,10 +83,10 @@ void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood&
     all.put(p - o);
   }
   for (const ThinnedLeaf* nb : hood.nbs)
-    for_runs_in_reach(*nb, o, half, r2, [&](std::size_t q) {
-      const Eigen::Vector3d d = nb->points_W[q] - o;
+    for (const auto& p : nb->points_W) {
+      const Eigen::Vector3d d = p - o;
       all.put_if(box_dist2(d, half) <= r2, d);
-    });
+    }
   rs.assign(own.size(), ctx.kernel.noise_var);
   cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
 }
@@ -136,17 +98,13 @@ bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, const L
   // The same gather as fit_leaf's, so the j-th alpha is the j-th margin point's.
   std::size_t j = 0;
   double drift = 0.0;
-  bool more = false;  // more margin points than at the fit
   for (const ThinnedLeaf* nb : hood.nbs)
-    for_runs_in_reach(*nb, o, half, m2, [&](std::size_t q) {
-      if (more || box_dist2(nb->points_W[q] - o, half) > m2) return;
-      if (j >= leaf.fit_alpha_m.size()) {
-        more = true;
-        return;
-      }
+    for (std::size_t q = 0; q < nb->points_W.size(); ++q) {
+      if (box_dist2(nb->points_W[q] - o, half) > m2) continue;
+      if (j >= leaf.fit_alpha_m.size()) return false;
       drift += std::abs(static_cast<double>(static_cast<float>(1.0 / nb->rowsum[q])) - leaf.fit_alpha_m[j++]);
-    });
-  return !more && j == leaf.fit_alpha_m.size() && drift <= tol;
+    }
+  return j == leaf.fit_alpha_m.size() && drift <= tol;
 }
 
 std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
@@ -167,11 +125,11 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   if (rs_m.size() < cap) rs_m.resize(cap);
   for (const auto& p : own) own_L.put(p - m->origin_W);
   for (const ThinnedLeaf* nb : hood.nbs)
-    for_runs_in_reach(*nb, m->origin_W, half, m2, [&](std::size_t j) {
+    for (std::size_t j = 0; j < nb->points_W.size(); ++j) {
       const Eigen::Vector3d d = nb->points_W[j] - m->origin_W;
       rs_m[margin_L.size()] = nb->rowsum[j];
       margin_L.put_if(box_dist2(d, half) <= m2, d);
-    });
+    }
   for (std::size_t j = 0; j < margin_L.size(); ++j) margin_L.w[j] = static_cast<float>(1.0 / rs_m[j]);
   const auto n = static_cast<Eigen::Index>(own.size());
   thread_local std::vector<double> km;

@@ -18,12 +18,6 @@ struct ThinnedLeaf {
   /// The margin alphas (1 / rowsum of each margin point, in fit_leaf's order) the leaf's current model
   /// was fitted with: what a refit compares today's against.
   std::vector<float> fit_alpha_m;
-  /// Bounding boxes of the points in runs of kRun (thin_leaf sets them; the points are in voxel
-  /// order, x major, so a run is a thin slab): a gather skips the runs none of whose points is in reach.
-  /// Float, rounded outwards (each box holds its run), so they cost 3 bytes per point.
-  static constexpr std::size_t kRun = 8;
-  std::vector<Eigen::Vector3f> run_lo, run_hi;
-  void set_runs();
 };
 using ThinnedMap = std::unordered_map<CellKey, ThinnedLeaf, CellKeyHash>;
 
