@@ -212,11 +212,13 @@ RefitStats DistanceField::Impl::refit() {
   });
   std::vector<std::shared_ptr<const LeafModel>> fitted(keys.size());
   tbb::parallel_for(std::size_t(0), keys.size(), [&](std::size_t i) {
+    auto prev = models_.find(keys[i]);  // read-only (no writer in this loop)
     if (may_keep[i] && detail::margin_alphas_within(ctx, keys[i], hoods[i], kMarginAlphaTol)) {
-      fitted[i] = models_.at(keys[i]);
+      fitted[i] = prev->second;
       return;
     }
-    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr);
+    fitted[i] = detail::fit_leaf(ctx, keys[i], hoods[i], fit_slots[i] ? &fit_slots[i]->fit_alpha_m : nullptr,
+                                 prev == models_.end() ? nullptr : prev->second.get());
   });
   for (std::size_t i = 0; i < keys.size(); ++i) {
     if (fitted[i]) models_[keys[i]] = std::move(fitted[i]);

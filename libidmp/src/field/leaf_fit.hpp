@@ -51,8 +51,10 @@ void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood&
 /// Fits the leaf: (K_oo + s^2 I) alpha_o = 1 - K_om alpha_m with alpha_m = 1 / rowsum_m fixed.
 /// Needs the row sums of every margin point. Returns null for an empty leaf. alpha_m_out, when given,
 /// receives the alpha_m used.
+/// prev: the leaf's current model, if any; when the new model's float points equal its points, its
+/// block order is copied instead of split again (it depends on the points alone).
 std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
-                                          std::vector<float>* alpha_m_out = nullptr);
+                                          std::vector<float>* alpha_m_out = nullptr, const LeafModel* prev = nullptr);
 
 /// Whether the leaf's model may be kept: its own and margin points are the same as at its last fit (the
 /// caller knows that), and the margin alphas have moved by at most tol in sum (sum_j |d alpha_m_j|),
