@@ -273,6 +273,7 @@ ChompResult ChompPlanner::check(const FieldSnapshot& field) {
   r.worst_sphere = c.worst_sphere;
   r.self_collision = c.self_collision;
   r.static_collision = c.static_collision;
+  if (c.static_collision && checker_) r.static_obstacle = checker_->obstacle_label(c.static_obstacle);
   r.success = c.ok && c.min_clearance_m > bar;
   return r;
 }

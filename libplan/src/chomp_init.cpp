@@ -84,7 +84,7 @@ std::string chomp_failure_reason(const RobotModel& robot, const ChompResult& r, 
   if (r.self_collision) {
     os << "chomp: the trajectory self-collides (FCL link capsules)";
   } else if (r.static_collision) {
-    os << "chomp: the trajectory touches a known static obstacle";
+    os << "chomp: the trajectory touches " << (r.static_obstacle.empty() ? "a known static obstacle" : r.static_obstacle);
   } else {
     os << "chomp: ";
     if (r.worst_sphere >= 0)

@@ -88,8 +88,9 @@ double capsule_distance_analytic(const LinkCapsule& a, const Eigen::Isometry3d& 
 CollisionChecker::CollisionChecker(RobotModel robot, std::vector<StaticObstacle> obstacles)
     : robot_(std::move(robot)), obstacles_(std::move(obstacles)) {
   for (const StaticObstacle& o : obstacles_)
-    if (!o.geometry) throw InvalidInput("static obstacle without geometry");
-  for (StaticObstacle& o : obstacles_) o.geometry->computeLocalAABB();
+    if (!o.geometry == !o.voxels) throw InvalidInput("static obstacle needs exactly one of geometry and voxels");
+  for (StaticObstacle& o : obstacles_)
+    if (o.geometry) o.geometry->computeLocalAABB();
 }
 
 double CollisionChecker::self_distance(const Kinematics& k) const {
@@ -114,8 +115,9 @@ bool CollisionChecker::self_collision(const Kinematics& k) const {
   return false;
 }
 
-double CollisionChecker::static_clearance(const Eigen::Matrix3Xd& centers_W) const {
+double CollisionChecker::static_clearance(const Eigen::Matrix3Xd& centers_W, int* closest) const {
   double best = std::numeric_limits<double>::infinity();
+  if (closest) *closest = -1;
   const auto& spheres = robot_.spheres();
   const std::vector<bool>& checked = robot_.checked_mask();
   for (Eigen::Index s = 0; s < centers_W.cols(); ++s) {
@@ -123,9 +125,22 @@ double CollisionChecker::static_clearance(const Eigen::Matrix3Xd& centers_W) con
     const fcl::Sphered ball(spheres[static_cast<std::size_t>(s)].radius_m);
     fcl::Transform3d T = fcl::Transform3d::Identity();
     T.translation() = centers_W.col(s);
-    for (const StaticObstacle& o : obstacles_) best = std::min(best, signed_distance(&ball, T, o.geometry.get(), o.T_W_O));
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+      const StaticObstacle& o = obstacles_[i];
+      const double r = spheres[static_cast<std::size_t>(s)].radius_m;
+      const double d = o.voxels ? o.voxels->distance(o.T_W_O.inverse() * Eigen::Vector3d(centers_W.col(s)), r + kVoxelExactClearance_m) - r
+                                : signed_distance(&ball, T, o.geometry.get(), o.T_W_O);
+      if (closest && (d < best || *closest < 0)) *closest = static_cast<int>(i);
+      best = std::min(best, d);
+    }
   }
   return best;
+}
+
+std::string CollisionChecker::obstacle_label(int i) const {
+  if (i < 0 || i >= static_cast<int>(obstacles_.size()) || obstacles_[static_cast<std::size_t>(i)].name.empty())
+    return "a known static obstacle";
+  return obstacles_[static_cast<std::size_t>(i)].name;
 }
 
 bool CollisionChecker::in_collision(const Eigen::VectorXd& q_rad, double margin_m) const {

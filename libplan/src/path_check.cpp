@@ -24,11 +24,12 @@ PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const 
       if (c < out.min_clearance_m) out.min_clearance_m = c, out.worst_sphere = s;
       const double self = checker ? checker->self_distance(b.kinematics[static_cast<std::size_t>(k)])
                                   : std::numeric_limits<double>::infinity();
+      int which = -1;
       const double stat = checker && !checker->obstacles().empty()
-                              ? checker->static_clearance(b.centers_W.middleCols(static_cast<Eigen::Index>(k) * S, S))
+                              ? checker->static_clearance(b.centers_W.middleCols(static_cast<Eigen::Index>(k) * S, S), &which)
                               : std::numeric_limits<double>::infinity();
       out.self_collision = out.self_collision || !(self > 0);
-      out.static_collision = out.static_collision || !(stat > 0);
+      if (!(stat > 0) && !out.static_collision) out.static_collision = true, out.static_obstacle = which;
       if (field_c) field_c->push_back(c), self_c->push_back(self), static_c->push_back(stat);
     }
   };

@@ -17,6 +17,7 @@ struct PathCheck {
   double min_clearance_m = 0;  ///< smallest field clearance of a checked sphere over the visited states
   int worst_sphere = -1;
   bool self_collision = false, static_collision = false;
+  int static_obstacle = -1;  ///< with static_collision: the first obstacle found in contact
   int refined_states = 0;
 };
 /// A refined state whose bound from the two coarse states around it is above floor_m (field; self and

@@ -126,9 +126,10 @@ std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& fie
     if (checker.self_collision(b.kinematics[static_cast<std::size_t>(k)]))
       return std::string(names[k]) + " in self-collision (FCL link capsules)";
     if (!checker.obstacles().empty()) {
-      const double sc = checker.static_clearance(b.centers_W.middleCols(k * robot.num_spheres(), robot.num_spheres()));
+      int which = -1;
+      const double sc = checker.static_clearance(b.centers_W.middleCols(k * robot.num_spheres(), robot.num_spheres()), &which);
       if (!(sc > 0)) {
-        os << names[k] << " in contact with a static obstacle: clearance " << std::fixed << sc << " m";
+        os << names[k] << " in contact with " << checker.obstacle_label(which) << ": clearance " << std::fixed << sc << " m";
         return os.str();
       }
     }

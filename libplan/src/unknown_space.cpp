@@ -1,11 +1,7 @@
 // Unobserved space as a static obstacle (see idmp/plan/unknown_space.hpp).
 #include "idmp/plan/unknown_space.hpp"
 
-#include <fcl/geometry/bvh/BVH_model.h>
-#include <fcl/math/bv/OBBRSS.h>
-
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -75,36 +71,15 @@ double reach_bound_m(const RobotModel& robot) {
 std::vector<StaticObstacle> unobserved_obstacles(const RobotModel& robot, const ObservedSnapshot& observed,
                                                  const Eigen::VectorXd& start_rad) {
   const UnseenGrid g = unseen_grid(robot, observed, start_rad);
-  // The faces between unseen and seen (or start-exempt) voxels, as one triangle mesh under FCL's BVH: a
-  // sphere costs a few bounding-volume tests near it (749 merged solid boxes in the simulated workcell
-  // made static_clearance 6 ms per configuration, an FCL octree 5.5 ms). Faces towards the outside of
-  // the reach box are left out: no sphere gets there.
-  static const std::array<std::array<int, 3>, 6> kDirs = {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}};
-  auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-  model->beginModel();
-  std::size_t faces = 0;
-  for (int z = 0; z < g.nz; ++z)
-    for (int y = 0; y < g.ny; ++y)
-      for (int x = 0; x < g.nx; ++x) {
-        if (!g.occ[g.at(x, y, z)]) continue;
-        for (const auto& d : kDirs) {
-          const int X = x + d[0], Y = y + d[1], Z = z + d[2];
-          if (!g.inside(X, Y, Z) || g.occ[g.at(X, Y, Z)]) continue;
-          // The face's corners: the shared plane at the side of d, spanned by the two other axes.
-          const int axis = d[0] ? 0 : d[1] ? 1 : 2, u = (axis + 1) % 3, w = (axis + 2) % 3;
-          Eigen::Vector3d o = g.corner(x, y, z);
-          if (d[axis] > 0) o[axis] += g.v;
-          Eigen::Vector3d eu = Eigen::Vector3d::Zero(), ew = Eigen::Vector3d::Zero();
-          eu[u] = g.v, ew[w] = g.v;
-          model->addTriangle(o, o + eu, o + eu + ew);
-          model->addTriangle(o, o + eu + ew, o + ew);
-          ++faces;
-        }
-      }
-  model->endModel();
-  if (faces == 0) return {};
+  // The unseen voxels as one solid voxel obstacle. (The surface between unseen and seen voxels as an FCL
+  // triangle mesh cost 2-5 ms per configuration, and a sphere wholly inside unseen space was "clear" of
+  // it; VoxelObstacle answers in microseconds and counts the inside as contact.)
+  std::vector<std::uint8_t> occ(g.occ.begin(), g.occ.end());
+  auto voxels = std::make_shared<const VoxelObstacle>(g.corner(0, 0, 0), g.v, g.nx, g.ny, g.nz, std::move(occ));
+  if (voxels->empty()) return {};
   StaticObstacle obstacle;
-  obstacle.geometry = model;
+  obstacle.voxels = std::move(voxels);
+  obstacle.name = kUnobservedObstacleName;
   return {obstacle};
 }
 

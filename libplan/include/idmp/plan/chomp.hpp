@@ -135,6 +135,7 @@ struct ChompResult {
   int worst_sphere = -1;         ///< sphere attaining min_clearance_m
   bool self_collision = false;
   bool static_collision = false;
+  std::string static_obstacle;   ///< with static_collision: which one (CollisionChecker::obstacle_label)
   int guesses_tried = 0;         ///< plan(): initial guesses optimised
   double obstacle_cost = 0, smoothness_cost = 0;
   std::string reason;            ///< empty on success, else one line: what stopped it

@@ -1,7 +1,7 @@
 #pragma once
 // Unobserved space as an obstacle (PlanRequest::unobserved_as_occupied): the voxels no camera has seen
-// (idmp/observed_space.hpp) within the robot's reach become one static obstacle, the surface between
-// unseen and seen space as an FCL mesh, checked by the CollisionChecker like any known geometry. So
+// (idmp/observed_space.hpp) within the robot's reach become one static obstacle, a solid VoxelObstacle,
+// checked by the CollisionChecker like any known geometry. So
 // every planner's endpoint diagnosis, validity checks and final path check (which certifies that no
 // sphere crosses a surface between checked states) refuse to enter unseen space; a goal inside it is
 // refused up front with its own reason. CHOMP and the reactive controller get no gradient from it:
@@ -26,9 +26,12 @@ inline constexpr double kStartPad_m = 0.02;
 /// DH offsets plus the farthest sphere extent in its link frame).
 double reach_bound_m(const RobotModel& robot);
 
-/// The unobserved voxels within the reach bound, minus those within kStartPad_m of a sphere at start_rad:
-/// the faces between them and seen space as one FCL triangle-mesh obstacle (none if every voxel there
-/// was seen). Throws InvalidInput for a start of the wrong size.
+/// The name of that obstacle in failure reasons.
+inline constexpr const char* kUnobservedObstacleName = "unobserved space (unobserved_as_occupied)";
+
+/// The unobserved voxels within the reach bound, minus those within kStartPad_m of a sphere at start_rad,
+/// as one solid voxel obstacle named kUnobservedObstacleName (none if every voxel there was seen).
+/// Throws InvalidInput for a start of the wrong size.
 std::vector<StaticObstacle> unobserved_obstacles(const RobotModel& robot, const ObservedSnapshot& observed,
                                                  const Eigen::VectorXd& start_rad);
 
