@@ -4,10 +4,13 @@
 // state, and FCL on the exact wall.
 #include <gtest/gtest.h>
 
+#include <ompl/util/Console.h>
+
 #include <random>
 
 #include "../libplan/src/chomp_seed.hpp"
 #include "idmp/plan/chomp.hpp"
+#include "idmp/plan/planner.hpp"
 #include "idmp/types.hpp"
 #include "support/plan_fixtures.hpp"
 #include "support/scenes.hpp"
@@ -190,4 +193,29 @@ TEST(PlanChompSeed, SeedSmoothingIterationsIsHonoured) {
   EXPECT_EQ(rs.iterations, 2);
   EXPECT_GT(fcl_clearance(m, cell.exact, pk.waypoints()), 0.0);
   EXPECT_GT(fcl_clearance(m, cell.exact, ps.waypoints()), 0.0);
+}
+
+TEST(PlanChompSeed, RrtConnectFallbackIsTheRequestsRrtConnect) {
+  // CHOMP's last fall-back is the RRTConnect call `--planner rrtconnect` makes, with the request's `ompl`
+  // keys and as much time: with OmplConfig{} (seed 1) and 1.5 s it gave up on requests RRTConnect solves.
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  EXPECT_GE(ChompConfig{}.ompl_seed_time_s, OmplConfig{}.solve_time_s);
+  const test::Ur5WallCell cell;
+  PlanRequest req;
+  req.start_rad = ur5_q(-0.9);
+  req.goal_rad = ur5_q(0.9);
+  req.chomp = straight_only();
+  req.chomp.roadmap_time_s = 0;      // the straight line fails in the wall; then RRTConnect
+  req.chomp.ompl_seed_time_s = 60;   // generous: the test is about which search runs, not about time
+  req.ompl.solve_time_s = 60;
+  req.ompl.seed = 7;                 // not the default: the fall-back must follow the request
+  req.planner = PlannerKind::RRTConnect;
+  const PlanResult rrt = idmp::plan::plan(cell.robot, *cell.field, req);
+  req.planner = PlannerKind::Chomp;
+  const PlanResult chomp = idmp::plan::plan(cell.robot, *cell.field, req);
+  ASSERT_TRUE(rrt.success) << rrt.reason;
+  ASSERT_TRUE(chomp.success) << chomp.reason;
+  ASSERT_EQ(chomp.q_rad.size(), rrt.q_rad.size());
+  for (std::size_t i = 0; i < rrt.q_rad.size(); ++i) EXPECT_LT((chomp.q_rad[i] - rrt.q_rad[i]).norm(), 1e-12) << i;
+  EXPECT_GT(fcl_clearance(cell.robot, cell.exact, chomp.q_rad), 0.0);
 }

@@ -173,7 +173,7 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
   }
   run_guesses(n_guesses);
   if (!best.success && cfg_.ompl_seed_time_s > 0 && used < cfg_.max_iterations) {
-    OmplConfig oc;
+    OmplConfig oc = fallback_ompl_ ? *fallback_ompl_ : OmplConfig{};
     oc.solve_time_s = cfg_.ompl_seed_time_s;
     run_seed(detail::solve_rrtconnect(robot_, field, checker_, start_rad, goal_rad, oc, cfg_.num_waypoints), false,
              cfg_.max_iterations - used, false);
@@ -188,6 +188,11 @@ ChompResult ChompPlanner::plan(const FieldSnapshot& field, const Eigen::VectorXd
   best.guesses_tried = tried;
   if (!best.success) best.reason = detail::chomp_failure_reason(robot_, best, cfg_);
   return best;
+}
+
+void ChompPlanner::set_fallback_ompl(const OmplConfig& ompl) {
+  ompl.validate();
+  fallback_ompl_ = std::make_shared<const OmplConfig>(ompl);
 }
 
 void ChompPlanner::set_polyline(const std::vector<Eigen::VectorXd>& vertices) {

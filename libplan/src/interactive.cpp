@@ -105,6 +105,7 @@ void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& che
     case PlannerKind::Chomp: {
       if (!chomp_) {
         chomp_ = std::make_unique<ChompPlanner>(robot_, req_.chomp, checker);
+        chomp_->set_fallback_ompl(req_.ompl);
         executed_.iterations += chomp_->plan(*field_, q_, req_.goal_rad).iterations;
       } else {
         executed_.iterations += chomp_->replan(*field_, req_.interactive.chomp_iterations_per_update).iterations;

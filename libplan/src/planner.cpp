@@ -171,6 +171,7 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
   switch (req.planner) {
     case PlannerKind::Chomp: {
       ChompPlanner chomp(robot, req.chomp, checker);
+      chomp.set_fallback_ompl(req.ompl);
       const ChompResult cr = chomp.plan(field, req.start_rad, req.goal_rad);
       r.iterations = cr.iterations;
       r.q_rad = chomp.waypoints();

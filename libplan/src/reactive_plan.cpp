@@ -19,6 +19,7 @@ std::vector<Eigen::VectorXd> guide_path(const RobotModel& robot, const FieldSnap
   if ((q - req.goal_rad).cwiseAbs().maxCoeff() < 1e-12) return {req.goal_rad};
   if (req.reactive_track_chomp) {
     ChompPlanner chomp(robot, req.chomp, checker);
+    chomp.set_fallback_ompl(req.ompl);
     chomp.plan(field, q, req.goal_rad);
     std::vector<Eigen::VectorXd> w = chomp.waypoints();
     w.erase(w.begin());  // q itself

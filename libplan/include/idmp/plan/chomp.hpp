@@ -12,6 +12,8 @@
 
 namespace idmp::plan {
 
+struct OmplConfig;  // planner.hpp: the RRTConnect settings of CHOMP's last fall-back
+
 /// CHOMP parameters. Defaults follow MoveIt's CHOMP where it has the parameter (eps, learning rate,
 /// smoothness weight, ridge factor, joint update limit, iterations after collision-free) and the IDMP
 /// paper's 110 waypoints. The obstacle term's workspace velocities use normalised time (the trajectory
@@ -81,9 +83,11 @@ struct ChompConfig {
   double roadmap_margin_m = 0.02;
   int roadmap_seed = 1;
   int roadmap_after_guesses = 1;
-  /// If the roadmap finds no path either: an RRTConnect path on the field (default OmplConfig, this
-  /// time limit) seeds the optimisation instead. 0 disables it.
-  double ompl_seed_time_s = 1.5;
+  /// If the roadmap finds no path either: an RRTConnect path on the field seeds the optimisation
+  /// instead (ChompPlanner::set_fallback_ompl's settings, the request's `ompl` keys in plan(); this
+  /// time limit). 0 disables it. The default is OmplConfig::solve_time_s's: with 1.5 s CHOMP gave up
+  /// on workcell_bench cell 18, which the same RRTConnect call solves in 2.2-5 s (perf/RESULTS.md section 57).
+  double ompl_seed_time_s = 5.0;
 
   void validate() const;  ///< throws InvalidInput naming the first bad field
 
@@ -165,6 +169,9 @@ class ChompPlanner {
   std::vector<Eigen::VectorXd> waypoints() const;
   const RobotModel& robot() const { return robot_; }
   const ChompConfig& config() const { return cfg_; }
+  /// The RRTConnect fall-back's settings (seed, range, margin...; its time limit stays
+  /// ChompConfig::ompl_seed_time_s). Default: OmplConfig{}.
+  void set_fallback_ompl(const OmplConfig& ompl);
 
  private:
   void evaluate(const FieldSnapshot& field);  // FK + one batch query of the current trajectory
@@ -179,6 +186,7 @@ class ChompPlanner {
   RobotModel robot_;
   ChompConfig cfg_;
   std::shared_ptr<const CollisionChecker> checker_;
+  std::shared_ptr<const OmplConfig> fallback_ompl_;  // null: OmplConfig{}
   Eigen::MatrixXd xi_;    // N x dof
   Eigen::MatrixXd Ainv_;  // (N-2) x (N-2), normalised so that its largest entry is 1
   SphereBatch batch_;
