@@ -31,7 +31,7 @@ int run_query_command(const std::vector<std::string>& args) {
                  "for every point\n";
   std::vector<std::uint8_t> observed(static_cast<std::size_t>(Q.cols()));
   map.observed->observed(Q, observed);
-  idmp::write_answer_csv(out, Q, d, g, v, sd, observed);
+  idmp::write_answer_csv(out, Q, d, g, v, sd, observed, true);
   std::cerr << "idmp query: " << Q.cols() << " points in " << us / 1000.0 << " ms ("
             << (Q.cols() ? us / static_cast<double>(Q.cols()) : 0.0) << " us/point), map of "
             << field->num_training_points() << " training points\n";

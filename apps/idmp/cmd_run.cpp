@@ -155,7 +155,7 @@ int run_run_command(const std::vector<std::string>& args) {
       report.query_points += static_cast<std::size_t>(queries->cols());
       std::vector<std::uint8_t> observed(static_cast<std::size_t>(queries->cols()));
       mapper.observed()->observed(*queries, observed);
-      idmp::write_answer_csv((fs::path(out_dir) / "queries" / frame_name(i)).string(), *queries, d, g, v, sd, observed);
+      idmp::write_answer_csv((fs::path(out_dir) / "queries" / frame_name(i)).string(), *queries, d, g, v, sd, observed, true);
     }
     progress.tick(st.train_points);
   }

@@ -107,27 +107,28 @@ void write_query_csv(const std::string& path, const PointsRef& points_W) {
 
 void write_answer_csv(const std::string& path, const PointsRef& P, std::span<const double> d,
                       std::span<const double> g, std::span<const double> var, std::span<const double> sd,
-                      std::span<const std::uint8_t> observed) {
+                      std::span<const std::uint8_t> observed, bool with_extras) {
   const auto n = static_cast<std::size_t>(P.cols());
   if (d.size() != n || g.size() != 3 * n || var.size() != n || (!sd.empty() && sd.size() != n) ||
-      (!observed.empty() && observed.size() != n))
+      (!observed.empty() && observed.size() != n) || (with_extras && (sd.size() != n || observed.size() != n)))
     throw InvalidInput("write_answer_csv '" + path + "': need N distances, 3N gradients and N variances (and N " +
                        "signed distances / observed flags if given) for N = " + std::to_string(n) + " points");
-  const int cols = sd.empty() ? 8 : 9;
+  const bool with_sd = with_extras || !sd.empty(), with_observed = with_extras || !observed.empty();
+  const int cols = with_sd ? 9 : 8;
   std::string s = "x,y,z,distance,gx,gy,gz,variance";
-  if (!sd.empty()) s += ",signed_distance";
-  if (!observed.empty()) s += ",observed";
+  if (with_sd) s += ",signed_distance";
+  if (with_observed) s += ",observed";
   s += '\n';
   s.reserve(s.size() + n * 140);
   for (std::size_t i = 0; i < n; ++i) {
     const double row[9] = {P(0, static_cast<Eigen::Index>(i)), P(1, static_cast<Eigen::Index>(i)),
                            P(2, static_cast<Eigen::Index>(i)), d[i], g[3 * i], g[3 * i + 1], g[3 * i + 2], var[i],
-                           sd.empty() ? 0.0 : sd[i]};
+                           with_sd ? sd[i] : 0.0};
     for (int k = 0; k < cols; ++k) {
       append_number(s, row[k]);
       s += k < cols - 1 ? ',' : '\n';
     }
-    if (!observed.empty()) {
+    if (with_observed) {
       s.back() = ',';
       s += observed[i] ? "1\n" : "0\n";
     }

@@ -21,11 +21,13 @@ void write_query_csv(const std::string& path, const PointsRef& points_W);
 /// `observed` (0/1, ObservedSnapshot) when given), one row per point in order.
 /// distance/variance hold N values, gradient 3N (x,y,z per point). Numbers are written in the shortest
 /// form that reads back exactly; an infinite distance (empty map) is written as `inf`.
+/// with_extras: both extra columns whatever the sizes (they must hold N values; N may be 0), so an
+/// empty query set still gets the 10-column header the CLI promises (docs/interfaces.md section 2).
 /// Throws InvalidInput on a size mismatch or an unwritable path.
 void write_answer_csv(const std::string& path, const PointsRef& points_W, std::span<const double> distance,
                       std::span<const double> gradient, std::span<const double> variance,
                       std::span<const double> signed_distance = {},
-                      std::span<const std::uint8_t> observed = {});
+                      std::span<const std::uint8_t> observed = {}, bool with_extras = false);
 
 /// One parsed answer file (for tests and tools).
 struct AnswerTable {
