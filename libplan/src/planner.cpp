@@ -126,9 +126,10 @@ std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& fie
     if (checker.self_collision(b.kinematics[static_cast<std::size_t>(k)]))
       return std::string(names[k]) + " in self-collision (FCL link capsules)";
     if (!checker.obstacles().empty()) {
-      const double sc = checker.static_clearance(b.centers_W.middleCols(k * robot.num_spheres(), robot.num_spheres()));
+      int which = -1;
+      const double sc = checker.static_clearance(b.centers_W.middleCols(k * robot.num_spheres(), robot.num_spheres()), &which);
       if (!(sc > 0)) {
-        os << names[k] << " in contact with a static obstacle: clearance " << std::fixed << sc << " m";
+        os << names[k] << " in contact with " << checker.obstacle_label(which) << ": clearance " << std::fixed << sc << " m";
         return os.str();
       }
     }
@@ -170,6 +171,7 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
   switch (req.planner) {
     case PlannerKind::Chomp: {
       ChompPlanner chomp(robot, req.chomp, checker);
+      chomp.set_fallback_ompl(req.ompl);
       const ChompResult cr = chomp.plan(field, req.start_rad, req.goal_rad);
       r.iterations = cr.iterations;
       r.q_rad = chomp.waypoints();
