@@ -95,8 +95,9 @@ void check_against_reference(const FieldConfig& cfg, unsigned seed) {
       continue;
     }
     if (!reference_decided(r)) continue;
-    ++checked;
     const RefTolerance t = reference_tolerance(r, cfg);
+    if (r.cap_gap <= t.d) continue;  // at the cap's switch the branch is not decided either
+    ++checked;
     EXPECT_NEAR(d[i], r.d, t.d) << "query " << i << " at " << q[i].transpose();
     worst_ratio = std::max(worst_ratio, std::abs(d[i] - r.d) / t.d);
     if (t.grad_checked) {

@@ -54,14 +54,21 @@ def test_gradient_matches_finite_differences(rng):
     c, r = np.zeros(3), 0.2
     f, _ = build(sphere_points(c, r, 0.02))
     q = band(rng, 200, -0.6, 0.6, 0.05, 0.3, lambda x: np.abs(np.linalg.norm(x, axis=1) - r))
-    _, g, _ = f.query(q, variance=False)
+    d0, g, _ = f.query(q, variance=False)
     h = 1e-4
     fd = np.empty_like(g)
+    smooth = np.ones(len(q), dtype=bool)
     for k in range(3):
         e = np.zeros(3)
         e[k] = h
-        fd[:, k] = (f.query(q + e, gradient=False, variance=False)[0] - f.query(q - e, gradient=False, variance=False)[0]) / (2 * h)
-    np.testing.assert_allclose(g, fd, atol=1e-3)
+        dp = f.query(q + e, gradient=False, variance=False)[0]
+        dm = f.query(q - e, gradient=False, variance=False)[0]
+        fd[:, k] = (dp - dm) / (2 * h)
+        # Beyond a few length scales the distance is capped at the nearest training point's, whose
+        # gradient turns at the points' Voronoi faces: a difference straddling one is no derivative.
+        smooth &= np.abs((dp - d0) - (d0 - dm)) / h < 1e-3
+    assert smooth.sum() >= 0.8 * len(q)
+    np.testing.assert_allclose(g[smooth], fd[smooth], atol=1e-3)
 
 
 def test_optional_outputs_are_none():

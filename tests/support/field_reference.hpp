@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "field/field_access.hpp"
+#include "field/snapshot_state.hpp"
 #include "idmp/field_snapshot.hpp"
 
 namespace idmp::test {
@@ -37,6 +38,7 @@ struct RefResult {
   double r0 = 0.0;         ///< nearest training point distance
   double r1_other_leaf = std::numeric_limits<double>::infinity();  ///< nearest point of another leaf
   std::size_t nearest_leaf = 0;
+  double cap_gap = std::numeric_limits<double>::infinity();  ///< |log-GP d - the cap|: the branch is decided when large
 };
 
 /// Float unit round-off, and the relative error of the float exp and the products of one term.
@@ -69,9 +71,10 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
   const double l = cfg.length_scale_m, c = std::log(1.0 / cfg.truncation_tol);
   RefResult r;
   r.r0 = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d p0 = x;
   for (const auto& p : pts) {
     const double rj = (x - p.p_W).norm();
-    if (rj < r.r0) r.r0 = rj, r.nearest_leaf = p.leaf;
+    if (rj < r.r0) r.r0 = rj, r.nearest_leaf = p.leaf, p0 = p.p_W;
   }
   for (const auto& p : pts)
     if (p.leaf != r.nearest_leaf) r.r1_other_leaf = std::min(r.r1_other_leaf, (x - p.p_W).norm());
@@ -118,6 +121,13 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
     const double u = matern_u_bisect(u0 - std::log(r.S));
     r.d = u * l / std::sqrt(3.0);
     if (u > 0.0) r.grad = -(std::sqrt(3.0) / l) * (1.0 + u) / u * G / r.S;  // dU/dc = (1 + U) / U
+  }
+  // The cap at the nearest training point: max(r0, 2 T - r0), reached fully from T on.
+  const double T = detail::SnapshotState::kCapFromLengthScales * l, cap = std::max(r.r0, 2.0 * T - r.r0);
+  r.cap_gap = std::abs(r.d - cap);
+  if (r.r0 > 0.0 && r.d > cap) {
+    r.d = cap;
+    r.grad = (r.r0 >= T ? 1.0 : -1.0) * (x - p0) / r.r0;
   }
   return r;
 }

@@ -29,9 +29,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 constexpr double kMarginAlphaTol = 1e-4;
 int leaf_cells(const FieldConfig& c) { return std::max(1, static_cast<int>(std::lround(c.leaf_size_m / c.min_spacing_m))); }
 std::shared_ptr<const FieldSnapshot> make_snapshot(const FieldConfig& cfg, std::vector<std::shared_ptr<const LeafModel>> leaves,
-                                                   const detail::FieldMemory& mem) {
-  return std::make_shared<const FieldSnapshot>(
-      std::make_shared<const detail::SnapshotState>(cfg, std::move(leaves), mem.indexes));
+                                                   const detail::FieldMemory& mem, bool cap_at_nearest) {
+  auto state = std::make_shared<detail::SnapshotState>(cfg, std::move(leaves), mem.indexes);
+  state->cap_at_nearest = cap_at_nearest;
+  return std::make_shared<const FieldSnapshot>(std::shared_ptr<const detail::SnapshotState>(std::move(state)));
 }
 }  // namespace
 
@@ -55,6 +56,7 @@ struct DistanceField::Impl {
   std::shared_ptr<const FieldSnapshot> snapshot_;
   std::vector<std::uint32_t> cand_grid_;  // refit's scratch (nearest_per_leaf), kept for its capacity
   detail::FieldMemory memory_;  // shared with the snapshots and leaf GPs (field_memory.hpp)
+  bool cap_at_nearest_ = true;  // SnapshotState::cap_at_nearest of the snapshots it publishes
 };
 
 DistanceField::Impl::Impl(const FieldConfig& cfg)
@@ -62,7 +64,7 @@ DistanceField::Impl::Impl(const FieldConfig& cfg)
   // Row sums reach kernel values down to 1e-4 (SE: 4.3 l; Matern decays slower: 7.3 l).
   reach_m_ = (cfg_.kernel == KernelType::SquaredExponential ? std::sqrt(2.0 * std::log(1e4)) : 7.3) * cfg_.length_scale_m;
   margin_leaves_ = std::max(1, static_cast<int>(std::ceil((cfg_.margin_m + reach_m_) / store_.leaf_size_m())));
-  std::atomic_store(&snapshot_, make_snapshot(cfg_, {}, memory_));
+  std::atomic_store(&snapshot_, make_snapshot(cfg_, {}, memory_, cap_at_nearest_));
 }
 
 std::vector<PointId> DistanceField::Impl::insert(const PointsRef& points_W) {
@@ -232,7 +234,7 @@ RefitStats DistanceField::Impl::refit() {
   for (const auto& kv : models_) all.push_back(kv.second);
   // Deterministic leaf order keeps the BVH, and so every query, independent of hash-map history.
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a->key < b->key; });
-  auto snap = make_snapshot(cfg_, std::move(all), memory_);
+  auto snap = make_snapshot(cfg_, std::move(all), memory_, cap_at_nearest_);
   st.train_points = snap->num_training_points();
   std::atomic_store(&snapshot_, std::shared_ptr<const FieldSnapshot>(std::move(snap)));
   st.index_ms = ms_since(t0);
@@ -258,5 +260,6 @@ const FieldConfig& DistanceField::config() const { return impl_->cfg_; }
 const PointStore& detail::FieldAccess::store(const DistanceField& f) { return f.impl_->store_; }
 const detail::FieldMemory& detail::FieldAccess::memory(const DistanceField& f) { return f.impl_->memory_; }
 void detail::FieldAccess::share_memory(DistanceField& f, const FieldMemory& from) { f.impl_->memory_ = from; }
+void detail::FieldAccess::uncap(DistanceField& f) { f.impl_->cap_at_nearest_ = false; }
 
 }  // namespace idmp

@@ -17,6 +17,10 @@ struct FieldAccess {
   /// (the mapper's Frustum Fields reuse the map's index storage). Call before f's first refit.
   static const FieldMemory& memory(const DistanceField& f);
   static void share_memory(DistanceField& f, const FieldMemory& from);
+  /// f's snapshots answer the raw log-GP distance, not capped at the nearest training point (see
+  /// SnapshotState::cap_at_nearest; the mapper's Frustum Fields, whose removal rules were tuned on it).
+  /// Call before f's first refit.
+  static void uncap(DistanceField& f);
   static const std::vector<std::shared_ptr<const LeafModel>>& leaves(const FieldSnapshot& s);
 };
 

@@ -174,6 +174,13 @@ double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eige
       g = gn > 0.0 ? Eigen::Vector3d(-G / gn) : Eigen::Vector3d::Zero();
     }
   }
+  // The cap max(r0, 2 T - r0) is continuous in x and equals r0 from T = kCapFromLengthScales l on.
+  const double from_m = kCapFromLengthScales * l;
+  if (cap_at_nearest && r0 > 0.0 && d > std::max(r0, 2.0 * from_m - r0)) {
+    const Eigen::Vector3d toward = -Eigen::Vector3d(acc.nearest_off[0], acc.nearest_off[1], acc.nearest_off[2]) / r0;
+    d = std::max(r0, 2.0 * from_m - r0);
+    g = r0 >= from_m ? toward : Eigen::Vector3d(-toward);
+  }
   if (grad) *grad = g;
   if (signed_d) *signed_d = acc.side < 0.0 ? -d : d;
   if (var) {

@@ -36,6 +36,16 @@ struct SnapshotState {
   // Every leaf's points in one block-padded SoA array under a wide BVH (query-side only).
   std::shared_ptr<const SnapshotIndex> index;
   std::size_t num_points = 0;
+  /// The answer never exceeds the distance to the nearest training point (distance and gradient then
+  /// are that point's). The log-GP distance sqrt(r0^2 - 2 l^2 ln S) exceeds r0 whenever the relative
+  /// kernel sum S < 1, which away from the surface is most queries (82% of the 7-Scenes grid at 2 cm),
+  /// and near thin or sparse structures, where alphas partly cancel, by up to cm with |grad| >> 1
+  /// (perf/RESULTS.md section 59). The cap is on the safe side and lowers every band's error.
+  bool cap_at_nearest = true;
+  /// Fully from this many length scales T from the nearest point on; nearer, the cap is 2 T - r0
+  /// (continuous, and far above the log-GP near the surface, whose smooth gradient CHOMP and the
+  /// reactive field descend).
+  static constexpr double kCapFromLengthScales = 3.0;
   Eigen::Vector3d box_min_W = Eigen::Vector3d::Zero(), box_max_W = Eigen::Vector3d::Zero();
 };
 

@@ -66,6 +66,7 @@ std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const Eige
   ff_cfg.refit_move_tol_m = 0.0;  // it never moves a point: no fitted positions to keep
   auto ff = std::make_unique<DistanceField>(ff_cfg);
   detail::FieldAccess::share_memory(*ff, detail::FieldAccess::memory(map));
+  detail::FieldAccess::uncap(*ff);  // the removal rules read its raw log-GP distance
   ff->insert(points_W);
   ff->refit();
   return ff;
