@@ -38,6 +38,17 @@ constexpr double kMinShift = 0.3, kMaxShift = 6.0;
 // tolerances (1 mm, 0.05 deg at the defaults): the pose error then is the same in both views.
 constexpr double kStillShare = 0.1;
 
+// A camera is fixed for a point when it has been still (above) for at least this many updates and since
+// the point was last on or near a surface: it sees the point under the same pose error as when it was
+// mapped, so its removal neighbourhood needs no pose tolerance (the point's own pixels, not the ~8 px
+// a pose error could move them by: beside a withdrawing arm that window held the arm itself, whose
+// pixels read as support, an occluder or a mixed neighbourhood), and a point that goes straight from
+// its surface to no return needs no extra update (that guards against a moving camera's view of a dark
+// patch). The longer window keeps a hand-held camera pausing for an update or two out: on 7-Scenes
+// 0-249 a still-only condition changed removals and coverage, this one does not (perf/RESULTS.md
+// section 58: arm_workcell's last-frame near-path RMSE 1.178 -> 0.917 cm).
+constexpr int kFixedUpdates = 8;
+
 // A moving camera that sees a point's space through, with a current surface within this many pose
 // reaches (removal_pose_tolerance_m + z * removal_pose_tolerance_rad) of the point, may be seeing a static
 // surface displaced by its pose and depth error. When the point is settled (fused in at least
@@ -89,6 +100,15 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
   const std::vector<ViewCorrection> corr = view_corrections(cfg, frames, view);
   const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
                                  cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
+  detail::RemovalParams rp_fixed = rp;  // a fixed camera's view: the same pose error as when mapped
+  rp_fixed.pose_tol_m = rp_fixed.pose_tol_rad = 0.0;
+  // fixed_since[c][a]: camera c has not moved (kStillShare) between a updates back and now; looked up
+  // once per camera here rather than per point.
+  std::vector<std::vector<char>> fixed_since(frames.size(), std::vector<char>(kSinceSurfaceUnknown + 1, 0));
+  for (std::size_t c = 0; c < frames.size(); ++c)
+    for (int a = kFixedUpdates; a <= kSinceSurfaceUnknown; ++a)
+      fixed_since[c][static_cast<std::size_t>(a)] =
+          !poses.moved(c, a, kStillShare * cfg.removal_pose_tolerance_m, kStillShare * cfg.removal_pose_tolerance_rad);
   const std::vector<PointId>& ids = view.ids;
   const std::vector<double>& d = view.d_m;
   std::vector<Action> act(ids.size(), Action::Keep);
@@ -115,6 +135,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     const bool through_before = ClearVotes::through_before(votes);
     bool through = false, held = false, immediate = false, no_return = false;
     int extra = cfg.no_return_moving_frames;  // the fewest more no-return updates a camera with evidence needs
+    bool unfixed_no_return = false;  // some camera with no-return evidence was not fixed (kFixedUpdates)
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const DepthFrame& f = frames[c];
       const double z = (p - f.T_W_C.translation()).norm();
@@ -125,8 +146,9 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       }
       bool near_surface = false;
       const Eigen::Vector3d g(view.grad[3 * i], view.grad[3 * i + 1], view.grad[3 * i + 2]);
-      const detail::CameraEvidence e = evidence_allowing_for_pose(f, p, rp, no_return_ok[c] != 0, corr[c], d[i], g,
-                                                                  std::max(cfg.eta_dyn_m, sigma3), near_surface);
+      const bool fixed = fixed_since[c][std::max<int>(since_before, kFixedUpdates)] != 0;
+      const detail::CameraEvidence e = evidence_allowing_for_pose(f, p, fixed ? rp_fixed : rp, no_return_ok[c] != 0, corr[c],
+                                                                  d[i], g, std::max(cfg.eta_dyn_m, sigma3), near_surface);
       if (near_surface) {  // within this camera's noise of a surface once its residual pose error is allowed for
         since = 0;
         continue;
@@ -163,6 +185,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       // Unless the camera has not moved since the point was last on or near a surface: the pose error is
       // the same in both views then (a fixed camera watching an arm withdraw: RESULTS section 49).
       const bool still = still_c();
+      unfixed_no_return = unfixed_no_return || !fixed;
       const double pose_reach = still ? 0.0 : tol_m + z * tol_rad;
       if (!(d[i] > cfg.eta_dyn_m + pose_reach)) continue;
       no_return = true;
@@ -179,7 +202,8 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // edge pixels dropping out) needs one more update of evidence than a point whose surface had
     // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
     // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
-    const bool straight_from_surface = since_before <= streak;  // no update between the surface and the streak
+    // A fixed camera pays nothing extra (kFixedUpdates).
+    const bool straight_from_surface = unfixed_no_return && since_before <= streak;  // no update between surface and streak
     const int needed = std::min(cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) + extra,
                                 static_cast<int>(ClearVotes::kStreakMax));
     // No-return evidence now after the space was seen through in the update before: two updates in a row
