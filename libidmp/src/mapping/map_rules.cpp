@@ -42,11 +42,10 @@ constexpr double kStillShare = 0.1;
 // the point was last on or near a surface: it sees the point under the same pose error as when it was
 // mapped, so its removal neighbourhood needs no pose tolerance (the point's own pixels, not the ~8 px
 // a pose error could move them by: beside a withdrawing arm that window held the arm itself, whose
-// pixels read as support, an occluder or a mixed neighbourhood), and a point that goes straight from
-// its surface to no return needs no extra update (that guards against a moving camera's view of a dark
-// patch). The longer window keeps a hand-held camera pausing for an update or two out: on 7-Scenes
-// 0-249 a still-only condition changed removals and coverage, this one does not (perf/RESULTS.md
-// section 58: arm_workcell's last-frame near-path RMSE 1.178 -> 0.917 cm).
+// pixels read as support, an occluder or a mixed neighbourhood). The longer window keeps a hand-held
+// camera pausing for an update or two out: on 7-Scenes 0-249 a still-only condition changed removals
+// and coverage, this one does not (perf/RESULTS.md section 58: arm_workcell's last-frame near-path RMSE
+// 1.178 -> 1.005 cm).
 constexpr int kFixedUpdates = 8;
 
 // A moving camera that sees a point's space through, with a current surface within this many pose
@@ -135,7 +134,6 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     const bool through_before = ClearVotes::through_before(votes);
     bool through = false, held = false, immediate = false, no_return = false;
     int extra = cfg.no_return_moving_frames;  // the fewest more no-return updates a camera with evidence needs
-    bool unfixed_no_return = false;  // some camera with no-return evidence was not fixed (kFixedUpdates)
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const DepthFrame& f = frames[c];
       const double z = (p - f.T_W_C.translation()).norm();
@@ -185,7 +183,6 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       // Unless the camera has not moved since the point was last on or near a surface: the pose error is
       // the same in both views then (a fixed camera watching an arm withdraw: RESULTS section 49).
       const bool still = still_c();
-      unfixed_no_return = unfixed_no_return || !fixed;
       const double pose_reach = still ? 0.0 : tol_m + z * tol_rad;
       if (!(d[i] > cfg.eta_dyn_m + pose_reach)) continue;
       no_return = true;
@@ -202,8 +199,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // edge pixels dropping out) needs one more update of evidence than a point whose surface had
     // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
     // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
-    // A fixed camera pays nothing extra (kFixedUpdates).
-    const bool straight_from_surface = unfixed_no_return && since_before <= streak;  // no update between surface and streak
+    const bool straight_from_surface = since_before <= streak;  // no update between the surface and the streak
     const int needed = std::min(cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) + extra,
                                 static_cast<int>(ClearVotes::kStreakMax));
     // No-return evidence now after the space was seen through in the update before: two updates in a row
