@@ -23,6 +23,7 @@
 #include "backproject.hpp"
 #include "idmp/mapper.hpp"
 #include "support/depth_room.hpp"
+#include "support/mapper_samples.hpp"
 
 using namespace idmp;
 
@@ -63,14 +64,10 @@ Mapped map_sweep(const MapperConfig& cfg) {
   Mapper m(cfg);
   for (const DepthFrame& f : sweep()) {
     const std::vector<DepthFrame> one{f};
-    const detail::FramePoints s = detail::backproject_downsample(
-        one, {kVoxel_m, cfg.pixel_stride, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0});
-    for (Eigen::Index j = 0; j < s.points_W.cols(); ++j) {
-      const Eigen::Vector3d c = s.points_W.col(j);
-      const double z = (c - f.T_W_C.translation()).norm();
+    test::for_each_mapper_sample(f, cfg, kVoxel_m, [&](const Eigen::Vector3d& c, double z) {
       auto [it, fresh] = out.observed.try_emplace(key_of(c, kVoxel_m), Observed{c});
       it->second.max_sigma3_m = std::max(it->second.max_sigma3_m, 3.0 * cfg.depth_noise_m_per_m2 * z * z);
-    }
+    });
     out.removed += m.update(one).removed;
   }
   out.train_W = m.training_points();

@@ -20,6 +20,7 @@
 #include "idmp/mapper.hpp"
 #include "support/depth_artefacts.hpp"
 #include "support/depth_room.hpp"
+#include "support/mapper_samples.hpp"
 
 using namespace idmp;
 
@@ -69,14 +70,10 @@ Outcome map_sweep(double blob_sigma_per_m2) {
   Mapper m(cfg);
   for (const DepthFrame& f : sweep(blob_sigma_per_m2)) {
     const std::vector<DepthFrame> one{f};
-    const detail::FramePoints s = detail::backproject_downsample(
-        one, {kVoxel_m, cfg.pixel_stride, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0});
-    for (Eigen::Index j = 0; j < s.points_W.cols(); ++j) {
-      const Eigen::Vector3d c = s.points_W.col(j);
-      const double z = (c - f.T_W_C.translation()).norm();
+    test::for_each_mapper_sample(f, cfg, kVoxel_m, [&](const Eigen::Vector3d& c, double z) {
       auto [it, fresh] = observed.try_emplace(key_of(c, kVoxel_m), Sampled{c});
       it->second.near = it->second.near && 3.0 * cfg.depth_noise_m_per_m2 * z * z < kVoxel_m;
-    }
+    });
     const auto st = m.update(one);
     out.inserted += st.inserted;
     out.removed += st.removed;
