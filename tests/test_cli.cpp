@@ -13,6 +13,8 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "support/cli_run.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -57,12 +59,7 @@ struct Cli : ::testing::Test {
     };
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(o), slurp(e)};
   }
-  static std::string first_line(const std::string& f) {
-    std::ifstream in(f);
-    std::string l;
-    std::getline(in, l);
-    return l;
-  }
+  static std::string first_line(const std::string& f) { return idmp::test::first_line(f); }
 };
 
 }  // namespace

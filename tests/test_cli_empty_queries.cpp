@@ -5,29 +5,23 @@
 #include <idmp/io/png.hpp>
 #include <idmp/io/points_io.hpp>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
+
+#include "support/cli_run.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 const std::string kBinary = IDMP_TEST_BINARY_DIR "/bin/idmp";
 const char* kHeader10 = "x,y,z,distance,gx,gy,gz,variance,signed_distance,observed";
-
-std::string first_line(const fs::path& f) {
-  std::ifstream in(f);
-  std::string l;
-  std::getline(in, l);
-  return l;
-}
 }  // namespace
 
 TEST(CliEmptyQueries, HeaderOnlyQueryFileGivesTheFullAnswerHeader) {
   ASSERT_TRUE(fs::exists(kBinary)) << kBinary;
-  const fs::path dir = fs::temp_directory_path() / ("idmp_test_cli_empty_q_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const idmp::test::TempDir tmp("cli_empty_q");
+  const fs::path& dir = tmp.path;
   fs::create_directories(dir / "seq" / "depth");
   std::ofstream(dir / "seq" / "intrinsics.json")
       << R"({"width": 40, "height": 30, "intrinsic_matrix": [30, 0, 0, 0, 30, 0, 19.5, 14.5, 1]})";
@@ -40,18 +34,15 @@ TEST(CliEmptyQueries, HeaderOnlyQueryFileGivesTheFullAnswerHeader) {
     }
   }
   std::ofstream(dir / "empty.csv") << "x,y,z\n";
-  auto run = [&](const std::string& args) {
-    return std::system((kBinary + " " + args + " >/dev/null 2>" + (dir / "err.txt").string()).c_str());
-  };
+  auto run = [&](const std::string& args) { return idmp::test::run_capturing_stderr(kBinary + " " + args, tmp / "err.txt"); };
   ASSERT_EQ(run("run " + (dir / "seq").string() + " --out " + (dir / "out").string() + " --queries " +
                 (dir / "empty.csv").string() + " --save-map " + (dir / "m.map").string() + " --threads 1 --quiet"),
             0);
-  EXPECT_EQ(first_line(dir / "out" / "queries" / "frame_000001.csv"), kHeader10);
+  EXPECT_EQ(idmp::test::first_line((dir / "out" / "queries" / "frame_000001.csv").string()), kHeader10);
   ASSERT_EQ(run("query " + (dir / "m.map").string() + " --queries " + (dir / "empty.csv").string() + " --out " +
                 (dir / "a.csv").string()),
             0);
-  EXPECT_EQ(first_line(dir / "a.csv"), kHeader10);
+  EXPECT_EQ(idmp::test::first_line(tmp / "a.csv"), kHeader10);
   const auto t = idmp::read_answer_csv((dir / "a.csv").string());
   EXPECT_EQ(t.distance.size(), 0u);
-  fs::remove_all(dir);
 }

@@ -21,6 +21,14 @@ inline int run_capturing_stderr(const std::string& command, const std::string& e
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+/// The first line of a text file (a CSV header), empty if unreadable.
+inline std::string first_line(const std::string& path) {
+  std::ifstream in(path);
+  std::string l;
+  std::getline(in, l);
+  return l;
+}
+
 inline nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
