@@ -105,8 +105,9 @@ int run_plan_command(const std::vector<std::string>& args) {
     const auto reader = SequenceReader::open(*a.get("seq"));
     Mapper mapper;
     InteractivePlanner loop(robot, req);
+    std::vector<DepthFrame> frames;  // reused across updates (SequenceReader::frame)
     for (std::size_t i = 0; i < reader->num_frames(); ++i) {
-      const std::vector<DepthFrame> frames = reader->frame(i);
+      reader->frame(i, frames);
       loop.update(mapper, frames);
     }
     // Keep going on the final map until the goal is reached (bounded).

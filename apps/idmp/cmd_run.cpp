@@ -138,9 +138,10 @@ int run_run_command(const std::vector<std::string>& args) {
   RunReport report;
   Progress progress(range.end - range.begin, a.has("quiet"));
   std::vector<double> d, g, v, sd;
+  std::vector<idmp::DepthFrame> frames;  // reused: its depth buffers are not faulted in again each frame
   for (std::size_t i = range.begin; i < range.end; ++i) {
     auto t0 = Clock::now();
-    const std::vector<idmp::DepthFrame> frames = reader->frame(i);
+    reader->frame(i, frames);
     const std::span<const idmp::RobotSphere> robot_W =
         robot ? robot->spheres_at(i) : std::span<const idmp::RobotSphere>{};
     report.load_ms.push_back(ms_since(t0));

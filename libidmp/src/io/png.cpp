@@ -25,9 +25,17 @@ struct Session {
   std::jmp_buf jump;
   char error[256] = {0};
   png_uint_32 width = 0, height = 0;
-  int bit_depth = 0, color_type = 0, channels = 0;
-  std::vector<png_byte> pixels;   // decoded or to-be-encoded rows, packed
+  int bit_depth = 0, color_type = 0, channels = 0, passes = 1;
+  std::size_t stride = 0;          // bytes per decoded row
+  png_structp png = nullptr;       // a read session between its two phases; released by ReadStructs
+  png_infop info = nullptr;
+  std::vector<png_byte> pixels;    // to-be-encoded rows, or decoded rows: one row, all for interlaced files
   std::vector<png_bytep> rows;
+};
+
+struct ReadStructs {  // releases a read session however its phases ended (outside any setjmp frame)
+  Session& s;
+  ~ReadStructs() { if (s.png) png_destroy_read_struct(&s.png, s.info ? &s.info : nullptr, nullptr); }
 };
 
 void on_error(png_structp png, png_const_charp msg) {
@@ -42,40 +50,57 @@ struct FileCloser {
   ~FileCloser() { if (f) std::fclose(f); }
 };
 
-// Returns false with s.error set on any libpng failure. Only trivially destructible locals here.
-bool decode(std::FILE* f, Session& s) {
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &s, on_error, on_warning);
-  if (!png) { std::snprintf(s.error, sizeof(s.error), "out of memory"); return false; }
-  png_infop info = png_create_info_struct(png);
-  if (!info) { png_destroy_read_struct(&png, nullptr, nullptr); std::snprintf(s.error, sizeof(s.error), "out of memory"); return false; }
-  if (setjmp(s.jump)) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    return false;
-  }
-  png_init_io(png, f);
-  png_set_user_limits(png, kMaxPngSide, kMaxPngSide);
-  png_read_info(png, info);
-  s.width = png_get_image_width(png, info);
-  s.height = png_get_image_height(png, info);
-  s.bit_depth = png_get_bit_depth(png, info);
-  s.color_type = png_get_color_type(png, info);
-  s.channels = png_get_channels(png, info);
+// The two read phases return false with s.error set on any libpng failure; only trivially
+// destructible locals here. The buffers are sized between them, outside any setjmp frame.
+bool read_header(std::FILE* f, Session& s) {
+  s.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &s, on_error, on_warning);
+  if (s.png) s.info = png_create_info_struct(s.png);
+  if (!s.png || !s.info) { std::snprintf(s.error, sizeof(s.error), "out of memory"); return false; }
+  if (setjmp(s.jump)) return false;
+  png_init_io(s.png, f);
+  png_set_user_limits(s.png, kMaxPngSide, kMaxPngSide);
+  png_read_info(s.png, s.info);
+  s.width = png_get_image_width(s.png, s.info);
+  s.height = png_get_image_height(s.png, s.info);
+  s.bit_depth = png_get_bit_depth(s.png, s.info);
+  s.color_type = png_get_color_type(s.png, s.info);
+  s.channels = png_get_channels(s.png, s.info);
   if (s.bit_depth != 16 || s.color_type != PNG_COLOR_TYPE_GRAY) {
     std::snprintf(s.error, sizeof(s.error), "not a 16-bit single-channel PNG (bit depth %d, color type %d)",
                   s.bit_depth, s.color_type);
-    png_destroy_read_struct(&png, &info, nullptr);
     return false;
   }
-  if (std::size_t{s.width} * s.height > kMaxImagePixels) png_error(png, "image too large");
-  png_set_interlace_handling(png);
-  png_read_update_info(png, info);
-  const std::size_t stride = png_get_rowbytes(png, info);
-  s.pixels.resize(stride * s.height);
-  s.rows.resize(s.height);
-  for (png_uint_32 y = 0; y < s.height; ++y) s.rows[y] = s.pixels.data() + y * stride;
-  png_read_image(png, s.rows.data());
-  png_read_end(png, nullptr);  // checks the trailing chunks: a truncated file fails here
-  png_destroy_read_struct(&png, &info, nullptr);
+  if (std::size_t{s.width} * s.height > kMaxImagePixels) png_error(s.png, "image too large");
+  s.passes = png_set_interlace_handling(s.png);
+  png_read_update_info(s.png, s.info);
+  s.stride = png_get_rowbytes(s.png, s.info);
+  return true;
+}
+
+// Big-endian 16-bit units -> metres; 0 and invalid_value are no return.
+void convert_row(const png_byte* row, png_uint_32 width, double inv_scale, std::uint16_t invalid_value,
+                 float* depth_m) {
+  for (png_uint_32 x = 0; x < width; ++x) {
+    const std::uint16_t v = static_cast<std::uint16_t>((row[2 * x] << 8) | row[2 * x + 1]);
+    depth_m[x] = (v == 0 || v == invalid_value) ? 0.0f : static_cast<float>(v * inv_scale);
+  }
+}
+
+// A non-interlaced file is decoded row by row through one row buffer, so no second copy of the
+// image is allocated (and faulted in) per frame; an interlaced one needs every row at once.
+bool read_rows(Session& s, double inv_scale, std::uint16_t invalid_value, float* depth_m) {
+  if (setjmp(s.jump)) return false;
+  if (s.passes == 1) {
+    for (png_uint_32 y = 0; y < s.height; ++y) {
+      png_read_row(s.png, s.pixels.data(), nullptr);
+      convert_row(s.pixels.data(), s.width, inv_scale, invalid_value, depth_m + std::size_t{y} * s.width);
+    }
+  } else {
+    png_read_image(s.png, s.rows.data());
+    for (png_uint_32 y = 0; y < s.height; ++y)
+      convert_row(s.rows[y], s.width, inv_scale, invalid_value, depth_m + std::size_t{y} * s.width);
+  }
+  png_read_end(s.png, nullptr);  // checks the trailing chunks: a truncated file fails here
   return true;
 }
 
@@ -150,7 +175,7 @@ PngSize read_png_size(const std::string& path) {
   return {static_cast<int>(w), static_cast<int>(hh)};
 }
 
-DepthImage read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value) {
+void read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value, DepthImage& out) {
   require_scale(depth_scale, path);
   FileCloser file{std::fopen(path.c_str(), "rb")};
   if (!file.f) throw InvalidInput("cannot read depth PNG '" + path + "': " + std::strerror(errno));
@@ -159,21 +184,23 @@ DepthImage read_depth_png(const std::string& path, double depth_scale, std::uint
     throw InvalidInput("depth PNG '" + path + "' is not a PNG file (bad signature)");
   std::rewind(file.f);
   Session s;
-  if (!decode(file.f, s)) throw InvalidInput("depth PNG '" + path + "' is corrupt or unsupported: " + s.error);
-
-  DepthImage img;
-  img.width = static_cast<int>(s.width);
-  img.height = static_cast<int>(s.height);
-  img.depth_m.resize(std::size_t{s.width} * s.height);
-  const double inv_scale = 1.0 / depth_scale;
-  for (png_uint_32 y = 0; y < s.height; ++y) {
-    const png_byte* row = s.rows[y];
-    for (png_uint_32 x = 0; x < s.width; ++x) {
-      const std::uint16_t v = static_cast<std::uint16_t>((row[2 * x] << 8) | row[2 * x + 1]);  // big endian
-      img.depth_m[std::size_t{y} * s.width + x] =
-          (v == 0 || v == invalid_value) ? 0.0f : static_cast<float>(v * inv_scale);
-    }
+  const ReadStructs release{s};
+  auto fail = [&] { return InvalidInput("depth PNG '" + path + "' is corrupt or unsupported: " + s.error); };
+  if (!read_header(file.f, s)) throw fail();
+  s.pixels.resize(s.passes == 1 ? s.stride : s.stride * s.height);
+  if (s.passes != 1) {
+    s.rows.resize(s.height);
+    for (png_uint_32 y = 0; y < s.height; ++y) s.rows[y] = s.pixels.data() + y * s.stride;
   }
+  out.width = static_cast<int>(s.width);
+  out.height = static_cast<int>(s.height);
+  out.depth_m.resize(std::size_t{s.width} * s.height);  // keeps the capacity of a reused image
+  if (!read_rows(s, 1.0 / depth_scale, invalid_value, out.depth_m.data())) throw fail();
+}
+
+DepthImage read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value) {
+  DepthImage img;
+  read_depth_png(path, depth_scale, invalid_value, img);
   return img;
 }
 

@@ -100,10 +100,16 @@ const Eigen::VectorXd& SequenceReader::joint_state(std::size_t i) const {
 }
 
 std::vector<DepthFrame> SequenceReader::frame(std::size_t i) const {
+  std::vector<DepthFrame> out;
+  frame(i, out);
+  return out;
+}
+
+void SequenceReader::frame(std::size_t i, std::vector<DepthFrame>& out) const {
   if (i >= num_frames())
     throw InvalidInput(dir_ + ": frame " + std::to_string(i) + " out of range (sequence has " +
                        std::to_string(num_frames()) + ")");
-  std::vector<DepthFrame> out(cameras_.size());
+  out.resize(cameras_.size());
   for (std::size_t c = 0; c < cameras_.size(); ++c) {
     const CameraTrack& cam = cameras_[c];
     DepthFrame& f = out[c];
@@ -116,11 +122,10 @@ std::vector<DepthFrame> SequenceReader::frame(std::size_t i) const {
            "depth image is " + std::to_string(size.width) + "x" + std::to_string(size.height) + " but " +
                cam.intrinsics_file + " says " + std::to_string(cam.intrinsics.width) + "x" +
                std::to_string(cam.intrinsics.height));
-    f.depth = read_depth_png(cam.depth_paths[i], cam.depth_scale, cam.invalid_value);
+    read_depth_png(cam.depth_paths[i], cam.depth_scale, cam.invalid_value, f.depth);
     if (f.depth.width != size.width || f.depth.height != size.height)  // the file changed under us
       fail(cam.depth_paths[i], 0, "", "depth image changed size while being read");
   }
-  return out;
 }
 
 }  // namespace idmp

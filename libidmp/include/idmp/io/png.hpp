@@ -39,6 +39,10 @@ PngSize read_png_size(const std::string& path);
 /// Throws InvalidInput with a one-line message naming the file if it is unreadable, not a 16-bit
 /// grayscale PNG, truncated or corrupt, or if depth_scale is not a positive finite number.
 DepthImage read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value = 0);
+/// The same into a caller-owned image whose pixel buffer is reused when it already has the capacity: a
+/// sequence read frame after frame then touches the same memory instead of faulting in a fresh
+/// megabyte per image (RESULTS section 61). On an error `out` holds unspecified pixels (it is scratch).
+void read_depth_png(const std::string& path, double depth_scale, std::uint16_t invalid_value, DepthImage& out);
 
 /// Writes depth in metres as a 16-bit grayscale PNG with value round(d * depth_scale). Invalid depths
 /// (0, negative, NaN, inf, or a value that does not fit in 1..65535) are written as 0.

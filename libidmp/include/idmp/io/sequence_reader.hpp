@@ -78,6 +78,9 @@ class SequenceReader {
   /// Loads update i: one DepthFrame per camera, in camera order. Throws InvalidInput if i is out of
   /// range or a depth PNG is unreadable or its size differs from the intrinsics.
   std::vector<DepthFrame> frame(std::size_t i) const;
+  /// The same into `out` (resized to one frame per camera), reusing its depth buffers: the form a loop
+  /// over the sequence should use. On an error `out` holds unspecified pixels.
+  void frame(std::size_t i, std::vector<DepthFrame>& out) const;
 
  private:
   std::string dir_;
