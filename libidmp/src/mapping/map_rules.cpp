@@ -48,6 +48,23 @@ constexpr double kStillShare = 0.1;
 // 1.178 -> 1.005 cm).
 constexpr int kFixedUpdates = 8;
 
+// Two rules for a fixed camera (above) and an object moving in front of it by about the noise band per
+// update (arm_workcell's arm, ~2 cm): its trailing layer stood between the object's old and new surface
+// for up to three updates (perf/RESULTS.md section 63).
+// - A point within the camera's noise of a current surface (eta_fuse_m < d <= max(eta_dyn_m, 3 sigma))
+//   whose own pixels see its space empty (seen through, or no return) and that no camera sees there is
+//   snapped onto that surface: it moves by less than the noise band and is never deleted, so a static
+//   point misjudged this way stays where the surface is. (Static points have their own pixels' reading
+//   within the noise of them: supported.)
+// - A fixed camera's no-return evidence at a point whose nearest current surface is within
+//   removal_immediate_gap_m and lies along the point's own normal (|n . grad| >= kAlongNormalCos) shows a
+//   surface that moved away from where the point is, not a surface that stopped returning: a dark or
+//   specular patch dropping out leaves its neighbours beside it in its own plane (the nearest current
+//   surface lies across the normal), and a whole object dropping out leaves no surface near. Such
+//   evidence does not take the extra "straight from surface" update (below); it still needs
+//   no_return_clear_frames updates in a row.
+constexpr double kAlongNormalCos = 0.5;
+
 // A moving camera that sees a point's space through, with a current surface within this many pose
 // reaches (removal_pose_tolerance_m + z * removal_pose_tolerance_rad) of the point, may be seeing a static
 // surface displaced by its pose and depth error. When the point is settled (fused in at least
@@ -95,7 +112,7 @@ CameraEvidence evidence_allowing_for_pose(const DepthFrame& f, const Eigen::Vect
 // the points it judges.
 std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                    std::span<const RobotSphere> robot_W, const std::vector<char>& no_return_ok,
-                                   const ViewPoints& view, PointCounters pc, const PoseLog& poses) {
+                                   const ViewPoints& view, PointCounters pc, const PoseLog& poses, const PointStore& store) {
   const std::vector<ViewCorrection> corr = view_corrections(cfg, frames, view);
   const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
                                  cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
@@ -132,19 +149,25 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // Removal needs positive evidence: the Frustum Field has no surface near the point, and a camera
     // saw its space empty (readings behind it, or no return at all) with no camera seeing it there.
     const bool through_before = ClearVotes::through_before(votes);
+    bool moved_off = false, near_empty = false, near_seen = false;  // the two fixed-camera rules above
     bool through = false, held = false, immediate = false, no_return = false;
     int extra = cfg.no_return_moving_frames;  // the fewest more no-return updates a camera with evidence needs
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const DepthFrame& f = frames[c];
       const double z = (p - f.T_W_C.translation()).norm();
       const double sigma3 = 3.0 * cfg.depth_noise_m_per_m2 * z * z;
+      const bool fixed = fixed_since[c][std::max<int>(since_before, kFixedUpdates)] != 0;
       if (!(d[i] > std::max(cfg.eta_dyn_m, sigma3))) {  // within this camera's noise of a surface
         since = 0;
+        if (fixed && d[i] > cfg.eta_fuse_m) {
+          const Evidence k = removal_evidence(f, p, rp_fixed, no_return_ok[c] != 0).kind;
+          near_seen = near_seen || k == Evidence::Supported;
+          near_empty = near_empty || k == Evidence::SeenThrough || k == Evidence::NoReturn;
+        }
         continue;
       }
       bool near_surface = false;
       const Eigen::Vector3d g(view.grad[3 * i], view.grad[3 * i + 1], view.grad[3 * i + 2]);
-      const bool fixed = fixed_since[c][std::max<int>(since_before, kFixedUpdates)] != 0;
       const detail::CameraEvidence e = evidence_allowing_for_pose(f, p, fixed ? rp_fixed : rp, no_return_ok[c] != 0, corr[c],
                                                                   d[i], g, std::max(cfg.eta_dyn_m, sigma3), near_surface);
       if (near_surface) {  // within this camera's noise of a surface once its residual pose error is allowed for
@@ -153,6 +176,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       }
       if (e.kind == detail::Evidence::Supported) {
         through = held = immediate = no_return = false;
+        near_seen = true;
         since = 0;
         break;
       }
@@ -186,6 +210,10 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       const double pose_reach = still ? 0.0 : tol_m + z * tol_rad;
       if (!(d[i] > cfg.eta_dyn_m + pose_reach)) continue;
       no_return = true;
+      if (fixed && d[i] <= cfg.removal_immediate_gap_m) {
+        const Eigen::Vector3d n = store.normal(ids[i]).cast<double>();  // zero when unknown: no waiver
+        moved_off = moved_off || (n.squaredNorm() > 0.25 && std::abs(n.dot(g)) >= kAlongNormalCos * n.norm() * g.norm());
+      }
       // A moving camera sees a static dark, specular or edge patch drop out from some viewpoints only, open
       // space from all: one more update per pose reach it moved since the point's last surface (at most
       // no_return_moving_frames), so a slowly moving camera pays little (RESULTS sections 49, 51).
@@ -199,7 +227,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // edge pixels dropping out) needs one more update of evidence than a point whose surface had
     // already left it: on 7-Scenes 44% of the no-return false removals went straight from surface to
     // two no-return updates; in arm_workcell almost no cleared arm point did (section 21).
-    const bool straight_from_surface = since_before <= streak;  // no update between the surface and the streak
+    const bool straight_from_surface = since_before <= streak && !moved_off;  // no update between the surface and the streak
     const int needed = std::min(cfg.no_return_clear_frames + (straight_from_surface ? 1 : 0) + extra,
                                 static_cast<int>(ClearVotes::kStreakMax));
     // No-return evidence now after the space was seen through in the update before: two updates in a row
@@ -208,6 +236,8 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     if (immediate || (no_return && !seen_through && (streak >= needed || confirmed))) act[i] = Action::Remove;
     else if (seen_through)
       act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : (through ? Action::Remove : Action::Keep);
+    else if (near_empty && !near_seen)
+      act[i] = Action::Snap;  // a fixed camera sees it trail a surface within the noise band (above)
   });
   return act;
 }
@@ -355,7 +385,7 @@ RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> 
   // Every point ages by one update; decide_actions resets the ones on or near a current surface.
   for (std::uint8_t& s : map.pc.since_surface) s = static_cast<std::uint8_t>(s + (s < kSinceSurfaceUnknown));
   map.poses.record(frames);
-  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc, map.poses);
+  const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc, map.poses, FieldAccess::store(map.field));
   RuleCounts counts = fuse_and_remove(cfg, view, act, map);
   std::vector<SampleMatch> matches;
   const std::vector<char> fresh = match_samples(cfg, frames, samples, map, matches);
