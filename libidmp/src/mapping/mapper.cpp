@@ -9,6 +9,7 @@
 #include <string>
 
 #include "backproject.hpp"
+#include "coverage_fill.hpp"
 #include "field/field_access.hpp"
 #include "frustum.hpp"
 #include "leaf_cull.hpp"
@@ -50,16 +51,26 @@ void validate_inputs(std::span<const DepthFrame> frames, std::span<const RobotSp
 }
 
 // 1. Current points, downsampled to the training resolution (readings on the robot dropped).
-// At a pixel stride above 1 the kept pixel of each block moves every update (phase).
+// At a pixel stride above 1 the kept pixel of each block moves every update (phase), and the voxels the
+// lattice missed get a sample from the pixels it skipped (coverage_fill.hpp): every observed surface
+// voxel is sampled, as at stride 1.
+// lattice_samples receives how many samples (the first ones) the lattice took: only those go into the
+// Frustum Field, so its cost and the removal evidence it gives stay those of the lattice; the fill's
+// samples (edges, thin parts, sparse noise layers) serve insertion and fusion (perf/RESULTS.md section 62:
+// the same 7-Scenes accuracy either way).
 detail::FramePoints current_points(const MapperConfig& cfg, std::span<const DepthFrame> frames,
-                                   std::span<const RobotSphere> robot_W, unsigned phase) {
-  return detail::backproject_downsample(frames, {cfg.field.resolution_m, cfg.pixel_stride, cfg.depth_edge_ratio,
-                                                 cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase});
+                                   std::span<const RobotSphere> robot_W, unsigned phase, Eigen::Index& lattice_samples) {
+  const detail::BackprojectParams bp{cfg.field.resolution_m, cfg.pixel_stride, cfg.depth_edge_ratio,
+                                     cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase};
+  detail::FramePoints samples = detail::backproject_downsample(frames, bp);
+  lattice_samples = samples.points_W.cols();
+  detail::add_unsampled_voxels(frames, bp, samples);
+  return samples;
 }
 
 // 2. The Frustum Field: a field of the current points only. Its snapshot index takes its arrays from
 // the map's recycler, so the per-frame index does not leave a hole in the heap every frame.
-std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const Eigen::Matrix3Xd& points_W,
+std::unique_ptr<DistanceField> frustum_field(const MapperConfig& cfg, const PointsRef& points_W,
                                              const DistanceField& map) {
   FieldConfig ff_cfg = cfg.field;
   ff_cfg.truncation_tol = cfg.frustum_truncation_tol;
@@ -208,7 +219,8 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   const auto t_start = Clock::now();
   auto t0 = t_start;
 
-  detail::FramePoints samples = current_points(cfg_, frames, robot_W, updates_++);
+  Eigen::Index lattice_samples = 0;
+  detail::FramePoints samples = current_points(cfg_, frames, robot_W, updates_++, lattice_samples);
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 
@@ -220,7 +232,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   tbb::parallel_invoke(
       [&] {
         auto t = Clock::now();
-        ff = frustum_field(cfg_, samples.points_W, field_);
+        ff = frustum_field(cfg_, samples.points_W.leftCols(lattice_samples), field_);
         st.ms_frustum_field = ms_since(t);
       },
       [&] {

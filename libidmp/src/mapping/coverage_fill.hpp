@@ -1,0 +1,22 @@
+#pragma once
+// The voxels a pixel stride above 1 misses. The strided lattice (backproject.cpp) samples a voxel only
+// when one of its kept pixels falls into it, so voxels that a frame hits with a few pixels only (object
+// edges and thin parts, grazing surfaces, the sparse outer layers of depth noise) go unobserved for as
+// long as the lattice keeps missing them: on 7-Scenes 0-249 at 5 cm (stride 3) 10% of the pixel union's
+// voxels were never sampled, and they are the outermost surface for a fifth of the queries 0.1-1 m away
+// (perf/RESULTS.md section 62). This pass visits the pixels the lattice skipped, with the same range,
+// flying-pixel and robot tests, and adds one sample for every voxel that no sample of the update holds
+// yet: the centroid of its pixels, without an orientation. The lattice's own samples are unchanged.
+#include <span>
+
+#include "backproject.hpp"
+
+namespace idmp::detail {
+
+/// Appends to samples (the back-projection of these frames with these params) one sample per voxel that
+/// valid, non-flying pixels off the stride lattice hit and no sample of samples lies in. Frames whose
+/// stride is 1 are skipped (their lattice is every pixel). The appended samples are in voxel-key order
+/// and do not depend on the thread count. Returns how many it appended.
+std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const BackprojectParams& bp, FramePoints& samples);
+
+}  // namespace idmp::detail
