@@ -57,6 +57,14 @@ std::vector<DepthFrame> views() {
 
 MapperConfig config() { return MapperConfig{}.at_resolution(kVoxel_m); }
 
+// With the noise model off the fill has no noise tails to tell apart (the depth itself stays noisy), so
+// its voxels are exactly those of stride 1.
+MapperConfig exact_config() {
+  MapperConfig cfg = config();
+  cfg.depth_noise_m_per_m2 = 0.0;
+  return cfg;
+}
+
 }  // namespace
 
 TEST(MapperCoverageCov14, AutoStrideIsAboveOneAtFiveCentimetres) {
@@ -67,7 +75,7 @@ TEST(MapperCoverageCov14, AutoStrideIsAboveOneAtFiveCentimetres) {
 TEST(MapperCoverageCov14, OneUpdateHoldsAPointInEveryVoxelThePixelsHit) {
   // A fresh map takes every sample of its first update as a point, so its voxels are exactly the
   // samples' voxels: with the fill, those of the stride-1 back-projection, none missing and none extra.
-  const MapperConfig cfg = config();
+  const MapperConfig cfg = exact_config();
   std::size_t total = 0;
   for (const DepthFrame& f : views()) {
     Mapper m(cfg);
@@ -89,7 +97,7 @@ TEST(MapperCoverageCov14, OneUpdateHoldsAPointInEveryVoxelThePixelsHit) {
 TEST(MapperCoverageCov14, TheLatticeAloneMissesVoxelsAndTheFillAddsExactlyThose) {
   // The lattice's samples stay as they were (bit for bit) and the fill adds one sample per missed
   // voxel, at every phase of the 3 x 3 block. Without the fill (the old code) the lattice misses some.
-  const MapperConfig cfg = config();
+  const MapperConfig cfg = exact_config();
   const std::vector<DepthFrame> frames = views();
   std::size_t missed_by_lattice = 0;
   for (unsigned phase = 0; phase < 9; ++phase) {
@@ -112,6 +120,27 @@ TEST(MapperCoverageCov14, TheLatticeAloneMissesVoxelsAndTheFillAddsExactlyThose)
   EXPECT_GT(missed_by_lattice, 500u);
 }
 
+TEST(MapperCoverageCov14, NoiseTailsOfSampledSurfacesAreNotFilled) {
+  // With the noise model on, a missed voxel that a sampled voxel explains within 3 sigma along the ray
+  // gets no sample: fewer samples than without the model, yet still some (edges, thin parts, the board).
+  const MapperConfig cfg = config();
+  std::size_t with_model = 0, without = 0;
+  for (const DepthFrame& f : views()) {
+    const std::vector<DepthFrame> one{f};
+    for (double noise : {cfg.depth_noise_m_per_m2, 0.0}) {
+      // The same lattice and flying-pixel tolerance in both (only the tail test reads the model here).
+      const detail::BackprojectParams bp{kVoxel_m, 0, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0};
+      detail::FramePoints s = detail::backproject_downsample(one, bp);
+      detail::BackprojectParams fill = bp;
+      fill.noise_m_per_m2 = noise;
+      (noise > 0 ? with_model : without) += detail::add_unsampled_voxels(one, fill, s);
+    }
+  }
+  std::printf("  fill samples: %zu with the noise model, %zu without\n", with_model, without);
+  EXPECT_GT(with_model, 100u);
+  EXPECT_LT(with_model, without * 9 / 10);
+}
+
 TEST(MapperCoverageCov14, StrideOneAddsNothing) {
   const MapperConfig cfg = config();
   const std::vector<DepthFrame> one{views()[0]};
@@ -123,11 +152,11 @@ TEST(MapperCoverageCov14, StrideOneAddsNothing) {
 }
 
 TEST(MapperCoverageCov14, AMovingCameraKeepsAPointInEveryNearVoxelItsPixelsHit) {
-  // Six views over one map (phases 0-5): at the end every voxel any view's pixels hit at stride 1 within
-  // a voxel of depth noise (3 sigma; beyond, the ray match lets a point of another voxel on the ray stand
-  // for it: test_mapper_coverage_cov12) holds a training point, up to the removal rule's snaps at depth
-  // edges (static room, exact poses).
-  const MapperConfig cfg = config();
+  // Six views over one map (phases 0-5), noise model off (exact_config): at the end every voxel any
+  // view's pixels hit at stride 1 within a voxel of depth noise (3 sigma of the true noise; beyond, the ray
+  // match may let a point of another voxel stand for it: test_mapper_coverage_cov12) holds a training
+  // point, up to the removal rule's snaps at depth edges (static room, exact poses).
+  const MapperConfig cfg = exact_config();
   Mapper m(cfg);
   std::set<Key> near, far;
   std::size_t removed = 0;
@@ -137,7 +166,7 @@ TEST(MapperCoverageCov14, AMovingCameraKeepsAPointInEveryNearVoxelItsPixelsHit) 
     MapperConfig c1 = cfg;
     c1.pixel_stride = 1;
     test::for_each_mapper_sample(f, c1, kVoxel_m, [&](const Eigen::Vector3d& c, double z) {
-      (3.0 * cfg.depth_noise_m_per_m2 * z * z < kVoxel_m ? near : far).insert(key_of(c));
+      (3.0 * config().depth_noise_m_per_m2 * z * z < kVoxel_m ? near : far).insert(key_of(c));
     });
   }
   for (const Key& k : far) near.erase(k);  // far in some view: the ray match may stand for it there

@@ -94,6 +94,21 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
       run = VoxelSum{};
     };
     int next_lattice = lattice_row ? j.du0 : W;  // the next lattice pixel of this row
+    // A pixel of a missed voxel with a sampled voxel within 3 sigma of depth noise along its ray (c + dz g,
+    // g = d c / d z) is a tail of that surface's noise, not an unobserved surface: in simulation such
+    // samples were points 1-2 cm off the true surfaces (perf/RESULTS.md section 62). Steps of half a voxel.
+    auto noise_tail = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& g, double z) {
+      const double reach = 3.0 * bp.noise_m_per_m2 * z * z, step = 0.5 / g.norm();
+      for (double dz = std::min(step, reach);; dz = std::min(dz + step, reach)) {
+        for (double sgn : {-1.0, 1.0}) {
+          const Eigen::Vector3d q = c + sgn * dz * g;
+          const std::uint64_t k = static_cast<std::uint64_t>(q.x()) << (2 * kAxisBits) |
+                                  static_cast<std::uint64_t>(q.y()) << kAxisBits | static_cast<std::uint64_t>(q.z());
+          if (sampled.contains(k)) return true;
+        }
+        if (!(dz < reach)) return false;
+      }
+    };
     for (int u = 0; u < W; ++u) {
       if (u == next_lattice) {  // the lattice's own pixel: sampled (or rejected) by the back-projection
         next_lattice += j.stride;
@@ -111,6 +126,7 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
         run_missing = !sampled.contains(voxel);
       }
       if (!run_missing) continue;
+      if (noise_tail(c, x * r0 + b, z)) continue;
       const double tol = bp.edge_ratio * z + edge_quad * z * z;
       if (smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, zmin, zmax).flying ||
           smoother(up[u], has_up, down[u], has_down, z, tol, zmin, zmax).flying)
