@@ -6,7 +6,9 @@
 // voxels were never sampled, and they are the outermost surface for a fifth of the queries 0.1-1 m away
 // (perf/RESULTS.md section 62). This pass visits the pixels the lattice skipped, with the same range,
 // flying-pixel and robot tests, and adds one sample for every voxel that no sample of the update holds
-// yet: the centroid of its pixels, without an orientation. The lattice's own samples are unchanged.
+// yet: the centroid of its pixels, without an orientation. A pixel with a sampled voxel within 3 sigma of
+// depth noise along its ray is that surface's noise tail and adds nothing (in simulation the tails were
+// points 1-2 cm off the true surfaces). The lattice's own samples are unchanged.
 #include <span>
 
 #include "backproject.hpp"
@@ -14,7 +16,8 @@
 namespace idmp::detail {
 
 /// Appends to samples (the back-projection of these frames with these params) one sample per voxel that
-/// valid, non-flying pixels off the stride lattice hit and no sample of samples lies in. Frames whose
+/// valid, non-flying pixels off the stride lattice hit, no sample of samples lies in, and no sampled voxel
+/// explains within 3 sigma (params.noise_m_per_m2) along the pixel's ray. Frames whose
 /// stride is 1 are skipped (their lattice is every pixel). The appended samples are in voxel-key order
 /// and do not depend on the thread count. Returns how many it appended.
 std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const BackprojectParams& bp, FramePoints& samples);
