@@ -4,6 +4,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "idmp/types.hpp"
 
@@ -149,6 +150,46 @@ Eigen::VectorXd ReactiveController::step(const FieldSnapshot& field, const Eigen
                                          double* min_clearance_m) const {
   const Eigen::VectorXd q = q_rad + cfg_.dt_s * velocity(field, q_rad, min_clearance_m);
   return q.cwiseMax(robot_.lower_rad()).cwiseMin(robot_.upper_rad());
+}
+
+std::string ReactiveController::blocking_term(const FieldSnapshot& field, const Eigen::VectorXd& q_rad) const {
+  SphereBatch b;
+  evaluate_spheres(robot_, field, {q_rad, goal_rad_}, false, b);
+  const int S = robot_.num_spheres();
+  std::ostringstream os;
+  os.precision(3);
+  os << std::fixed;
+  double best = 0;  // the row weight of the strongest repulsion, as in velocity()
+  for (int s = 0; s < S; ++s) {
+    const double c = b.clearance_m[static_cast<std::size_t>(s)];
+    const double w = cfg_.repulsion_weight * weight(c, b.clearance_m[static_cast<std::size_t>(S + s)], final_goal_);
+    if (w <= best) continue;
+    best = w;
+    os.str("");
+    os << "sphere " << s << " (link " << robot_.spheres()[static_cast<std::size_t>(s)].link << ") " << c << " m from the field surface";
+  }
+  for (std::size_t p = 0; p < self_pairs_.size(); ++p) {
+    const auto [a, c] = self_pairs_[p];
+    const double gap = (b.centers_W.col(a) - b.centers_W.col(c)).norm() - robot_.spheres()[static_cast<std::size_t>(a)].radius_m -
+                       robot_.spheres()[static_cast<std::size_t>(c)].radius_m;
+    const double infl = std::min(cfg_.self_influence_m, self_goal_gap_[p]), full = std::min(cfg_.self_full_repulsion_m, 0.5 * infl);
+    const double w = cfg_.self_repulsion_weight * std::clamp((infl - gap) / (infl - full), 0.0, 1.0);
+    if (w <= best) continue;
+    best = w;
+    os.str("");
+    os << "self-collision repulsion of spheres " << a << " and " << c << " (links " << robot_.spheres()[static_cast<std::size_t>(a)].link
+       << ", " << robot_.spheres()[static_cast<std::size_t>(c)].link << ") " << gap << " m apart";
+  }
+  for (int j = 0; j < robot_.dof(); ++j) {
+    const auto& jt = robot_.joints()[static_cast<std::size_t>(j)];
+    const double gap = std::min(q_rad[j] - jt.lower_rad, jt.upper_rad - q_rad[j]);
+    const double w = cfg_.joint_limit_weight * (1.0 - std::max(0.0, gap) / cfg_.joint_limit_margin_rad);
+    if (gap >= cfg_.joint_limit_margin_rad || w <= best) continue;
+    best = w;
+    os.str("");
+    os << "joint " << j << " " << gap << " rad from its limit";
+  }
+  return best > 0 ? os.str() : "no repulsion: the attraction terms disagree";
 }
 
 bool ReactiveController::reached(const Eigen::VectorXd& q_rad) const {

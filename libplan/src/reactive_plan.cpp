@@ -1,6 +1,7 @@
 // plan() with the reactive controller: closed-loop steps on the field, tracking a guide path (the
 // CHOMP plan, or a CHOMP initial guess's vertices) as a moving sub-goal; a re-planned guide when stuck.
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "idmp/plan/chomp.hpp"
@@ -10,28 +11,57 @@
 namespace idmp::plan::detail {
 namespace {
 
-// The guide from q to the goal: the CHOMP plan (kept even when CHOMP fails: its best trajectory still
-// leads around the obstacles it saw; the controller adapts every step), the best-ranked initial
-// guess's vertices, or just the goal.
-std::vector<Eigen::VectorXd> guide_path(const RobotModel& robot, const FieldSnapshot& field,
-                                        const std::shared_ptr<const CollisionChecker>& checker, const PlanRequest& req,
-                                        const Eigen::VectorXd& q) {
-  if ((q - req.goal_rad).cwiseAbs().maxCoeff() < 1e-12) return {req.goal_rad};
+// The guide from q to the goal and whether it is a verified plan (field clear at the check step, no
+// self or static contact): the CHOMP plan (kept even when CHOMP fails: its best trajectory still leads
+// around the obstacles it saw; the controller adapts every step), the best-ranked initial guess's
+// vertices, or just the goal.
+struct Guide {
+  std::vector<Eigen::VectorXd> points;  // q itself left out
+  bool verified = false;
+  std::string why_not;  // CHOMP's reason when it is not verified
+};
+
+Guide guide_path(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
+                 const PlanRequest& req, const Eigen::VectorXd& q) {
+  Guide g;
+  if ((q - req.goal_rad).cwiseAbs().maxCoeff() < 1e-12) {
+    g.points = {req.goal_rad};
+    return g;
+  }
   if (req.reactive_track_chomp) {
     ChompPlanner chomp(robot, req.chomp, checker);
     chomp.set_fallback_ompl(req.ompl);
-    chomp.plan(field, q, req.goal_rad);
-    std::vector<Eigen::VectorXd> w = chomp.waypoints();
-    w.erase(w.begin());  // q itself
-    return w;
+    const ChompResult cr = chomp.plan(field, q, req.goal_rad);
+    g.points = chomp.waypoints();
+    g.points.erase(g.points.begin());  // q itself
+    g.verified = cr.success;
+    g.why_not = cr.reason;
+    return g;
   }
   if (req.reactive_via_guess) {
     const auto guesses = chomp_initial_guesses(robot, q, req.goal_rad, req.chomp.initial_guesses);
     const auto order = rank_guesses(robot, field, checker.get(), guesses, req.chomp.guess_samples, req.chomp.target_clearance_m);
     const auto& best = guesses[static_cast<std::size_t>(order.front())];
-    return {best.begin() + 1, best.end()};
+    g.points.assign(best.begin() + 1, best.end());
+    return g;
   }
-  return {req.goal_rad};
+  g.points = {req.goal_rad};
+  return g;
+}
+
+// The states along q -> path at the controller's period: no joint moves more than dt_s times its
+// velocity limit from one to the next, so the stamps i * dt_s of plan() stay within the limits.
+std::vector<Eigen::VectorXd> at_period(const RobotModel& robot, const Eigen::VectorXd& q, const std::vector<Eigen::VectorXd>& path,
+                                       double dt_s) {
+  const Eigen::VectorXd step = dt_s * robot.max_velocity_rad_s();
+  std::vector<Eigen::VectorXd> out;
+  Eigen::VectorXd a = q;
+  for (const Eigen::VectorXd& b : path) {
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().cwiseQuotient(step).maxCoeff())));
+    for (int i = 1; i <= n; ++i) out.push_back(a + (b - a) * (static_cast<double>(i) / n));
+    a = b;
+  }
+  return out;
 }
 
 }  // namespace
@@ -79,13 +109,28 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
   Eigen::VectorXd q = req.start_rad;
   r.q_rad.push_back(q);
   TrackResult t;
+  std::string stuck_on, guide_why;  // the term that held the arm at the last stall; why its guide was not followed
+  Guide guide = guide_path(robot, field, checker, req, q);
   while (true) {
-    const std::vector<Eigen::VectorXd> guide = guide_path(robot, field, checker, req, q);
-    t = track_guide(field, ctl, guide, req.reactive_subgoal_tolerance_rad,
-                                      req.reactive_max_steps - r.iterations, req.reactive_stall_steps, q, r.q_rad);
+    t = track_guide(field, ctl, guide.points, req.reactive_subgoal_tolerance_rad, req.reactive_max_steps - r.iterations,
+                    req.reactive_stall_steps, q, r.q_rad);
     r.iterations += t.steps;
-    if (!t.stalled || r.replans >= req.reactive_max_replans) break;
+    if (!t.stalled) break;
+    stuck_on = ctl.blocking_term(field, q);
+    if (r.replans >= req.reactive_max_replans) break;
     ++r.replans;  // stuck: plan a new guide from where the arm is, on the field it now sees
+    guide = guide_path(robot, field, checker, req, q);
+    // A local minimum of the controller's terms (e.g. a self-collision pair that the guide passes closer
+    // than where the arm stands) is left along the verified guide itself: the arm follows the global plan
+    // from here, as CHOMP falls back to RRTConnect.
+    if (req.reactive_follow_guide_when_stuck && guide.verified) {
+      const std::vector<Eigen::VectorXd> path = at_period(robot, q, guide.points, req.reactive.dt_s);
+      r.q_rad.insert(r.q_rad.end(), path.begin(), path.end());
+      r.iterations += static_cast<int>(path.size());
+      q = r.q_rad.back();
+      break;
+    }
+    guide_why = guide.verified ? "" : guide.why_not;
   }
   ctl.set_goal(req.goal_rad);
   const bool reached = ctl.reached(q);
@@ -93,11 +138,12 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
     std::ostringstream os;
     os.precision(3);
     if (t.stalled)
-      os << "reactive: stuck (no progress in reactive_stall_steps = " << req.reactive_stall_steps << ") ";
+      os << "reactive: stuck (no progress in reactive_stall_steps = " << req.reactive_stall_steps << "; " << stuck_on << ") ";
     else
       os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out ";
     os << (q - req.goal_rad).cwiseAbs().maxCoeff() << " rad from the goal after " << r.iterations << " steps and "
        << r.replans << " guide re-plans (reactive_max_replans " << req.reactive_max_replans << ")";
+    if (!guide_why.empty()) os << "; the guide re-planned there was not collision-free (" << guide_why << ")";
     reason = os.str();
   }
   for (std::size_t i = 0; i < r.q_rad.size(); ++i) r.t_s.push_back(static_cast<double>(i) * req.reactive.dt_s);

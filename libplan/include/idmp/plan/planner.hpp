@@ -90,6 +90,12 @@ struct PlanRequest {
   /// current configuration (at most reactive_max_replans times; 0 steps: never).
   int reactive_stall_steps = 100;
   int reactive_max_replans = 2;
+  /// At a stall, when the guide re-planned from there is verified (CHOMP's success check: field clear,
+  /// no self or static contact), the arm follows that guide to the goal at its velocity limits instead
+  /// of tracking it with the controller, which would sit in the same local minimum (in the workcell
+  /// benchmark: a self-collision pair, tool against forearm, that the guide passes closer than where
+  /// the arm stands). Off: the re-planned guide is tracked like the first (the old behaviour).
+  bool reactive_follow_guide_when_stuck = true;
   std::vector<StaticObstacle> obstacles;  ///< known geometry, checked exactly with FCL
   /// Space no camera has seen counts as occupied (plan/unknown_space.hpp). On by default: unseen space
   /// behind a box or outside every view may hold anything. Applies in plan() when `observed` is given
@@ -107,6 +113,7 @@ struct PlanRequest {
     f("reactive_subgoal_tolerance_rad", reactive_subgoal_tolerance_rad);
     f("reactive_stall_steps", reactive_stall_steps);
     f("reactive_max_replans", reactive_max_replans);
+    f("reactive_follow_guide_when_stuck", reactive_follow_guide_when_stuck);
     f("unobserved_as_occupied", unobserved_as_occupied);
   }
 };

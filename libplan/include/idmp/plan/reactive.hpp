@@ -2,6 +2,7 @@
 // Reactive field controller (docs/method.md section 4): every collision sphere is a control point whose
 // desired velocity blends "away from the obstacle" and "toward its goal position"; damped least
 // squares through the stacked sphere Jacobians turns that into joint velocities.
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -92,6 +93,9 @@ class ReactiveController {
   /// q + dt_s * velocity, clamped to the joint limits.
   Eigen::VectorXd step(const FieldSnapshot& field, const Eigen::VectorXd& q_rad, double* min_clearance_m = nullptr) const;
   bool reached(const Eigen::VectorXd& q_rad) const;
+  /// One line naming the strongest repulsion at q (for a failure reason): the field sphere, the
+  /// self-collision sphere pair or the joint limit whose DLS row weighs most, with its distance.
+  std::string blocking_term(const FieldSnapshot& field, const Eigen::VectorXd& q_rad) const;
 
   /// The weight w(d) of the obstacle term at clearance d, for a sphere whose clearance at the goal is
   /// goal_clearance_m: if the goal lies inside the repulsion band, the band shrinks to end there
