@@ -88,3 +88,24 @@ TEST(PlanReactiveEscape, LeavesTheSelfRepulsionMinimumAlongTheGuide) {
   }
 }
 
+
+TEST(PlanReactiveEscape, ReasonNamesTheStaticObstacleTheFieldDoesNotHold) {
+  // The controller sees the field only; a known obstacle that is not mapped (here a box where the arm
+  // passes, as unseen space is for unobserved_as_occupied) makes the result fail, and the reason must
+  // say which check failed, not only a positive field clearance.
+  const TableCell cell;
+  const RobotModel& m = cell.robot;
+  PlanRequest req;
+  req.planner = PlannerKind::Reactive;
+  req.reactive_track_chomp = false;
+  req.reactive_via_guess = false;  // straight at the goal
+  req.start_rad = q6(0, -1.57, 1.2, -1.2, -1.57, 0);
+  req.goal_rad = q6(2.0, -1.2, 1.0, -1.4, -1.57, 0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = m.sphere_centers(0.5 * (req.start_rad + req.goal_rad)).col(25);
+  req.obstacles.push_back({std::make_shared<fcl::Boxd>(0.1, 0.1, 0.1), T, {}, "unmapped box"});
+  const PlanResult r = idmp::plan::plan(m, *cell.field, req);
+  std::printf("%s\n", r.reason.c_str());
+  ASSERT_FALSE(r.success);
+  EXPECT_NE(r.reason.find("touches unmapped box"), std::string::npos) << r.reason;
+}

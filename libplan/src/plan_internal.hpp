@@ -43,9 +43,10 @@ std::vector<Eigen::VectorXd> shortcut_path(const RobotModel& robot, const FieldS
                                            const std::vector<Eigen::VectorXd>& path, double step_m);
 std::string chomp_failure_reason(const RobotModel& robot, const ChompResult& r, const ChompConfig& cfg);
 
-/// Field clearance > 0 at all interpolated states and no self/static collision; min clearance out.
+/// Field clearance > 0 at all interpolated states and no self/static collision; min clearance out, and
+/// (why, optional) on failure which check failed: the sphere, self-collision or the obstacle touched.
 bool assess(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker& checker,
-            const std::vector<Eigen::VectorXd>& waypoints, double step_m, double& min_clearance_m);
+            const std::vector<Eigen::VectorXd>& waypoints, double step_m, double& min_clearance_m, std::string* why = nullptr);
 
 /// RRTConnect with the field checker; the (simplified) path with at least output_states states, or
 /// empty when no exact solution was found in time.

@@ -51,9 +51,21 @@ std::vector<double> time_parametrize(const RobotModel& robot, const std::vector<
 namespace detail {
 
 bool assess(const RobotModel& robot, const FieldSnapshot& field, const CollisionChecker& checker,
-            const std::vector<Eigen::VectorXd>& waypoints, double step_m, double& min_clearance_m) {
+            const std::vector<Eigen::VectorXd>& waypoints, double step_m, double& min_clearance_m, std::string* why) {
   const PathCheck c = check_path(robot, field, &checker, waypoints, step_m);
   min_clearance_m = c.min_clearance_m;
+  if (!c.ok && why) {
+    // Which check failed: with a positive field clearance, "not collision-free" alone does not say.
+    std::ostringstream os;
+    os.precision(3);
+    if (!(c.min_clearance_m > 0))
+      os << "sphere " << c.worst_sphere << " has field clearance " << c.min_clearance_m << " m";
+    else if (c.self_collision)
+      os << "self-collision (FCL link capsules)";
+    else if (c.static_collision)
+      os << "touches " << checker.obstacle_label(c.static_obstacle);
+    *why = os.str();
+  }
   return c.ok;
 }
 
@@ -195,13 +207,15 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
       break;
     }
   }
-  const bool clear = detail::assess(robot, field, *checker, r.q_rad, req.chomp.check_step_m, r.min_clearance_m);
+  std::string why_not_clear;
+  const bool clear = detail::assess(robot, field, *checker, r.q_rad, req.chomp.check_step_m, r.min_clearance_m, &why_not_clear);
   r.success = clear && reached;
   if (!r.success) {
     if (reason.empty()) {
       std::ostringstream os;
       os.precision(3);
-      os << to_string(req.planner) << ": the result is not collision-free (field clearance " << r.min_clearance_m << " m)";
+      os << to_string(req.planner) << ": the result is not collision-free (" << why_not_clear << "; min field clearance "
+         << r.min_clearance_m << " m)";
       reason = os.str();
     }
     r.reason = reason;
