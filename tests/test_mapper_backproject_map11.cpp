@@ -75,7 +75,8 @@ TEST(MapperBackprojectKernelsMap11, PixelTestsAndTangentsEqualTheScalarCode) {
         for (int du0 = 0; du0 < stride; ++du0) {
           const RowInput in{row.data(), has_up ? up.data() : row.data(), has_down ? down.data() : row.data(), has_up, has_down,
                             0.1 * trial - 2.0, has_up ? 0.1 * trial - 2.002 : 0.0, has_down ? 0.1 * trial - 1.998 : 0.0,
-                            xs.data(), W, stride, du0, 0.3, 4.0, 0.01 * (trial % 4), 0.006};
+                            xs.data(), W, stride, du0, 0.3, 4.0, 0.01 * (trial % 4), 0.006,
+                            0.0015 * (trial % 3), trial % 3 != 0};  // the mixed-pixel test off, 1.5 and 3 sigma
           RowSamples a, b;
           a.resize(static_cast<std::size_t>(W / stride + 1));
           b.resize(static_cast<std::size_t>(W / stride + 1));

@@ -43,6 +43,7 @@ TEST(MappingBackproject, OneCameraMatchesReferenceAtEveryStride) {
       expect_same(f, {voxel, stride, 0.02, 0.0015});
     }
   expect_same(f, {0.05, 0, 0.02, 0.0015});  // auto stride
+  for (double k : {1.0, 3.0}) expect_same(f, {0.02, 1, 0.02, 0.0015, {}, 0.0, 0, k});  // the mixed-pixel test
 }
 
 TEST(MappingBackproject, TwoCamerasKeepOppositeFacesAndMatchReference) {

@@ -67,16 +67,23 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
           bool has[2] = {false, false}, flying = false;
           for (int axis = 0; axis < 2; ++axis) {
             const int du = axis == 0, dv = axis == 1;
-            double best = tol;
+            double best = tol, zn[2] = {0.0, 0.0};
             int side = 0, seen = 0;
             for (int s = -1; s <= 1; s += 2) {
               const int un = u + s * du, vn = v + s * dv;
               if (un < 0 || vn < 0 || un >= K.width || vn >= K.height || !valid(f.depth.at(un, vn))) continue;
-              ++seen;
+              zn[seen++] = f.depth.at(un, vn);
               const double jump = std::abs(f.depth.at(un, vn) - z);
               if (jump <= best) best = jump, side = s;
             }
             flying = flying || (seen == 2 && side == 0);
+            if (seen == 2 && bp.mixed_sigmas > 0.0) {
+              // Mixed: the neighbours are split by a depth edge and the pixel is beyond the margin
+              // from both (on neither surface).
+              const double margin = bp.mixed_sigmas * bp.noise_m_per_m2 * z * z;
+              const double lo = std::min(zn[0], zn[1]), hi = std::max(zn[0], zn[1]);
+              flying = flying || (hi - lo > tol && z - lo > margin && hi - z > margin);
+            }
             has[axis] = side != 0;
             if (side != 0) tan[axis] = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;
           }

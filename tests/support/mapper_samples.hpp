@@ -13,7 +13,7 @@ template <class F>
 void for_each_mapper_sample(const DepthFrame& f, const MapperConfig& cfg, double voxel_m, F&& fn) {
   const std::vector<DepthFrame> one{f};
   const detail::FramePoints s = detail::backproject_downsample(
-      one, {voxel_m, cfg.pixel_stride, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0});
+      one, {voxel_m, cfg.pixel_stride, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0, cfg.depth_mixed_sigmas});
   for (Eigen::Index j = 0; j < s.points_W.cols(); ++j) {
     const Eigen::Vector3d c = s.points_W.col(j);
     fn(c, (c - f.T_W_C.translation()).norm());

@@ -47,6 +47,15 @@ struct MapperConfig {
   /// jump to both neighbours along an image axis is a mixed ("flying") pixel between two surfaces and is
   /// dropped. A sensor and scene property: not rescaled with the resolution.
   double depth_edge_ratio = 0.02;
+  /// Mixed pixels (a time-of-flight or stereo pixel straddling a depth edge reads a blend of the two
+  /// surfaces: a point in the free space between them). Along an image axis, a pixel whose neighbours
+  /// are split by a depth edge (they differ by more than the depth-edge jump above), that lies more
+  /// than depth_mixed_sigmas sigma(z) from both of them and off the midpoint a slanted surface would
+  /// put it at, is dropped, even within the depth-edge jump of one side. Thin structure in front stays
+  /// (a pole's pixels lie within noise of each other), and so do slants up to the depth-edge slope.
+  /// Trade-off (perf/RESULTS.md section 61): the outermost pixel of a slanted surface at its
+  /// silhouette goes too. A sensor property: not rescaled with the resolution; 0 = off.
+  double depth_mixed_sigmas = 3.0;
   /// Pose error the removal rule tolerates (translation; rotation in radians). A point is removed only
   /// when every valid reading within the pixel neighbourhood its projection could move by under this
   /// error lies behind it (by the visibility margin, 3 sigma and the translation error), so pose error,
@@ -134,6 +143,7 @@ struct MapperConfig {
     f("insert_tangent_radius_m", insert_tangent_radius_m);
     f("depth_noise_m_per_m2", depth_noise_m_per_m2);
     f("depth_edge_ratio", depth_edge_ratio);
+    f("depth_mixed_sigmas", depth_mixed_sigmas);
     f("removal_pose_tolerance_m", removal_pose_tolerance_m);
     f("removal_pose_tolerance_rad", removal_pose_tolerance_rad);
     f("removal_immediate_gap_m", removal_immediate_gap_m);

@@ -58,6 +58,8 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
   const int W = K.width, H = K.height;
   const double zmin = K.depth_min_m, zmax = K.depth_max_m;
   const double edge_ratio = bp.edge_ratio, edge_quad = 4.0 * bp.noise_m_per_m2;  // edge(z) = r z + 4 sigma(z)
+  const double mixed_quad = bp.mixed_sigmas * bp.noise_m_per_m2;  // margin(z) = k sigma(z)
+  const bool mixed = bp.mixed_sigmas > 0.0;
   const double* xs = rays.x_of_u.data();
   const Eigen::Matrix3d R = f.T_W_C.linear();
   const Eigen::Vector3d t = f.T_W_C.translation();
@@ -76,7 +78,8 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
     const double y = rays.y_of_v[static_cast<std::size_t>(v)];
     const double y_up = has_up ? rays.y_of_v[static_cast<std::size_t>(v - 1)] : 0.0;
     const double y_down = has_down ? rays.y_of_v[static_cast<std::size_t>(v + 1)] : 0.0;
-    const RowInput in{row, up, down, has_up, has_down, y, y_up, y_down, xs, W, stride, du0, zmin, zmax, edge_ratio, edge_quad};
+    const RowInput in{row,  up,   down, has_up, has_down,  y,         y_up,       y_down, xs,
+                      W,    stride, du0, zmin,   zmax,     edge_ratio, edge_quad, mixed_quad, mixed};
     const std::size_t n = tangents_row(in, rs);  // pass 1
     transform_row(rs, n, R, t, kf, camera);  // pass 2
     for (std::size_t i = 0; i < n; ++i) {  // pass 3

@@ -26,6 +26,9 @@ struct BackprojectParams {
   /// stride). The mapper advances it every update, so a static view samples every pixel within stride^2
   /// updates instead of the same lattice forever (voxels hit by only a few pixels are then observed).
   unsigned phase = 0;
+  /// Mixed-pixel margin in sigma(z) (0 = off): a pixel between two surfaces split by a depth edge,
+  /// farther than this from both and off a slant's midpoint, is dropped (backproject_row.hpp).
+  double mixed_sigmas = 0.0;
 };
 
 struct FramePoints {
@@ -35,7 +38,8 @@ struct FramePoints {
 
 /// Back-projects valid readings (depth_min < z < depth_max, finite) of every frame into the world frame.
 /// A pixel whose depth jumps beyond the edge threshold to both of its neighbours along an image axis is
-/// a mixed ("flying") pixel between two surfaces and is dropped. Samples of one voxel merge into one
+/// a flying pixel and is dropped; so is a mixed pixel (with mixed_sigmas > 0): between two neighbours
+/// split by a depth edge and on neither surface, though within the edge threshold of one. Samples of one voxel merge into one
 /// centroid, except that samples of opposite orientation (the two faces of a thin part seen by two
 /// cameras) stay apart. Ordered by voxel key for determinism. Keys are relative to camera 0, so
 /// coordinates far from the origin lose nothing; throws InvalidInput when the cameras of one update

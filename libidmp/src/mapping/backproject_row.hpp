@@ -1,6 +1,6 @@
 #pragma once
-// Pass 1 of back-projection (backproject.cpp): the pixel tests of one image row (range, flying-pixel
-// filter) and the tangents of the kept pixels, written compactly into RowSamples. The SSE2 version
+// Pass 1 of back-projection (backproject.cpp): the pixel tests of one image row (range, flying- and
+// mixed-pixel filter) and the tangents of the kept pixels, written compactly into RowSamples. The SSE2 version
 // takes two pixels per step without a branch per pixel (the range and flying tests and the choice of
 // neighbour were mispredicted at every hole and depth edge: pass 1 was ~45% of the stage) and stores
 // both lanes, advancing the output by each lane's keep flag. Every lane computes what the scalar code
@@ -8,6 +8,7 @@
 // test_mapper_backproject_map11 compares the two on rows full of holes, edges and NaNs.
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -29,23 +30,37 @@ struct RowInput {
   int W, stride, du0;      ///< pixels du0, du0 + stride, ... < W are visited
   double zmin, zmax;       ///< valid: zmin < z < zmax
   double edge_ratio, edge_quad;  ///< depth-edge tolerance edge_ratio z + edge_quad z^2
+  double mixed_quad = 0.0;       ///< mixed-pixel margin mixed_quad z^2 (depth_mixed_sigmas sigma(z))
+  bool mixed = false;            ///< the mixed-pixel test is on
 };
+
+/// A mixed pixel between two surfaces along one axis (both neighbours valid): its neighbours are split
+/// by a depth edge (they differ by more than tol) and it lies more than margin (k sigma(z)) from both, so
+/// it is on neither surface. A slanted surface passes while its jump per pixel stays within
+/// max(margin, tol / 2); beyond, its pixels are dropped as well (about 83 deg incidence at 2 m).
+inline bool between_surfaces(double zl, double zh, double z, double tol, double margin) {
+  const double lo = std::min(zl, zh), hi = std::max(zl, zh);
+  return hi - lo > tol && z - lo > margin && hi - z > margin;
+}
 
 /// The smoother of the two neighbours along one image axis, zl at -1 and zh at +1 (has_l / has_h: on the
 /// image): -1, +1, or 0 when neither lies within tol. flying: both are valid and both jump beyond tol (a
-/// mixed pixel between two surfaces). Ties go to +1: the second side's jump is accepted when <= the
-/// first's.
+/// spike, or a pixel between two surfaces), or, with the mixed test on, the pixel lies between two
+/// surfaces within tol of one of them (between_surfaces). Ties go to +1: the second side's jump is
+/// accepted when <= the first's.
 struct Side {
   int side;
   bool flying;
 };
-inline Side smoother(float zl, bool has_l, float zh, bool has_h, double z, double tol, double zmin, double zmax) {
+inline Side smoother(float zl, bool has_l, float zh, bool has_h, double z, double tol, double margin, bool mixed,
+                     double zmin, double zmax) {
   constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
   const bool vl = has_l && zl > zmin && zl < zmax, vh = has_h && zh > zmin && zh < zmax;
   const double jl = vl ? std::abs(zl - z) : kNever, jh = vh ? std::abs(zh - z) : kNever;
   const bool take_l = jl <= tol;
   const bool take_h = jh <= (take_l ? jl : tol);
-  return {take_h ? 1 : (take_l ? -1 : 0), vl && vh && !take_l && !take_h};
+  const bool between = mixed && vl && vh && between_surfaces(zl, zh, z, tol, margin);
+  return {take_h ? 1 : (take_l ? -1 : 0), (vl && vh && !take_l && !take_h) || between};
 }
 
 /// The kept pixels of the row into s (p_C and the tangents' cross product, zero without a pair), in
@@ -58,9 +73,10 @@ inline std::size_t tangents_row_scalar(const RowInput& in, RowSamples& s) {
     const float zf = row[u];
     if (!(zf > in.zmin && zf < in.zmax)) continue;  // also rejects NaN
     const double z = zf;
-    const double tol = in.edge_ratio * z + in.edge_quad * z * z;
-    const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, in.zmin, in.zmax);
-    const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, z, tol, in.zmin, in.zmax);
+    const double tol = in.edge_ratio * z + in.edge_quad * z * z, margin = in.mixed_quad * z * z;
+    const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, margin, in.mixed,
+                             in.zmin, in.zmax);
+    const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, z, tol, margin, in.mixed, in.zmin, in.zmax);
     if (su.flying || sv.flying) continue;
     const double x = in.xs[u];
     const Eigen::Vector3d p(x * z, in.y * z, z);
@@ -90,14 +106,24 @@ inline __m128d absd(__m128d a) { return _mm_andnot_pd(_mm_set1_pd(-0.0), a); }
 struct Side2 {
   __m128d take_l, take_h, flying;
 };
-inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d zmin, __m128d zmax) {
+// between_surfaces() for two lanes, as a mask (meaningful where both neighbours are valid).
+inline __m128d between2(__m128d zl, __m128d zh, __m128d z, __m128d tol, __m128d margin) {
+  const __m128d lo = _mm_min_pd(zl, zh), hi = _mm_max_pd(zl, zh);
+  return _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
+                    _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin)));
+}
+// mixed: all ones where the mixed-pixel test is on.
+inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d margin, __m128d mixed,
+                       __m128d zmin, __m128d zmax) {
   const __m128d nan = _mm_set1_pd(std::numeric_limits<double>::quiet_NaN());
   const __m128d vl = _mm_and_pd(has_l, _mm_and_pd(_mm_cmpgt_pd(zl, zmin), _mm_cmplt_pd(zl, zmax)));
   const __m128d vh = _mm_and_pd(has_h, _mm_and_pd(_mm_cmpgt_pd(zh, zmin), _mm_cmplt_pd(zh, zmax)));
   const __m128d jl = select(vl, absd(_mm_sub_pd(zl, z)), nan), jh = select(vh, absd(_mm_sub_pd(zh, z)), nan);
   const __m128d take_l = _mm_cmple_pd(jl, tol);
   const __m128d take_h = _mm_cmple_pd(jh, select(take_l, jl, tol));
-  return {take_l, take_h, _mm_andnot_pd(_mm_or_pd(take_l, take_h), _mm_and_pd(vl, vh))};
+  const __m128d both = _mm_and_pd(vl, vh);
+  const __m128d between = _mm_and_pd(_mm_and_pd(mixed, both), between2(zl, zh, z, tol, margin));
+  return {take_l, take_h, _mm_or_pd(_mm_andnot_pd(_mm_or_pd(take_l, take_h), both), between)};
 }
 inline void store_lanes(double* dst, std::size_t& n, __m128d v, int keep) {
   _mm_storel_pd(dst + n, v);
@@ -116,6 +142,7 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
   const __m128d zmin = _mm_set1_pd(in.zmin), zmax = _mm_set1_pd(in.zmax);
   const __m128d has_up = mask2(in.has_up, in.has_up), has_down = mask2(in.has_down, in.has_down);
   const __m128d y = _mm_set1_pd(in.y), one = _mm_set1_pd(1.0), minus_one = _mm_set1_pd(-1.0);
+  const __m128d mixed = mask2(in.mixed, in.mixed);
   std::size_t n = 0;
   for (int u0 = in.du0; u0 < W; u0 += 2 * st) {
     const int u1 = u0 + st;
@@ -126,11 +153,12 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
     const __m128d valid = _mm_and_pd(_mm_cmpgt_pd(z, zmin), _mm_cmplt_pd(z, zmax));
     if (_mm_movemask_pd(valid) == 0) continue;
     const __m128d tol = _mm_add_pd(_mm_mul_pd(_mm_set1_pd(in.edge_ratio), z), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.edge_quad), z), z));
+    const __m128d margin = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.mixed_quad), z), z);
     const int l0 = u0 > 0 ? u0 - 1 : u0, h0 = u0 + 1 < W ? u0 + 1 : u0, l1 = a > 0 ? a - 1 : a, h1 = a + 1 < W ? a + 1 : a;
     const __m128d zl = pair(row[l0], row[l1]), zh = pair(row[h0], row[h1]);
-    const Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, zmin, zmax);
+    const Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, margin, mixed, zmin, zmax);
     const __m128d zup = pair(up[u0], up[a]), zdown = pair(down[u0], down[a]);
-    const Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, zmin, zmax);
+    const Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, margin, mixed, zmin, zmax);
     const int keep = _mm_movemask_pd(_mm_andnot_pd(_mm_or_pd(su.flying, sv.flying), valid));
     const __m128d x = _mm_set_pd(in.xs[a], in.xs[u0]);
     const __m128d px = _mm_mul_pd(x, z), py = _mm_mul_pd(y, z);

@@ -54,7 +54,8 @@ void validate_inputs(std::span<const DepthFrame> frames, std::span<const RobotSp
 detail::FramePoints current_points(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                    std::span<const RobotSphere> robot_W, unsigned phase) {
   return detail::backproject_downsample(frames, {cfg.field.resolution_m, cfg.pixel_stride, cfg.depth_edge_ratio,
-                                                 cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase});
+                                                 cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase,
+                                                 cfg.depth_mixed_sigmas});
 }
 
 // 2. The Frustum Field: a field of the current points only. Its snapshot index takes its arrays from

@@ -73,6 +73,8 @@ void MapperConfig::validate() const {
   if (!(depth_noise_m_per_m2 >= 0.0 && depth_noise_m_per_m2 <= MapperLimits::max_depth_noise_m_per_m2))
     throw InvalidInput("config: depth_noise_m_per_m2 must be in [0, " + g(MapperLimits::max_depth_noise_m_per_m2) + "]");
   nonneg(depth_edge_ratio, "depth_edge_ratio");
+  if (!(depth_mixed_sigmas >= 0.0 && depth_mixed_sigmas <= 100.0))
+    throw InvalidInput("config: depth_mixed_sigmas must be in [0, 100] (0 = off)");
   nonneg(removal_pose_tolerance_m, "removal_pose_tolerance_m");
   if (removal_pose_tolerance_m > MapperLimits::max_pose_tolerance_m)
     throw InvalidInput("config: removal_pose_tolerance_m = " + g(removal_pose_tolerance_m) + " m is more than " +
