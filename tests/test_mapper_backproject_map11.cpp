@@ -1,7 +1,7 @@
 // The SSE2 kernels of back-projection (backproject_row.hpp pass 1, backproject_kernel.hpp pass 2) against
 // their plain scalar versions, and the voxel merge (voxel_accumulator.hpp merge_sorted) against a serial
 // std::map merge: every output bit equal. The rows are random and adversarial: holes (0, NaN, beyond
-// range), depth edges (flying pixels), equal-jump ties, rows at the image border, odd and even widths,
+// range), depth edges (flying and mixed pixels), equal-jump ties, rows at the image border, odd and even widths,
 // strides 1-4 with every phase; the transforms use random rotations, far origins and points beyond the
 // key range (clamped keys). A kernel that reorders one addition or mis-selects one neighbour fails.
 #include <gtest/gtest.h>
@@ -35,6 +35,11 @@ std::vector<float> random_row(std::mt19937& g, int W) {
     else if (e > 0.93f) z = 9.f;      // beyond depth_max
     else if (e > 0.91f) z = 0.2f;     // nearer than depth_min
     else if (e > 0.89f && u > 0) z = r[static_cast<std::size_t>(u - 1)];  // exact ties of the two jumps
+    else if (e > 0.86f) {  // a mixed pixel: a blend of this surface and the next
+      const float next = 0.5f + 3.f * U(g);
+      z = base + (next - base) * U(g);
+      base = next;
+    }
     r[static_cast<std::size_t>(u)] = z;
   }
   return r;
@@ -70,13 +75,16 @@ TEST(MapperBackprojectKernelsMap11, PixelTestsAndTangentsEqualTheScalarCode) {
     for (int trial = 0; trial < 40; ++trial) {
       // The neighbouring rows: the same surfaces with their own noise, holes and edges.
       const std::vector<float> row = random_row(g, W), up = near_row(g, row), down = near_row(g, row);
+      const std::vector<float> up2 = near_row(g, up), down2 = near_row(g, down);  // rows v -+ 2 (mixed-pixel test)
       const bool has_up = trial % 5 != 1, has_down = trial % 5 != 2;
+      const bool has_up2 = has_up && trial % 7 != 3, has_down2 = has_down && trial % 7 != 4;
       for (int stride = 1; stride <= 4; ++stride)
         for (int du0 = 0; du0 < stride; ++du0) {
           const RowInput in{row.data(), has_up ? up.data() : row.data(), has_down ? down.data() : row.data(), has_up, has_down,
                             0.1 * trial - 2.0, has_up ? 0.1 * trial - 2.002 : 0.0, has_down ? 0.1 * trial - 1.998 : 0.0,
                             xs.data(), W, stride, du0, 0.3, 4.0, 0.01 * (trial % 4), 0.006,
-                            0.0015 * (trial % 3), trial % 3 != 0};  // the mixed-pixel test off, 1.5 and 3 sigma
+                            0.0015 * (trial % 3), trial % 3 != 0,  // the mixed-pixel test off, 1.5 and 3 sigma
+                            has_up2 ? up2.data() : row.data(), has_down2 ? down2.data() : row.data(), has_up2, has_down2};
           RowSamples a, b;
           a.resize(static_cast<std::size_t>(W / stride + 1));
           b.resize(static_cast<std::size_t>(W / stride + 1));

@@ -13,9 +13,11 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "idmp/mapper.hpp"
+#include "idmp/types.hpp"
 #include "support/depth_room.hpp"
 
 using namespace idmp;
@@ -111,15 +113,17 @@ DepthFrame render(const Scene& s, const Eigen::Isometry3d& T_W_C, unsigned seed,
 
 struct Figures {
   std::size_t points = 0, off_3cm = 0;
+  std::size_t off_3cm_near = 0;          // of them nearer than the panel (x < 2.4 m): not the far noise tails
   std::array<std::size_t, 4> on_pole{};  // training points within 1.5 cm of each pole's surface
-  std::size_t on_floor = 0;              // within 1.5 cm of the floor, beyond 2.5 m (grazing)
-  std::array<std::size_t, 5> off_by_x{};
+  std::size_t on_floor = 0;              // within 1.5 cm of the floor at 2.2-2.7 m (about 70 deg incidence)
 };
 
-Figures map_scene(const MapperConfig& cfg, double mix_share) {
+Figures map_scene(double mixed_sigmas, double mix_share) {
+  MapperConfig cfg = MapperConfig{}.at_resolution(0.02);
+  cfg.depth_mixed_sigmas = mixed_sigmas;
   const Scene s;
   Mapper m(cfg);
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 6; ++k) {  // a camera sliding sideways: the edges cross different pixels
     const Eigen::Vector3d eye(0.0, -0.1 + 0.05 * k, 1.0 + 0.02 * k);
     const std::vector<DepthFrame> one{render(s, test::look_at(eye, {2.5, 0.1, 0.6}), 40 + static_cast<unsigned>(k), mix_share)};
     m.update(one);
@@ -129,33 +133,70 @@ Figures map_scene(const MapperConfig& cfg, double mix_share) {
   out.points = static_cast<std::size_t>(P.cols());
   for (Eigen::Index j = 0; j < P.cols(); ++j) {
     const Eigen::Vector3d p = P.col(j);
-    if (s.dist(p) > 0.03) {
-      ++out.off_3cm;
-      const int bin = std::min(4, static_cast<int>(p.x() / 0.6));
-      ++out.off_by_x[static_cast<std::size_t>(std::max(bin, 0))];
-    }
+    if (s.dist(p) > 0.03) ++out.off_3cm, out.off_3cm_near += p.x() < 2.4;
     for (std::size_t c = 0; c < s.poles.size(); ++c)
       if (Scene::pole_dist(p, s.poles[c]) < 0.015) ++out.on_pole[c];
     if (std::abs(p.z()) < 0.015 && p.x() > 2.2 && p.x() < 2.7) ++out.on_floor;
   }
-  std::printf("mix %.2f ratio %.3f sigmas %.1f: %zu points, %zu (%.2f%%) > 3 cm off; poles %zu %zu %zu %zu; far floor %zu\n",
-              mix_share, cfg.depth_edge_ratio, cfg.depth_mixed_sigmas, out.points, out.off_3cm, 100.0 * out.off_3cm / std::max<std::size_t>(out.points, 1),
-              out.on_pole[0], out.on_pole[1], out.on_pole[2], out.on_pole[3], out.on_floor);
-  std::printf("  off by x: %zu %zu %zu %zu %zu\n", out.off_by_x[0], out.off_by_x[1], out.off_by_x[2], out.off_by_x[3], out.off_by_x[4]);
+  std::printf("mixed_sigmas %.1f, blended share %.1f: %zu points, %zu > 3 cm off (%zu nearer than 2.4 m); poles %zu %zu %zu %zu; far floor %zu\n",
+              mixed_sigmas, mix_share, out.points, out.off_3cm, out.off_3cm_near, out.on_pole[0], out.on_pole[1], out.on_pole[2],
+              out.on_pole[3], out.on_floor);
   return out;
 }
 
-TEST(MapperMixedPixelsFly14, Measure) {
-  const MapperConfig cfg = MapperConfig{}.at_resolution(0.02);
-  for (double k : {0.0, 2.0, 3.0, 5.0}) {
-    MapperConfig c = cfg;
-    c.depth_mixed_sigmas = k;
-    map_scene(c, 0.0);
-    map_scene(c, 0.5);
-  }
-  MapperConfig off = cfg;
-  off.depth_edge_ratio = 1000;
-  map_scene(off, 0.5);
+// The four maps, built once: clean or blended edges, the default mixed-pixel test or none (the old filter).
+struct Maps {
+  double k = MapperConfig{}.depth_mixed_sigmas;
+  Figures clean = map_scene(k, 0.0), blended = map_scene(k, 0.5), clean_old = map_scene(0.0, 0.0), blended_old = map_scene(0.0, 0.5);
+};
+const Maps& maps() {
+  static const Maps m;
+  return m;
 }
 
+double share(std::size_t a, std::size_t b) { return static_cast<double>(a) / static_cast<double>(std::max<std::size_t>(b, 1)); }
+
 }  // namespace
+
+TEST(MapperMixedPixelsFly14, BlendedEdgesLeaveNoVeils) {
+  const Maps& m = maps();
+  // What blending adds beyond the noise tails of the clean scene. The old filter keeps the mixed
+  // pixels within its depth-edge jump of either side: 2.8% of the points (488), 198 of them nearer than
+  // 2.4 m; with the test, 0.2% (28) and 22.
+  const double excess = share(m.blended.off_3cm, m.blended.points) - share(m.clean.off_3cm, m.clean.points);
+  EXPECT_LT(excess, 0.005);
+  EXPECT_LT(m.blended.off_3cm_near, 60u);
+  EXPECT_GT(share(m.blended_old.off_3cm, m.blended_old.points) - share(m.clean_old.off_3cm, m.clean_old.points), 0.01);  // the scene has veils
+  // On clean edges the test changes little: the noise tails stay what they were.
+  EXPECT_LT(m.clean.off_3cm, m.clean_old.off_3cm + 20);
+}
+
+TEST(MapperMixedPixelsFly14, ThinPolesAndTheGrazingFloorKeepTheirPoints) {
+  const Maps& m = maps();
+  for (std::size_t c = 0; c < 4; ++c) {
+    SCOPED_TRACE(testing::Message() << "pole " << c);
+    EXPECT_GE(m.clean.on_pole[c], 80u);  // 1-2 cm poles at 1.2-2.3 m, 1.6 m tall: one point per 2 cm and more
+    EXPECT_GE(static_cast<double>(m.clean.on_pole[c]), 0.9 * static_cast<double>(m.clean_old.on_pole[c]));
+    EXPECT_GE(static_cast<double>(m.blended.on_pole[c]), 0.85 * static_cast<double>(m.blended_old.on_pole[c]));
+  }
+  EXPECT_GE(static_cast<double>(m.clean.on_floor), 0.97 * static_cast<double>(m.clean_old.on_floor));
+  EXPECT_GE(static_cast<double>(m.blended.on_floor), 0.97 * static_cast<double>(m.blended_old.on_floor));
+}
+
+TEST(MapperMixedPixelsFly14, InvalidMarginIsAOneLineError) {
+  for (double k : {-1.0, 101.0, std::numeric_limits<double>::quiet_NaN(), kInf}) {
+    MapperConfig cfg;
+    cfg.depth_mixed_sigmas = k;
+    try {
+      cfg.validate();
+      ADD_FAILURE() << "accepted depth_mixed_sigmas " << k;
+    } catch (const InvalidInput& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("depth_mixed_sigmas"), std::string::npos) << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
+  MapperConfig off;
+  off.depth_mixed_sigmas = 0.0;  // off is valid
+  EXPECT_NO_THROW(off.validate());
+}

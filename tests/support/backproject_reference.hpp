@@ -67,22 +67,30 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
           bool has[2] = {false, false}, flying = false;
           for (int axis = 0; axis < 2; ++axis) {
             const int du = axis == 0, dv = axis == 1;
-            double best = tol, zn[2] = {0.0, 0.0};
+            double best = tol, zn[2] = {0.0, 0.0}, zn2[2] = {0.0, 0.0};  // the neighbours at -1, +1 and -2, +2
+            bool vn2[2] = {false, false};
             int side = 0, seen = 0;
             for (int s = -1; s <= 1; s += 2) {
               const int un = u + s * du, vn = v + s * dv;
               if (un < 0 || vn < 0 || un >= K.width || vn >= K.height || !valid(f.depth.at(un, vn))) continue;
-              zn[seen++] = f.depth.at(un, vn);
+              const int k = (s + 1) / 2, u2 = u + 2 * s * du, v2 = v + 2 * s * dv;
+              zn[k] = f.depth.at(un, vn), ++seen;
+              vn2[k] = u2 >= 0 && v2 >= 0 && u2 < K.width && v2 < K.height && valid(f.depth.at(u2, v2));
+              if (vn2[k]) zn2[k] = f.depth.at(u2, v2);
               const double jump = std::abs(f.depth.at(un, vn) - z);
               if (jump <= best) best = jump, side = s;
             }
             flying = flying || (seen == 2 && side == 0);
             if (seen == 2 && bp.mixed_sigmas > 0.0) {
-              // Mixed: the neighbours are split by a depth edge and the pixel is beyond the margin
-              // from both (on neither surface).
+              // Mixed: the neighbours are split by a depth edge, the pixel is beyond the margin from both
+              // and continues neither side's slope (the pixels beyond them) within the margin.
               const double margin = bp.mixed_sigmas * bp.noise_m_per_m2 * z * z;
-              const double lo = std::min(zn[0], zn[1]), hi = std::max(zn[0], zn[1]);
-              flying = flying || (hi - lo > tol && z - lo > margin && hi - z > margin);
+              const int n = zn[0] <= zn[1] ? 0 : 1, x = 1 - n;  // the near and the far side
+              const double lo = zn[n], hi = zn[x];
+              const bool split = hi - lo > tol && z - lo > margin && hi - z > margin;
+              const bool on_lo = vn2[n] && std::abs((z - lo) - (lo - zn2[n])) <= margin;
+              const bool on_hi = vn2[x] && std::abs((hi - z) - (zn2[x] - hi)) <= margin;
+              flying = flying || (split && !on_lo && !on_hi);
             }
             has[axis] = side != 0;
             if (side != 0) tan[axis] = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;

@@ -78,8 +78,11 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
     const double y = rays.y_of_v[static_cast<std::size_t>(v)];
     const double y_up = has_up ? rays.y_of_v[static_cast<std::size_t>(v - 1)] : 0.0;
     const double y_down = has_down ? rays.y_of_v[static_cast<std::size_t>(v + 1)] : 0.0;
-    const RowInput in{row,  up,   down, has_up, has_down,  y,         y_up,       y_down, xs,
-                      W,    stride, du0, zmin,   zmax,     edge_ratio, edge_quad, mixed_quad, mixed};
+    const bool has_up2 = v > 1, has_down2 = v + 2 < H;
+    const float* up2 = has_up2 ? row - 2 * W : row;
+    const float* down2 = has_down2 ? row + 2 * W : row;
+    const RowInput in{row,    up,  down, has_up, has_down, y,          y_up,      y_down,     xs,    W,       stride,
+                      du0,    zmin, zmax, edge_ratio,      edge_quad,  mixed_quad, mixed,     up2,   down2,   has_up2, has_down2};
     const std::size_t n = tangents_row(in, rs);  // pass 1
     transform_row(rs, n, R, t, kf, camera);  // pass 2
     for (std::size_t i = 0; i < n; ++i) {  // pass 3

@@ -32,15 +32,24 @@ struct RowInput {
   double edge_ratio, edge_quad;  ///< depth-edge tolerance edge_ratio z + edge_quad z^2
   double mixed_quad = 0.0;       ///< mixed-pixel margin mixed_quad z^2 (depth_mixed_sigmas sigma(z))
   bool mixed = false;            ///< the mixed-pixel test is on
+  const float *up2 = nullptr, *down2 = nullptr;  ///< rows v -+ 2 (off the image: this row, flagged absent)
+  bool has_up2 = false, has_down2 = false;
 };
 
-/// A mixed pixel between two surfaces along one axis (both neighbours valid): its neighbours are split
-/// by a depth edge (they differ by more than tol) and it lies more than margin (k sigma(z)) from both, so
-/// it is on neither surface. A slanted surface passes while its jump per pixel stays within
-/// max(margin, tol / 2); beyond, its pixels are dropped as well (about 83 deg incidence at 2 m).
-inline bool between_surfaces(double zl, double zh, double z, double tol, double margin) {
-  const double lo = std::min(zl, zh), hi = std::max(zl, zh);
-  return hi - lo > tol && z - lo > margin && hi - z > margin;
+/// A mixed pixel between two surfaces along one axis (both neighbours valid; z2 the pixels beyond them,
+/// v2 their validity): its neighbours are split by a depth edge (they differ by more than tol), it lies
+/// more than margin (k sigma(z)) from both, and it does not continue either side's slope within margin
+/// (the outermost pixel of a slanted surface at its silhouette does), so it is on neither surface. A slant
+/// passes while its jump per pixel stays within max(margin, tol / 2) (about 83 deg incidence at 2 m).
+inline bool between_surfaces(double zl, double zh, double zl2, bool vl2, double zh2, bool vh2, double z, double tol,
+                             double margin) {
+  const bool l_near = zl <= zh;
+  const double lo = l_near ? zl : zh, hi = l_near ? zh : zl, lo2 = l_near ? zl2 : zh2, hi2 = l_near ? zh2 : zl2;
+  const bool vlo2 = l_near ? vl2 : vh2, vhi2 = l_near ? vh2 : vl2;
+  const bool split = hi - lo > tol && z - lo > margin && hi - z > margin;
+  const bool on_lo = vlo2 && std::abs((z - lo) - (lo - lo2)) <= margin;
+  const bool on_hi = vhi2 && std::abs((hi - z) - (hi2 - hi)) <= margin;
+  return split && !on_lo && !on_hi;
 }
 
 /// The smoother of the two neighbours along one image axis, zl at -1 and zh at +1 (has_l / has_h: on the
@@ -52,14 +61,15 @@ struct Side {
   int side;
   bool flying;
 };
-inline Side smoother(float zl, bool has_l, float zh, bool has_h, double z, double tol, double margin, bool mixed,
-                     double zmin, double zmax) {
+inline Side smoother(float zl, bool has_l, float zh, bool has_h, float zl2, bool has_l2, float zh2, bool has_h2, double z,
+                     double tol, double margin, bool mixed, double zmin, double zmax) {
   constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
   const bool vl = has_l && zl > zmin && zl < zmax, vh = has_h && zh > zmin && zh < zmax;
   const double jl = vl ? std::abs(zl - z) : kNever, jh = vh ? std::abs(zh - z) : kNever;
   const bool take_l = jl <= tol;
   const bool take_h = jh <= (take_l ? jl : tol);
-  const bool between = mixed && vl && vh && between_surfaces(zl, zh, z, tol, margin);
+  const bool vl2 = has_l2 && zl2 > zmin && zl2 < zmax, vh2 = has_h2 && zh2 > zmin && zh2 < zmax;
+  const bool between = mixed && vl && vh && between_surfaces(zl, zh, zl2, vl2, zh2, vh2, z, tol, margin);
   return {take_h ? 1 : (take_l ? -1 : 0), (vl && vh && !take_l && !take_h) || between};
 }
 
@@ -74,9 +84,10 @@ inline std::size_t tangents_row_scalar(const RowInput& in, RowSamples& s) {
     if (!(zf > in.zmin && zf < in.zmax)) continue;  // also rejects NaN
     const double z = zf;
     const double tol = in.edge_ratio * z + in.edge_quad * z * z, margin = in.mixed_quad * z * z;
-    const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, margin, in.mixed,
-                             in.zmin, in.zmax);
-    const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, z, tol, margin, in.mixed, in.zmin, in.zmax);
+    const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u], u > 1,
+                             row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, in.mixed, in.zmin, in.zmax);
+    const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, in.up2[u], in.has_up2, in.down2[u], in.has_down2, z, tol, margin,
+                             in.mixed, in.zmin, in.zmax);
     if (su.flying || sv.flying) continue;
     const double x = in.xs[u];
     const Eigen::Vector3d p(x * z, in.y * z, z);
@@ -107,14 +118,20 @@ struct Side2 {
   __m128d take_l, take_h, flying;
 };
 // between_surfaces() for two lanes, as a mask (meaningful where both neighbours are valid).
-inline __m128d between2(__m128d zl, __m128d zh, __m128d z, __m128d tol, __m128d margin) {
-  const __m128d lo = _mm_min_pd(zl, zh), hi = _mm_max_pd(zl, zh);
-  return _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
-                    _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin)));
+inline __m128d between2(__m128d zl, __m128d zh, __m128d zl2, __m128d vl2, __m128d zh2, __m128d vh2, __m128d z, __m128d tol,
+                        __m128d margin) {
+  const __m128d l_near = _mm_cmple_pd(zl, zh);
+  const __m128d lo = select(l_near, zl, zh), hi = select(l_near, zh, zl), lo2 = select(l_near, zl2, zh2), hi2 = select(l_near, zh2, zl2);
+  const __m128d vlo2 = select(l_near, vl2, vh2), vhi2 = select(l_near, vh2, vl2);
+  const __m128d split = _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
+                                   _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin)));
+  const __m128d on_lo = _mm_and_pd(vlo2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(z, lo), _mm_sub_pd(lo, lo2))), margin));
+  const __m128d on_hi = _mm_and_pd(vhi2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(hi, z), _mm_sub_pd(hi2, hi))), margin));
+  return _mm_andnot_pd(_mm_or_pd(on_lo, on_hi), split);
 }
 // mixed: all ones where the mixed-pixel test is on.
-inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d margin, __m128d mixed,
-                       __m128d zmin, __m128d zmax) {
+inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d zl2, __m128d has_l2, __m128d zh2, __m128d has_h2,
+                       __m128d z, __m128d tol, __m128d margin, __m128d mixed, __m128d zmin, __m128d zmax) {
   const __m128d nan = _mm_set1_pd(std::numeric_limits<double>::quiet_NaN());
   const __m128d vl = _mm_and_pd(has_l, _mm_and_pd(_mm_cmpgt_pd(zl, zmin), _mm_cmplt_pd(zl, zmax)));
   const __m128d vh = _mm_and_pd(has_h, _mm_and_pd(_mm_cmpgt_pd(zh, zmin), _mm_cmplt_pd(zh, zmax)));
@@ -122,7 +139,9 @@ inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m
   const __m128d take_l = _mm_cmple_pd(jl, tol);
   const __m128d take_h = _mm_cmple_pd(jh, select(take_l, jl, tol));
   const __m128d both = _mm_and_pd(vl, vh);
-  const __m128d between = _mm_and_pd(_mm_and_pd(mixed, both), between2(zl, zh, z, tol, margin));
+  const __m128d vl2 = _mm_and_pd(has_l2, _mm_and_pd(_mm_cmpgt_pd(zl2, zmin), _mm_cmplt_pd(zl2, zmax)));
+  const __m128d vh2 = _mm_and_pd(has_h2, _mm_and_pd(_mm_cmpgt_pd(zh2, zmin), _mm_cmplt_pd(zh2, zmax)));
+  const __m128d between = _mm_and_pd(_mm_and_pd(mixed, both), between2(zl, zh, zl2, vl2, zh2, vh2, z, tol, margin));
   return {take_l, take_h, _mm_or_pd(_mm_andnot_pd(_mm_or_pd(take_l, take_h), both), between)};
 }
 inline void store_lanes(double* dst, std::size_t& n, __m128d v, int keep) {
@@ -143,6 +162,7 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
   const __m128d has_up = mask2(in.has_up, in.has_up), has_down = mask2(in.has_down, in.has_down);
   const __m128d y = _mm_set1_pd(in.y), one = _mm_set1_pd(1.0), minus_one = _mm_set1_pd(-1.0);
   const __m128d mixed = mask2(in.mixed, in.mixed);
+  const __m128d has_up2 = mask2(in.has_up2, in.has_up2), has_down2 = mask2(in.has_down2, in.has_down2);
   std::size_t n = 0;
   for (int u0 = in.du0; u0 < W; u0 += 2 * st) {
     const int u1 = u0 + st;
@@ -156,9 +176,13 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
     const __m128d margin = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.mixed_quad), z), z);
     const int l0 = u0 > 0 ? u0 - 1 : u0, h0 = u0 + 1 < W ? u0 + 1 : u0, l1 = a > 0 ? a - 1 : a, h1 = a + 1 < W ? a + 1 : a;
     const __m128d zl = pair(row[l0], row[l1]), zh = pair(row[h0], row[h1]);
-    const Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, margin, mixed, zmin, zmax);
+    const int l0b = u0 > 1 ? u0 - 2 : u0, h0b = u0 + 2 < W ? u0 + 2 : u0, l1b = a > 1 ? a - 2 : a, h1b = a + 2 < W ? a + 2 : a;
+    const __m128d zl2 = pair(row[l0b], row[l1b]), zh2 = pair(row[h0b], row[h1b]);
+    const Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), zl2, mask2(u0 > 1, a > 1), zh2,
+                               mask2(u0 + 2 < W, a + 2 < W), z, tol, margin, mixed, zmin, zmax);
     const __m128d zup = pair(up[u0], up[a]), zdown = pair(down[u0], down[a]);
-    const Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, margin, mixed, zmin, zmax);
+    const __m128d zup2 = pair(in.up2[u0], in.up2[a]), zdown2 = pair(in.down2[u0], in.down2[a]);
+    const Side2 sv = smoother2(zup, has_up, zdown, has_down, zup2, has_up2, zdown2, has_down2, z, tol, margin, mixed, zmin, zmax);
     const int keep = _mm_movemask_pd(_mm_andnot_pd(_mm_or_pd(su.flying, sv.flying), valid));
     const __m128d x = _mm_set_pd(in.xs[a], in.xs[u0]);
     const __m128d px = _mm_mul_pd(x, z), py = _mm_mul_pd(y, z);
