@@ -49,13 +49,14 @@ struct MapperConfig {
   double depth_edge_ratio = 0.02;
   /// Mixed pixels (a time-of-flight or stereo pixel straddling a depth edge reads a blend of the two
   /// surfaces: a point in the free space between them). Along an image axis, a pixel whose neighbours
-  /// are split by a depth edge (they differ by more than the depth-edge jump above) and that lies more
-  /// than depth_mixed_sigmas sigma(z) from both of them is dropped, even within the depth-edge jump of
-  /// one side. Thin structure in front stays (a pole's pixels lie within noise of each other), and so do
-  /// slants whose jump per pixel stays within max(depth_mixed_sigmas sigma, half the depth-edge jump)
-  /// (~83 deg incidence at 2 m). Trade-off (perf/RESULTS.md section 61): steeper slants lose their
-  /// pixels, and the outermost pixel of a slanted surface at its silhouette goes too. A sensor property:
-  /// not rescaled with the resolution; 0 = off.
+  /// are split by a depth edge (they differ by more than the depth-edge jump above), that lies more
+  /// than depth_mixed_sigmas sigma(z) from both of them and that continues neither side's slope (the
+  /// pixel beyond that neighbour) within that margin is dropped, even within the depth-edge jump of one
+  /// side. Thin structure in front stays (a pole's pixels lie within noise of each other), and so do
+  /// slanted surfaces up to their silhouette (their pixels continue the slope). Trade-off
+  /// (perf/RESULTS.md section 61): on slants steeper than max(depth_mixed_sigmas sigma, half the
+  /// depth-edge jump) per pixel (~84 deg incidence at 2 m), pixels that noise moves off the slope by more
+  /// than the margin go too. A sensor property: not rescaled with the resolution; 0 = off.
   double depth_mixed_sigmas = 3.0;
   /// Pose error the removal rule tolerates (translation; rotation in radians). A point is removed only
   /// when every valid reading within the pixel neighbourhood its projection could move by under this

@@ -3,7 +3,8 @@
 // mixed-pixel filter) and the tangents of the kept pixels, written compactly into RowSamples. The SSE2 version
 // takes two pixels per step without a branch per pixel (the range and flying tests and the choice of
 // neighbour were mispredicted at every hole and depth edge: pass 1 was ~45% of the stage) and stores
-// both lanes, advancing the output by each lane's keep flag. Every lane computes what the scalar code
+// both lanes, advancing the output by each lane's keep flag. The one branch left is the mixed-pixel
+// test's second part (the pixels two beyond), taken at depth edges only. Every lane computes what the scalar code
 // computes (IEEE operations in the same order), so the samples are the same bits; test
 // test_mapper_backproject_map11 compares the two on rows full of holes, edges and NaNs.
 #include <Eigen/Core>
@@ -39,8 +40,8 @@ struct RowInput {
 /// A mixed pixel between two surfaces along one axis (both neighbours valid; z2 the pixels beyond them,
 /// v2 their validity): its neighbours are split by a depth edge (they differ by more than tol), it lies
 /// more than margin (k sigma(z)) from both, and it does not continue either side's slope within margin
-/// (the outermost pixel of a slanted surface at its silhouette does), so it is on neither surface. A slant
-/// passes while its jump per pixel stays within max(margin, tol / 2) (about 83 deg incidence at 2 m).
+/// (a slanted surface's pixels do, up to its silhouette), so it is on neither surface. Only on slants
+/// steeper than max(margin, tol / 2) per pixel can noise alone make a surface pixel fail all three.
 inline bool between_surfaces(double zl, double zh, double zl2, bool vl2, double zh2, bool vh2, double z, double tol,
                              double margin) {
   const bool l_near = zl <= zh;
@@ -113,25 +114,14 @@ inline __m128d mask2(bool l0, bool l1) {
 }
 inline __m128d select(__m128d m, __m128d a, __m128d b) { return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)); }
 inline __m128d absd(__m128d a) { return _mm_andnot_pd(_mm_set1_pd(-0.0), a); }
-// smoother() for two lanes: take_l, take_h (side -1 / +1) and flying, as masks.
+// smoother() for two lanes: take_l, take_h (side -1 / +1) and flying, as masks; split: the first part of
+// between_surfaces() (mixed test on, both neighbours valid, split by an edge, the pixel off both). The
+// continuation part (continues2) needs the pixels two beyond, loaded only when some lane is split.
 struct Side2 {
-  __m128d take_l, take_h, flying;
+  __m128d take_l, take_h, flying, split;
 };
-// between_surfaces() for two lanes, as a mask (meaningful where both neighbours are valid).
-inline __m128d between2(__m128d zl, __m128d zh, __m128d zl2, __m128d vl2, __m128d zh2, __m128d vh2, __m128d z, __m128d tol,
-                        __m128d margin) {
-  const __m128d l_near = _mm_cmple_pd(zl, zh);
-  const __m128d lo = select(l_near, zl, zh), hi = select(l_near, zh, zl), lo2 = select(l_near, zl2, zh2), hi2 = select(l_near, zh2, zl2);
-  const __m128d vlo2 = select(l_near, vl2, vh2), vhi2 = select(l_near, vh2, vl2);
-  const __m128d split = _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
-                                   _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin)));
-  const __m128d on_lo = _mm_and_pd(vlo2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(z, lo), _mm_sub_pd(lo, lo2))), margin));
-  const __m128d on_hi = _mm_and_pd(vhi2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(hi, z), _mm_sub_pd(hi2, hi))), margin));
-  return _mm_andnot_pd(_mm_or_pd(on_lo, on_hi), split);
-}
-// mixed: all ones where the mixed-pixel test is on.
-inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d zl2, __m128d has_l2, __m128d zh2, __m128d has_h2,
-                       __m128d z, __m128d tol, __m128d margin, __m128d mixed, __m128d zmin, __m128d zmax) {
+inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d margin, __m128d mixed,
+                       __m128d zmin, __m128d zmax) {
   const __m128d nan = _mm_set1_pd(std::numeric_limits<double>::quiet_NaN());
   const __m128d vl = _mm_and_pd(has_l, _mm_and_pd(_mm_cmpgt_pd(zl, zmin), _mm_cmplt_pd(zl, zmax)));
   const __m128d vh = _mm_and_pd(has_h, _mm_and_pd(_mm_cmpgt_pd(zh, zmin), _mm_cmplt_pd(zh, zmax)));
@@ -139,10 +129,24 @@ inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m
   const __m128d take_l = _mm_cmple_pd(jl, tol);
   const __m128d take_h = _mm_cmple_pd(jh, select(take_l, jl, tol));
   const __m128d both = _mm_and_pd(vl, vh);
+  const __m128d l_near = _mm_cmple_pd(zl, zh);
+  const __m128d lo = select(l_near, zl, zh), hi = select(l_near, zh, zl);
+  const __m128d split = _mm_and_pd(_mm_and_pd(mixed, both),
+                                   _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
+                                              _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin))));
+  return {take_l, take_h, _mm_andnot_pd(_mm_or_pd(take_l, take_h), both), split};
+}
+// The continuation part of between_surfaces() for two lanes: the pixel continues either side's slope.
+inline __m128d continues2(__m128d zl, __m128d zh, __m128d zl2, __m128d has_l2, __m128d zh2, __m128d has_h2, __m128d z,
+                          __m128d margin, __m128d zmin, __m128d zmax) {
   const __m128d vl2 = _mm_and_pd(has_l2, _mm_and_pd(_mm_cmpgt_pd(zl2, zmin), _mm_cmplt_pd(zl2, zmax)));
   const __m128d vh2 = _mm_and_pd(has_h2, _mm_and_pd(_mm_cmpgt_pd(zh2, zmin), _mm_cmplt_pd(zh2, zmax)));
-  const __m128d between = _mm_and_pd(_mm_and_pd(mixed, both), between2(zl, zh, zl2, vl2, zh2, vh2, z, tol, margin));
-  return {take_l, take_h, _mm_or_pd(_mm_andnot_pd(_mm_or_pd(take_l, take_h), both), between)};
+  const __m128d l_near = _mm_cmple_pd(zl, zh);
+  const __m128d lo = select(l_near, zl, zh), hi = select(l_near, zh, zl), lo2 = select(l_near, zl2, zh2), hi2 = select(l_near, zh2, zl2);
+  const __m128d vlo2 = select(l_near, vl2, vh2), vhi2 = select(l_near, vh2, vl2);
+  const __m128d on_lo = _mm_and_pd(vlo2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(z, lo), _mm_sub_pd(lo, lo2))), margin));
+  const __m128d on_hi = _mm_and_pd(vhi2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(hi, z), _mm_sub_pd(hi2, hi))), margin));
+  return _mm_or_pd(on_lo, on_hi);
 }
 inline void store_lanes(double* dst, std::size_t& n, __m128d v, int keep) {
   _mm_storel_pd(dst + n, v);
@@ -176,13 +180,18 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
     const __m128d margin = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.mixed_quad), z), z);
     const int l0 = u0 > 0 ? u0 - 1 : u0, h0 = u0 + 1 < W ? u0 + 1 : u0, l1 = a > 0 ? a - 1 : a, h1 = a + 1 < W ? a + 1 : a;
     const __m128d zl = pair(row[l0], row[l1]), zh = pair(row[h0], row[h1]);
-    const int l0b = u0 > 1 ? u0 - 2 : u0, h0b = u0 + 2 < W ? u0 + 2 : u0, l1b = a > 1 ? a - 2 : a, h1b = a + 2 < W ? a + 2 : a;
-    const __m128d zl2 = pair(row[l0b], row[l1b]), zh2 = pair(row[h0b], row[h1b]);
-    const Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), zl2, mask2(u0 > 1, a > 1), zh2,
-                               mask2(u0 + 2 < W, a + 2 < W), z, tol, margin, mixed, zmin, zmax);
+    Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, margin, mixed, zmin, zmax);
     const __m128d zup = pair(up[u0], up[a]), zdown = pair(down[u0], down[a]);
-    const __m128d zup2 = pair(in.up2[u0], in.up2[a]), zdown2 = pair(in.down2[u0], in.down2[a]);
-    const Side2 sv = smoother2(zup, has_up, zdown, has_down, zup2, has_up2, zdown2, has_down2, z, tol, margin, mixed, zmin, zmax);
+    Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, margin, mixed, zmin, zmax);
+    if (_mm_movemask_pd(_mm_or_pd(su.split, sv.split)) != 0) {  // at depth edges only: rare, and then both lanes
+      const int l0b = u0 > 1 ? u0 - 2 : u0, h0b = u0 + 2 < W ? u0 + 2 : u0, l1b = a > 1 ? a - 2 : a, h1b = a + 2 < W ? a + 2 : a;
+      const __m128d cu = continues2(zl, zh, pair(row[l0b], row[l1b]), mask2(u0 > 1, a > 1), pair(row[h0b], row[h1b]),
+                                    mask2(u0 + 2 < W, a + 2 < W), z, margin, zmin, zmax);
+      const __m128d cv = continues2(zup, zdown, pair(in.up2[u0], in.up2[a]), has_up2, pair(in.down2[u0], in.down2[a]), has_down2, z,
+                                    margin, zmin, zmax);
+      su.flying = _mm_or_pd(su.flying, _mm_andnot_pd(cu, su.split));
+      sv.flying = _mm_or_pd(sv.flying, _mm_andnot_pd(cv, sv.split));
+    }
     const int keep = _mm_movemask_pd(_mm_andnot_pd(_mm_or_pd(su.flying, sv.flying), valid));
     const __m128d x = _mm_set_pd(in.xs[a], in.xs[u0]);
     const __m128d px = _mm_mul_pd(x, z), py = _mm_mul_pd(y, z);
