@@ -4,7 +4,7 @@
 // the pixels whose sub-rays disagree by more than 3 cm read the mean of their sub-ray depths, the rest
 // the centre ray, and every reading gets i.i.d. range noise (1 mm + 1.5 mm/m^2 z^2). The map must not
 // keep the veils (training points more than 3 cm from every true surface), and must keep thin poles
-// (1-2 cm at 1.2-2.9 m) and the floor seen at grazing incidence, which a cruder test drops.
+// (1-2 cm at 1.2-2.3 m) and the floor seen at grazing incidence, which a cruder test would drop.
 #include <gtest/gtest.h>
 
 #include <algorithm>
