@@ -1,13 +1,15 @@
 #pragma once
-// Pass 1 of back-projection (backproject.cpp): the pixel tests of one image row (range, flying-pixel
-// filter) and the tangents of the kept pixels, written compactly into RowSamples. The SSE2 version
+// Pass 1 of back-projection (backproject.cpp): the pixel tests of one image row (range, flying- and
+// mixed-pixel filter) and the tangents of the kept pixels, written compactly into RowSamples. The SSE2 version
 // takes two pixels per step without a branch per pixel (the range and flying tests and the choice of
 // neighbour were mispredicted at every hole and depth edge: pass 1 was ~45% of the stage) and stores
-// both lanes, advancing the output by each lane's keep flag. Every lane computes what the scalar code
+// both lanes, advancing the output by each lane's keep flag. The one branch left is the mixed-pixel
+// test's second part (the pixels two beyond), taken at depth edges only. Every lane computes what the scalar code
 // computes (IEEE operations in the same order), so the samples are the same bits; test
 // test_mapper_backproject_map11 compares the two on rows full of holes, edges and NaNs.
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -29,23 +31,47 @@ struct RowInput {
   int W, stride, du0;      ///< pixels du0, du0 + stride, ... < W are visited
   double zmin, zmax;       ///< valid: zmin < z < zmax
   double edge_ratio, edge_quad;  ///< depth-edge tolerance edge_ratio z + edge_quad z^2
+  double mixed_quad = 0.0;       ///< mixed-pixel margin mixed_quad z^2 (depth_mixed_sigmas sigma(z))
+  bool mixed = false;            ///< the mixed-pixel test is on
+  const float *up2 = nullptr, *down2 = nullptr;  ///< rows v -+ 2 (off the image: this row, flagged absent)
+  bool has_up2 = false, has_down2 = false;
 };
+
+/// A mixed pixel between two surfaces along one axis (both neighbours valid; z2 the pixels beyond them,
+/// v2 their validity): its neighbours are split by a depth edge (they differ by more than tol), it lies
+/// more than margin (k sigma(z)) from both, and it does not continue either side's slope within margin
+/// (a slanted surface's pixels do, up to its silhouette), so it is on neither surface. Only on slants
+/// steeper than max(margin, tol / 2) per pixel can noise alone make a surface pixel fail all three.
+inline bool between_surfaces(double zl, double zh, double zl2, bool vl2, double zh2, bool vh2, double z, double tol,
+                             double margin) {
+  const bool l_near = zl <= zh;
+  const double lo = l_near ? zl : zh, hi = l_near ? zh : zl, lo2 = l_near ? zl2 : zh2, hi2 = l_near ? zh2 : zl2;
+  const bool vlo2 = l_near ? vl2 : vh2, vhi2 = l_near ? vh2 : vl2;
+  const bool split = hi - lo > tol && z - lo > margin && hi - z > margin;
+  const bool on_lo = vlo2 && std::abs((z - lo) - (lo - lo2)) <= margin;
+  const bool on_hi = vhi2 && std::abs((hi - z) - (hi2 - hi)) <= margin;
+  return split && !on_lo && !on_hi;
+}
 
 /// The smoother of the two neighbours along one image axis, zl at -1 and zh at +1 (has_l / has_h: on the
 /// image): -1, +1, or 0 when neither lies within tol. flying: both are valid and both jump beyond tol (a
-/// mixed pixel between two surfaces). Ties go to +1: the second side's jump is accepted when <= the
-/// first's.
+/// spike, or a pixel between two surfaces), or, with the mixed test on, the pixel lies between two
+/// surfaces within tol of one of them (between_surfaces). Ties go to +1: the second side's jump is
+/// accepted when <= the first's.
 struct Side {
   int side;
   bool flying;
 };
-inline Side smoother(float zl, bool has_l, float zh, bool has_h, double z, double tol, double zmin, double zmax) {
+inline Side smoother(float zl, bool has_l, float zh, bool has_h, float zl2, bool has_l2, float zh2, bool has_h2, double z,
+                     double tol, double margin, bool mixed, double zmin, double zmax) {
   constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
   const bool vl = has_l && zl > zmin && zl < zmax, vh = has_h && zh > zmin && zh < zmax;
   const double jl = vl ? std::abs(zl - z) : kNever, jh = vh ? std::abs(zh - z) : kNever;
   const bool take_l = jl <= tol;
   const bool take_h = jh <= (take_l ? jl : tol);
-  return {take_h ? 1 : (take_l ? -1 : 0), vl && vh && !take_l && !take_h};
+  const bool vl2 = has_l2 && zl2 > zmin && zl2 < zmax, vh2 = has_h2 && zh2 > zmin && zh2 < zmax;
+  const bool between = mixed && vl && vh && between_surfaces(zl, zh, zl2, vl2, zh2, vh2, z, tol, margin);
+  return {take_h ? 1 : (take_l ? -1 : 0), (vl && vh && !take_l && !take_h) || between};
 }
 
 /// The kept pixels of the row into s (p_C and the tangents' cross product, zero without a pair), in
@@ -58,9 +84,11 @@ inline std::size_t tangents_row_scalar(const RowInput& in, RowSamples& s) {
     const float zf = row[u];
     if (!(zf > in.zmin && zf < in.zmax)) continue;  // also rejects NaN
     const double z = zf;
-    const double tol = in.edge_ratio * z + in.edge_quad * z * z;
-    const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, in.zmin, in.zmax);
-    const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, z, tol, in.zmin, in.zmax);
+    const double tol = in.edge_ratio * z + in.edge_quad * z * z, margin = in.mixed_quad * z * z;
+    const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u], u > 1,
+                             row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, in.mixed, in.zmin, in.zmax);
+    const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, in.up2[u], in.has_up2, in.down2[u], in.has_down2, z, tol, margin,
+                             in.mixed, in.zmin, in.zmax);
     if (su.flying || sv.flying) continue;
     const double x = in.xs[u];
     const Eigen::Vector3d p(x * z, in.y * z, z);
@@ -86,18 +114,39 @@ inline __m128d mask2(bool l0, bool l1) {
 }
 inline __m128d select(__m128d m, __m128d a, __m128d b) { return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)); }
 inline __m128d absd(__m128d a) { return _mm_andnot_pd(_mm_set1_pd(-0.0), a); }
-// smoother() for two lanes: take_l, take_h (side -1 / +1) and flying, as masks.
+// smoother() for two lanes: take_l, take_h (side -1 / +1) and flying, as masks; split: the first part of
+// between_surfaces() (mixed test on, both neighbours valid, split by an edge, the pixel off both). The
+// continuation part (continues2) needs the pixels two beyond, loaded only when some lane is split.
 struct Side2 {
-  __m128d take_l, take_h, flying;
+  __m128d take_l, take_h, flying, split;
 };
-inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d zmin, __m128d zmax) {
+inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d margin, __m128d mixed,
+                       __m128d zmin, __m128d zmax) {
   const __m128d nan = _mm_set1_pd(std::numeric_limits<double>::quiet_NaN());
   const __m128d vl = _mm_and_pd(has_l, _mm_and_pd(_mm_cmpgt_pd(zl, zmin), _mm_cmplt_pd(zl, zmax)));
   const __m128d vh = _mm_and_pd(has_h, _mm_and_pd(_mm_cmpgt_pd(zh, zmin), _mm_cmplt_pd(zh, zmax)));
   const __m128d jl = select(vl, absd(_mm_sub_pd(zl, z)), nan), jh = select(vh, absd(_mm_sub_pd(zh, z)), nan);
   const __m128d take_l = _mm_cmple_pd(jl, tol);
   const __m128d take_h = _mm_cmple_pd(jh, select(take_l, jl, tol));
-  return {take_l, take_h, _mm_andnot_pd(_mm_or_pd(take_l, take_h), _mm_and_pd(vl, vh))};
+  const __m128d both = _mm_and_pd(vl, vh);
+  const __m128d l_near = _mm_cmple_pd(zl, zh);
+  const __m128d lo = select(l_near, zl, zh), hi = select(l_near, zh, zl);
+  const __m128d split = _mm_and_pd(_mm_and_pd(mixed, both),
+                                   _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
+                                              _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin))));
+  return {take_l, take_h, _mm_andnot_pd(_mm_or_pd(take_l, take_h), both), split};
+}
+// The continuation part of between_surfaces() for two lanes: the pixel continues either side's slope.
+inline __m128d continues2(__m128d zl, __m128d zh, __m128d zl2, __m128d has_l2, __m128d zh2, __m128d has_h2, __m128d z,
+                          __m128d margin, __m128d zmin, __m128d zmax) {
+  const __m128d vl2 = _mm_and_pd(has_l2, _mm_and_pd(_mm_cmpgt_pd(zl2, zmin), _mm_cmplt_pd(zl2, zmax)));
+  const __m128d vh2 = _mm_and_pd(has_h2, _mm_and_pd(_mm_cmpgt_pd(zh2, zmin), _mm_cmplt_pd(zh2, zmax)));
+  const __m128d l_near = _mm_cmple_pd(zl, zh);
+  const __m128d lo = select(l_near, zl, zh), hi = select(l_near, zh, zl), lo2 = select(l_near, zl2, zh2), hi2 = select(l_near, zh2, zl2);
+  const __m128d vlo2 = select(l_near, vl2, vh2), vhi2 = select(l_near, vh2, vl2);
+  const __m128d on_lo = _mm_and_pd(vlo2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(z, lo), _mm_sub_pd(lo, lo2))), margin));
+  const __m128d on_hi = _mm_and_pd(vhi2, _mm_cmple_pd(absd(_mm_sub_pd(_mm_sub_pd(hi, z), _mm_sub_pd(hi2, hi))), margin));
+  return _mm_or_pd(on_lo, on_hi);
 }
 inline void store_lanes(double* dst, std::size_t& n, __m128d v, int keep) {
   _mm_storel_pd(dst + n, v);
@@ -116,6 +165,8 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
   const __m128d zmin = _mm_set1_pd(in.zmin), zmax = _mm_set1_pd(in.zmax);
   const __m128d has_up = mask2(in.has_up, in.has_up), has_down = mask2(in.has_down, in.has_down);
   const __m128d y = _mm_set1_pd(in.y), one = _mm_set1_pd(1.0), minus_one = _mm_set1_pd(-1.0);
+  const __m128d mixed = mask2(in.mixed, in.mixed);
+  const __m128d has_up2 = mask2(in.has_up2, in.has_up2), has_down2 = mask2(in.has_down2, in.has_down2);
   std::size_t n = 0;
   for (int u0 = in.du0; u0 < W; u0 += 2 * st) {
     const int u1 = u0 + st;
@@ -126,11 +177,21 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
     const __m128d valid = _mm_and_pd(_mm_cmpgt_pd(z, zmin), _mm_cmplt_pd(z, zmax));
     if (_mm_movemask_pd(valid) == 0) continue;
     const __m128d tol = _mm_add_pd(_mm_mul_pd(_mm_set1_pd(in.edge_ratio), z), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.edge_quad), z), z));
+    const __m128d margin = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.mixed_quad), z), z);
     const int l0 = u0 > 0 ? u0 - 1 : u0, h0 = u0 + 1 < W ? u0 + 1 : u0, l1 = a > 0 ? a - 1 : a, h1 = a + 1 < W ? a + 1 : a;
     const __m128d zl = pair(row[l0], row[l1]), zh = pair(row[h0], row[h1]);
-    const Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, zmin, zmax);
+    Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, margin, mixed, zmin, zmax);
     const __m128d zup = pair(up[u0], up[a]), zdown = pair(down[u0], down[a]);
-    const Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, zmin, zmax);
+    Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, margin, mixed, zmin, zmax);
+    if (_mm_movemask_pd(_mm_or_pd(su.split, sv.split)) != 0) {  // at depth edges only: rare, and then both lanes
+      const int l0b = u0 > 1 ? u0 - 2 : u0, h0b = u0 + 2 < W ? u0 + 2 : u0, l1b = a > 1 ? a - 2 : a, h1b = a + 2 < W ? a + 2 : a;
+      const __m128d cu = continues2(zl, zh, pair(row[l0b], row[l1b]), mask2(u0 > 1, a > 1), pair(row[h0b], row[h1b]),
+                                    mask2(u0 + 2 < W, a + 2 < W), z, margin, zmin, zmax);
+      const __m128d cv = continues2(zup, zdown, pair(in.up2[u0], in.up2[a]), has_up2, pair(in.down2[u0], in.down2[a]), has_down2, z,
+                                    margin, zmin, zmax);
+      su.flying = _mm_or_pd(su.flying, _mm_andnot_pd(cu, su.split));
+      sv.flying = _mm_or_pd(sv.flying, _mm_andnot_pd(cv, sv.split));
+    }
     const int keep = _mm_movemask_pd(_mm_andnot_pd(_mm_or_pd(su.flying, sv.flying), valid));
     const __m128d x = _mm_set_pd(in.xs[a], in.xs[u0]);
     const __m128d px = _mm_mul_pd(x, z), py = _mm_mul_pd(y, z);

@@ -70,7 +70,9 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
   const auto& K = f.intrinsics;
   const int W = K.width, H = K.height;
   const double zmin = K.depth_min_m, zmax = K.depth_max_m;
-  const double edge_quad = 4.0 * bp.noise_m_per_m2;  // the flying-pixel test of backproject_row.hpp
+  const double edge_quad = 4.0 * bp.noise_m_per_m2;  // the flying- and mixed-pixel tests of backproject.cpp
+  const double mixed_quad = bp.mixed_sigmas * bp.noise_m_per_m2;
+  const bool mixed = bp.mixed_sigmas > 0.0;
   const Eigen::Matrix3d R = f.T_W_C.linear();
   const Eigen::Vector3d t = f.T_W_C.translation();
   const Eigen::Vector3d r0 = R.col(0) * kf.inv;
@@ -83,6 +85,9 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
     const bool has_up = v > 0, has_down = v + 1 < H;
     const float* up = has_up ? row - W : row;
     const float* down = has_down ? row + W : row;
+    const bool has_up2 = v > 1, has_down2 = v + 2 < H;
+    const float* up2 = has_up2 ? row - 2 * W : row;
+    const float* down2 = has_down2 ? row + 2 * W : row;
     const bool lattice_row = (v - j.dv0) % j.stride == 0;
     const double y = (v - K.cy) / K.fy;
     const Eigen::Vector3d b = (y * R.col(1) + R.col(2)) * kf.inv;
@@ -127,9 +132,11 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
       }
       if (!run_missing) continue;
       if (noise_tail(c, x * r0 + b, z)) continue;
-      const double tol = bp.edge_ratio * z + edge_quad * z * z;
-      if (smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, z, tol, zmin, zmax).flying ||
-          smoother(up[u], has_up, down[u], has_down, z, tol, zmin, zmax).flying)
+      const double tol = bp.edge_ratio * z + edge_quad * z * z, margin = mixed_quad * z * z;
+      if (smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u], u > 1,
+                   row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, mixed, zmin, zmax).flying ||
+          smoother(up[u], has_up, down[u], has_down, up2[u], has_up2, down2[u], has_down2, z, tol, margin, mixed, zmin, zmax)
+              .flying)
         continue;
       const Eigen::Vector3d p_W(x * z, y * z, z);
       const Eigen::Vector3d q_W = R * p_W + t;  // as the back-projection transforms its samples

@@ -61,7 +61,8 @@ void validate_inputs(std::span<const DepthFrame> frames, std::span<const RobotSp
 detail::FramePoints current_points(const MapperConfig& cfg, std::span<const DepthFrame> frames,
                                    std::span<const RobotSphere> robot_W, unsigned phase, Eigen::Index& lattice_samples) {
   const detail::BackprojectParams bp{cfg.field.resolution_m, cfg.pixel_stride, cfg.depth_edge_ratio,
-                                     cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase};
+                                     cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase,
+                                     cfg.depth_mixed_sigmas};
   detail::FramePoints samples = detail::backproject_downsample(frames, bp);
   lattice_samples = samples.points_W.cols();
   detail::add_unsampled_voxels(frames, bp, samples);
