@@ -102,7 +102,8 @@ TEST(MapperCoverageCov14, TheLatticeAloneMissesVoxelsAndTheFillAddsExactlyThose)
   std::size_t missed_by_lattice = 0;
   for (unsigned phase = 0; phase < 9; ++phase) {
     const std::vector<DepthFrame> one{frames[phase % frames.size()]};
-    const detail::BackprojectParams bp{kVoxel_m, 0, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, phase};
+    const detail::BackprojectParams bp{kVoxel_m, 0, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, phase,
+                                       cfg.depth_mixed_sigmas};
     const detail::FramePoints lattice = detail::backproject_downsample(one, bp);
     detail::FramePoints filled = lattice;
     const std::size_t added = detail::add_unsampled_voxels(one, bp, filled);
@@ -129,7 +130,8 @@ TEST(MapperCoverageCov14, NoiseTailsOfSampledSurfacesAreNotFilled) {
     const std::vector<DepthFrame> one{f};
     for (double noise : {cfg.depth_noise_m_per_m2, 0.0}) {
       // The same lattice and flying-pixel tolerance in both (only the tail test reads the model here).
-      const detail::BackprojectParams bp{kVoxel_m, 0, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0};
+      const detail::BackprojectParams bp{kVoxel_m, 0, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, 0,
+                                         cfg.depth_mixed_sigmas};
       detail::FramePoints s = detail::backproject_downsample(one, bp);
       detail::BackprojectParams fill = bp;
       fill.noise_m_per_m2 = noise;
