@@ -55,7 +55,11 @@ std::vector<DepthFrame> views() {
   return frames;
 }
 
-MapperConfig config() { return MapperConfig{}.at_resolution(kVoxel_m); }
+MapperConfig config() {
+  MapperConfig cfg = MapperConfig{}.at_resolution(kVoxel_m);
+  cfg.fill_stride_gaps = true;  // off by default (its update-time cost, perf/RESULTS.md section 65)
+  return cfg;
+}
 
 // With the noise model off the fill has no noise tails to tell apart (the depth itself stays noisy), so
 // its voxels are exactly those of stride 1.

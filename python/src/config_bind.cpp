@@ -18,11 +18,13 @@ using idmp::MapperConfig;
 
 py::object to_py(double v) { return py::float_(v); }
 py::object to_py(int v) { return py::int_(v); }
+py::object to_py(bool v) { return py::bool_(v); }
 py::object to_py(KernelType v) { return py::str(idmp::to_string(v)); }
 py::object to_py(CullMethod v) { return py::str(idmp::to_string(v)); }
 
 const char* type_name(double) { return "float"; }
 const char* type_name(int) { return "int"; }
+const char* type_name(bool) { return "bool"; }
 const char* type_name(KernelType) { return "str ('se' | 'matern32')"; }
 const char* type_name(CullMethod) { return "str ('octree' | 'embree')"; }
 
@@ -41,6 +43,10 @@ void from_py(int& m, const py::handle& v, const std::string& key) {
   const long long x = py::int_(py::reinterpret_borrow<py::object>(v)).cast<long long>();
   if (x < INT32_MIN || x > INT32_MAX) throw idmp::InvalidInput("config key '" + key + "': out of range");
   m = static_cast<int>(x);
+}
+void from_py(bool& m, const py::handle& v, const std::string& key) {
+  if (!PyBool_Check(v.ptr())) wrong_type(key, "True or False", v);
+  m = v.cast<bool>();
 }
 void from_py(KernelType& m, const py::handle& v, const std::string& key) {
   if (!py::isinstance<py::str>(v)) wrong_type(key, "a string", v);

@@ -58,6 +58,11 @@ struct MapperConfig {
   /// depth-edge jump) per pixel (~84 deg incidence at 2 m), pixels that noise moves off the slope by more
   /// than the margin go too. A sensor property: not rescaled with the resolution; 0 = off.
   double depth_mixed_sigmas = 3.0;
+  /// At a pixel stride above 1 (coarse resolutions), also sample the voxels the strided lattice missed
+  /// from the pixels it skipped (one sample per missed voxel, noise tails of sampled surfaces left out).
+  /// On 7-Scenes at 5 cm it lowers the far-band medians by ~18% for ~+20% update time (perf/RESULTS.md
+  /// sections 62 and 65), which is beyond the update-time budget, hence off by default. No effect at stride 1.
+  bool fill_stride_gaps = false;
   /// Pose error the removal rule tolerates (translation; rotation in radians). A point is removed only
   /// when every valid reading within the pixel neighbourhood its projection could move by under this
   /// error lies behind it (by the visibility margin, 3 sigma and the translation error), so pose error,
@@ -146,6 +151,7 @@ struct MapperConfig {
     f("depth_noise_m_per_m2", depth_noise_m_per_m2);
     f("depth_edge_ratio", depth_edge_ratio);
     f("depth_mixed_sigmas", depth_mixed_sigmas);
+    f("fill_stride_gaps", fill_stride_gaps);
     f("removal_pose_tolerance_m", removal_pose_tolerance_m);
     f("removal_pose_tolerance_rad", removal_pose_tolerance_rad);
     f("removal_immediate_gap_m", removal_immediate_gap_m);

@@ -65,7 +65,7 @@ detail::FramePoints current_points(const MapperConfig& cfg, std::span<const Dept
                                      cfg.depth_mixed_sigmas};
   detail::FramePoints samples = detail::backproject_downsample(frames, bp);
   lattice_samples = samples.points_W.cols();
-  detail::add_unsampled_voxels(frames, bp, samples);
+  if (cfg.fill_stride_gaps) detail::add_unsampled_voxels(frames, bp, samples);
   return samples;
 }
 
