@@ -8,20 +8,13 @@
 #include "idmp/mapper.hpp"
 #include "idmp/sim/scenario.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/sim_ghosts.hpp"
 
 using namespace idmp;
 
 namespace {
-// Training points farther than min_m from every surface present at frame f; arm_only: only those above
-// the table and box (z > 1 m: only the arm reaches there).
-int points_off(const sim::Simulator& s, int f, const Mapper& m, double min_m, bool arm_only) {
-  const Eigen::Matrix3Xd P = m.training_points();
-  std::vector<double> gt(static_cast<std::size_t>(P.cols()));
-  s.ground_truth(f, P, gt);
-  int n = 0;
-  for (Eigen::Index i = 0; i < P.cols(); ++i) n += (!arm_only || P(2, i) > 1.0) && gt[static_cast<std::size_t>(i)] > min_m;
-  return n;
-}
+// Only the arm reaches above z = 1 m (the table and box are lower).
+constexpr double kArmOnlyAbove_m = 1.0;
 }  // namespace
 
 TEST(MapperArmTrailArm14, FixedCameraClearsTheArmsTrailWhileItMoves) {
@@ -32,9 +25,9 @@ TEST(MapperArmTrailArm14, FixedCameraClearsTheArmsTrailWhileItMoves) {
   for (int f = 0; f < sc.frames; ++f) {
     m.update(s.render_all(f));
     // From the 10th update on the camera is fixed (still over kFixedUpdates = 8 updates).
-    if (f >= 10) trail += points_off(s, f, m, 0.03, true);
+    if (f >= 10) trail += test::points_off_surfaces(s, f, m, 0.03, kArmOnlyAbove_m);
   }
-  last_off = points_off(s, sc.frames - 1, m, 0.02, false);
+  last_off = test::points_off_surfaces(s, sc.frames - 1, m, 0.02);
   std::printf("arm_workcell: arm-region points > 3 cm off every surface, summed over frames 10-59: %d; "
               "all points > 2 cm off in the last frame: %d\n", trail, last_off);
   // The trail while the arm moves: no extra no-return update for a surface that moved away along its

@@ -10,6 +10,7 @@
 #include "idmp/mapper.hpp"
 #include "idmp/sim/scenario.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/sim_ghosts.hpp"
 
 using namespace idmp;
 
@@ -17,12 +18,7 @@ namespace {
 // Training points above the table and box (z > 1 m: only the arm reaches there) farther than max_m
 // from every surface present at frame f.
 int arm_ghosts(const sim::Simulator& s, int f, const Mapper& m, double max_m) {
-  const Eigen::Matrix3Xd P = m.training_points();
-  std::vector<double> gt(static_cast<std::size_t>(P.cols()));
-  s.ground_truth(f, P, gt);
-  int n = 0;
-  for (Eigen::Index i = 0; i < P.cols(); ++i) n += P(2, i) > 1.0 && gt[static_cast<std::size_t>(i)] > max_m;
-  return n;
+  return test::points_off_surfaces(s, f, m, max_m, 1.0);
 }
 }  // namespace
 

@@ -26,13 +26,6 @@ int auto_pixel_stride(const PinholeIntrinsics& K, double voxel_m) {
 }
 
 namespace {
-bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
-  for (const RobotSphere& s : bp.mask_W) {
-    const double r = s.radius_m + bp.mask_margin_m;
-    if ((p_W - s.center_W).squaredNorm() <= r * r) return true;
-  }
-  return false;
-}
 
 // Per frame: the ray of every column and row on the z = 1 plane, (u - cx) / fx and (v - cy) / fy.
 // x * z is then the same double as (u - cx) / fx * z, without two divisions per ray (three rays per

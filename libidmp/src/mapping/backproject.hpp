@@ -31,6 +31,15 @@ struct BackprojectParams {
   double mixed_sigmas = 0.0;
 };
 
+/// True if p_W lies within a self-filter sphere of bp (radius + mask_margin_m).
+inline bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
+  for (const RobotSphere& s : bp.mask_W) {
+    const double r = s.radius_m + bp.mask_margin_m;
+    if ((p_W - s.center_W).squaredNorm() <= r * r) return true;
+  }
+  return false;
+}
+
 struct FramePoints {
   Eigen::Matrix3Xd points_W;   ///< one centroid per voxel and surface orientation
   Eigen::Matrix3Xd normals_W;  ///< unit, towards the camera(s) that saw it; zero where unknown

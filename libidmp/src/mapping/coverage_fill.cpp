@@ -22,13 +22,6 @@ struct FrameJob {
   int stride, du0, dv0, v0, v1;
 };
 
-bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
-  for (const RobotSphere& s : bp.mask_W) {
-    const double r = s.radius_m + bp.mask_margin_m;
-    if ((p_W - s.center_W).squaredNorm() <= r * r) return true;
-  }
-  return false;
-}
 
 // The update's sampled voxels (keys without the camera bits): open addressing, one probe mostly.
 class KeySet {
