@@ -19,6 +19,7 @@
 #include "idmp/mapper.hpp"
 #include "idmp/types.hpp"
 #include "support/depth_room.hpp"
+#include "support/errors.hpp"
 
 using namespace idmp;
 
@@ -187,14 +188,9 @@ TEST(MapperMixedPixelsFly14, InvalidMarginIsAOneLineError) {
   for (double k : {-1.0, 101.0, std::numeric_limits<double>::quiet_NaN(), kInf}) {
     MapperConfig cfg;
     cfg.depth_mixed_sigmas = k;
-    try {
-      cfg.validate();
-      ADD_FAILURE() << "accepted depth_mixed_sigmas " << k;
-    } catch (const InvalidInput& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find("depth_mixed_sigmas"), std::string::npos) << msg;
-      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    }
+    const std::string msg = test::error_of([&] { cfg.validate(); });
+    EXPECT_NE(msg.find("depth_mixed_sigmas"), std::string::npos) << "k = " << k << ": " << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
   }
   MapperConfig off;
   off.depth_mixed_sigmas = 0.0;  // off is valid

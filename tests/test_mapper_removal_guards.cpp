@@ -12,6 +12,7 @@
 #include "idmp/types.hpp"
 #include "idmp/mapper.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/errors.hpp"
 #include "support/sim_scenes.hpp"
 
 using namespace idmp;
@@ -88,14 +89,9 @@ TEST(MapperRemovalGuards, InvalidClearingRangeIsAOneLineError) {
   for (double bad : {-0.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
     MapperConfig cfg;
     cfg.no_return_clear_range_m = bad;
-    try {
-      cfg.validate();
-      ADD_FAILURE() << "accepted no_return_clear_range_m = " << bad;
-    } catch (const InvalidInput& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find("no_return_clear_range_m"), std::string::npos) << msg;
-      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    }
+    const std::string msg = test::error_of([&] { cfg.validate(); });
+    EXPECT_NE(msg.find("no_return_clear_range_m"), std::string::npos) << "range = " << bad << ": " << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
     EXPECT_THROW(Mapper{cfg}, InvalidInput);
   }
   MapperConfig frames;
