@@ -1,6 +1,7 @@
 // InteractivePlanner: adapt the plan after every map update and execute one update period of it.
 #include <algorithm>
 #include <chrono>
+#include <sstream>
 
 #include "idmp/plan/planner.hpp"
 #include "idmp/plan/unknown_space.hpp"
@@ -11,10 +12,7 @@ namespace idmp::plan {
 
 InteractivePlanner::InteractivePlanner(RobotModel robot, PlanRequest request)
     : robot_(std::move(robot)), req_(std::move(request)) {
-  robot_.check_config(req_.start_rad, "start");
-  robot_.check_config(req_.goal_rad, "goal");
-  if (!robot_.within_limits(req_.start_rad) || !robot_.within_limits(req_.goal_rad))
-    throw InvalidInput("start or goal is outside the joint limits");
+  detail::validate_request(robot_, req_);
   if (!(req_.interactive.update_period_s > 0)) throw InvalidInput("InteractiveConfig.update_period_s must be positive");
   checker_ = std::make_shared<const CollisionChecker>(robot_, req_.obstacles);
   observed_ = req_.observed;
@@ -22,6 +20,10 @@ InteractivePlanner::InteractivePlanner(RobotModel robot, PlanRequest request)
   executed_.q_rad = {q_};
   executed_.t_s = {0.0};
 }
+
+InteractivePlanner::~InteractivePlanner() = default;
+InteractivePlanner::InteractivePlanner(InteractivePlanner&&) noexcept = default;
+InteractivePlanner& InteractivePlanner::operator=(InteractivePlanner&&) noexcept = default;
 
 bool InteractivePlanner::reached_goal() const {
   return (q_ - req_.goal_rad).cwiseAbs().maxCoeff() <= req_.reactive.goal_tolerance_rad;
@@ -80,6 +82,7 @@ void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field, std:
     time_s_ = executed_.t_s.back();
     chomp_.reset();
     path_.clear();
+    reactive_.reset();  // a fresh guide next update: the unseen mesh may have changed
     reason_ = std::string(to_string(req_.planner)) +
               ": the next motion enters unobserved space or touches a static obstacle (unobserved_as_occupied); holding";
     hold();
@@ -119,20 +122,7 @@ void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& che
       chomp_->advance(std::min(req_.interactive.update_period_s / dt, static_cast<double>(wps.size() - 1)));
       break;
     }
-    case PlannerKind::Reactive: {
-      if (!reactive_) {
-        reactive_ = std::make_unique<ReactiveController>(robot_, req_.reactive);
-        reactive_->set_goal(req_.goal_rad);
-      }
-      const int steps = std::max(1, static_cast<int>(std::lround(req_.interactive.update_period_s / req_.reactive.dt_s)));
-      for (int k = 0; k < steps && !reached_goal(); ++k, ++executed_.iterations) {
-        q_ = reactive_->step(*field_, q_);
-        time_s_ += req_.reactive.dt_s;
-        executed_.q_rad.push_back(q_);
-        executed_.t_s.push_back(time_s_);
-      }
-      break;
-    }
+    case PlannerKind::Reactive: step_reactive(checker); break;
     case PlannerKind::RRTConnect: {
       double c = 0;
       if (path_.empty() || !detail::assess(robot_, *field_, *checker, path_, req_.chomp.check_step_m, c) ||
@@ -176,6 +166,23 @@ PlanResult InteractivePlanner::result() const {
   r.min_clearance_m = min_clearance_m_;
   r.success = field_ && !collided_ && reached_goal();
   if (!r.success && !reason_.empty()) r.reason = reason_;
+  if (r.success || !r.reason.empty()) return r;
+  std::ostringstream os;
+  os.precision(3);
+  const double from_goal = (q_ - req_.goal_rad).cwiseAbs().maxCoeff();
+  if (collided_) {
+    os << to_string(req_.planner) << ": the executed motion touched an obstacle on the map of its update (smallest field "
+       << "clearance " << min_clearance_m_ << " m, or self or static contact)";
+  } else if (reactive_ && reactive_->stalled) {
+    os << detail::reactive_failure_reason(req_, true, reactive_->stuck_on, from_goal, r.iterations, r.replans,
+                                          reactive_->guide_why);
+  } else if (field_) {
+    os << to_string(req_.planner) << ": " << from_goal << " rad from the goal when the updates ended";
+    if (reactive_ && !reactive_->stuck_on.empty()) os << " (the last stall: " << reactive_->stuck_on << ")";
+  } else {
+    os << "no map update yet";
+  }
+  r.reason = os.str();
   return r;
 }
 

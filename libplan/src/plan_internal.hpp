@@ -55,17 +55,59 @@ std::vector<Eigen::VectorXd> solve_rrtconnect(const RobotModel& robot, const Fie
                                               const Eigen::VectorXd& goal, const OmplConfig& cfg, int output_states,
                                               std::string* reason = nullptr);
 
-/// Closed-loop reactive steps from q along a guide path (the last point is the goal): the sub-goal is
-/// the first guide point not yet within tolerance_rad of q on every joint. Stops when the goal is
-/// reached, after max_steps, or when the distance to the sub-goal has not shrunk by 1% in stall_steps
-/// (0: never). Appends every new state to `states`; q ends at the last one.
-struct TrackResult {
-  bool reached = false, stalled = false;
-  int steps = 0;
+/// The checks plan() and InteractivePlanner make on a request (sizes, limits, every config's ranges).
+void validate_request(const RobotModel& robot, const PlanRequest& req);
+
+/// The reactive controller's guide from q to the goal and whether it is a verified plan (CHOMP's
+/// success check: field clear at the check step, no self or static contact): the CHOMP plan (kept
+/// even when CHOMP fails: its best trajectory still leads around the obstacles it saw), the best-ranked
+/// initial guess's vertices, or just the goal (PlanRequest's reactive_* fields). q itself is left out.
+struct Guide {
+  std::vector<Eigen::VectorXd> points;
+  bool verified = false;
+  std::string why_not;  ///< CHOMP's reason when it is not verified
 };
-TrackResult track_guide(const FieldSnapshot& field, ReactiveController& ctl, const std::vector<Eigen::VectorXd>& guide,
-                        double tolerance_rad, int max_steps, int stall_steps, Eigen::VectorXd& q,
-                        std::vector<Eigen::VectorXd>& states);
+Guide guide_path(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
+                 const PlanRequest& req, const Eigen::VectorXd& q);
+
+/// Closed-loop reactive steps along a guide path (the last point is the goal): the sub-goal is the
+/// first guide point not yet within tolerance_rad of q on every joint. A stall: the distance to the
+/// sub-goal has not shrunk by 1% in stall_steps (0: never). The state lives between calls, so a loop
+/// over map updates (InteractivePlanner) tracks exactly as plan() does in one call.
+class GuideTracker {
+ public:
+  enum class Step { Moved, Reached, Stalled };
+  /// Tracks `guide` from q (an empty guide: every step() reports Reached at once).
+  void reset(ReactiveController& ctl, std::vector<Eigen::VectorXd> guide, const Eigen::VectorXd& q);
+  /// Moves q by one controller step, unless the goal is reached or the stall count ran out (q kept).
+  Step step(const FieldSnapshot& field, ReactiveController& ctl, double tolerance_rad, int stall_steps, Eigen::VectorXd& q);
+  /// Counts the stall afresh from q (the controller keeps pushing; the obstacle may move).
+  void restart_stall_count(const Eigen::VectorXd& q);
+
+ private:
+  std::vector<Eigen::VectorXd> guide_;
+  std::size_t idx_ = 0;
+  double best_d_ = 0;
+  int since_progress_ = 0;
+};
+
+/// The one-line reason of a reactive run that did not reach the goal.
+std::string reactive_failure_reason(const PlanRequest& req, bool stalled, const std::string& stuck_on, double rad_from_goal,
+                                    int steps, int replans, const std::string& guide_why);
+
+/// InteractivePlanner's reactive state across map updates: plan()'s rules (guide, stall, re-plan,
+/// follow a verified guide). The re-plan budget is renewed when the arm comes 1% closer to the goal
+/// than at any stall so far, so a minimum the arm keeps falling back into costs only the budget.
+struct ReactiveLoop {
+  ReactiveLoop(const RobotModel& robot, const ReactiveConfig& cfg) : ctl(robot, cfg) {}
+  ReactiveController ctl;
+  GuideTracker tracker;
+  std::vector<Eigen::VectorXd> follow;  ///< the verified guide being followed; front() is the current state
+  int replans_since_progress = 0;
+  double goal_dist_at_stall = std::numeric_limits<double>::infinity();  ///< closest to the goal at a stall (rad, norm)
+  bool stalled = false;                 ///< not closer to the goal since the last stall
+  std::string stuck_on, guide_why;      ///< the term that held the arm; why the re-planned guide was not followed
+};
 
 /// plan()'s reactive branch: closed-loop controller steps tracking the guide (PlanRequest's reactive_*
 /// fields); fills r.q_rad, r.t_s, r.iterations, r.replans; false with `reason` if the goal was not reached.

@@ -149,9 +149,8 @@ std::string diagnose_endpoints(const RobotModel& robot, const FieldSnapshot& fie
   return {};
 }
 
-PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
-  // Unobserved space as occupied: the same request with it as a static obstacle (unknown_space.cpp).
-  if (req.unobserved_as_occupied && req.observed) return plan_unobserved_as_occupied(robot, field, req);
+namespace detail {
+void validate_request(const RobotModel& robot, const PlanRequest& req) {
   robot.check_config(req.start_rad, "start");
   robot.check_config(req.goal_rad, "goal");
   if (!robot.within_limits(req.start_rad)) throw InvalidInput("start is outside the joint limits");
@@ -163,6 +162,13 @@ PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanR
   if (!(req.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad must be positive");
   if (req.reactive_stall_steps < 0) throw InvalidInput("reactive_stall_steps must be >= 0");
   if (req.reactive_max_replans < 0) throw InvalidInput("reactive_max_replans must be >= 0");
+}
+}  // namespace detail
+
+PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
+  // Unobserved space as occupied: the same request with it as a static obstacle (unknown_space.cpp).
+  if (req.unobserved_as_occupied && req.observed) return plan_unobserved_as_occupied(robot, field, req);
+  detail::validate_request(robot, req);
   const auto t0 = std::chrono::steady_clock::now();
   auto checker = std::make_shared<const CollisionChecker>(robot, req.obstacles);
   PlanResult r;

@@ -11,15 +11,22 @@
 namespace idmp::plan::detail {
 namespace {
 
-// The guide from q to the goal and whether it is a verified plan (field clear at the check step, no
-// self or static contact): the CHOMP plan (kept even when CHOMP fails: its best trajectory still leads
-// around the obstacles it saw; the controller adapts every step), the best-ranked initial guess's
-// vertices, or just the goal.
-struct Guide {
-  std::vector<Eigen::VectorXd> points;  // q itself left out
-  bool verified = false;
-  std::string why_not;  // CHOMP's reason when it is not verified
-};
+// The states along q -> path at the controller's period: no joint moves more than dt_s times its
+// velocity limit from one to the next, so the stamps i * dt_s of plan() stay within the limits.
+std::vector<Eigen::VectorXd> at_period(const RobotModel& robot, const Eigen::VectorXd& q, const std::vector<Eigen::VectorXd>& path,
+                                       double dt_s) {
+  const Eigen::VectorXd step = dt_s * robot.max_velocity_rad_s();
+  std::vector<Eigen::VectorXd> out;
+  Eigen::VectorXd a = q;
+  for (const Eigen::VectorXd& b : path) {
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().cwiseQuotient(step).maxCoeff())));
+    for (int i = 1; i <= n; ++i) out.push_back(a + (b - a) * (static_cast<double>(i) / n));
+    a = b;
+  }
+  return out;
+}
+
+}  // namespace
 
 Guide guide_path(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
                  const PlanRequest& req, const Eigen::VectorXd& q) {
@@ -49,58 +56,56 @@ Guide guide_path(const RobotModel& robot, const FieldSnapshot& field, const std:
   return g;
 }
 
-// The states along q -> path at the controller's period: no joint moves more than dt_s times its
-// velocity limit from one to the next, so the stamps i * dt_s of plan() stay within the limits.
-std::vector<Eigen::VectorXd> at_period(const RobotModel& robot, const Eigen::VectorXd& q, const std::vector<Eigen::VectorXd>& path,
-                                       double dt_s) {
-  const Eigen::VectorXd step = dt_s * robot.max_velocity_rad_s();
-  std::vector<Eigen::VectorXd> out;
-  Eigen::VectorXd a = q;
-  for (const Eigen::VectorXd& b : path) {
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().cwiseQuotient(step).maxCoeff())));
-    for (int i = 1; i <= n; ++i) out.push_back(a + (b - a) * (static_cast<double>(i) / n));
-    a = b;
-  }
-  return out;
+void GuideTracker::reset(ReactiveController& ctl, std::vector<Eigen::VectorXd> guide, const Eigen::VectorXd& q) {
+  guide_ = std::move(guide);
+  idx_ = 0;
+  since_progress_ = 0;
+  if (guide_.empty()) return;
+  ctl.set_goal(guide_[0], guide_.size() == 1);
+  best_d_ = (q - guide_[0]).norm();
 }
 
-}  // namespace
+void GuideTracker::restart_stall_count(const Eigen::VectorXd& q) {
+  since_progress_ = 0;
+  if (!guide_.empty()) best_d_ = (q - guide_[idx_]).norm();
+}
 
-TrackResult track_guide(const FieldSnapshot& field, ReactiveController& ctl, const std::vector<Eigen::VectorXd>& guide,
-                        double tolerance_rad, int max_steps, int stall_steps, Eigen::VectorXd& q,
-                        std::vector<Eigen::VectorXd>& states) {
-  TrackResult out;
-  if (guide.empty()) return out;
-  std::size_t idx = 0;
-  ctl.set_goal(guide[0], guide.size() == 1);
-  // Stall: the distance to the current sub-goal has not shrunk by 1% in stall_steps.
-  double best_d = (q - guide[0]).norm();
-  int since_progress = 0;
-  for (; out.steps < max_steps; ++out.steps) {
-    // Carrot: the sub-goal is the first guide point not yet within tolerance of q (the last is the goal).
-    std::size_t k = idx;
-    while (k + 1 < guide.size() && (q - guide[k]).cwiseAbs().maxCoeff() <= tolerance_rad) ++k;
-    if (k != idx) {
-      idx = k;
-      ctl.set_goal(guide[idx], idx + 1 == guide.size());
-      best_d = (q - guide[idx]).norm();
-      since_progress = 0;
-    }
-    if (idx + 1 == guide.size() && ctl.reached(q)) {
-      out.reached = true;
-      break;
-    }
-    const double d = (q - guide[idx]).norm();
-    if (d < 0.99 * best_d) {
-      best_d = d;
-      since_progress = 0;
-    } else if (stall_steps > 0 && ++since_progress >= stall_steps) {
-      out.stalled = true;  // a local minimum of the field terms: repulsion balances attraction
-      break;
-    }
-    states.push_back(q = ctl.step(field, q));
+GuideTracker::Step GuideTracker::step(const FieldSnapshot& field, ReactiveController& ctl, double tolerance_rad,
+                                      int stall_steps, Eigen::VectorXd& q) {
+  if (guide_.empty()) return Step::Reached;
+  // Carrot: the sub-goal is the first guide point not yet within tolerance of q (the last is the goal).
+  std::size_t k = idx_;
+  while (k + 1 < guide_.size() && (q - guide_[k]).cwiseAbs().maxCoeff() <= tolerance_rad) ++k;
+  if (k != idx_) {
+    idx_ = k;
+    ctl.set_goal(guide_[idx_], idx_ + 1 == guide_.size());
+    best_d_ = (q - guide_[idx_]).norm();
+    since_progress_ = 0;
   }
-  return out;
+  if (idx_ + 1 == guide_.size() && ctl.reached(q)) return Step::Reached;
+  const double d = (q - guide_[idx_]).norm();
+  if (d < 0.99 * best_d_) {
+    best_d_ = d;
+    since_progress_ = 0;
+  } else if (stall_steps > 0 && ++since_progress_ >= stall_steps) {
+    return Step::Stalled;  // a local minimum of the field terms: repulsion balances attraction
+  }
+  q = ctl.step(field, q);
+  return Step::Moved;
+}
+
+std::string reactive_failure_reason(const PlanRequest& req, bool stalled, const std::string& stuck_on, double rad_from_goal,
+                                    int steps, int replans, const std::string& guide_why) {
+  std::ostringstream os;
+  os.precision(3);
+  if (stalled)
+    os << "reactive: stuck (no progress in reactive_stall_steps = " << req.reactive_stall_steps << "; " << stuck_on << ") ";
+  else
+    os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out ";
+  os << rad_from_goal << " rad from the goal after " << steps << " steps and " << replans
+     << " guide re-plans (reactive_max_replans " << req.reactive_max_replans << ")";
+  if (!guide_why.empty()) os << "; the guide re-planned there was not collision-free (" << guide_why << ")";
+  return os.str();
 }
 
 bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std::shared_ptr<const CollisionChecker>& checker,
@@ -108,14 +113,21 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
   ReactiveController ctl(robot, req.reactive);
   Eigen::VectorXd q = req.start_rad;
   r.q_rad.push_back(q);
-  TrackResult t;
+  GuideTracker tracker;
+  bool stalled = false;
   std::string stuck_on, guide_why;  // the term that held the arm at the last stall; why its guide was not followed
   Guide guide = guide_path(robot, field, checker, req, q);
   while (true) {
-    t = track_guide(field, ctl, guide.points, req.reactive_subgoal_tolerance_rad, req.reactive_max_steps - r.iterations,
-                    req.reactive_stall_steps, q, r.q_rad);
-    r.iterations += t.steps;
-    if (!t.stalled) break;
+    tracker.reset(ctl, guide.points, q);
+    GuideTracker::Step s = GuideTracker::Step::Moved;
+    while (r.iterations < req.reactive_max_steps &&
+           (s = tracker.step(field, ctl, req.reactive_subgoal_tolerance_rad, req.reactive_stall_steps, q)) ==
+               GuideTracker::Step::Moved) {
+      r.q_rad.push_back(q);
+      ++r.iterations;
+    }
+    stalled = s == GuideTracker::Step::Stalled;
+    if (!stalled) break;
     stuck_on = ctl.blocking_term(field, q);
     if (r.replans >= req.reactive_max_replans) break;
     ++r.replans;  // stuck: plan a new guide from where the arm is, on the field it now sees
@@ -134,18 +146,9 @@ bool run_reactive(const RobotModel& robot, const FieldSnapshot& field, const std
   }
   ctl.set_goal(req.goal_rad);
   const bool reached = ctl.reached(q);
-  if (!reached) {
-    std::ostringstream os;
-    os.precision(3);
-    if (t.stalled)
-      os << "reactive: stuck (no progress in reactive_stall_steps = " << req.reactive_stall_steps << "; " << stuck_on << ") ";
-    else
-      os << "reactive: reactive_max_steps (" << req.reactive_max_steps << ") ran out ";
-    os << (q - req.goal_rad).cwiseAbs().maxCoeff() << " rad from the goal after " << r.iterations << " steps and "
-       << r.replans << " guide re-plans (reactive_max_replans " << req.reactive_max_replans << ")";
-    if (!guide_why.empty()) os << "; the guide re-planned there was not collision-free (" << guide_why << ")";
-    reason = os.str();
-  }
+  if (!reached)
+    reason = reactive_failure_reason(req, stalled, stuck_on, (q - req.goal_rad).cwiseAbs().maxCoeff(), r.iterations, r.replans,
+                                     guide_why);
   for (std::size_t i = 0; i < r.q_rad.size(); ++i) r.t_s.push_back(static_cast<double>(i) * req.reactive.dt_s);
   return reached;
 }

@@ -119,4 +119,38 @@ struct Ur5WallCell {
   plan::CollisionChecker exact{robot, wall.obstacles()};
 };
 
+/// A 1.2 x 0.8 m table (top at z = 0.75 m) with a 1.6 cm pole, a 1.2 cm bar and a box on it, the UR5 on
+/// the table top, all shifted by far_W: a workcell in site coordinates, not at the origin.
+struct TableCell {
+  Eigen::Vector3d far_W{1000.0, -1000.0, 0.0};
+  plan::RobotModel robot = plan::make_ur5();
+  std::vector<plan::StaticObstacle> boxes;
+  std::shared_ptr<const FieldSnapshot> field;
+  TableCell() {
+    const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> c_h = {
+        {{0.0, 0.0, 0.73}, {0.6, 0.4, 0.02}},        // table
+        {{0.35, 0.2, 1.15}, {0.008, 0.008, 0.4}},    // vertical pole
+        {{-0.1, 0.3, 1.2}, {0.3, 0.006, 0.006}},     // horizontal bar
+        {{-0.35, -0.15, 0.85}, {0.08, 0.08, 0.1}}};  // box
+    std::vector<Eigen::Vector3d> samples_W;
+    for (const auto& [c, h] : c_h) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = far_W + c;
+      boxes.push_back({std::make_shared<fcl::Boxd>(2 * h), T, {}, "box"});
+      for (const Eigen::Vector3d& p : box_samples(far_W + c, h, 0.01)) samples_W.push_back(p);
+    }
+    field = field_of(samples_W);
+    Eigen::Isometry3d T_W_B = Eigen::Isometry3d::Identity();
+    T_W_B.translation() = far_W + Eigen::Vector3d(0, 0, 0.75);
+    robot.set_base(T_W_B);
+  }
+};
+
+/// A UR5 configuration from its six joint angles.
+inline Eigen::VectorXd q6(double a, double b, double c, double d, double e, double f) {
+  Eigen::VectorXd q(6);
+  q << a, b, c, d, e, f;
+  return q;
+}
+
 }  // namespace idmp::test

@@ -151,6 +151,13 @@ std::vector<double> time_parametrize(const RobotModel& robot, const std::vector<
 /// started replan; reactive: control steps; RRTConnect: replan when the rest of the path became
 /// invalid) and moves the robot by update_period_s along it. result() holds the executed trajectory.
 ///
+/// Reactive: plan()'s rules, carried across updates. The controller tracks a guide (PlanRequest's
+/// reactive_* keys) planned at the first update; a stall re-plans the guide from where the arm stands,
+/// at most reactive_max_replans times between two steps of progress, and a verified re-planned guide
+/// is followed at the velocity limits while it stays clear on each new map (else a fresh guide is
+/// tracked). With the budget spent the controller keeps pushing (the obstacle may move) and result()
+/// names the stall.
+///
 /// Unobserved space (PlanRequest::unobserved_as_occupied with an observed record): each update takes
 /// the unseen space of its record as a static obstacle (unknown_space.hpp, the robot's volume at the
 /// current configuration exempt). A goal in unseen space, or a period whose motion would enter it,
@@ -159,9 +166,17 @@ std::vector<double> time_parametrize(const RobotModel& robot, const std::vector<
 ///
 /// Thread safety: one thread; the Mapper overload calls Mapper::update, so the mapper must not be
 /// updated elsewhere meanwhile. Lifetime: holds only snapshots; the Mapper is used during the call only.
+namespace detail {
+struct ReactiveLoop;
+}
+
 class InteractivePlanner {
  public:
+  /// Throws InvalidInput for a bad start/goal or an out-of-range config value, as plan().
   InteractivePlanner(RobotModel robot, PlanRequest request);
+  ~InteractivePlanner();
+  InteractivePlanner(InteractivePlanner&&) noexcept;
+  InteractivePlanner& operator=(InteractivePlanner&&) noexcept;
 
   /// The map changed: adapt the plan and execute one update period. Keeps the last observed record
   /// (initially PlanRequest::observed).
@@ -186,9 +201,11 @@ class InteractivePlanner {
   PlanRequest req_;
   std::shared_ptr<const CollisionChecker> checker_;
   std::unique_ptr<ChompPlanner> chomp_;
-  std::unique_ptr<ReactiveController> reactive_;
+  std::unique_ptr<detail::ReactiveLoop> reactive_;
   std::vector<Eigen::VectorXd> path_;  // RRTConnect: remaining path
   void step(const std::shared_ptr<const CollisionChecker>& checker);
+  void step_reactive(const std::shared_ptr<const CollisionChecker>& checker);  // interactive_reactive.cpp
+  bool follow_reactive_guide(const CollisionChecker& checker);
   void hold();
 
   std::shared_ptr<const FieldSnapshot> field_;
