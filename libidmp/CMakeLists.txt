@@ -7,7 +7,7 @@
 # The CLI is an application in apps/idmp; the planning suite is libplan (idmp::plan).
 set(SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 file(GLOB IDMP_FIELD_SRC CONFIGURE_DEPENDS ${SRC}/*.cpp ${SRC}/field/*.cpp)
-file(GLOB IDMP_SIMD_SRC CONFIGURE_DEPENDS ${SRC}/field/simd/*.cpp)
+file(GLOB IDMP_SIMD_SRC CONFIGURE_DEPENDS ${SRC}/field/simd/*.cpp ${SRC}/mapping/simd/*.cpp)
 file(GLOB IDMP_MAP_SRC CONFIGURE_DEPENDS ${SRC}/mapping/*.cpp)
 file(GLOB IDMP_IO_SRC CONFIGURE_DEPENDS ${SRC}/io/*.cpp)
 file(GLOB IDMP_SIM_SRC CONFIGURE_DEPENDS ${SRC}/sim/*.cpp)
@@ -35,6 +35,8 @@ if(IDMP_NATIVE)
 else()
   set_source_files_properties(${IDMP_SIMD_SRC} PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-fopenmp-simd")
 endif()
+# The coverage fill's kernel reproduces baseline (FMA-free) voxel arithmetic bit for bit: no contraction.
+set_property(SOURCE ${SRC}/mapping/simd/coverage_fill_kernel.cpp APPEND PROPERTY COMPILE_OPTIONS "-ffp-contract=off")
 
 idmp_component(idmp_io io ${IDMP_IO_SRC})
 target_link_libraries(idmp_io PUBLIC idmp_core PRIVATE PNG::PNG nlohmann_json::nlohmann_json)

@@ -12,7 +12,9 @@
 #include <memory>
 #include <vector>
 
+#include "coverage_fill.hpp"
 #include "support/backproject_reference.hpp"
+#include "support/coverage_fill_reference.hpp"
 #include "support/depth_room.hpp"
 
 using namespace idmp;
@@ -73,8 +75,37 @@ void BM_Real(benchmark::State& st) {
   }
   st.counters["voxels"] = calls ? static_cast<double>(n) / static_cast<double>(calls) : 0.0;
 }
+// The 5 cm coverage fill alone (coverage_fill.hpp) on the real frames with the mapper's pixel tests,
+// each at its own phase of the 3 x 3 block, against the plain reference (the pre-section-68 algorithm).
+template <bool kReference>
+void BM_Fill(benchmark::State& st) {
+  const auto& frames = real_frames();
+  if (frames.empty()) {
+    st.SkipWithError("7-Scenes redkitchen not found");
+    return;
+  }
+  const MapperConfig cfg = MapperConfig{}.at_resolution(0.05);
+  std::vector<detail::BackprojectParams> bp;
+  std::vector<detail::FramePoints> lattice;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    bp.push_back({0.05, 0, cfg.depth_edge_ratio, cfg.depth_noise_m_per_m2, {}, 0.0, static_cast<unsigned>(i % 9), cfg.depth_mixed_sigmas});
+    lattice.push_back(detail::backproject_downsample(frames[i], bp.back()));
+  }
+  std::size_t i = 0, n = 0, calls = 0;
+  detail::FramePoints s;
+  for (auto _ : st) {
+    const std::size_t k = i++ % frames.size();
+    s = lattice[k];
+    n += kReference ? test::reference_add_unsampled_voxels(frames[k], bp[k], s) : detail::add_unsampled_voxels(frames[k], bp[k], s);
+    ++calls;
+    benchmark::DoNotOptimize(s.points_W.data());
+  }
+  st.counters["added"] = calls ? static_cast<double>(n) / static_cast<double>(calls) : 0.0;
+}
 }  // namespace
 
+BENCHMARK_TEMPLATE(BM_Fill, false)->Name("BM_Fill7Scenes")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_Fill, true)->Name("BM_FillReference7Scenes")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Backproject)->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Reference)->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_Real, false)->Name("BM_Backproject7Scenes")->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond)->UseRealTime();

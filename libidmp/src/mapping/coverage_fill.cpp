@@ -3,18 +3,21 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <bit>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "backproject_kernel.hpp"
 #include "backproject_row.hpp"
+#include "coverage_fill_kernel.hpp"
+#include "coverage_fill_sampled.hpp"
 #include "voxel_accumulator.hpp"
 
 namespace idmp::detail {
 namespace {
 
 constexpr int kCameraBits = VoxelKeyFrame::kCameraBits;
+static_assert(SampledVoxels::kAxisBits == VoxelKeyFrame::kAxisBits, "the bitmap reads the back-projection's keys");
 
 struct FrameJob {
   const DepthFrame* frame;
@@ -22,46 +25,39 @@ struct FrameJob {
   int stride, du0, dv0, v0, v1;
 };
 
-
-// The update's sampled voxels (keys without the camera bits): open addressing, one probe mostly.
-class KeySet {
- public:
-  explicit KeySet(const std::vector<std::uint64_t>& keys) {
-    std::size_t cap = 64;
-    while (cap < 2 * keys.size()) cap <<= 1;
-    slots_.assign(cap, kEmpty);
-    shift_ = 64 - std::countr_zero(cap);
-    for (std::uint64_t k : keys) {
-      std::size_t i = slot(k);
-      while (slots_[i] != kEmpty && slots_[i] != k) i = (i + 1) & (cap - 1);
-      slots_[i] = k;
+// A pixel of a missed voxel with a sampled voxel within 3 sigma of depth noise along its ray (c + dz g,
+// g = d c / d z) is a tail of that surface's noise, not an unobserved surface: in simulation such
+// samples were points 1-2 cm off the true surfaces (perf/RESULTS.md section 62). Steps of half a voxel.
+bool noise_tail(const SampledVoxels& sampled, const Eigen::Vector3d& c, const Eigen::Vector3d& g, double z, double noise) {
+  const double reach = 3.0 * noise * z * z, step = 0.5 / g.norm();
+  constexpr double kEnd = static_cast<double>(SampledVoxels::kAxisMask) + 1.0;
+  for (double dz = std::min(step, reach);; dz = std::min(dz + step, reach)) {
+    for (double sgn : {-1.0, 1.0}) {
+      const Eigen::Vector3d q = c + sgn * dz * g;
+      if (!(q.minCoeff() >= 0.0 && q.maxCoeff() < kEnd)) continue;  // off the key range: no sample there
+      if (sampled.contains(static_cast<std::uint32_t>(q.x()), static_cast<std::uint32_t>(q.y()), static_cast<std::uint32_t>(q.z())))
+        return true;
     }
+    if (!(dz < reach)) return false;
   }
-  bool contains(std::uint64_t k) const {
-    for (std::size_t i = slot(k);; i = (i + 1) & (slots_.size() - 1)) {
-      if (slots_[i] == k) return true;
-      if (slots_[i] == kEmpty) return false;
-    }
-  }
+}
 
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // no voxel key: the axes hold 60 bits
-  std::size_t slot(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift_); }
-  std::vector<std::uint64_t> slots_;
-  int shift_ = 58;
-};
-
-// Rows [v0, v1) of one frame: the pixels off the lattice whose voxel holds no sample into acc. Most
-// pixels lie in a sampled voxel, so the voxel comes first and the pixel tests only for pixels of a
-// missed voxel; a row's pixels mostly share their voxel with the pixel before, so the sampled set is
-// searched once per run of equal voxels. The voxel coordinates are the key frame's, (p_W - origin) / voxel
-// = z (x R_0 + y R_1 + R_2) / voxel + (t - origin) / voxel, offset by kAxisHalf so that truncation is
-// floor (backproject_downsample has checked that the frames lie within the key range).
-void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFrame& kf, const KeySet& sampled,
+// Rows [v0, v1) of one frame: the pixels off the lattice whose voxel holds no sample into acc, in two
+// passes per row. Pass A gives every pixel its voxel and asks the sampled set without a branch per
+// pixel (in the plain loop the branch on a run's end was mispredicted at every voxel boundary, and
+// the hash probe per run was the rest of its cost: perf/RESULTS.md section 68); only rows with a missed
+// voxel go on to pass B, which runs the pixel tests on the missed pixels in pixel order. The voxel
+// coordinates are the key frame's, (p_W - origin) / voxel = z (x R_0 + y R_1 + R_2) / voxel + (t - origin)
+// / voxel, offset by kAxisHalf so that truncation is floor (backproject_downsample has checked that the
+// frames lie within the key range). Each run of equal voxels among the row's valid pixels off the
+// lattice is summed on its own and added to acc once, as the plain loop does
+// (tests/support/coverage_fill_reference.hpp), so the sums are the same bits.
+void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFrame& kf, const SampledVoxels& sampled,
                const std::vector<double>& x_of_u, VoxelAccumulator& acc) {
   const DepthFrame& f = *j.frame;
   const auto& K = f.intrinsics;
   const int W = K.width, H = K.height;
+  const std::size_t Wn = static_cast<std::size_t>(W);
   const double zmin = K.depth_min_m, zmax = K.depth_max_m;
   const double edge_quad = 4.0 * bp.noise_m_per_m2;  // the flying- and mixed-pixel tests of backproject.cpp
   const double mixed_quad = bp.mixed_sigmas * bp.noise_m_per_m2;
@@ -72,69 +68,88 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
   const Eigen::Vector3d t0 = (t - kf.origin_W) * kf.inv + Eigen::Vector3d::Constant(static_cast<double>(VoxelKeyFrame::kAxisHalf));
   const bool masked = !bp.mask_W.empty();
   const float* depth = f.depth.depth_m.data();
-  constexpr int kAxisBits = VoxelKeyFrame::kAxisBits;
+  // Per column: x R_0 / voxel (the products x * r0 of the plain loop), and whether a lattice row keeps it.
+  std::vector<double> ax(Wn), ay(Wn), az(Wn);
+  // keep: ~0 where a row keeps the pixel for the fill (off the lattice), 0 where the lattice takes it.
+  std::vector<std::uint64_t> keep_lattice_row(Wn, ~std::uint64_t{0}), keep_other_row(Wn, ~std::uint64_t{0});
+  std::vector<std::uint8_t> missed(Wn + 8, 0);
+  for (std::size_t u = 0; u < Wn; ++u) {
+    const double x = x_of_u[u];
+    ax[u] = x * r0.x(), ay[u] = x * r0.y(), az[u] = x * r0.z();
+  }
+  for (int u = j.du0; u < W; u += j.stride) keep_lattice_row[static_cast<std::size_t>(u)] = 0;
+  const bool dense = sampled.dense();
   for (int v = j.v0; v < j.v1; ++v) {
-    const float* row = depth + static_cast<std::size_t>(v) * static_cast<std::size_t>(W);
+    const float* row = depth + static_cast<std::size_t>(v) * Wn;
+    const std::uint64_t* lat = (v - j.dv0) % j.stride == 0 ? keep_lattice_row.data() : keep_other_row.data();
+    const double y = (v - K.cy) / K.fy;
+    const Eigen::Vector3d b = (y * R.col(1) + R.col(2)) * kf.inv;
+    const double bx = b.x(), by = b.y(), bz = b.z(), tx = t0.x(), ty = t0.y(), tz = t0.z();
+    // The voxel of pixel u, as the plain loop computes it (valid pixels only).
+    auto voxel = [&](std::size_t u) {
+      const double z = row[u];
+      return SampledVoxels::pack(static_cast<std::uint32_t>(z * (ax[u] + bx) + tx), static_cast<std::uint32_t>(z * (ay[u] + by) + ty),
+                                 static_cast<std::uint32_t>(z * (az[u] + bz) + tz));
+    };
+    auto valid = [&](std::size_t u) { return row[u] > zmin && row[u] < zmax && lat[u] != 0; };
+    if (dense) {
+      const MissedRowInput in{row, lat, ax.data(), ay.data(), az.data(), {bx, by, bz}, {tx, ty, tz}, zmin, zmax, sampled.words(),
+                              {sampled.lo(0), sampled.lo(1), sampled.lo(2)}, {sampled.n(0), sampled.n(1), sampled.n(2)},
+                              {sampled.bricks(0), sampled.bricks(1), sampled.bricks(2)}, sampled.set_word(), sampled.clear_word()};
+      if (!missed_pixels(in, 0, W, missed.data())) continue;
+    } else {  // the hash set: one probe per run of equal voxels
+      std::uint64_t last = ~std::uint64_t{0};
+      bool last_in = false;
+      for (std::size_t u = 0; u < Wn; ++u) {
+        missed[u] = 0;
+        if (!valid(u)) continue;
+        const std::uint64_t k = voxel(u);
+        if (k != last) last = k, last_in = sampled.contains(k);
+        missed[u] = !last_in;
+      }
+    }
+    // Pass B: the missed pixels in order (eight flags per load). A pixel continues the run of the valid
+    // pixel before it when they share the voxel (that pixel was then missed too: its run is the open one).
     const bool has_up = v > 0, has_down = v + 1 < H;
     const float* up = has_up ? row - W : row;
     const float* down = has_down ? row + W : row;
     const bool has_up2 = v > 1, has_down2 = v + 2 < H;
     const float* up2 = has_up2 ? row - 2 * W : row;
     const float* down2 = has_down2 ? row + 2 * W : row;
-    const bool lattice_row = (v - j.dv0) % j.stride == 0;
-    const double y = (v - K.cy) / K.fy;
-    const Eigen::Vector3d b = (y * R.col(1) + R.col(2)) * kf.inv;
-    std::uint64_t run_voxel = ~std::uint64_t{0};
-    bool run_missing = false;
+    std::uint64_t run_voxel = 0;
     VoxelSum run;
     auto flush = [&] {
-      if (run_missing && run.w > 0.0) acc.add(run_voxel << VoxelKeyFrame::kCameraBits | j.camera, run);
+      if (run.w > 0.0) acc.add(run_voxel << kCameraBits | j.camera, run);
       run = VoxelSum{};
     };
-    int next_lattice = lattice_row ? j.du0 : W;  // the next lattice pixel of this row
-    // A pixel of a missed voxel with a sampled voxel within 3 sigma of depth noise along its ray (c + dz g,
-    // g = d c / d z) is a tail of that surface's noise, not an unobserved surface: in simulation such
-    // samples were points 1-2 cm off the true surfaces (perf/RESULTS.md section 62). Steps of half a voxel.
-    auto noise_tail = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& g, double z) {
-      const double reach = 3.0 * bp.noise_m_per_m2 * z * z, step = 0.5 / g.norm();
-      for (double dz = std::min(step, reach);; dz = std::min(dz + step, reach)) {
-        for (double sgn : {-1.0, 1.0}) {
-          const Eigen::Vector3d q = c + sgn * dz * g;
-          const std::uint64_t k = static_cast<std::uint64_t>(q.x()) << (2 * kAxisBits) |
-                                  static_cast<std::uint64_t>(q.y()) << kAxisBits | static_cast<std::uint64_t>(q.z());
-          if (sampled.contains(k)) return true;
+    for (std::size_t w0 = 0; w0 < Wn; w0 += 8) {
+      std::uint64_t flags;
+      std::memcpy(&flags, missed.data() + w0, 8);
+      if (flags == 0) continue;
+      for (std::size_t uu = w0; uu < std::min(w0 + 8, Wn); ++uu) {
+        if (!missed[uu]) continue;
+        const int u = static_cast<int>(uu);
+        std::size_t p = uu;
+        while (p > 0 && !valid(p - 1)) --p;
+        const std::uint64_t k = voxel(uu);
+        if (p == 0 || voxel(p - 1) != k) {
+          flush();
+          run_voxel = k;
         }
-        if (!(dz < reach)) return false;
+        const double z = row[u], x = x_of_u[uu];
+        const Eigen::Vector3d g = x * r0 + b, c = z * g + t0;
+        if (noise_tail(sampled, c, g, z, bp.noise_m_per_m2)) continue;
+        const double tol = bp.edge_ratio * z + edge_quad * z * z, margin = mixed_quad * z * z;
+        if (smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u], u > 1,
+                     row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, mixed, zmin, zmax).flying ||
+            smoother(up[u], has_up, down[u], has_down, up2[u], has_up2, down2[u], has_down2, z, tol, margin, mixed, zmin, zmax)
+                .flying)
+          continue;
+        const Eigen::Vector3d p_W(x * z, y * z, z);
+        const Eigen::Vector3d q_W = R * p_W + t;  // as the back-projection transforms its samples
+        if (masked && on_robot(bp, q_W)) continue;
+        run.add(q_W, Eigen::Vector3d::Zero());
       }
-    };
-    for (int u = 0; u < W; ++u) {
-      if (u == next_lattice) {  // the lattice's own pixel: sampled (or rejected) by the back-projection
-        next_lattice += j.stride;
-        continue;
-      }
-      const float zf = row[u];
-      if (!(zf > zmin && zf < zmax)) continue;
-      const double z = zf, x = x_of_u[static_cast<std::size_t>(u)];
-      const Eigen::Vector3d c = z * (x * r0 + b) + t0;
-      const std::uint64_t voxel = static_cast<std::uint64_t>(c.x()) << (2 * kAxisBits) |
-                                  static_cast<std::uint64_t>(c.y()) << kAxisBits | static_cast<std::uint64_t>(c.z());
-      if (voxel != run_voxel) {
-        flush();
-        run_voxel = voxel;
-        run_missing = !sampled.contains(voxel);
-      }
-      if (!run_missing) continue;
-      if (noise_tail(c, x * r0 + b, z)) continue;
-      const double tol = bp.edge_ratio * z + edge_quad * z * z, margin = mixed_quad * z * z;
-      if (smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u], u > 1,
-                   row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, mixed, zmin, zmax).flying ||
-          smoother(up[u], has_up, down[u], has_down, up2[u], has_up2, down2[u], has_down2, z, tol, margin, mixed, zmin, zmax)
-              .flying)
-        continue;
-      const Eigen::Vector3d p_W(x * z, y * z, z);
-      const Eigen::Vector3d q_W = R * p_W + t;  // as the back-projection transforms its samples
-      if (masked && on_robot(bp, q_W)) continue;
-      run.add(q_W, Eigen::Vector3d::Zero());
     }
     flush();
   }
@@ -142,7 +157,8 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
 
 }  // namespace
 
-std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const BackprojectParams& bp, FramePoints& samples) {
+std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const BackprojectParams& bp, FramePoints& samples,
+                                 std::size_t max_bitmap_bits) {
   if (frames.empty()) return 0;
   // The back-projection's key frame (backproject.cpp): the same voxels, relative to camera 0's voxel.
   const VoxelKeyFrame kf{(frames[0].T_W_C.translation() / bp.voxel_m).array().floor().matrix() * bp.voxel_m, 1.0 / bp.voxel_m};
@@ -162,7 +178,8 @@ std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const Backp
   std::vector<std::uint64_t> sampled(static_cast<std::size_t>(samples.points_W.cols()));
   for (Eigen::Index i = 0; i < samples.points_W.cols(); ++i)
     sampled[static_cast<std::size_t>(i)] = kf.key(samples.points_W.col(i), 0) >> kCameraBits;
-  const KeySet sampled_set(sampled);
+  SampledVoxels sampled_set;
+  sampled_set.build(sampled, max_bitmap_bits);
   std::vector<std::vector<double>> x_of_u(frames.size());  // (u - cx) / fx per column, per frame
   for (const FrameJob& j : jobs) {
     std::vector<double>& x = x_of_u[j.camera];

@@ -19,7 +19,10 @@ namespace idmp::detail {
 /// valid, non-flying pixels off the stride lattice hit, no sample of samples lies in, and no sampled voxel
 /// explains within 3 sigma (params.noise_m_per_m2) along the pixel's ray. Frames whose
 /// stride is 1 are skipped (their lattice is every pixel). The appended samples are in voxel-key order
-/// and do not depend on the thread count. Returns how many it appended.
-std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const BackprojectParams& bp, FramePoints& samples);
+/// and do not depend on the thread count. Returns how many it appended. The sampled voxels are held in a
+/// bitmap over their bounding box up to max_bitmap_bits, else in a hash set (the same samples either way;
+/// the argument is there for tests).
+std::size_t add_unsampled_voxels(std::span<const DepthFrame> frames, const BackprojectParams& bp, FramePoints& samples,
+                                 std::size_t max_bitmap_bits = std::size_t(1) << 26);
 
 }  // namespace idmp::detail
