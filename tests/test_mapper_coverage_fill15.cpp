@@ -11,10 +11,12 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <set>
 #include <vector>
 
 #include "backproject.hpp"
 #include "coverage_fill.hpp"
+#include "coverage_fill_sampled.hpp"
 #include "idmp/mapper.hpp"
 #include "support/coverage_fill_reference.hpp"
 #include "support/depth_room.hpp"
@@ -114,4 +116,39 @@ TEST(MapperCoverageFill15, MatchesThePlainLoopAtExplicitStridesAndOddImageSizes)
     }
   std::printf("  %zu fills, %zu samples added\n", n.calls, n.added);
   EXPECT_GT(n.added, 2000u);
+}
+
+TEST(MapperCoverageFill15, SampledVoxelsAnswerAsASetInsideAndAroundTheirBox) {
+  // The bitmap (4 x 4 x 4 bricks per word, box extents that are no multiple of 4) and the hash set
+  // against std::set, for every voxel of the box and two beyond it on every side.
+  std::mt19937 rng(7);
+  const std::uint32_t lo[3] = {524000, 524280, 10}, n[3] = {13, 6, 21};
+  std::set<std::uint64_t> ref;
+  std::vector<std::uint64_t> keys;
+  for (int i = 0; i < 300; ++i) {
+    std::uint32_t c[3];
+    for (int a = 0; a < 3; ++a) c[a] = lo[a] + static_cast<std::uint32_t>(rng() % n[a]);
+    if (i < 2) c[0] = lo[0] + (i == 0 ? 0 : n[0] - 1), c[1] = lo[1] + (i == 0 ? 0 : n[1] - 1), c[2] = lo[2] + (i == 0 ? 0 : n[2] - 1);
+    keys.push_back(detail::SampledVoxels::pack(c[0], c[1], c[2]));
+    ref.insert(keys.back());
+  }
+  keys.push_back(keys.front());  // a voxel twice
+  for (std::size_t max_bits : {std::size_t(1) << 26, std::size_t(0)}) {
+    detail::SampledVoxels s;
+    s.build(keys, max_bits);
+    EXPECT_EQ(s.dense(), max_bits > 0);
+    std::size_t hits = 0;
+    for (std::uint32_t x = lo[0] - 2; x < lo[0] + n[0] + 2; ++x)
+      for (std::uint32_t y = lo[1] - 2; y < lo[1] + n[1] + 2; ++y)
+        for (std::uint32_t z = lo[2] - 2; z < lo[2] + n[2] + 2; ++z) {
+          const bool want = ref.count(detail::SampledVoxels::pack(x, y, z)) > 0;
+          ASSERT_EQ(s.contains(x, y, z), want) << x << " " << y << " " << z << ", bitmap " << max_bits;
+          hits += want;
+        }
+    EXPECT_EQ(hits, ref.size());
+  }
+  detail::SampledVoxels none;
+  none.build({}, std::size_t(1) << 26);
+  EXPECT_FALSE(none.contains(0, 0, 0));
+  EXPECT_FALSE(none.contains(lo[0], lo[1], lo[2]));
 }
