@@ -70,7 +70,14 @@ bool missed_pixels(const MissedRowInput& r, int u0, int u1, std::uint8_t* missed
     // eight pixels lie in one brick: one load instead of the gather.
     const __m256i vw = reinterpret_cast<__m256i>(word);
     const __m512i sh = _mm512_maskz_cvtepu32_epi64(0xff, reinterpret_cast<__m256i>(bit));
-    const __m512i wv = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), 0xff, vw, r.words, 8);
+    // Eight neighbouring pixels mostly lie in one or two bricks: the words of the first and the last
+    // pixel serve all of them then, the gather only the others.
+    const std::uint32_t wa = word[0], wb = word[7];
+    const __mmask8 ma = _mm256_cmpeq_epi32_mask(vw, _mm256_set1_epi32(static_cast<int>(wa)));
+    const __mmask8 mb = _mm256_cmpeq_epi32_mask(vw, _mm256_set1_epi32(static_cast<int>(wb)));
+    const __m512i wv = (ma | mb) == 0xff ? _mm512_mask_blend_epi64(ma, _mm512_set1_epi64(static_cast<long long>(r.words[wb])),
+                                                                   _mm512_set1_epi64(static_cast<long long>(r.words[wa])))
+                                         : _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), 0xff, vw, r.words, 8);
     const unsigned m = static_cast<unsigned>(_mm512_testn_epi64_mask(_mm512_maskz_srlv_epi64(0xff, wv, sh), _mm512_set1_epi64(1)));
 #if defined(__AVX512BW__) && defined(__AVX512VL__)
     _mm_storel_epi64(reinterpret_cast<__m128i*>(missed + u), _mm_maskz_set1_epi8(static_cast<__mmask16>(m), 1));
