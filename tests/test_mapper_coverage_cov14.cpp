@@ -57,7 +57,7 @@ std::vector<DepthFrame> views() {
 
 MapperConfig config() {
   MapperConfig cfg = MapperConfig{}.at_resolution(kVoxel_m);
-  cfg.fill_stride_gaps = true;  // off by default (its update-time cost, perf/RESULTS.md section 65)
+  cfg.fill_stride_gaps = true;  // the default since perf/RESULTS.md section 68 (opt-in in section 65)
   return cfg;
 }
 

@@ -60,9 +60,9 @@ struct MapperConfig {
   double depth_mixed_sigmas = 3.0;
   /// At a pixel stride above 1 (coarse resolutions), also sample the voxels the strided lattice missed
   /// from the pixels it skipped (one sample per missed voxel, noise tails of sampled surfaces left out).
-  /// On 7-Scenes at 5 cm it lowers the far-band medians by ~18% for ~+20% update time (perf/RESULTS.md
-  /// sections 62 and 65), which is beyond the update-time budget, hence off by default. No effect at stride 1.
-  bool fill_stride_gaps = false;
+  /// On 7-Scenes at 5 cm it lowers the far-band medians by ~18% (perf/RESULTS.md section 62) for a few
+  /// percent of the update time (section 68). No effect at stride 1 (the default at 2 cm).
+  bool fill_stride_gaps = true;
   /// Pose error the removal rule tolerates (translation; rotation in radians). A point is removed only
   /// when every valid reading within the pixel neighbourhood its projection could move by under this
   /// error lies behind it (by the visibility margin, 3 sigma and the translation error), so pose error,
@@ -125,7 +125,8 @@ struct MapperConfig {
   /// sampling left voxels at grazing views unobserved and made centroids noisier). Above 1, the kept
   /// pixel of each pixel_stride x pixel_stride block moves every update, so a view samples every pixel
   /// within pixel_stride^2 updates (on 7-Scenes at 5 cm the fixed lattice never sampled 10% of the
-  /// observed voxels: perf/RESULTS.md section 45).
+  /// observed voxels: perf/RESULTS.md section 45); fill_stride_gaps samples what each frame's lattice
+  /// still misses.
   int pixel_stride = 0;
   /// Fusion moves a point by d / (1 + n) after n earlier fusions (a running mean of the observed
   /// surfaces), with n capped here so the map keeps following slow changes.
