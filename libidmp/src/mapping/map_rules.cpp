@@ -72,7 +72,13 @@ constexpr double kAlongNormalCos = 0.5;
 // that evidence does not count: the point is neither snapped nor removed. Snapping it gave its voxel up
 // for good (on 7-Scenes 0-249 at 2 cm, 6.0% of the union voxels; perf/RESULTS.md sections 52, 55).
 // A fresh point of an exactly posed view is still snapped: in simulation those are noise tails.
-constexpr double kDisplacedPoseReaches = 2.0;
+// When the view's residual pose error is measured (a trusted view correction: the tracker is off by a
+// few mm to a few cm), the reach is kTrustedPoseReaches: on 7-Scenes 0-249 at 2 cm, 55% of the union
+// voxels still snapped away were settled points seen through beyond two reaches, and a measured pose
+// error says the view, not the surface, moved (coverage 94.3% -> 95.5%; perf/RESULTS.md section 69).
+// Not without it: an object nudged by 2-3 reaches in front of an exactly posed moving camera then kept
+// its old surface (a simulated box pushed 3 cm: ghosts > 5 cm 8 -> 28).
+constexpr double kDisplacedPoseReaches = 2.0, kTrustedPoseReaches = 3.0;
 constexpr int kSettledFusions = 2;
 
 std::vector<ViewCorrection> view_corrections(const MapperConfig& cfg, std::span<const DepthFrame> frames,
@@ -182,7 +188,8 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       }
       const double tol_m = cfg.removal_pose_tolerance_m, tol_rad = cfg.removal_pose_tolerance_rad;
       auto still_c = [&] { return !poses.moved(c, since_before, kStillShare * tol_m, kStillShare * tol_rad); };
-      if (e.kind == detail::Evidence::SeenThrough && d[i] <= kDisplacedPoseReaches * (tol_m + z * tol_rad) &&
+      const double reaches = corr[c].valid ? kTrustedPoseReaches : kDisplacedPoseReaches;
+      if (e.kind == detail::Evidence::SeenThrough && d[i] <= reaches * (tol_m + z * tol_rad) &&
           (pc.observations[ids[i]] >= kSettledFusions || corr[c].valid) && !still_c())
         continue;  // possibly the point's own surface, displaced by the pose error (above)
       if (e.kind == detail::Evidence::SeenThrough) {
