@@ -92,9 +92,8 @@ struct MapperConfig {
   /// Such a camera's seen-through evidence with a current surface within two pose reaches
   /// (removal_pose_tolerance_m + z removal_pose_tolerance_rad) of a settled point (fused in 2 updates,
   /// or its view's pose error measured) does not count at all: the point is neither snapped nor
-  /// removed (coverage 89.1% -> 94.4% there, perf/RESULTS.md section 55); three pose reaches when the
-  /// view's pose error is measured (section 69). Trade-off: an object nudged by less than that in front
-  /// of a moving camera keeps its old surface beside the new one.
+  /// removed (coverage 89.1% -> 94.4% there, perf/RESULTS.md section 55). Trade-off: an object nudged
+  /// by less than that in front of a moving camera keeps its old surface beside the new one.
   double removal_immediate_gap_m = 0.08;
   /// No-return clearing: a map point whose whole pixel neighbourhood returned nothing (open space
   /// beyond range), within this depth of the camera, in no_return_clear_frames consecutive updates,
