@@ -40,4 +40,8 @@ if(IDMP_BUILD_PLAN)
   add_executable(workcell_bench ${CMAKE_CURRENT_SOURCE_DIR}/workcell_bench.cpp)
   target_link_libraries(workcell_bench PRIVATE idmp idmp::plan)
   idmp_target_flags(workcell_bench)
+  # Safety scan of the same maps: states the field accepts that FCL finds in contact (RESULTS section 67).
+  add_executable(workcell_fidelity ${CMAKE_CURRENT_SOURCE_DIR}/workcell_fidelity.cpp)
+  target_link_libraries(workcell_fidelity PRIVATE idmp idmp::plan nanoflann::nanoflann)
+  idmp_target_flags(workcell_fidelity)
 endif()
