@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <idmp/plan/planner.hpp>
+#include <idmp/plan/unknown_space.hpp>
 #include <tbb/global_control.h>
 
 #include <cstdio>
@@ -93,6 +94,31 @@ void sample_q(const RobotModel& m, std::mt19937& rng, Eigen::VectorXd& q) {  // 
 }
 }  // namespace
 
+// Candidate conservative rules on the field's sign (negative behind a surface seen from one side), for
+// one sphere (centre c, radius r): which of them call it in contact. bit 0: the sign at the centre,
+// trusted while the sphere's surface is within kBand of the map; bit 1: the sign at the sphere's point
+// nearest to the map (c - r grad); bit 2: the sign anywhere on 64 points of the sphere's surface.
+int rule_flags(const FieldSnapshot& field, const Eigen::Vector3d& c, double r) {
+  constexpr double kBand = 0.06;
+  double d = 0, sd = 0;
+  Eigen::Vector3d g;
+  d = field.query_one(c, &g, nullptr, &sd);
+  if (d - r > kBand) return 0;
+  int flags = 0;
+  if (sd < 0) flags |= 1;
+  auto behind = [&](const Eigen::Vector3d& p) {
+    double dp = 0, sp = 0;
+    dp = field.query_one(p, nullptr, nullptr, &sp);
+    return sp < 0 && dp < kBand;
+  };
+  if (behind(c - r * g.normalized())) flags |= 2;
+  for (int i = 0; i < 64 && !(flags & 4); ++i) {
+    const double z = 1 - (2 * i + 1) / 64.0, a = i * 2.399963229728653, rho = std::sqrt(1 - z * z);
+    if (behind(c + r * Eigen::Vector3d(rho * std::cos(a), rho * std::sin(a), z))) flags |= 4;
+  }
+  return flags;
+}
+
 int main(int argc, char** argv) {
   int cells = 100, states = 4000, threads = 1, verbose = 0;
   unsigned seed0 = 1000;
@@ -115,6 +141,7 @@ int main(int argc, char** argv) {
     }
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  long rule_hits[3][3] = {}, rule_states[3] = {}, unsafe_caught_by_record = 0;
   long total_map_free = 0, total_unsafe = 0, total_unsafe_spheres = 0, unsafe_unobserved = 0, unsafe_points_farther = 0;
   for (int cell = 0; cell < cells; ++cell) {
     if (!only.empty() && !only.count(cell)) continue;
@@ -170,12 +197,25 @@ int main(int argc, char** argv) {
     SphereBatch b;
     evaluate_spheres(robot, *field, qs, false, b);
     int map_free = 0, unsafe = 0;
+    std::unique_ptr<CollisionChecker> unseen_checker;
     for (int k = 0; k < states; ++k) {
       if (b.min_clearance(k) < margin_m || exact.self_collision(b.kinematics[static_cast<std::size_t>(k)])) continue;
       ++map_free;
       const Eigen::Matrix3Xd c = b.centers_W.middleCols(static_cast<Eigen::Index>(k) * robot.num_spheres(), robot.num_spheres());
-      if (exact.static_clearance(c) > 0) continue;
+      const double exact_c = exact.static_clearance(c);
+      int flags = 0;
+      for (int sph : robot.checked_spheres()) flags |= rule_flags(*field, c.col(sph), robot.spheres()[static_cast<std::size_t>(sph)].radius_m);
+      const int band = exact_c <= 0 ? 0 : exact_c < margin_m ? 1 : 2;  // contact, clear < margin, clear >= margin
+      for (int bit = 0; bit < 3; ++bit) rule_hits[band][bit] += (flags >> bit) & 1;
+      ++rule_states[band];
+      if (exact_c > 0) continue;
       ++unsafe;
+      if (!unseen_checker) {  // the record as `idmp plan --map` applies it (start pad around the zero configuration)
+        unseen_checker = std::make_unique<CollisionChecker>(robot, unobserved_obstacles(robot, *observed, Eigen::VectorXd::Zero(robot.dof())));
+      }
+      const double unseen_c = unseen_checker->static_clearance(c);
+      unsafe_caught_by_record += !(unseen_c > 0);
+      if (verbose) std::printf("cell %d state %d: exact clearance %.3f, unseen-voxel clearance %.3f, rule flags %d\n", cell, k, exact_c, unseen_c, flags);
       for (int s : robot.checked_spheres()) {
         const double r = robot.spheres()[static_cast<std::size_t>(s)].radius_m;
         const Eigen::Vector3d p = c.col(s);
@@ -210,5 +250,10 @@ int main(int argc, char** argv) {
   std::printf("\ntotal: map-free states %ld, unsafe %ld; unsafe sphere-obstacle contacts %ld, of which the surface point is "
               "unobserved %ld, the training points are >= margin away too %ld\n",
               total_map_free, total_unsafe, total_unsafe_spheres, unsafe_unobserved, unsafe_points_farther);
+  std::printf("unsafe states in contact with the observed record's unseen voxels (unobserved_as_occupied): %ld\n", unsafe_caught_by_record);
+  const char* names[3] = {"FCL contact", "FCL clear < margin", "FCL clear >= margin"};
+  for (int band = 0; band < 3; ++band)
+    std::printf("map-free states with %s: %ld; flagged by sign at centre %ld, at nearest sphere point %ld, on sphere surface %ld\n",
+                names[band], rule_states[band], rule_hits[band][0], rule_hits[band][1], rule_hits[band][2]);
   return 0;
 }

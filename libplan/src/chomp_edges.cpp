@@ -70,6 +70,7 @@ void EdgeChecker::check(const std::vector<int>& ids, bool stop_at_first_block) {
     // Sphere bounds from the edge's checked states; only the spheres they do not clear are queried.
     Eigen::Matrix3Xd pts(3, static_cast<Eigen::Index>(todo.size() * C));
     std::vector<std::size_t> slot;  // per (todo, sphere): index into pts, or npos
+    std::vector<double> radius_m;   // per queried point: its sphere's radius (query_clearance_field's sign band)
     constexpr std::size_t kNone = static_cast<std::size_t>(-1);
     std::size_t n = 0;
     for (Todo& t : todo) {
@@ -86,13 +87,14 @@ void EdgeChecker::check(const std::vector<int>& ids, bool stop_at_first_block) {
           slot.push_back(kNone);
         } else {
           slot.push_back(n);
+          radius_m.push_back(robot_.spheres()[static_cast<std::size_t>(checked[s])].radius_m);
           pts.col(static_cast<Eigen::Index>(n++)) = t.centers_W.col(checked[s]);
         }
       }
     }
     if (n > 0) {
       std::vector<double> d(n);
-      query_clearance_field(field_, pts.leftCols(static_cast<Eigen::Index>(n)), d, {});  // one query per level
+      query_clearance_field(field_, pts.leftCols(static_cast<Eigen::Index>(n)), radius_m, d, {});  // one query per level
       spheres_ += static_cast<long>(n);
       for (std::size_t i = 0; i < todo.size(); ++i)
         for (std::size_t s = 0; s < C; ++s)

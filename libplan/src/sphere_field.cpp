@@ -1,6 +1,8 @@
 // Batched sphere-vs-field evaluation shared by CHOMP, the reactive controller and the OMPL checkers.
 #include "idmp/plan/sphere_field.hpp"
 
+#include "idmp/types.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -27,18 +29,30 @@ double SphereBatch::min_clearance(int k, int* sphere) const {
 
 void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
                            std::span<double> gradient_W) {
+  query_clearance_field(field, centers_W, {}, distance_m, gradient_W);
+}
+
+void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<const double> radius_m,
+                           std::span<double> distance_m, std::span<double> gradient_W) {
   // Signed clearance: a centre inside an obstacle (thin bar, box) gets a negative distance whose
   // gradient points out of it, so CHOMP and the reactive controller push it out instead of deeper and
   // the checkers see the penetration. Maps without normals answer +distance (the unsigned field).
-  // The sign is trusted only within kSignBand_m of the surface: far from it the field's sign is the side
-  // of the nearest tangent plane, and space behind a surface seen from one camera only reads "inside"
-  // (a workcell start 3 cm clear of everything read -0.37 m). Centres inside thin bars, poles and the
-  // walls of boxes are within this band, which is what CHOMP needs to push them out.
+  // The sign is trusted only while the sphere's SURFACE is within kSignBand_m of the map: far from it the
+  // field's sign is the side of the nearest tangent plane, and space behind a surface seen from one camera
+  // only reads "inside" (a workcell start 3 cm clear of everything read -0.37 m). Centres inside thin bars,
+  // poles and the walls of boxes are within this band, which is what CHOMP needs to push them out. The band
+  // is measured from the sphere's surface, not its centre: the far side of a 2-6 cm bar, pole or torus tube
+  // is hidden from every camera, so the field reads the distance to its seen side, up to the part's
+  // thickness too far. A 5 cm sphere whose centre was 8 cm behind a seen surface was then called 3 cm clear
+  // while its surface touched the hidden side (workcell cell 58, perf/RESULTS.md section 67).
   constexpr double kSignBand_m = 0.06;
+  if (!radius_m.empty() && radius_m.size() != distance_m.size())
+    throw InvalidInput("query_clearance_field: radius_m must be empty or hold one radius per centre");
   std::vector<double> sd(distance_m.size());
   field.query(centers_W, {distance_m, gradient_W, {}, sd});
   for (std::size_t i = 0; i < sd.size(); ++i) {
-    if (!(sd[i] < 0) || distance_m[i] > kSignBand_m) continue;
+    const double r = radius_m.empty() ? 0.0 : radius_m[i];
+    if (!(sd[i] < 0) || distance_m[i] - r > kSignBand_m) continue;
     distance_m[i] = sd[i];
     if (!gradient_W.empty())
       for (std::size_t a = 0; a < 3; ++a) gradient_W[3 * i + a] = -gradient_W[3 * i + a];
@@ -64,8 +78,9 @@ void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const
   for (int k = 0; k < K; ++k)
     for (std::size_t c = 0; c < C; ++c)
       pts.col(static_cast<Eigen::Index>(k * C + c)) = out.centers_W.col(k * S + checked[c]);
-  std::vector<double> d(m), g(with_gradient ? 3 * m : 0);
-  if (m > 0) query_clearance_field(field, pts, d, g);
+  std::vector<double> d(m), g(with_gradient ? 3 * m : 0), r(m);
+  for (std::size_t j = 0; j < m; ++j) r[j] = robot.spheres()[static_cast<std::size_t>(checked[j % C])].radius_m;
+  if (m > 0) query_clearance_field(field, pts, r, d, g);
   constexpr double kInf = std::numeric_limits<double>::infinity();
   out.distance_m.assign(n, kInf);
   out.gradient_W.assign(with_gradient ? 3 * n : 0, 0.0);
