@@ -1,8 +1,10 @@
-// Safety scan of the workcell maps (perf/workcell_scene.hpp): random arm states that the field planners
-// accept (every checked sphere's field clearance >= the OMPL safety margin) while FCL on the exact
-// primitives finds contact. For each such unsafe sphere it separates map content from regression error:
-// the field's distance, the exact distance to the map's own training points (brute force, kd-tree) and
-// the exact distance to the true geometry (FCL), and whether the contact lies in observed space.
+// Safety scan of the workcell maps (perf/workcell_scene.hpp): random arm states (workcell_bench's sampler)
+// that the planners' field check accepts (every checked sphere's clearance >= the OMPL safety margin)
+// while FCL on the exact primitives finds contact, for the old check (the sign trusted for sphere centres
+// within 6 cm of the map) and the current one (evaluate_spheres: for sphere surfaces within 6 cm), on the
+// same maps and states. For each contact the old check accepted it separates map content from regression
+// error: the field's distance, the distance to the map's own training points (kd-tree, exact), to the raw
+// pixels the mapper was given and to the true geometry (FCL), and whether it lies in observed space.
 //
 //   workcell_fidelity [--cells 100] [--seed 1000] [--only 58] [--states 4000] [--margin 0.02] [--threads 1]
 //                     [--verbose 1]
@@ -94,29 +96,17 @@ void sample_q(const RobotModel& m, std::mt19937& rng, Eigen::VectorXd& q) {  // 
 }
 }  // namespace
 
-// Candidate conservative rules on the field's sign (negative behind a surface seen from one side), for
-// one sphere (centre c, radius r): which of them call it in contact. bit 0: the sign at the centre,
-// trusted while the sphere's surface is within kBand of the map; bit 1: the sign at the sphere's point
-// nearest to the map (c - r grad); bit 2: the sign anywhere on 64 points of the sphere's surface.
-int rule_flags(const FieldSnapshot& field, const Eigen::Vector3d& c, double r) {
-  constexpr double kBand = 0.06;
-  double d = 0, sd = 0;
-  Eigen::Vector3d g;
-  d = field.query_one(c, &g, nullptr, &sd);
-  if (d - r > kBand) return 0;
-  int flags = 0;
-  if (sd < 0) flags |= 1;
-  auto behind = [&](const Eigen::Vector3d& p) {
-    double dp = 0, sp = 0;
-    dp = field.query_one(p, nullptr, nullptr, &sp);
-    return sp < 0 && dp < kBand;
-  };
-  if (behind(c - r * g.normalized())) flags |= 2;
-  for (int i = 0; i < 64 && !(flags & 4); ++i) {
-    const double z = 1 - (2 * i + 1) / 64.0, a = i * 2.399963229728653, rho = std::sqrt(1 - z * z);
-    if (behind(c + r * Eigen::Vector3d(rho * std::cos(a), rho * std::sin(a), z))) flags |= 4;
-  }
-  return flags;
+// Minimum clearance of configuration k under the old check (the sign trusted for centres within 6 cm of
+// the map: query_clearance_field for points, then minus the radius), from the batch's centres.
+double old_check_clearance(const RobotModel& m, const FieldSnapshot& field, const SphereBatch& b, int k) {
+  const std::vector<int>& checked = m.checked_spheres();
+  Eigen::Matrix3Xd pts(3, static_cast<Eigen::Index>(checked.size()));
+  for (std::size_t i = 0; i < checked.size(); ++i) pts.col(static_cast<Eigen::Index>(i)) = b.centers_W.col(k * m.num_spheres() + checked[i]);
+  std::vector<double> d(checked.size());
+  query_clearance_field(field, pts, d, {});
+  double c = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < checked.size(); ++i) c = std::min(c, d[i] - m.spheres()[static_cast<std::size_t>(checked[i])].radius_m);
+  return c;
 }
 
 int main(int argc, char** argv) {
@@ -141,8 +131,9 @@ int main(int argc, char** argv) {
     }
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-  long rule_hits[3][3] = {}, rule_states[3] = {}, unsafe_caught_by_record = 0;
-  long total_map_free = 0, total_unsafe = 0, total_unsafe_spheres = 0, unsafe_unobserved = 0, unsafe_points_farther = 0;
+  // [0]: the old check, [1]: the current one (evaluate_spheres).
+  long accepted[2] = {}, unsafe[2] = {}, refused_clear[2] = {}, clear_states = 0;
+  long contacts = 0, contacts_unobserved = 0, contacts_points_far = 0, old_unsafe_in_record = 0;
   for (int cell = 0; cell < cells; ++cell) {
     if (!only.empty() && !only.count(cell)) continue;
     const unsigned seed = seed0 + static_cast<unsigned>(cell);
@@ -170,90 +161,74 @@ int main(int argc, char** argv) {
     }
     Eigen::Matrix3Xd raw(3, static_cast<Eigen::Index>(raw_v.size()));
     for (std::size_t i = 0; i < raw_v.size(); ++i) raw.col(static_cast<Eigen::Index>(i)) = raw_v[i];
-    Cloud raw_cloud{&raw};
-    KdTree raw_tree(3, raw_cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-    raw_tree.buildIndex();
-    auto nearest_raw_m = [&](const Eigen::Vector3d& p) {
-      unsigned idx = 0;
-      double d2 = 0;
-      raw_tree.knnSearch(p.data(), 1, &idx, &d2);
-      return std::sqrt(d2);
-    };
     const auto field = mapper.snapshot();
     const auto observed = mapper.observed();
     const Eigen::Matrix3Xd train = mapper.training_points();
-    Cloud cloud{&train};
-    KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    Cloud raw_cloud{&raw}, train_cloud{&train};
+    KdTree raw_tree(3, raw_cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)), tree(3, train_cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    raw_tree.buildIndex();
     tree.buildIndex();
-    auto nearest_train_m = [&](const Eigen::Vector3d& p) {
+    auto nearest_m = [](const KdTree& t, const Eigen::Vector3d& p) {
       unsigned idx = 0;
       double d2 = 0;
-      tree.knnSearch(p.data(), 1, &idx, &d2);
+      t.knnSearch(p.data(), 1, &idx, &d2);
       return std::sqrt(d2);
     };
+    std::unique_ptr<CollisionChecker> unseen;  // the record as `idmp plan --map` applies it (start: zero configuration)
     std::mt19937 rng(seed * 31u + 7u);
     std::vector<Eigen::VectorXd> qs(static_cast<std::size_t>(states));
     for (auto& q : qs) sample_q(robot, rng, q);
     SphereBatch b;
     evaluate_spheres(robot, *field, qs, false, b);
-    int map_free = 0, unsafe = 0;
-    std::unique_ptr<CollisionChecker> unseen_checker;
+    long cell_unsafe[2] = {}, cell_accepted[2] = {};
     for (int k = 0; k < states; ++k) {
-      if (b.min_clearance(k) < margin_m || exact.self_collision(b.kinematics[static_cast<std::size_t>(k)])) continue;
-      ++map_free;
+      if (exact.self_collision(b.kinematics[static_cast<std::size_t>(k)])) continue;
       const Eigen::Matrix3Xd c = b.centers_W.middleCols(static_cast<Eigen::Index>(k) * robot.num_spheres(), robot.num_spheres());
       const double exact_c = exact.static_clearance(c);
-      int flags = 0;
-      for (int sph : robot.checked_spheres()) flags |= rule_flags(*field, c.col(sph), robot.spheres()[static_cast<std::size_t>(sph)].radius_m);
-      const int band = exact_c <= 0 ? 0 : exact_c < margin_m ? 1 : 2;  // contact, clear < margin, clear >= margin
-      for (int bit = 0; bit < 3; ++bit) rule_hits[band][bit] += (flags >> bit) & 1;
-      ++rule_states[band];
-      if (exact_c > 0) continue;
-      ++unsafe;
-      if (!unseen_checker) {  // the record as `idmp plan --map` applies it (start pad around the zero configuration)
-        unseen_checker = std::make_unique<CollisionChecker>(robot, unobserved_obstacles(robot, *observed, Eigen::VectorXd::Zero(robot.dof())));
+      const bool ok[2] = {old_check_clearance(robot, *field, b, k) >= margin_m, b.min_clearance(k) >= margin_m};
+      clear_states += exact_c >= margin_m;
+      for (int v = 0; v < 2; ++v) {
+        cell_accepted[v] += ok[v];
+        cell_unsafe[v] += ok[v] && exact_c <= 0;
+        refused_clear[v] += !ok[v] && exact_c >= margin_m;
       }
-      const double unseen_c = unseen_checker->static_clearance(c);
-      unsafe_caught_by_record += !(unseen_c > 0);
-      if (verbose) std::printf("cell %d state %d: exact clearance %.3f, unseen-voxel clearance %.3f, rule flags %d\n", cell, k, exact_c, unseen_c, flags);
-      for (int s : robot.checked_spheres()) {
+      if (!(ok[0] && exact_c <= 0)) continue;
+      if (!unseen) unseen = std::make_unique<CollisionChecker>(robot, unobserved_obstacles(robot, *observed, Eigen::VectorXd::Zero(robot.dof())));
+      const double unseen_c = unseen->static_clearance(c);
+      old_unsafe_in_record += !(unseen_c > 0);
+      for (int s : robot.checked_spheres()) {  // the contacts of a state the old check accepted
         const double r = robot.spheres()[static_cast<std::size_t>(s)].radius_m;
         const Eigen::Vector3d p = c.col(s);
         for (std::size_t o = 0; o < everything.size(); ++o) {
           Eigen::Vector3d np;
           const double d_exact = exact_distance(everything[o], p, &np);
           if (d_exact > r) continue;
-          ++total_unsafe_spheres;
-          const double d_field = b.distance_m[static_cast<std::size_t>(k * robot.num_spheres() + s)];
-          const double d_train = nearest_train_m(p);
+          ++contacts;
           Eigen::Matrix3Xd probe(3, 2);
-          probe.col(0) = p;
-          probe.col(1) = np;
+          probe << p, np;
           std::vector<std::uint8_t> seen(2);
           observed->observed(probe, seen);
-          unsafe_unobserved += !seen[1];
-          unsafe_points_farther += d_train - r >= margin_m;
+          const double d_field = b.distance_m[static_cast<std::size_t>(k * robot.num_spheres() + s)], d_train = nearest_m(tree, p);
+          contacts_unobserved += !seen[1];
+          contacts_points_far += d_train - r >= margin_m;
           if (verbose)
-            std::printf("cell %d state %d sphere %d r %.3f obstacle %zu: field %.3f train %.3f exact %.3f (surface pt %.3f %.3f %.3f, "
-                        "nearest train to it %.3f, raw pixel %.3f, observed centre %d surface %d)\n",
-                        cell, k, s, r, o, d_field, d_train, d_exact, np.x(), np.y(), np.z(), nearest_train_m(np), nearest_raw_m(np),
-                        seen[0], seen[1]);
+            std::printf("cell %d state %d sphere %d r %.3f obstacle %zu: field %.3f train %.3f exact %.3f (contact point %.3f %.3f %.3f: "
+                        "nearest training point %.3f, nearest raw pixel %.3f, observed voxel %d; unseen-voxel clearance %.3f)\n",
+                        cell, k, s, r, o, d_field, d_train, d_exact, np.x(), np.y(), np.z(), nearest_m(tree, np), nearest_m(raw_tree, np),
+                        seen[1], unseen_c);
         }
       }
     }
-    std::printf("cell %3d %-5s %zu pts: map-free states %d / %d, unsafe (field >= %.3f, FCL contact) %d\n", cell,
-                robot.name().c_str(), static_cast<std::size_t>(train.cols()), map_free, states, margin_m, unsafe);
+    std::printf("cell %3d %-5s %zu pts: accepted (field clearance >= %.3f) old %ld new %ld of %d; unsafe (FCL contact) old %ld new %ld\n",
+                cell, robot.name().c_str(), static_cast<std::size_t>(train.cols()), margin_m, cell_accepted[0], cell_accepted[1], states,
+                cell_unsafe[0], cell_unsafe[1]);
     std::fflush(stdout);
-    total_map_free += map_free;
-    total_unsafe += unsafe;
+    for (int v = 0; v < 2; ++v) accepted[v] += cell_accepted[v], unsafe[v] += cell_unsafe[v];
   }
-  std::printf("\ntotal: map-free states %ld, unsafe %ld; unsafe sphere-obstacle contacts %ld, of which the surface point is "
-              "unobserved %ld, the training points are >= margin away too %ld\n",
-              total_map_free, total_unsafe, total_unsafe_spheres, unsafe_unobserved, unsafe_points_farther);
-  std::printf("unsafe states in contact with the observed record's unseen voxels (unobserved_as_occupied): %ld\n", unsafe_caught_by_record);
-  const char* names[3] = {"FCL contact", "FCL clear < margin", "FCL clear >= margin"};
-  for (int band = 0; band < 3; ++band)
-    std::printf("map-free states with %s: %ld; flagged by sign at centre %ld, at nearest sphere point %ld, on sphere surface %ld\n",
-                names[band], rule_states[band], rule_hits[band][0], rule_hits[band][1], rule_hits[band][2]);
+  std::printf("\ntotal: accepted old %ld new %ld; unsafe (accepted, FCL contact) old %ld new %ld; FCL >= margin clear %ld, refused "
+              "old %ld new %ld\n", accepted[0], accepted[1], unsafe[0], unsafe[1], clear_states, refused_clear[0], refused_clear[1]);
+  std::printf("old check's unsafe states: %ld touch the record's unseen voxels; their %ld contacts: contact point in an unobserved "
+              "voxel %ld, training points >= margin from the sphere %ld\n", old_unsafe_in_record, contacts, contacts_unobserved,
+              contacts_points_far);
   return 0;
 }
