@@ -96,17 +96,21 @@ void sample_q(const RobotModel& m, std::mt19937& rng, Eigen::VectorXd& q) {  // 
 }
 }  // namespace
 
-// Minimum clearance of configuration k under the old check (the sign trusted for centres within 6 cm of
+// Per-configuration minimum clearance under the old check (the sign trusted for centres within 6 cm of
 // the map: query_clearance_field for points, then minus the radius), from the batch's centres.
-double old_check_clearance(const RobotModel& m, const FieldSnapshot& field, const SphereBatch& b, int k) {
+std::vector<double> old_check_clearance(const RobotModel& m, const FieldSnapshot& field, const SphereBatch& b) {
   const std::vector<int>& checked = m.checked_spheres();
-  Eigen::Matrix3Xd pts(3, static_cast<Eigen::Index>(checked.size()));
-  for (std::size_t i = 0; i < checked.size(); ++i) pts.col(static_cast<Eigen::Index>(i)) = b.centers_W.col(k * m.num_spheres() + checked[i]);
-  std::vector<double> d(checked.size());
+  const std::size_t C = checked.size(), K = static_cast<std::size_t>(b.num_configs);
+  Eigen::Matrix3Xd pts(3, static_cast<Eigen::Index>(C * K));
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t i = 0; i < C; ++i)
+      pts.col(static_cast<Eigen::Index>(k * C + i)) = b.centers_W.col(static_cast<Eigen::Index>(k) * m.num_spheres() + checked[i]);
+  std::vector<double> d(C * K), out(K, std::numeric_limits<double>::infinity());
   query_clearance_field(field, pts, d, {});
-  double c = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < checked.size(); ++i) c = std::min(c, d[i] - m.spheres()[static_cast<std::size_t>(checked[i])].radius_m);
-  return c;
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t i = 0; i < C; ++i)
+      out[k] = std::min(out[k], d[k * C + i] - m.spheres()[static_cast<std::size_t>(checked[i])].radius_m);
+  return out;
 }
 
 int main(int argc, char** argv) {
@@ -180,12 +184,13 @@ int main(int argc, char** argv) {
     for (auto& q : qs) sample_q(robot, rng, q);
     SphereBatch b;
     evaluate_spheres(robot, *field, qs, false, b);
+    const std::vector<double> old_c = old_check_clearance(robot, *field, b);
     long cell_unsafe[2] = {}, cell_accepted[2] = {};
     for (int k = 0; k < states; ++k) {
-      if (exact.self_collision(b.kinematics[static_cast<std::size_t>(k)])) continue;
+      const bool ok[2] = {old_c[static_cast<std::size_t>(k)] >= margin_m, b.min_clearance(k) >= margin_m};
+      if (!(ok[0] || ok[1]) || exact.self_collision(b.kinematics[static_cast<std::size_t>(k)])) continue;
       const Eigen::Matrix3Xd c = b.centers_W.middleCols(static_cast<Eigen::Index>(k) * robot.num_spheres(), robot.num_spheres());
-      const double exact_c = exact.static_clearance(c);
-      const bool ok[2] = {old_check_clearance(robot, *field, b, k) >= margin_m, b.min_clearance(k) >= margin_m};
+      const double exact_c = exact.static_clearance(c);  // only where a check accepts: FCL on every state is slow
       clear_states += exact_c >= margin_m;
       for (int v = 0; v < 2; ++v) {
         cell_accepted[v] += ok[v];
@@ -225,8 +230,8 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     for (int v = 0; v < 2; ++v) accepted[v] += cell_accepted[v], unsafe[v] += cell_unsafe[v];
   }
-  std::printf("\ntotal: accepted old %ld new %ld; unsafe (accepted, FCL contact) old %ld new %ld; FCL >= margin clear %ld, refused "
-              "old %ld new %ld\n", accepted[0], accepted[1], unsafe[0], unsafe[1], clear_states, refused_clear[0], refused_clear[1]);
+  std::printf("\ntotal: accepted old %ld new %ld; unsafe (accepted, FCL contact) old %ld new %ld; accepted by either and FCL >= margin "
+              "clear %ld, of which refused by old %ld new %ld\n", accepted[0], accepted[1], unsafe[0], unsafe[1], clear_states, refused_clear[0], refused_clear[1]);
   std::printf("old check's unsafe states: %ld touch the record's unseen voxels; their %ld contacts: contact point in an unobserved "
               "voxel %ld, training points >= margin from the sphere %ld\n", old_unsafe_in_record, contacts, contacts_unobserved,
               contacts_points_far);
