@@ -37,22 +37,24 @@ void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_
   // Signed clearance: a centre inside an obstacle (thin bar, box) gets a negative distance whose
   // gradient points out of it, so CHOMP and the reactive controller push it out instead of deeper and
   // the checkers see the penetration. Maps without normals answer +distance (the unsigned field).
-  // The sign is trusted only while the sphere's SURFACE is within kSignBand_m of the map: far from it the
-  // field's sign is the side of the nearest tangent plane, and space behind a surface seen from one camera
-  // only reads "inside" (a workcell start 3 cm clear of everything read -0.37 m). Centres inside thin bars,
-  // poles and the walls of boxes are within this band, which is what CHOMP needs to push them out. The band
-  // is measured from the sphere's surface, not its centre: the far side of a 2-6 cm bar, pole or torus tube
-  // is hidden from every camera, so the field reads the distance to its seen side, up to the part's
-  // thickness too far. A 5 cm sphere whose centre was 8 cm behind a seen surface was then called 3 cm clear
-  // while its surface touched the hidden side (workcell cell 58, perf/RESULTS.md section 67).
-  constexpr double kSignBand_m = 0.06;
+  // The sign is trusted only near the surface: far from it the field's sign is the side of the nearest
+  // tangent plane, and space behind a surface seen from one camera only reads "inside" (a workcell start
+  // 3 cm clear of everything read -0.37 m). Centres inside thin bars, poles and the walls of boxes lie
+  // within kSignBand_m, which is what CHOMP needs to push them out. A sphere's sign is also trusted while
+  // its SURFACE is within kHiddenSide_m of the map: the far side of a 2-6 cm bar, pole or torus tube is
+  // hidden from every camera, so the field reads the distance to its seen side, up to the part's
+  // thickness too far. With the centre band alone a 6 cm sphere 10 cm behind a seen surface read 4 cm
+  // clear while it touched the hidden side (workcell cell 58). In 100 workcells the states the old check
+  // accepted in contact read 2.0-4.1 cm clear; a 6 cm surface band also refused starts 4.8-5.5 cm behind
+  // one-sided surfaces that were 3 cm clear in truth (perf/RESULTS.md section 67).
+  constexpr double kSignBand_m = 0.06, kHiddenSide_m = 0.045;
   if (!radius_m.empty() && radius_m.size() != distance_m.size())
     throw InvalidInput("query_clearance_field: radius_m must be empty or hold one radius per centre");
   std::vector<double> sd(distance_m.size());
   field.query(centers_W, {distance_m, gradient_W, {}, sd});
   for (std::size_t i = 0; i < sd.size(); ++i) {
     const double r = radius_m.empty() ? 0.0 : radius_m[i];
-    if (!(sd[i] < 0) || distance_m[i] - r > kSignBand_m) continue;
+    if (!(sd[i] < 0) || distance_m[i] > std::max(kSignBand_m, r + kHiddenSide_m)) continue;
     distance_m[i] = sd[i];
     if (!gradient_W.empty())
       for (std::size_t a = 0; a < 3; ++a) gradient_W[3 * i + a] = -gradient_W[3 * i + a];

@@ -30,11 +30,12 @@ struct SphereBatch {
 
 /// The one place where planners query the field: SIGNED distance (QueryOutputs::signed_distance;
 /// negative inside an obstacle) and its gradient (pointing out of the obstacle where negative) at the
-/// given sphere centres. The sign is used while the sphere's surface is within 6 cm of the map
-/// (distance - radius <= 6 cm; beyond, +distance: the far-field sign is unreliable behind surfaces seen
-/// from one side). So a sphere whose centre lies behind a surface seen from one side only (the hidden far
-/// side of a thin bar, pole or tube) is in contact once its surface comes within 6 cm of it. radius_m:
-/// one radius per centre (empty: points, radius 0). Throws InvalidInput for a wrongly sized radius_m.
+/// given sphere centres. The sign is used within 6 cm of the surface, and for a sphere also while its
+/// surface is within 4.5 cm of it (distance <= max(6 cm, radius + 4.5 cm); beyond, +distance: the
+/// far-field sign is unreliable behind surfaces seen from one side). So a sphere whose centre lies behind
+/// a surface seen from one side only (the hidden far side of a thin bar, pole or tube) is in contact once
+/// its surface comes within 4.5 cm of it. radius_m: one radius per centre (empty: points, radius 0).
+/// Throws InvalidInput for a wrongly sized radius_m.
 /// Every planner's clearance goes through here (CHOMP cost and gradient, reactive controller, OMPL
 /// validity, clearance and motion validation, path checks).
 void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<const double> radius_m,
