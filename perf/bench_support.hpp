@@ -5,19 +5,11 @@
 #include <random>
 #include <vector>
 
+#include "kdtree_cloud.hpp"
 #include "support/scenes.hpp"
 
 namespace idmp::bench {
 
-/// nanoflann adaptor over the columns of a 3xN matrix: the exact 1-NN baseline.
-struct Cloud {
-  const Eigen::Matrix3Xd* m;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(m->cols()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*m)(static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(i)); }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
 
 
 inline void add_rect(std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& o, const Eigen::Vector3d& a,

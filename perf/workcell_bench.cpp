@@ -166,11 +166,10 @@ int main(int argc, char** argv) {
   for (int cell = 0; cell < cells; ++cell) {
     if (!only.empty() && !only.count(cell)) continue;
     const unsigned seed = seed0 + static_cast<unsigned>(cell);
-    const perf::Workcell w = perf::make_workcell(seed);
-    RobotModel robot = make_robot(cell % 2 ? "panda" : "ur5");
-    robot.set_base(w.T_W_B);
-    std::vector<StaticObstacle> everything = w.table;
-    everything.insert(everything.end(), w.obstacles.begin(), w.obstacles.end());
+    const perf::Cell setup = perf::make_cell(cell, seed0);
+    const perf::Workcell& w = setup.w;
+    const RobotModel& robot = setup.robot;
+    const std::vector<StaticObstacle>& everything = setup.everything;
     auto exact = std::make_shared<const CollisionChecker>(robot, everything);
     const CollisionChecker obst(robot, w.obstacles);
     std::mt19937 rng(seed);

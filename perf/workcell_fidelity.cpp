@@ -1,7 +1,7 @@
 // Safety scan of the workcell maps (perf/workcell_scene.hpp): random arm states (workcell_bench's sampler)
 // that the planners' field check accepts (every checked sphere's clearance >= the OMPL safety margin)
 // while FCL on the exact primitives finds contact, for the old check (the sign trusted for sphere centres
-// within 6 cm of the map) and the current one (evaluate_spheres: for sphere surfaces within 6 cm), on the
+// within 6 cm of the map) and the current one (evaluate_spheres: for sphere surfaces within 4.5 cm), on the
 // same maps and states. For each contact the old check accepted it separates map content from regression
 // error: the field's distance, the distance to the map's own training points (kd-tree, exact), to the raw
 // pixels the mapper was given and to the true geometry (FCL), and whether it lies in observed space.
@@ -22,20 +22,15 @@
 #include <sstream>
 #include <string>
 
+#include "kdtree_cloud.hpp"
 #include "workcell_scene.hpp"
 
 namespace {
 using namespace idmp;
 using namespace idmp::plan;
 
-struct Cloud {
-  const Eigen::Matrix3Xd* m;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(m->cols()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*m)(static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(i)); }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3>;
+using bench::Cloud;
+using bench::KdTree;
 
 // Nearest point of triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
 Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
@@ -141,11 +136,10 @@ int main(int argc, char** argv) {
   for (int cell = 0; cell < cells; ++cell) {
     if (!only.empty() && !only.count(cell)) continue;
     const unsigned seed = seed0 + static_cast<unsigned>(cell);
-    const perf::Workcell w = perf::make_workcell(seed);
-    RobotModel robot = make_robot(cell % 2 ? "panda" : "ur5");
-    robot.set_base(w.T_W_B);
-    std::vector<StaticObstacle> everything = w.table;
-    everything.insert(everything.end(), w.obstacles.begin(), w.obstacles.end());
+    const perf::Cell setup = perf::make_cell(cell, seed0);
+    const perf::Workcell& w = setup.w;
+    const RobotModel& robot = setup.robot;
+    const std::vector<StaticObstacle>& everything = setup.everything;
     const CollisionChecker exact(robot, everything);
     sim::Simulator sim(w.scenario);
     Mapper mapper;

@@ -8,6 +8,7 @@
 #include <fcl/geometry/shape/capsule.h>
 #include <idmp/mapper.hpp>
 #include <idmp/plan/collision.hpp>
+#include <idmp/plan/robot_model.hpp>
 #include <idmp/plan/sphere_field.hpp>
 #include <idmp/sim/scenario.hpp>
 #include <idmp/sim/simulator.hpp>
@@ -122,6 +123,21 @@ inline Workcell make_workcell(unsigned seed, double noise_m = 0.002) {
 }
 
 /// The map a user would have: `frames` updates of both cameras through the Mapper.
+/// Cell `cell` of the benchmark (seed seed0 + cell): its scene, the robot on its mount (UR5 on even
+/// cells, Panda on odd ones) and every static part (table and obstacles) for the exact checks.
+struct Cell {
+  Workcell w;
+  plan::RobotModel robot;
+  std::vector<plan::StaticObstacle> everything;
+};
+inline Cell make_cell(int cell, unsigned seed0) {
+  Cell c{make_workcell(seed0 + static_cast<unsigned>(cell)), plan::make_robot(cell % 2 ? "panda" : "ur5"), {}};
+  c.robot.set_base(c.w.T_W_B);
+  c.everything = c.w.table;
+  c.everything.insert(c.everything.end(), c.w.obstacles.begin(), c.w.obstacles.end());
+  return c;
+}
+
 inline std::shared_ptr<const FieldSnapshot> map_workcell(const Workcell& w, int frames = 3) {
   sim::Simulator sim(w.scenario);
   Mapper mapper;
