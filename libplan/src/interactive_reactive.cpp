@@ -33,21 +33,21 @@ void InteractivePlanner::step_reactive(const std::shared_ptr<const CollisionChec
   const bool fresh = !reactive_;
   if (fresh) reactive_ = std::make_unique<detail::ReactiveLoop>(robot_, req_.reactive);
   detail::ReactiveLoop& loop = *reactive_;
-  auto track_new_guide = [&] {
+  // may_follow: after a stall only; the first guide and one re-planned because the map changed are tracked.
+  auto track_new_guide = [&](bool may_follow) {
     const detail::Guide g = detail::guide_path(robot_, *field_, checker, req_, q_);
-    if (req_.reactive_follow_guide_when_stuck && g.verified && !fresh) {
+    if (may_follow && req_.reactive_follow_guide_when_stuck && g.verified) {
       loop.follow.assign(1, q_);
       loop.follow.insert(loop.follow.end(), g.points.begin(), g.points.end());
     }
     loop.guide_why = g.verified ? "" : g.why_not;
     loop.tracker.reset(loop.ctl, g.points, q_);
   };
-  if (fresh) track_new_guide();
+  if (fresh) track_new_guide(false);
   if (!loop.follow.empty()) {
     if (follow_reactive_guide(*checker)) return;
     ++executed_.replans;  // the map moved onto the followed guide: track a fresh one
-    track_new_guide();
-    loop.follow.clear();  // followed only after a stall, not because the map changed
+    track_new_guide(false);
   }
   const double dt = req_.reactive.dt_s;
   const int steps = std::max(1, static_cast<int>(std::lround(req_.interactive.update_period_s / dt)));
@@ -65,7 +65,7 @@ void InteractivePlanner::step_reactive(const std::shared_ptr<const CollisionChec
       }
       ++loop.replans_since_progress;
       ++executed_.replans;
-      track_new_guide();
+      track_new_guide(true);
       if (!loop.follow.empty()) return;  // followed from the next update on
       continue;
     }
