@@ -11,6 +11,7 @@
 #include <fstream>
 #include <set>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -20,13 +21,8 @@ const float kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}
 const int kQuads[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
 
 fs::path dir() {
-  static const fs::path d = [] {
-    const fs::path p = fs::temp_directory_path() / ("idmp_test_mesh_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
+  static const idmp::test::TempDir d("mesh");  // removed at exit
+  return d.path;
 }
 
 std::string put(const std::string& name, const std::string& bytes) {

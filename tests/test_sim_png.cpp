@@ -8,13 +8,15 @@
 #include <iterator>
 #include <limits>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("idmp_test_png_" + name + "_" + std::to_string(::getpid()));
+  static const idmp::test::TempDir root("png");  // removed at exit
+  const fs::path d = root.path / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

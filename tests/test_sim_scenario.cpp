@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 using namespace idmp::sim;
 namespace fs = std::filesystem;
@@ -33,14 +34,10 @@ const char* kFull = R"({
 })";
 
 fs::path dir() {
-  static const fs::path d = [] {
-    const fs::path p = fs::temp_directory_path() / ("idmp_test_scenario_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    std::ofstream(p / "tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-    return p;
-  }();
-  return d;
+  static const idmp::test::TempDir d("scenario");  // removed at exit
+  static const bool written = static_cast<bool>(std::ofstream(d.path / "tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  (void)written;
+  return d.path;
 }
 
 std::string error_of(const std::string& text) {

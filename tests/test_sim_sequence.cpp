@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 #include <unistd.h>
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace idmp::sim;
@@ -19,7 +20,8 @@ using namespace idmp::sim;
 namespace {
 
 fs::path fresh(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("idmp_test_seq_" + name + "_" + std::to_string(::getpid()));
+  static const idmp::test::TempDir root("seq");  // removed at exit
+  const fs::path p = root.path / name;
   fs::remove_all(p);
   return p;
 }

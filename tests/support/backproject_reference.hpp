@@ -64,7 +64,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
           if (!valid(static_cast<float>(z))) continue;
           const double tol = bp.edge_ratio * z + 4.0 * bp.noise_m_per_m2 * z * z;
           Eigen::Vector3d tan[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-          bool has[2] = {false, false}, flying = false;
+          bool has[2] = {false, false}, spike[2] = {false, false}, flying = false;
           for (int axis = 0; axis < 2; ++axis) {
             const int du = axis == 0, dv = axis == 1;
             double best = tol, zn[2] = {0.0, 0.0}, zn2[2] = {0.0, 0.0};  // the neighbours at -1, +1 and -2, +2
@@ -80,7 +80,11 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
               const double jump = std::abs(f.depth.at(un, vn) - z);
               if (jump <= best) best = jump, side = s;
             }
-            flying = flying || (seen == 2 && side == 0);
+            if (seen == 2 && side == 0) {  // both jump: flying when strictly between them, else a spike
+              const bool inside = z > std::min(zn[0], zn[1]) && z < std::max(zn[0], zn[1]);
+              flying = flying || inside;
+              spike[axis] = !inside;
+            }
             if (seen == 2 && bp.mixed_sigmas > 0.0) {
               // Mixed: the neighbours are split by a depth edge, the pixel is beyond the margin from both
               // and continues neither side's slope (the pixels beyond them) within the margin.
@@ -95,7 +99,8 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
             has[axis] = side != 0;
             if (side != 0) tan[axis] = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;
           }
-          if (flying) continue;
+          // A spike along one axis is surface when the other axis has a neighbour within tol.
+          if (flying || (spike[0] && !has[1]) || (spike[1] && !has[0])) continue;
           const Eigen::Vector3d p_C = ray(u, v, z);
           Eigen::Vector3d n_C = Eigen::Vector3d::Zero();
           if (has[0] && has[1]) {

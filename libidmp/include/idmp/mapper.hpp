@@ -44,8 +44,12 @@ struct MapperConfig {
   double depth_noise_m_per_m2 = 0.0015;
   /// A depth jump between neighbouring pixels beyond depth_edge_ratio * z + 4 sigma(z) is a depth edge
   /// (0.02: surfaces up to ~84 deg incidence at 585 px focal length stay continuous). A pixel with such a
-  /// jump to both neighbours along an image axis is a mixed ("flying") pixel between two surfaces and is
-  /// dropped. A sensor and scene property: not rescaled with the resolution.
+  /// jump to both neighbours along an image axis is dropped when it lies between them (a flying pixel
+  /// between two surfaces) or when the other axis has no neighbour within the jump either (an isolated
+  /// spike). A spike with such support is kept: a pole or bar one pixel wide, or the zig-zag of a
+  /// structured-light depth edge, whose pixels read the near or the far surface exactly (7-Scenes 0-249
+  /// at 2 cm: far-band medians 0.29 / 0.20 -> 0.24 / 0.14 cm, perf/RESULTS.md section 74). A sensor and
+  /// scene property: not rescaled with the resolution.
   double depth_edge_ratio = 0.02;
   /// Mixed pixels (a time-of-flight or stereo pixel straddling a depth edge reads a blend of the two
   /// surfaces: a point in the free space between them). Along an image axis, a pixel whose neighbours
@@ -92,7 +96,8 @@ struct MapperConfig {
   /// Such a camera's seen-through evidence with a current surface within two pose reaches
   /// (removal_pose_tolerance_m + z removal_pose_tolerance_rad) of a settled point (fused in 2 updates,
   /// or its view's pose error measured) does not count at all: the point is neither snapped nor
-  /// removed (coverage 89.1% -> 94.4% there, perf/RESULTS.md section 55). Trade-off: an object nudged
+  /// removed (coverage 89.1% -> 94.4% there, perf/RESULTS.md section 55); within three pose reaches
+  /// when the view alignment measured the view's pose error (a trusted correction, section 69). Trade-off: an object nudged
   /// by less than that in front of a moving camera keeps its old surface beside the new one.
   double removal_immediate_gap_m = 0.08;
   /// No-return clearing: a map point whose whole pixel neighbourhood returned nothing (open space

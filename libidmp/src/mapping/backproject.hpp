@@ -47,7 +47,8 @@ struct FramePoints {
 
 /// Back-projects valid readings (depth_min < z < depth_max, finite) of every frame into the world frame.
 /// A pixel whose depth jumps beyond the edge threshold to both of its neighbours along an image axis is
-/// a flying pixel and is dropped; so is a mixed pixel (with mixed_sigmas > 0): between two neighbours
+/// dropped when it lies between them (a flying pixel) or has no neighbour within the threshold along the
+/// other axis either (an isolated spike; with one, it is a one-pixel pole or a zig-zag edge); so is a mixed pixel (with mixed_sigmas > 0): between two neighbours
 /// split by a depth edge and on neither surface, though within the edge threshold of one. Samples of one voxel merge into one
 /// centroid, except that samples of opposite orientation (the two faces of a thin part seen by two
 /// cameras) stay apart. Ordered by voxel key for determinism. Keys are relative to camera 0, so

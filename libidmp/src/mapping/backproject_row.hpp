@@ -54,14 +54,25 @@ inline bool between_surfaces(double zl, double zh, double zl2, bool vl2, double 
 }
 
 /// The smoother of the two neighbours along one image axis, zl at -1 and zh at +1 (has_l / has_h: on the
-/// image): -1, +1, or 0 when neither lies within tol. flying: both are valid and both jump beyond tol (a
-/// spike, or a pixel between two surfaces), or, with the mixed test on, the pixel lies between two
-/// surfaces within tol of one of them (between_surfaces). Ties go to +1: the second side's jump is
-/// accepted when <= the first's.
+/// image): -1, +1, or 0 when neither lies within tol. Both valid and both jumping beyond tol: flying when
+/// the pixel lies strictly between them (a flying pixel between two surfaces), else spike (in front of or
+/// behind both). With the mixed test on, flying also when the pixel lies between two surfaces within tol
+/// of one of them (between_surfaces). Ties go to +1: the second side's jump is accepted when <= the first's.
 struct Side {
   int side;
   bool flying;
+  bool spike;
 };
+
+/// Whether a pixel with the sides su (along u) and sv (along v) is dropped: flying along either axis, or a
+/// spike along one axis with no neighbour within tol along the other (isolated: noise or an outlier). A
+/// spike with such support is surface: a pole or bar one pixel wide (supported along its length), or the
+/// zig-zag of a structured-light sensor's depth edge, whose pixels read exactly the near or the far
+/// surface (7-Scenes: ~95% of the single-axis spikes; dropping them cost the far bands, perf/RESULTS.md
+/// section 74).
+inline bool dropped(const Side& su, const Side& sv) {
+  return su.flying || sv.flying || (su.spike && sv.side == 0) || (sv.spike && su.side == 0);
+}
 inline Side smoother(float zl, bool has_l, float zh, bool has_h, float zl2, bool has_l2, float zh2, bool has_h2, double z,
                      double tol, double margin, bool mixed, double zmin, double zmax) {
   constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
@@ -71,7 +82,9 @@ inline Side smoother(float zl, bool has_l, float zh, bool has_h, float zl2, bool
   const bool take_h = jh <= (take_l ? jl : tol);
   const bool vl2 = has_l2 && zl2 > zmin && zl2 < zmax, vh2 = has_h2 && zh2 > zmin && zh2 < zmax;
   const bool between = mixed && vl && vh && between_surfaces(zl, zh, zl2, vl2, zh2, vh2, z, tol, margin);
-  return {take_h ? 1 : (take_l ? -1 : 0), (vl && vh && !take_l && !take_h) || between};
+  const bool jumps = vl && vh && !take_l && !take_h;
+  const bool inside = z > std::min<double>(zl, zh) && z < std::max<double>(zl, zh);
+  return {take_h ? 1 : (take_l ? -1 : 0), (jumps && inside) || between, jumps && !inside};
 }
 
 /// The kept pixels of the row into s (p_C and the tangents' cross product, zero without a pair), in
@@ -89,7 +102,7 @@ inline std::size_t tangents_row_scalar(const RowInput& in, RowSamples& s) {
                              row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, in.mixed, in.zmin, in.zmax);
     const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, in.up2[u], in.has_up2, in.down2[u], in.has_down2, z, tol, margin,
                              in.mixed, in.zmin, in.zmax);
-    if (su.flying || sv.flying) continue;
+    if (dropped(su, sv)) continue;
     const double x = in.xs[u];
     const Eigen::Vector3d p(x * z, in.y * z, z);
     Eigen::Vector3d m = Eigen::Vector3d::Zero();  // normalises to zero: no orientation, as without a tangent pair
@@ -114,11 +127,11 @@ inline __m128d mask2(bool l0, bool l1) {
 }
 inline __m128d select(__m128d m, __m128d a, __m128d b) { return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)); }
 inline __m128d absd(__m128d a) { return _mm_andnot_pd(_mm_set1_pd(-0.0), a); }
-// smoother() for two lanes: take_l, take_h (side -1 / +1) and flying, as masks; split: the first part of
+// smoother() for two lanes: take_l, take_h (side -1 / +1), flying and spike, as masks; split: the first part of
 // between_surfaces() (mixed test on, both neighbours valid, split by an edge, the pixel off both). The
 // continuation part (continues2) needs the pixels two beyond, loaded only when some lane is split.
 struct Side2 {
-  __m128d take_l, take_h, flying, split;
+  __m128d take_l, take_h, flying, spike, split;
 };
 inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d margin, __m128d mixed,
                        __m128d zmin, __m128d zmax) {
@@ -134,7 +147,9 @@ inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m
   const __m128d split = _mm_and_pd(_mm_and_pd(mixed, both),
                                    _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(hi, lo), tol),
                                               _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin))));
-  return {take_l, take_h, _mm_andnot_pd(_mm_or_pd(take_l, take_h), both), split};
+  const __m128d jumps = _mm_andnot_pd(_mm_or_pd(take_l, take_h), both);
+  const __m128d inside = _mm_and_pd(_mm_cmpgt_pd(z, lo), _mm_cmplt_pd(z, hi));
+  return {take_l, take_h, _mm_and_pd(jumps, inside), _mm_andnot_pd(inside, jumps), split};
 }
 // The continuation part of between_surfaces() for two lanes: the pixel continues either side's slope.
 inline __m128d continues2(__m128d zl, __m128d zh, __m128d zl2, __m128d has_l2, __m128d zh2, __m128d has_h2, __m128d z,
@@ -192,7 +207,11 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
       su.flying = _mm_or_pd(su.flying, _mm_andnot_pd(cu, su.split));
       sv.flying = _mm_or_pd(sv.flying, _mm_andnot_pd(cv, sv.split));
     }
-    const int keep = _mm_movemask_pd(_mm_andnot_pd(_mm_or_pd(su.flying, sv.flying), valid));
+    // dropped(): flying along an axis, or a spike along one with no neighbour within tol along the other.
+    const __m128d u_side = _mm_or_pd(su.take_l, su.take_h), v_side = _mm_or_pd(sv.take_l, sv.take_h);
+    const __m128d drop = _mm_or_pd(_mm_or_pd(su.flying, sv.flying),
+                                   _mm_or_pd(_mm_andnot_pd(v_side, su.spike), _mm_andnot_pd(u_side, sv.spike)));
+    const int keep = _mm_movemask_pd(_mm_andnot_pd(drop, valid));
     const __m128d x = _mm_set_pd(in.xs[a], in.xs[u0]);
     const __m128d px = _mm_mul_pd(x, z), py = _mm_mul_pd(y, z);
     // The chosen neighbours (+1 where take_h, else -1: where neither, the pair is masked out below).
