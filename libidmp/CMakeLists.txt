@@ -37,6 +37,8 @@ else()
 endif()
 # The coverage fill's kernel reproduces baseline (FMA-free) voxel arithmetic bit for bit: no contraction.
 set_property(SOURCE ${SRC}/mapping/simd/coverage_fill_kernel.cpp APPEND PROPERTY COMPILE_OPTIONS "-ffp-contract=off")
+# So does the leaf fits' box gather (the distance test of the Eigen units' scalar loop).
+set_property(SOURCE ${SRC}/field/simd/box_gather.cpp APPEND PROPERTY COMPILE_OPTIONS "-ffp-contract=off")
 
 idmp_component(idmp_io io ${IDMP_IO_SRC})
 target_link_libraries(idmp_io PUBLIC idmp_core PRIVATE PNG::PNG nlohmann_json::nlohmann_json)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "box_gather.hpp"
 #include "pair_sums.hpp"
 #include "snapshot_index.hpp"
 
@@ -23,13 +24,6 @@ struct SoA {
     x[n] = static_cast<float>(p_L.x()), y[n] = static_cast<float>(p_L.y()), z[n] = static_cast<float>(p_L.z());
     w[n++] = weight;
   }
-  // Writes the point and keeps it only if keep: no branch to mispredict in the gathers, which keep
-  // about half of the points they scan. Needs room for one more point.
-  void put_if(bool keep, const Eigen::Vector3d& p_L, float weight = 1.f) {
-    x[n] = static_cast<float>(p_L.x()), y[n] = static_cast<float>(p_L.y()), z[n] = static_cast<float>(p_L.z());
-    w[n] = weight;
-    n += keep;
-  }
   std::size_t size() const { return n; }
 };
 
@@ -47,6 +41,15 @@ std::size_t hood_points(const LeafHood& h) {
 }
 
 bool matern_kernel(const KernelParams& k) { return k.type == KernelType::Matern32; }
+
+// The neighbour points within sqrt(r2) of the leaf box around o appended to s (and, with rs_in, their row
+// sums to rs_out), by the SIMD unit's gather: the same points and bits as put_if with box_dist2.
+static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "the gather reads the points as packed xyz doubles");
+void gather_into(SoA& s, const Eigen::Vector3d& o, double half, double r2, const ThinnedLeaf& nb, double* rs_out = nullptr) {
+  const BoxGatherArgs args{{o.x(), o.y(), o.z()}, half, r2};
+  s.n = gather_near_box(args, nb.points_W.empty() ? nullptr : nb.points_W.front().data(), nb.points_W.size(),
+                        rs_out ? nb.rowsum.data() : nullptr, s.x.data(), s.y.data(), s.z.data(), rs_out, s.n);
+}
 
 // out[i] += sum_j w_j k(a_i, b_j) over the pairs within reach.
 void cut_sums(const KernelParams& kp, double reach, const SoA& a, const SoA& b, bool weighted, std::vector<double>& out) {
@@ -82,11 +85,7 @@ void leaf_rowsums(const LeafFitContext& ctx, const CellKey& key, const LeafHood&
     own.put(p - o);
     all.put(p - o);
   }
-  for (const ThinnedLeaf* nb : hood.nbs)
-    for (const auto& p : nb->points_W) {
-      const Eigen::Vector3d d = p - o;
-      all.put_if(box_dist2(d, half) <= r2, d);
-    }
+  for (const ThinnedLeaf* nb : hood.nbs) gather_into(all, o, half, r2, *nb);  // weights unused (row sums)
   rs.assign(own.size(), ctx.kernel.noise_var);
   cut_sums(ctx.kernel, ctx.reach_m, own, all, false, rs);
 }
@@ -124,12 +123,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   thread_local std::vector<double> rs_m;
   if (rs_m.size() < cap) rs_m.resize(cap);
   for (const auto& p : own) own_L.put(p - m->origin_W);
-  for (const ThinnedLeaf* nb : hood.nbs)
-    for (std::size_t j = 0; j < nb->points_W.size(); ++j) {
-      const Eigen::Vector3d d = nb->points_W[j] - m->origin_W;
-      rs_m[margin_L.size()] = nb->rowsum[j];
-      margin_L.put_if(box_dist2(d, half) <= m2, d);
-    }
+  for (const ThinnedLeaf* nb : hood.nbs) gather_into(margin_L, m->origin_W, half, m2, *nb, rs_m.data());
   for (std::size_t j = 0; j < margin_L.size(); ++j) margin_L.w[j] = static_cast<float>(1.0 / rs_m[j]);
   const auto n = static_cast<Eigen::Index>(own.size());
   thread_local std::vector<double> km;
