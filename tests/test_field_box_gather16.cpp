@@ -1,6 +1,6 @@
 // The leaf fits' neighbour gather (field/box_gather.hpp, session 16): the SIMD unit's chunked loop must
 // keep the same points, in the same order, with the same float offsets and row sums as the scalar loop
-// it replaced in leaf_fit.cpp (box distance in double, then put_if), bit for bit. Counts around the
+// it replaced in leaf_fit.cpp (both paths: AVX-512 compress stores where built, and the portable loop) (box distance in double, then put_if), bit for bit. Counts around the
 // chunk size, points on the cut (r2 set to one point's own box distance, so '<' for '<=' drops it),
 // inside the box and far away, and appending after earlier entries (n0 > 0).
 #include <gtest/gtest.h>
@@ -70,16 +70,20 @@ TEST(FieldBoxGather16, KeepsTheScalarLoopsPointsAndBits) {
         const std::size_t n0 = static_cast<std::size_t>(trial % 3);  // entries already there
         Out ref, got;
         for (Out* s : {&ref, &got}) {
-          s->x.assign(n0 + count + 1, -1.f), s->y = s->x, s->z = s->x;
-          s->rs.assign(n0 + count + 1, -1.0);
+          s->x.assign(n0 + count + kBoxGatherSlack, -1.f), s->y = s->x, s->z = s->x;
+          s->rs.assign(n0 + count + kBoxGatherSlack, -1.0);
           s->n = n0;
         }
         reference(pts, with_rs ? &rs : nullptr, o, half, r2, ref);
         const BoxGatherArgs args{{o.x(), o.y(), o.z()}, half, r2};
-        got.n = gather_near_box(args, count ? pts.front().data() : nullptr, count, with_rs ? rs.data() : nullptr, got.x.data(),
-                                got.y.data(), got.z.data(), with_rs ? got.rs.data() : nullptr, n0);
-        ASSERT_TRUE(same_bits(ref, got, with_rs)) << "count " << count << " trial " << trial << " rs " << with_rs << ": n "
-                                                  << got.n << " vs " << ref.n;
+        for (bool portable : {false, true}) {
+          Out g = got;
+          auto* f = portable ? &gather_near_box_portable : &gather_near_box;
+          g.n = f(args, count ? pts.front().data() : nullptr, count, with_rs ? rs.data() : nullptr, g.x.data(), g.y.data(),
+                  g.z.data(), with_rs ? g.rs.data() : nullptr, n0);
+          ASSERT_TRUE(same_bits(ref, g, with_rs)) << "count " << count << " trial " << trial << " rs " << with_rs
+                                                  << " portable " << portable << ": n " << g.n << " vs " << ref.n;
+        }
         kept += ref.n - n0, dropped += n0 + count - ref.n;
       }
     }

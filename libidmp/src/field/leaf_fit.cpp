@@ -17,6 +17,7 @@ struct SoA {
   std::vector<float> x, y, z, w;
   std::size_t n = 0;
   void reset(std::size_t cap) {
+    cap += kBoxGatherSlack;  // the gather writes whole vectors past its last kept point
     if (x.size() < cap) x.resize(cap), y.resize(cap), z.resize(cap), w.resize(cap);
     n = 0;
   }
@@ -121,7 +122,7 @@ std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellK
   // The margin points' row sums are gathered alongside and inverted afterwards, only for the points
   // kept and in one vector loop: a division per scanned point cost more than the scan.
   thread_local std::vector<double> rs_m;
-  if (rs_m.size() < cap) rs_m.resize(cap);
+  if (rs_m.size() < cap + kBoxGatherSlack) rs_m.resize(cap + kBoxGatherSlack);
   for (const auto& p : own) own_L.put(p - m->origin_W);
   for (const ThinnedLeaf* nb : hood.nbs) gather_into(margin_L, m->origin_W, half, m2, *nb, rs_m.data());
   for (std::size_t j = 0; j < margin_L.size(); ++j) margin_L.w[j] = static_cast<float>(1.0 / rs_m[j]);
