@@ -28,13 +28,6 @@ struct SoA {
   std::size_t size() const { return n; }
 };
 
-// Squared distance of d = p - centre from the box of half-edge half around the centre.
-inline double box_dist2(const Eigen::Vector3d& d, double half) {
-  const double ax = std::max(std::abs(d.x()) - half, 0.0), ay = std::max(std::abs(d.y()) - half, 0.0),
-               az = std::max(std::abs(d.z()) - half, 0.0);
-  return ax * ax + ay * ay + az * az;
-}
-
 std::size_t hood_points(const LeafHood& h) {
   std::size_t n = 0;
   for (const ThinnedLeaf* nb : h.nbs) n += nb->points_W.size();
@@ -44,7 +37,8 @@ std::size_t hood_points(const LeafHood& h) {
 bool matern_kernel(const KernelParams& k) { return k.type == KernelType::Matern32; }
 
 // The neighbour points within sqrt(r2) of the leaf box around o appended to s (and, with rs_in, their row
-// sums to rs_out), by the SIMD unit's gather: the same points and bits as put_if with box_dist2.
+// sums to rs_out), by the SIMD unit's gather: the same points and bits as the scalar box-distance loop it replaced
+// (tests/test_field_box_gather16.cpp).
 static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "the gather reads the points as packed xyz doubles");
 void gather_into(SoA& s, const Eigen::Vector3d& o, double half, double r2, const ThinnedLeaf& nb, double* rs_out = nullptr) {
   const BoxGatherArgs args{{o.x(), o.y(), o.z()}, half, r2};
@@ -95,16 +89,18 @@ bool margin_alphas_within(const LeafFitContext& ctx, const CellKey& key, const L
   const ThinnedLeaf& leaf = *hood.self;
   const Eigen::Vector3d o = ctx.center(key);
   const double half = 0.5 * ctx.leaf_size_m, m2 = ctx.margin_m * ctx.margin_m;
-  // The same gather as fit_leaf's, so the j-th alpha is the j-th margin point's.
-  std::size_t j = 0;
+  // The same gather as fit_leaf's, so the j-th alpha is the j-th margin point's (its offsets unused).
+  thread_local SoA margin;
+  thread_local std::vector<double> rs;
+  const std::size_t cap = hood_points(hood);
+  margin.reset(cap);
+  if (rs.size() < cap + kBoxGatherSlack) rs.resize(cap + kBoxGatherSlack);
+  for (const ThinnedLeaf* nb : hood.nbs) gather_into(margin, o, half, m2, *nb, rs.data());
+  if (margin.size() != leaf.fit_alpha_m.size()) return false;
   double drift = 0.0;
-  for (const ThinnedLeaf* nb : hood.nbs)
-    for (std::size_t q = 0; q < nb->points_W.size(); ++q) {
-      if (box_dist2(nb->points_W[q] - o, half) > m2) continue;
-      if (j >= leaf.fit_alpha_m.size()) return false;
-      drift += std::abs(static_cast<double>(static_cast<float>(1.0 / nb->rowsum[q])) - leaf.fit_alpha_m[j++]);
-    }
-  return j == leaf.fit_alpha_m.size() && drift <= tol;
+  for (std::size_t j = 0; j < margin.size(); ++j)
+    drift += std::abs(static_cast<double>(static_cast<float>(1.0 / rs[j])) - leaf.fit_alpha_m[j]);
+  return drift <= tol;
 }
 
 std::shared_ptr<const LeafModel> fit_leaf(const LeafFitContext& ctx, const CellKey& key, const LeafHood& hood,
