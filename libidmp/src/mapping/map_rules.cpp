@@ -4,6 +4,7 @@
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <utility>
 
@@ -64,6 +65,7 @@ constexpr int kFixedUpdates = 8;
 //   evidence does not take the extra "straight from surface" update (below); it still needs
 //   no_return_clear_frames updates in a row.
 constexpr double kAlongNormalCos = 0.5;
+
 
 // A moving camera that sees a point's space through, with a current surface within this many pose
 // reaches (removal_pose_tolerance_m + z * removal_pose_tolerance_rad) of the point, may be seeing a static
@@ -264,10 +266,10 @@ RuleCounts fuse_and_remove(const MapperConfig& cfg, const ViewPoints& view, cons
     } else if (act[i] == Action::Snap) {
       // Onto the current surface along the Frustum Field's gradient; the sample fusion below refines it.
       map.pc.observations[ids[i]] = 1;
-      const Eigen::Vector3d step = d[i] * Eigen::Vector3d(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
-      if (step.norm() >= cfg.fuse_min_step_m) {
+      const Eigen::Vector3d p = view.points_W.col(static_cast<Eigen::Index>(i));
+      if (const auto to = snap_target(p, d[i], Eigen::Vector3d(g[3 * i], g[3 * i + 1], g[3 * i + 2]), cfg.fuse_min_step_m)) {
         moved.push_back(ids[i]);
-        moved_to.push_back(view.points_W.col(static_cast<Eigen::Index>(i)) - step);
+        moved_to.push_back(*to);
       }
     }
   }
@@ -408,6 +410,17 @@ RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> 
   else tail();
   counts.fused += fused;
   return counts;
+}
+
+std::optional<Eigen::Vector3d> snap_target(const Eigen::Vector3d& p_W, double d_m, const Eigen::Vector3d& grad,
+                                           double min_step_m) {
+  // A distance's gradient has unit length. Where the Frustum Field's positive and negative weights nearly
+  // cancel it does not (7-Scenes under pose error: |g| 9.9 and 32 at d = 6-7 cm flung two points 0.6 and
+  // 2.3 m into free space, perf/RESULTS.md section 75); the direction is no better there.
+  constexpr double kGradMin = 0.5, kGradMax = 2.0;
+  const double gn = grad.norm();
+  if (!(gn >= kGradMin && gn <= kGradMax) || !(std::abs(d_m) >= min_step_m)) return std::nullopt;
+  return Eigen::Vector3d(p_W - (d_m / gn) * grad);
 }
 
 }  // namespace idmp::detail
