@@ -47,14 +47,41 @@ void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_
   // clear while it touched the hidden side (workcell cell 58). In 100 workcells the states the old check
   // accepted in contact read 2.0-4.1 cm clear; a 6 cm surface band also refused starts 4.8-5.5 cm behind
   // one-sided surfaces that were 3 cm clear in truth (perf/RESULTS.md section 67).
-  constexpr double kSignBand_m = 0.06, kHiddenSide_m = 0.045;
+  //
+  // A negative sign in the band is confirmed near the surface before it is trusted: at the point
+  // kConfirmFromSurface_m from the map on the way from the centre to it (along -gradient). Behind a surface
+  // that point is behind it too, and the sign there sums the normals of many more points. Far from a surface
+  // only the nearest one or two points carry the sign, and per-pixel depth noise of the order of the pixel
+  // spacing tilts single normals until some point into the surface: spheres 2-6 cm above a noisy table read
+  // -0.1 m, and `idmp plan` refused starts 3-5 cm clear as "in collision" (perf/RESULTS.md section 73).
+  constexpr double kSignBand_m = 0.06, kHiddenSide_m = 0.045, kConfirmFromSurface_m = 0.02;
   if (!radius_m.empty() && radius_m.size() != distance_m.size())
     throw InvalidInput("query_clearance_field: radius_m must be empty or hold one radius per centre");
-  std::vector<double> sd(distance_m.size());
-  field.query(centers_W, {distance_m, gradient_W, {}, sd});
-  for (std::size_t i = 0; i < sd.size(); ++i) {
+  const std::size_t n = distance_m.size();
+  std::vector<double> sd(n), own_g(gradient_W.empty() ? 3 * n : 0);
+  const std::span<double> g = gradient_W.empty() ? std::span<double>(own_g) : gradient_W;
+  field.query(centers_W, {distance_m, g, {}, sd});
+  std::vector<std::size_t> inside, confirm;
+  for (std::size_t i = 0; i < n; ++i) {
     const double r = radius_m.empty() ? 0.0 : radius_m[i];
     if (!(sd[i] < 0) || distance_m[i] > std::max(kSignBand_m, r + kHiddenSide_m)) continue;
+    const double gn = std::sqrt(g[3 * i] * g[3 * i] + g[3 * i + 1] * g[3 * i + 1] + g[3 * i + 2] * g[3 * i + 2]);
+    // Near the surface (or without a direction to it) the sign is the local one already.
+    (distance_m[i] > kConfirmFromSurface_m && gn > 0.5 ? confirm : inside).push_back(i);
+  }
+  if (!confirm.empty()) {
+    Eigen::Matrix3Xd near(3, static_cast<Eigen::Index>(confirm.size()));
+    for (std::size_t k = 0; k < confirm.size(); ++k) {
+      const std::size_t i = confirm[k];
+      const Eigen::Vector3d gi(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
+      near.col(static_cast<Eigen::Index>(k)) = centers_W.col(static_cast<Eigen::Index>(i)) - gi.normalized() * (distance_m[i] - kConfirmFromSurface_m);
+    }
+    std::vector<double> near_sd(confirm.size());
+    field.query(near, {{}, {}, {}, near_sd});
+    for (std::size_t k = 0; k < confirm.size(); ++k)
+      if (near_sd[k] < 0) inside.push_back(confirm[k]);
+  }
+  for (std::size_t i : inside) {
     distance_m[i] = sd[i];
     if (!gradient_W.empty())
       for (std::size_t a = 0; a < 3; ++a) gradient_W[3 * i + a] = -gradient_W[3 * i + a];
