@@ -48,3 +48,7 @@ else:
                   f"  max over={np.max(E[m])*100:+.2f}  max under={np.min(E[m])*100:+.2f} cm  bias={np.mean(E[m])*100:+.2f} cm")
     print(f"|g| max {g.max():.3f}, |g| outside 0.8-1.2: {np.sum((g < 0.8) | (g > 1.2))}; nonfinite {np.sum(~np.isfinite(A['distance']))}"
           f"; over-estimates > 1 cm: {np.sum(E > 0.01)}  > 2 cm: {np.sum(E > 0.02)}")
+    if "observed" in A.dtype.names:
+        o = A["observed"] > 0
+        print(f"observed {o.sum()} of {len(o)}; over-estimates > 2 cm where observed: {np.sum(o & (E > 0.02))}, max {np.max(E[o], initial=-1)*100:+.2f} cm;"
+              f" where unobserved: {np.sum(~o & (E > 0.02))}")

@@ -18,6 +18,7 @@ worst = np.inf
 for i in range(len(Q)):
     seg = [Q[i]] if i == 0 else [Q[i - 1] + s * (Q[i] - Q[i - 1]) for s in
                                   np.linspace(0, 1, int(np.ceil(np.abs(Q[i] - Q[i - 1]).max() / 0.01)) + 1)[1:]]
+    if not seg: seg = [Q[i]]  # a repeated waypoint (the arm held still)
     S = rob.spheres(np.array(seg)).reshape(len(seg), -1, 4)[:, chk]
     P, R = S[..., :3].reshape(-1, 3), S[..., 3].reshape(-1)
     c = sdf(sc, P, only=None if dyn else is_static, t=t[i]) - R
