@@ -1,5 +1,5 @@
 // The planners' sphere clearance above a flat table seen with per-pixel depth noise (perf/RESULTS.md
-// section 73). Noise of the order of the pixel spacing (1 mm + 1.5 mm/m^2 at 1.3-1.9 m) makes the mapped
+// section 73). Noise of the order of the pixel spacing (1 mm + 1.5 mm/m^2 at 1.2-2.0 m) makes the mapped
 // normals of a table top tilt and sometimes point into it. Far from the surface the field's sign is that
 // of the nearest one or two points (section 67's band trusts it up to r + 4.5 cm), so spheres 2-6 cm above
 // the table read "inside": `idmp plan` refused starts 3-5 cm clear in truth as "in collision". The sign is
