@@ -1,8 +1,7 @@
 // Where a snap moves a map point (issue 11, perf/RESULTS.md section 75): by the Frustum Field's distance
-// along its gradient's direction, and not at all where that gradient is far from unit length. The old
-// step, distance times gradient, flung two 7-Scenes points 0.6 and 2.3 m into free space under pose
-// error, where the field's weights nearly cancelled (|g| 9.9 and 32). Reference: the exact geometry of
-// the step.
+// times its gradient, and not at all where that gradient is far from unit length. Unguarded, the step
+// flung two 7-Scenes points 0.6 and 2.3 m into free space under pose error, where the field's weights
+// nearly cancelled (|g| 9.9 and 32). Reference: the exact geometry of the step.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +12,7 @@
 
 using idmp::detail::snap_target;
 
-TEST(MapperSnapTarget, MovesByTheDistanceAlongTheGradientDirection) {
+TEST(MapperSnapTarget, MovesByTheDistanceTimesANearUnitGradient) {
   std::mt19937_64 rng(11);
   std::normal_distribution<double> n01;
   std::uniform_real_distribution<double> len(0.5, 2.0), dist(0.002, 0.08);
@@ -23,7 +22,7 @@ TEST(MapperSnapTarget, MovesByTheDistanceAlongTheGradientDirection) {
     const double g_len = len(rng), d = dist(rng);
     const auto to = snap_target(p, d, g_len * dir, 0.001);
     ASSERT_TRUE(to.has_value()) << "|g| " << g_len;
-    EXPECT_NEAR((p - *to).norm(), d, 1e-12) << "|g| " << g_len;  // onto the surface: d, whatever |g|
+    EXPECT_NEAR((p - *to).norm(), d * g_len, 1e-12) << "|g| " << g_len;
     EXPECT_NEAR((p - *to).normalized().dot(dir), 1.0, 1e-12);
   }
 }
@@ -34,6 +33,10 @@ TEST(MapperSnapTarget, StaysWhereTheGradientIsNoDistanceGradientOrTheStepIsTiny)
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(snap_target(p, 0.05, Eigen::Vector3d(nan, 0, 0), 0.001));
   EXPECT_FALSE(snap_target(p, 0.05, Eigen::Vector3d(inf, 0, 0), 0.001));
-  EXPECT_FALSE(snap_target(p, 0.0005, dir, 0.001));  // below the minimum step
+  EXPECT_FALSE(snap_target(p, 0.0005, dir, 0.001));        // below the minimum step
+  EXPECT_FALSE(snap_target(p, 0.0009, 1.05 * dir, 0.001));  // 0.945 mm
   EXPECT_TRUE(snap_target(p, 0.001, dir, 0.001));
+  // In range the guard changes nothing: the old rule's step.
+  const Eigen::Vector3d g(0.3, -1.1, 0.4);
+  EXPECT_EQ(*snap_target(p, 0.07, g, 0.001), Eigen::Vector3d(p - 0.07 * g));
 }

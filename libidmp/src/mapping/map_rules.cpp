@@ -416,11 +416,12 @@ std::optional<Eigen::Vector3d> snap_target(const Eigen::Vector3d& p_W, double d_
                                            double min_step_m) {
   // A distance's gradient has unit length. Where the Frustum Field's positive and negative weights nearly
   // cancel it does not (7-Scenes under pose error: |g| 9.9 and 32 at d = 6-7 cm flung two points 0.6 and
-  // 2.3 m into free space, perf/RESULTS.md section 75); the direction is no better there.
+  // 2.3 m into free space, perf/RESULTS.md section 75); the direction is no better there. In range the
+  // step is the plain d grad: normalising it changed the simulated scenes' snaps for no measured gain.
   constexpr double kGradMin = 0.5, kGradMax = 2.0;
   const double gn = grad.norm();
-  if (!(gn >= kGradMin && gn <= kGradMax) || !(std::abs(d_m) >= min_step_m)) return std::nullopt;
-  return Eigen::Vector3d(p_W - (d_m / gn) * grad);
+  if (!(gn >= kGradMin && gn <= kGradMax) || !(std::abs(d_m) * gn >= min_step_m)) return std::nullopt;
+  return Eigen::Vector3d(p_W - d_m * grad);
 }
 
 }  // namespace idmp::detail

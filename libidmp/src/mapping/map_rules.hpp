@@ -60,9 +60,9 @@ struct MapState {
 void grow_per_point(PointCounters pc, PointId id);
 
 /// Where a snap moves the map point p_W that the Frustum Field puts d_m from the current surface with
-/// gradient grad: d_m along the gradient's direction, onto the surface. None (the point stays) when the
-/// step is below min_step_m, or where grad is far from unit length (0.5-2), as a distance's gradient is
-/// not: there the field's weights nearly cancel and neither its distance nor its direction holds.
+/// gradient grad: by d_m grad, onto the surface. None (the point stays) when that step is below
+/// min_step_m, or where grad is far from unit length (outside 0.5-2), as a distance's gradient is not:
+/// there the field's weights nearly cancel and neither its distance nor its direction holds.
 std::optional<Eigen::Vector3d> snap_target(const Eigen::Vector3d& p_W, double d_m, const Eigen::Vector3d& grad,
                                            double min_step_m);
 
