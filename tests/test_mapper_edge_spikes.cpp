@@ -1,8 +1,9 @@
 // Single-pixel spikes at depth edges (issue 11, perf/RESULTS.md section 74). A pixel that jumps beyond the
 // depth-edge tolerance to both neighbours along one image axis is surface when the other axis has a
-// neighbour within that tolerance: a pole or bar one pixel wide, or the zig-zag of a structured-light
+// neighbour within its depth noise: a pole or bar one pixel wide, or the zig-zag of a structured-light
 // depth edge whose pixels read exactly the near or the far surface. Isolated spikes and flying pixels
-// between two surfaces are still dropped. Reference: the voxels of the frame's true-surface pixels,
+// between two surfaces are still dropped, and so is a blend that only the edge tolerance, not the depth
+// noise, joins to its neighbour. Reference: the voxels of the frame's true-surface pixels,
 // back-projected by brute force.
 #include <gtest/gtest.h>
 
@@ -31,8 +32,8 @@ struct Scene {
 };
 
 // A wall with a one-pixel pole (column kPoleU), a one-pixel bar (row kBarV, columns 20-35), a box whose left
-// edge zig-zags between columns 50 and 51 row by row, isolated spikes in front of and behind the wall, and
-// a row of flying pixels (half-way between wall and box) above the box's top edge.
+// edge zig-zags between columns 50 and 51 row by row, isolated spikes in front of and behind the wall, a
+// row of flying pixels (half-way between wall and box) above the box's top edge, and one blended pole pixel.
 Scene make_scene() {
   Scene s;
   DepthFrame& f = s.frame;
@@ -49,6 +50,9 @@ Scene make_scene() {
   for (int v = kBoxTopV; v < kH; ++v)
     for (int u = 50 + v % 2; u < kW; ++u) set(u, v, kBox_m, Kind::kSurface);
   for (int u = 56; u <= 74; ++u) set(u, kBoxTopV - 1, 0.5 * (kWall_m + kBox_m), Kind::kFlying);
+  // A blend 2 cm behind the pole: within the edge tolerance of the pole pixels above and below it
+  // (4.4 cm at 1.5 m), but not within their noise (support_tolerance: 0.7 cm), so it is no pole pixel.
+  set(kPoleU, 40, kPole_m + 0.02, Kind::kFlying);
   const std::array<std::array<int, 2>, 4> spikes = {{{5, 40}, {30, 45}, {65, 4}, {40, 25}}};
   const std::array<double, 4> spike_z = {1.0, 3.5, 1.6, 3.2};
   for (std::size_t i = 0; i < spikes.size(); ++i) set(spikes[i][0], spikes[i][1], spike_z[i], Kind::kSpike);

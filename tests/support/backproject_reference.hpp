@@ -64,7 +64,9 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
           if (!valid(static_cast<float>(z))) continue;
           const double tol = bp.edge_ratio * z + 4.0 * bp.noise_m_per_m2 * z * z;
           Eigen::Vector3d tan[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-          bool has[2] = {false, false}, spike[2] = {false, false}, flying = false;
+          bool has[2] = {false, false}, spike[2] = {false, false}, support[2] = {false, false}, flying = false;
+          // A neighbour of the same surface: within 2 sigma(z).
+          const double sup = 0.5 * (4.0 * bp.noise_m_per_m2) * z * z;
           for (int axis = 0; axis < 2; ++axis) {
             const int du = axis == 0, dv = axis == 1;
             double best = tol, zn[2] = {0.0, 0.0}, zn2[2] = {0.0, 0.0};  // the neighbours at -1, +1 and -2, +2
@@ -79,6 +81,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
               if (vn2[k]) zn2[k] = f.depth.at(u2, v2);
               const double jump = std::abs(f.depth.at(un, vn) - z);
               if (jump <= best) best = jump, side = s;
+              if (jump <= sup) support[axis] = true;
             }
             if (seen == 2 && side == 0) {  // both jump: flying when strictly between them, else a spike
               const bool inside = z > std::min(zn[0], zn[1]) && z < std::max(zn[0], zn[1]);
@@ -99,8 +102,8 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
             has[axis] = side != 0;
             if (side != 0) tan[axis] = (ray(u + side * du, v + side * dv, f.depth.at(u + side * du, v + side * dv)) - ray(u, v, z)) * side;
           }
-          // A spike along one axis is surface when the other axis has a neighbour within tol.
-          if (flying || (spike[0] && !has[1]) || (spike[1] && !has[0])) continue;
+          // A spike along one axis is surface when the other axis supports it.
+          if (flying || (spike[0] && !support[1]) || (spike[1] && !support[0])) continue;
           const Eigen::Vector3d p_C = ray(u, v, z);
           Eigen::Vector3d n_C = Eigen::Vector3d::Zero();
           if (has[0] && has[1]) {

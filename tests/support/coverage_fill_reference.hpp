@@ -86,10 +86,11 @@ inline std::size_t reference_add_unsampled_voxels(std::span<const DepthFrame> fr
           if (tail) continue;
           const double tol = bp.edge_ratio * z + edge_quad * z * z, margin = mixed_quad * z * z;
           auto at = [&](int uu, int vv) { return uu >= 0 && uu < W && vv >= 0 && vv < H ? d(uu, vv) : zf; };
+          const double sup = detail::support_tolerance(edge_quad, z);
           if (detail::dropped(detail::smoother(at(u - 1, v), u > 0, at(u + 1, v), u + 1 < W, at(u - 2, v), u > 1, at(u + 2, v),
-                                               u + 2 < W, z, tol, margin, mixed, zmin, zmax),
+                                               u + 2 < W, z, tol, margin, mixed, zmin, zmax, sup),
                               detail::smoother(at(u, v - 1), v > 0, at(u, v + 1), v + 1 < H, at(u, v - 2), v > 1, at(u, v + 2),
-                                               v + 2 < H, z, tol, margin, mixed, zmin, zmax)))
+                                               v + 2 < H, z, tol, margin, mixed, zmin, zmax, sup)))
             continue;
           const Eigen::Vector3d q_W = R * Eigen::Vector3d(x * z, y * z, z) + t;
           if (!bp.mask_W.empty() && detail::on_robot(bp, q_W)) continue;

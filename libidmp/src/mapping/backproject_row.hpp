@@ -57,24 +57,33 @@ inline bool between_surfaces(double zl, double zh, double zl2, bool vl2, double 
 /// image): -1, +1, or 0 when neither lies within tol. Both valid and both jumping beyond tol: flying when
 /// the pixel lies strictly between them (a flying pixel between two surfaces), else spike (in front of or
 /// behind both). With the mixed test on, flying also when the pixel lies between two surfaces within tol
-/// of one of them (between_surfaces). Ties go to +1: the second side's jump is accepted when <= the first's.
+/// of one of them (between_surfaces). support: a valid neighbour lies within support_m (the same surface,
+/// support_tolerance()). Ties go to +1: the second side's jump is accepted when <= the first's.
 struct Side {
   int side;
   bool flying;
   bool spike;
+  bool support;
 };
 
+/// How near a neighbour along the other axis must read for a spike to be surface: 2 sigma(z) of depth
+/// noise (edge_quad z^2 is 4 sigma(z)). Within the edge tolerance, mixed pixels a few cm off the near
+/// surface (a time-of-flight sensor's blends) passed as supported: on a simulated shelf with blended
+/// edges they doubled the points > 3 cm off every surface; 2 sigma keeps ~85% of the 7-Scenes spikes the
+/// old rule dropped and a third of the blends that 3 sigma kept (perf/RESULTS.md section 74).
+inline double support_tolerance(double edge_quad, double z) { return 0.5 * edge_quad * z * z; }
+
 /// Whether a pixel with the sides su (along u) and sv (along v) is dropped: flying along either axis, or a
-/// spike along one axis with no neighbour within tol along the other (isolated: noise or an outlier). A
-/// spike with such support is surface: a pole or bar one pixel wide (supported along its length), or the
+/// spike along one axis without support along the other (isolated: noise, an outlier or a blend). A
+/// spike with support is surface: a pole or bar one pixel wide (supported along its length), or the
 /// zig-zag of a structured-light sensor's depth edge, whose pixels read exactly the near or the far
 /// surface (7-Scenes: ~95% of the single-axis spikes; dropping them cost the far bands, perf/RESULTS.md
 /// section 74).
 inline bool dropped(const Side& su, const Side& sv) {
-  return su.flying || sv.flying || (su.spike && sv.side == 0) || (sv.spike && su.side == 0);
+  return su.flying || sv.flying || (su.spike && !sv.support) || (sv.spike && !su.support);
 }
 inline Side smoother(float zl, bool has_l, float zh, bool has_h, float zl2, bool has_l2, float zh2, bool has_h2, double z,
-                     double tol, double margin, bool mixed, double zmin, double zmax) {
+                     double tol, double margin, bool mixed, double zmin, double zmax, double support_m) {
   constexpr double kNever = std::numeric_limits<double>::quiet_NaN();  // compares false: never taken
   const bool vl = has_l && zl > zmin && zl < zmax, vh = has_h && zh > zmin && zh < zmax;
   const double jl = vl ? std::abs(zl - z) : kNever, jh = vh ? std::abs(zh - z) : kNever;
@@ -84,7 +93,7 @@ inline Side smoother(float zl, bool has_l, float zh, bool has_h, float zl2, bool
   const bool between = mixed && vl && vh && between_surfaces(zl, zh, zl2, vl2, zh2, vh2, z, tol, margin);
   const bool jumps = vl && vh && !take_l && !take_h;
   const bool inside = z > std::min<double>(zl, zh) && z < std::max<double>(zl, zh);
-  return {take_h ? 1 : (take_l ? -1 : 0), (jumps && inside) || between, jumps && !inside};
+  return {take_h ? 1 : (take_l ? -1 : 0), (jumps && inside) || between, jumps && !inside, jl <= support_m || jh <= support_m};
 }
 
 /// The kept pixels of the row into s (p_C and the tangents' cross product, zero without a pair), in
@@ -98,10 +107,11 @@ inline std::size_t tangents_row_scalar(const RowInput& in, RowSamples& s) {
     if (!(zf > in.zmin && zf < in.zmax)) continue;  // also rejects NaN
     const double z = zf;
     const double tol = in.edge_ratio * z + in.edge_quad * z * z, margin = in.mixed_quad * z * z;
+    const double sup = support_tolerance(in.edge_quad, z);
     const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u], u > 1,
-                             row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, in.mixed, in.zmin, in.zmax);
+                             row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, in.mixed, in.zmin, in.zmax, sup);
     const Side sv = smoother(up[u], in.has_up, down[u], in.has_down, in.up2[u], in.has_up2, in.down2[u], in.has_down2, z, tol, margin,
-                             in.mixed, in.zmin, in.zmax);
+                             in.mixed, in.zmin, in.zmax, sup);
     if (dropped(su, sv)) continue;
     const double x = in.xs[u];
     const Eigen::Vector3d p(x * z, in.y * z, z);
@@ -131,10 +141,10 @@ inline __m128d absd(__m128d a) { return _mm_andnot_pd(_mm_set1_pd(-0.0), a); }
 // between_surfaces() (mixed test on, both neighbours valid, split by an edge, the pixel off both). The
 // continuation part (continues2) needs the pixels two beyond, loaded only when some lane is split.
 struct Side2 {
-  __m128d take_l, take_h, flying, spike, split;
+  __m128d take_l, take_h, flying, spike, split, support;
 };
 inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m128d z, __m128d tol, __m128d margin, __m128d mixed,
-                       __m128d zmin, __m128d zmax) {
+                       __m128d zmin, __m128d zmax, __m128d sup) {
   const __m128d nan = _mm_set1_pd(std::numeric_limits<double>::quiet_NaN());
   const __m128d vl = _mm_and_pd(has_l, _mm_and_pd(_mm_cmpgt_pd(zl, zmin), _mm_cmplt_pd(zl, zmax)));
   const __m128d vh = _mm_and_pd(has_h, _mm_and_pd(_mm_cmpgt_pd(zh, zmin), _mm_cmplt_pd(zh, zmax)));
@@ -149,7 +159,8 @@ inline Side2 smoother2(__m128d zl, __m128d has_l, __m128d zh, __m128d has_h, __m
                                               _mm_and_pd(_mm_cmpgt_pd(_mm_sub_pd(z, lo), margin), _mm_cmpgt_pd(_mm_sub_pd(hi, z), margin))));
   const __m128d jumps = _mm_andnot_pd(_mm_or_pd(take_l, take_h), both);
   const __m128d inside = _mm_and_pd(_mm_cmpgt_pd(z, lo), _mm_cmplt_pd(z, hi));
-  return {take_l, take_h, _mm_and_pd(jumps, inside), _mm_andnot_pd(inside, jumps), split};
+  const __m128d support = _mm_or_pd(_mm_cmple_pd(jl, sup), _mm_cmple_pd(jh, sup));
+  return {take_l, take_h, _mm_and_pd(jumps, inside), _mm_andnot_pd(inside, jumps), split, support};
 }
 // The continuation part of between_surfaces() for two lanes: the pixel continues either side's slope.
 inline __m128d continues2(__m128d zl, __m128d zh, __m128d zl2, __m128d has_l2, __m128d zh2, __m128d has_h2, __m128d z,
@@ -193,11 +204,12 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
     if (_mm_movemask_pd(valid) == 0) continue;
     const __m128d tol = _mm_add_pd(_mm_mul_pd(_mm_set1_pd(in.edge_ratio), z), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.edge_quad), z), z));
     const __m128d margin = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(in.mixed_quad), z), z);
+    const __m128d sup = _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(_mm_set1_pd(0.5), _mm_set1_pd(in.edge_quad)), z), z);  // support_tolerance()
     const int l0 = u0 > 0 ? u0 - 1 : u0, h0 = u0 + 1 < W ? u0 + 1 : u0, l1 = a > 0 ? a - 1 : a, h1 = a + 1 < W ? a + 1 : a;
     const __m128d zl = pair(row[l0], row[l1]), zh = pair(row[h0], row[h1]);
-    Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, margin, mixed, zmin, zmax);
+    Side2 su = smoother2(zl, mask2(u0 > 0, a > 0), zh, mask2(u0 + 1 < W, a + 1 < W), z, tol, margin, mixed, zmin, zmax, sup);
     const __m128d zup = pair(up[u0], up[a]), zdown = pair(down[u0], down[a]);
-    Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, margin, mixed, zmin, zmax);
+    Side2 sv = smoother2(zup, has_up, zdown, has_down, z, tol, margin, mixed, zmin, zmax, sup);
     if (_mm_movemask_pd(_mm_or_pd(su.split, sv.split)) != 0) {  // at depth edges only: rare, and then both lanes
       const int l0b = u0 > 1 ? u0 - 2 : u0, h0b = u0 + 2 < W ? u0 + 2 : u0, l1b = a > 1 ? a - 2 : a, h1b = a + 2 < W ? a + 2 : a;
       const __m128d cu = continues2(zl, zh, pair(row[l0b], row[l1b]), mask2(u0 > 1, a > 1), pair(row[h0b], row[h1b]),
@@ -207,10 +219,9 @@ inline std::size_t tangents_row(const RowInput& in, RowSamples& s) {
       su.flying = _mm_or_pd(su.flying, _mm_andnot_pd(cu, su.split));
       sv.flying = _mm_or_pd(sv.flying, _mm_andnot_pd(cv, sv.split));
     }
-    // dropped(): flying along an axis, or a spike along one with no neighbour within tol along the other.
-    const __m128d u_side = _mm_or_pd(su.take_l, su.take_h), v_side = _mm_or_pd(sv.take_l, sv.take_h);
+    // dropped(): flying along an axis, or a spike along one without support along the other.
     const __m128d drop = _mm_or_pd(_mm_or_pd(su.flying, sv.flying),
-                                   _mm_or_pd(_mm_andnot_pd(v_side, su.spike), _mm_andnot_pd(u_side, sv.spike)));
+                                   _mm_or_pd(_mm_andnot_pd(sv.support, su.spike), _mm_andnot_pd(su.support, sv.spike)));
     const int keep = _mm_movemask_pd(_mm_andnot_pd(drop, valid));
     const __m128d x = _mm_set_pd(in.xs[a], in.xs[u0]);
     const __m128d px = _mm_mul_pd(x, z), py = _mm_mul_pd(y, z);

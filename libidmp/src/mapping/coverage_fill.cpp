@@ -140,9 +140,11 @@ void fill_rows(const FrameJob& j, const BackprojectParams& bp, const VoxelKeyFra
         const Eigen::Vector3d g = x * r0 + b, c = z * g + t0;
         if (noise_tail(sampled, c, g, z, bp.noise_m_per_m2)) continue;
         const double tol = bp.edge_ratio * z + edge_quad * z * z, margin = mixed_quad * z * z;
+        const double sup = support_tolerance(edge_quad, z);
         const Side su = smoother(row[u > 0 ? u - 1 : u], u > 0, row[u + 1 < W ? u + 1 : u], u + 1 < W, row[u > 1 ? u - 2 : u],
-                                 u > 1, row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, mixed, zmin, zmax);
-        const Side sv = smoother(up[u], has_up, down[u], has_down, up2[u], has_up2, down2[u], has_down2, z, tol, margin, mixed, zmin, zmax);
+                                 u > 1, row[u + 2 < W ? u + 2 : u], u + 2 < W, z, tol, margin, mixed, zmin, zmax, sup);
+        const Side sv =
+            smoother(up[u], has_up, down[u], has_down, up2[u], has_up2, down2[u], has_down2, z, tol, margin, mixed, zmin, zmax, sup);
         if (dropped(su, sv)) continue;
         const Eigen::Vector3d p_W(x * z, y * z, z);
         const Eigen::Vector3d q_W = R * p_W + t;  // as the back-projection transforms its samples
