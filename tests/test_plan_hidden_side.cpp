@@ -15,10 +15,13 @@
 #include "idmp/plan/planner.hpp"
 #include "idmp/plan/sphere_field.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/probe_robot.hpp"
 #include "support/sim_scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
+
+using idmp::test::probe_robot;
 
 namespace {
 
@@ -33,17 +36,6 @@ struct Part {
   }
 };
 
-// A one-joint "robot" whose spheres sit wherever the test wants them (all off the joint axis, so all
-// are checked): the planners' check of arbitrary spheres through the public API.
-RobotModel probe_robot(const std::vector<Eigen::Vector3d>& centres_W, const std::vector<double>& radii_m) {
-  const Eigen::Vector3d base(-4.0, -4.0, 0.0);
-  RobotModel m("probe", DhConvention::Standard, {DhJoint{}});
-  for (std::size_t i = 0; i < centres_W.size(); ++i) m.add_sphere({1, centres_W[i] - base, radii_m[i]});
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = base;
-  m.set_base(T);
-  return m;
-}
 
 }  // namespace
 

@@ -15,25 +15,13 @@
 #include "idmp/mapper.hpp"
 #include "idmp/plan/sphere_field.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/probe_robot.hpp"
 #include "support/sim_scenes.hpp"
 
 using namespace idmp;
 using namespace idmp::plan;
 
-namespace {
-
-// A one-joint "robot" whose spheres sit where the test wants them (all checked), as in test_plan_hidden_side.
-RobotModel probe_robot(const std::vector<Eigen::Vector3d>& centres_W, const std::vector<double>& radii_m) {
-  const Eigen::Vector3d base(-4.0, -4.0, 0.0);
-  RobotModel m("probe", DhConvention::Standard, {DhJoint{}});
-  for (std::size_t i = 0; i < centres_W.size(); ++i) m.add_sphere({1, centres_W[i] - base, radii_m[i]});
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = base;
-  m.set_base(T);
-  return m;
-}
-
-}  // namespace
+using idmp::test::probe_robot;
 
 TEST(PlanNoisySign, SpheresAboveANoisyTableAreNotInContact) {
   // Table top at z = 0.75 (1.2 x 1.0 m), one camera 1.0 m above it looking down at 40 deg from the far side,
