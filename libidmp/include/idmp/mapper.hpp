@@ -45,10 +45,11 @@ struct MapperConfig {
   /// A depth jump between neighbouring pixels beyond depth_edge_ratio * z + 4 sigma(z) is a depth edge
   /// (0.02: surfaces up to ~84 deg incidence at 585 px focal length stay continuous). A pixel with such a
   /// jump to both neighbours along an image axis is dropped when it lies between them (a flying pixel
-  /// between two surfaces) or when the other axis has no neighbour within the jump either (an isolated
+  /// between two surfaces) or when the other axis has no neighbour within 2 sigma(z) of it (an isolated
   /// spike). A spike with such support is kept: a pole or bar one pixel wide, or the zig-zag of a
   /// structured-light depth edge, whose pixels read the near or the far surface exactly (7-Scenes 0-249
-  /// at 2 cm: far-band medians 0.29 / 0.20 -> 0.24 / 0.14 cm, perf/RESULTS.md section 74). A sensor and
+  /// at 2 cm: far-band medians 0.29 / 0.20 -> 0.25 / 0.17 cm, perf/RESULTS.md section 74). Trade-off:
+  /// two blended (time-of-flight) edge pixels of similar depth support each other and stay. A sensor and
   /// scene property: not rescaled with the resolution.
   double depth_edge_ratio = 0.02;
   /// Mixed pixels (a time-of-flight or stereo pixel straddling a depth edge reads a blend of the two

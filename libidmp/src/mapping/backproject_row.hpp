@@ -77,8 +77,8 @@ inline double support_tolerance(double edge_quad, double z) { return 0.5 * edge_
 /// spike along one axis without support along the other (isolated: noise, an outlier or a blend). A
 /// spike with support is surface: a pole or bar one pixel wide (supported along its length), or the
 /// zig-zag of a structured-light sensor's depth edge, whose pixels read exactly the near or the far
-/// surface (7-Scenes: ~95% of the single-axis spikes; dropping them cost the far bands, perf/RESULTS.md
-/// section 74).
+/// surface (7-Scenes: ~85% of the single-axis spikes the old rule dropped; dropping them cost the far
+/// bands, perf/RESULTS.md section 74).
 inline bool dropped(const Side& su, const Side& sv) {
   return su.flying || sv.flying || (su.spike && !sv.support) || (sv.spike && !su.support);
 }
