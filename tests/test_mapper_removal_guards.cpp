@@ -93,6 +93,11 @@ TEST(MapperRemovalGuards, InvalidClearingRangeIsAOneLineError) {
     EXPECT_NE(msg.find("no_return_clear_range_m"), std::string::npos) << "range = " << bad << ": " << msg;
     EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
     EXPECT_THROW(Mapper{cfg}, InvalidInput);
+    MapperConfig still;
+    still.no_return_still_range_m = bad;
+    const std::string still_msg = test::error_of([&] { still.validate(); });
+    EXPECT_NE(still_msg.find("no_return_still_range_m"), std::string::npos) << "range = " << bad << ": " << still_msg;
+    EXPECT_EQ(still_msg.find('\n'), std::string::npos) << still_msg;
   }
   MapperConfig frames;
   frames.no_return_clear_frames = 0;
@@ -100,9 +105,11 @@ TEST(MapperRemovalGuards, InvalidClearingRangeIsAOneLineError) {
 }
 
 TEST(MapperRemovalGuards, NoReturnClearsOnlyWithinItsRange) {
-  MapperConfig cfg;  // default range 2 m
+  MapperConfig cfg;  // default ranges: 2 m, 4 m for a camera that has not moved (this one)
   EXPECT_EQ(points_left(cfg, 1.5), 0) << "an object gone into open space 1.5 m away must be cleared";
+  EXPECT_EQ(points_left(cfg, 3.0), 0) << "a fixed camera clears up to no_return_still_range_m";
   // Beyond the range the no-return rule says nothing: the box is kept whole.
+  cfg.no_return_still_range_m = 0.0;
   sim::Simulator with(floating_box(3.0, true));
   Mapper ref(cfg);
   for (int f = 0; f < 8; ++f) ref.update(with.render_all(f));
@@ -112,7 +119,8 @@ TEST(MapperRemovalGuards, NoReturnClearsOnlyWithinItsRange) {
   Mapper ref_near(cfg);
   for (int f = 0; f < 8; ++f) ref_near.update(near.render_all(f));
   EXPECT_EQ(points_left(cfg, 1.5), above_floor(ref_near));
-  cfg.no_return_clear_range_m = 0.0;  // off
+  cfg.no_return_clear_range_m = 0.0;  // off, whatever the still range
+  cfg.no_return_still_range_m = 4.0;
   EXPECT_EQ(points_left(cfg, 1.5), above_floor(ref_near));
 }
 

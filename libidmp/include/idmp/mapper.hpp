@@ -120,6 +120,14 @@ struct MapperConfig {
   /// > 5 cm 36 -> 21), and a slowly moving camera pays little (section 51). Streaks count to 127
   /// updates at most (longer requirements act as 127).
   double no_return_clear_range_m = 2.0;
+  /// No-return clearing by a camera that has not moved since the point was last on or near a surface
+  /// reaches this depth (when larger than no_return_clear_range_m; the rest of the rule is the same).
+  /// A fixed camera's pixel that returned before and now returns nothing across its neighbourhood, in
+  /// consecutive updates, saw its object leave; a moving camera's far dropouts are mostly static
+  /// surfaces seen from a new angle, so they stay within no_return_clear_range_m. The default covers a
+  /// person reaching into a workcell from beyond a depth camera's range (perf/RESULTS.md section 77).
+  /// Off with no_return_clear_range_m = 0.
+  double no_return_still_range_m = 4.0;
   int no_return_clear_frames = 2;
   int no_return_moving_frames = 4;
   /// Robot self-filter (update() with robot spheres): readings within a sphere's radius plus this margin
@@ -163,6 +171,7 @@ struct MapperConfig {
     f("removal_pose_tolerance_rad", removal_pose_tolerance_rad);
     f("removal_immediate_gap_m", removal_immediate_gap_m);
     f("no_return_clear_range_m", no_return_clear_range_m);
+    f("no_return_still_range_m", no_return_still_range_m);
     f("no_return_clear_frames", no_return_clear_frames);
     f("no_return_moving_frames", no_return_moving_frames);
     f("self_filter_margin_m", self_filter_margin_m);

@@ -113,6 +113,7 @@ CameraEvidence evidence_allowing_for_pose(const DepthFrame& f, const Eigen::Vect
   if (e2.kind != e.kind) return e2.kind == Evidence::Supported ? e2 : CameraEvidence{};
   e.gap_m = std::min(e.gap_m, e2.gap_m);
   e.valid_share = std::min(e.valid_share, e2.valid_share);
+  e.far = e.far || e2.far;
   return e;
 }
 
@@ -123,7 +124,8 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
                                    const ViewPoints& view, PointCounters pc, const PoseLog& poses, const PointStore& store) {
   const std::vector<ViewCorrection> corr = view_corrections(cfg, frames, view);
   const detail::RemovalParams rp{cfg.visibility_margin_m, cfg.depth_noise_m_per_m2, cfg.removal_pose_tolerance_m,
-                                 cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m};
+                                 cfg.removal_pose_tolerance_rad, cfg.no_return_clear_range_m,
+                                 cfg.no_return_still_range_m};
   detail::RemovalParams rp_fixed = rp;  // a fixed camera's view: the same pose error as when mapped
   rp_fixed.pose_tol_m = rp_fixed.pose_tol_rad = 0.0;
   // fixed_since[c][a]: camera c has not moved (kStillShare) between a updates back and now; looked up
@@ -216,6 +218,11 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       // Unless the camera has not moved since the point was last on or near a surface: the pose error is
       // the same in both views then (a fixed camera watching an arm withdraw: RESULTS section 49).
       const bool still = still_c();
+      // Beyond no_return_clear_range_m only a camera that has not moved since the point's last surface
+      // counts: a moving camera's far no-return pixels are mostly static surfaces dropping out with the
+      // viewpoint (7-Scenes false removal 0.8% -> 2.5% at 2 cm with a 3.5 m range for every camera),
+      // a fixed camera's are what used to return there (an arm withdrawn into open space).
+      if (e.far && !still) continue;
       const double pose_reach = still ? 0.0 : tol_m + z * tol_rad;
       if (!(d[i] > cfg.eta_dyn_m + pose_reach)) continue;
       no_return = true;

@@ -82,6 +82,7 @@ void MapperConfig::validate() const {
   nonneg(removal_pose_tolerance_rad, "removal_pose_tolerance_rad");
   if (removal_pose_tolerance_rad > 0.2) throw InvalidInput("config: removal_pose_tolerance_rad must be <= 0.2 (11 deg)");
   nonneg(no_return_clear_range_m, "no_return_clear_range_m");
+  nonneg(no_return_still_range_m, "no_return_still_range_m");
   nonneg(self_filter_margin_m, "self_filter_margin_m");
   if (self_filter_margin_m > 1.0) throw InvalidInput("config: self_filter_margin_m = " + g(self_filter_margin_m) + " m is more than 1 m");
   if (no_return_clear_frames < 1 || no_return_clear_frames > 255)

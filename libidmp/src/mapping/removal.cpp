@@ -60,8 +60,9 @@ CameraEvidence removal_evidence(const DepthFrame& f, const Eigen::Vector3d& p_W,
   if (centre_valid && valid_n >= kMinValidShare * samples) return {Evidence::SeenThrough, nearest, static_cast<double>(valid_n) / samples};
   // No return at the point and around most of it, and whatever returned lies behind it: empty up to
   // the range. (A point at a silhouette against open space has its own surface in half its window.)
-  if (!centre_valid && valid_n <= kMaxNoReturnValidShare * samples && no_return_ok && z <= rp.clear_range_m)
-    return {Evidence::NoReturn, 0.0};
+  if (!centre_valid && valid_n <= kMaxNoReturnValidShare * samples && no_return_ok &&
+      z <= std::max(rp.clear_range_m, rp.still_clear_range_m))
+    return {Evidence::NoReturn, 0.0, 0.0, z > rp.clear_range_m};
   return {};
 }
 

@@ -18,7 +18,8 @@ struct RemovalParams {
   double noise_m_per_m2;       ///< ... and at least 3 sigma(z), sigma = noise * z^2 ...
   double pose_tol_m;           ///< ... plus this (translation error of the poses)
   double pose_tol_rad;         ///< rotation error of the poses: widens the pixel neighbourhood
-  double clear_range_m;        ///< no-return pixels clear points up to this depth (0 = never)
+  double clear_range_m;        ///< no-return pixels clear points up to this depth (0 = never) ...
+  double still_clear_range_m;  ///< ... and up to this one for a camera that has not moved (NoReturn.far)
 };
 
 enum class Evidence : unsigned char {
@@ -32,6 +33,7 @@ struct CameraEvidence {
   Evidence kind = Evidence::None;
   double gap_m = 0.0;  ///< SeenThrough: how far behind the point the nearest reading around it lies
   double valid_share = 0.0;  ///< SeenThrough: share of the neighbourhood's samples with a valid reading
+  bool far = false;  ///< NoReturn: beyond clear_range_m, so it counts only for a camera that has not moved
 };
 
 /// Evidence from one camera. no_return_ok: the frame is healthy enough for the no-return rule.
