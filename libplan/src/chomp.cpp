@@ -48,18 +48,20 @@ std::vector<Eigen::VectorXd> ChompPlanner::waypoints() const {
   return w;
 }
 
-ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations) {
+ChompResult ChompPlanner::replan(const FieldSnapshot& field, int max_iterations, ReplanCheck check) {
   if (xi_.rows() == 0) throw InvalidInput("replan() called before plan()");
-  ChompResult r = optimise(field, max_iterations < 0 ? cfg_.max_iterations : max_iterations, false);
+  ChompResult r = optimise(field, max_iterations < 0 ? cfg_.max_iterations : max_iterations, false,
+                           check == ReplanCheck::Whole);
   if (!r.success) r.reason = detail::chomp_failure_reason(robot_, r, cfg_);
   return r;
 }
 
-ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool abandon_on_stall) {
+ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool abandon_on_stall, bool check_at_end) {
   int iterations = 0, free_iterations = 0, since_progress = 0;
   double smooth = 0, obs = 0, best_wp = -std::numeric_limits<double>::infinity();
   ChompResult r;
   bool have_check = false;
+  int next_check = 0;  // the first iteration whose collision-free waypoints get the interpolated check
   for (; iterations < max_it; ++iterations) {
     evaluate(field);  // the one field query of this iteration
     // The fixed end points bound what the trajectory can reach (e.g. a start right next to the table).
@@ -70,11 +72,16 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
     // between them the spheres may still cut a corner, so confirm on the interpolated trajectory (with
     // half the target as slack). Self-collision: half the band as slack (spheres approximate capsules).
     const bool self_clear = min_self_gap_ >= 0;
-    if (wp_min >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free) {
+    if (wp_min >= target && self_clear && free_iterations++ >= cfg_.max_iterations_after_collision_free &&
+        iterations >= next_check) {
       r = check(field);
       have_check = true;
       if (r.success && r.min_clearance_m >= 0.5 * target) break;
       have_check = false;
+      // A static or unobserved obstacle in the way, with the field and self-contact clear: CHOMP's
+      // gradient has no term for it, so the next iterations rarely change the answer. Checking every
+      // iteration anyway took 44% of the interactive loop on the person scene (perf/RESULTS.md section 79).
+      if (r.static_collision && !r.self_collision && r.min_clearance_m > 0) next_check = iterations + cfg_.stall_iterations;
     }
     // Early stopping once the worst waypoint clearance stops improving: a trajectory that already
     // passes the interpolated check is kept as it is; a hopeless guess (abandon_on_stall) is dropped.
@@ -105,7 +112,17 @@ ChompResult ChompPlanner::optimise(const FieldSnapshot& field, int max_it, bool 
     }
     obs = update(smooth);
   }
-  if (!have_check) r = check(field);
+  if (!have_check && check_at_end) {
+    r = check(field);
+  } else if (!have_check) {  // the trajectory as it is now: the last iteration moved it after its query
+    evaluate(field);
+    r = ChompResult{};
+    r.min_clearance_m = batch_.min_clearance();
+    for (int k = 0; k < batch_.num_configs; ++k)
+      if (batch_.min_clearance(k, &r.worst_sphere) == r.min_clearance_m) break;
+    r.self_collision = min_self_gap_ < 0;
+    r.success = r.min_clearance_m > 0 && !r.self_collision;
+  }
   r.iterations = iterations;
   r.obstacle_cost = obs;
   r.smoothness_cost = smooth;

@@ -95,6 +95,53 @@ void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field, std:
   finish();
 }
 
+bool InteractivePlanner::final_approach(const std::shared_ptr<const CollisionChecker>& checker) {
+  const double reach_m = req_.interactive.chomp_final_approach_m;
+  if (!(reach_m > 0) || robot_.sphere_speed_bound_m_per_rad().dot((req_.goal_rad - q_).cwiseAbs()) > reach_m) return false;
+  // The bar of ChompPlanner::check: at most half the ends' clearance, so a goal 1 cm from the table is
+  // still reached.
+  SphereBatch ends;
+  evaluate_spheres(robot_, *field_, {q_, req_.goal_rad}, false, ends);
+  const double bar = std::max(0.0, std::min(req_.chomp.success_clearance_m, 0.5 * std::min(ends.min_clearance(0), ends.min_clearance(1))));
+  const std::vector<Eigen::VectorXd> line{q_, req_.goal_rad};
+  const detail::PathCheck c = detail::check_path(robot_, *field_, checker.get(), line, req_.chomp.check_step_m, bar);
+  if (!c.ok || !(c.min_clearance_m > bar)) return false;
+  chomp_.reset();  // its trajectory is left behind: should the line close again, CHOMP plans from here
+  execute(line, time_parametrize(robot_, line));
+  return true;
+}
+
+bool InteractivePlanner::period_clear(const std::vector<Eigen::VectorXd>& path, const std::vector<double>& t_s,
+                                      const std::shared_ptr<const CollisionChecker>& checker) const {
+  // Exactly the states execute() would pass, on the field and for self-contact. Static and unobserved
+  // obstacles are update()'s: it takes the motion back and plans afresh (CHOMP gets no gradient from
+  // them, so holding would wait for ever). A robot already in contact is let move: CHOMP's step is what
+  // takes it out.
+  std::vector<Eigen::VectorXd> ahead{q_};
+  period_motion(path, t_s, &ahead, nullptr);
+  auto clear = [&](const std::vector<Eigen::VectorXd>& states) {
+    const detail::PathCheck c = detail::check_path(robot_, *field_, checker.get(), states, req_.chomp.check_step_m);
+    return c.min_clearance_m > 0 && !c.self_collision;
+  };
+  return !clear({q_, q_}) || clear(ahead);
+}
+
+void InteractivePlanner::period_motion(const std::vector<Eigen::VectorXd>& path, const std::vector<double>& t_s,
+                                       std::vector<Eigen::VectorXd>* q_rad, std::vector<double>* t_rel_s) const {
+  // Follow the timed path for one update period: every passed waypoint and the end state.
+  const double period = req_.interactive.update_period_s;
+  std::size_t i = 1;
+  for (; i < path.size() && t_s[i] <= period; ++i) {
+    q_rad->push_back(path[i]);
+    if (t_rel_s) t_rel_s->push_back(t_s[i]);
+  }
+  if (i < path.size()) {
+    const double a = (period - t_s[i - 1]) / (t_s[i] - t_s[i - 1]);
+    q_rad->push_back((1 - a) * path[i - 1] + a * path[i]);
+    if (t_rel_s) t_rel_s->push_back(period);
+  }
+}
+
 void InteractivePlanner::hold() {
   // The robot stands still for one update period: the record keeps the wait.
   time_s_ += req_.interactive.update_period_s;
@@ -106,16 +153,24 @@ void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& che
   // Adapt the plan to field_ and execute one update period of it.
   switch (req_.planner) {
     case PlannerKind::Chomp: {
+      if (final_approach(checker)) break;
       if (!chomp_) {
         chomp_ = std::make_unique<ChompPlanner>(robot_, req_.chomp, checker);
         chomp_->set_fallback_ompl(req_.ompl);
         executed_.iterations += chomp_->plan(*field_, q_, req_.goal_rad).iterations;
       } else {
-        executed_.iterations += chomp_->replan(*field_, req_.interactive.chomp_iterations_per_update).iterations;
+        // Only this period's motion is executed, so only it is checked (below): the whole interpolated
+        // trajectory's check took 77% of an update near the person's arm (perf/RESULTS.md section 79).
+        executed_.iterations += chomp_->replan(*field_, req_.interactive.chomp_iterations_per_update, ReplanCheck::WaypointsOnly).iterations;
         ++executed_.replans;
       }
       const std::vector<Eigen::VectorXd> wps = chomp_->waypoints();
       const std::vector<double> t = time_parametrize(robot_, wps);
+      if (!period_clear(wps, t, checker)) {
+        reason_ = "chomp: the next period's motion is not clear on this map; holding";
+        hold();
+        break;
+      }
       execute(wps, t);
       // The executed part is behind us: move CHOMP's start to the new current state.
       const double dt = t.size() > 1 ? t[1] : 1.0;
@@ -143,21 +198,14 @@ void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& che
 }
 
 void InteractivePlanner::execute(const std::vector<Eigen::VectorXd>& path, const std::vector<double>& t_s) {
-  // Follow the timed path for one update period, recording every passed waypoint and the end state.
-  const double period = req_.interactive.update_period_s;
-  std::size_t i = 1;
-  for (; i < path.size() && t_s[i] <= period; ++i) {
-    executed_.q_rad.push_back(path[i]);
-    executed_.t_s.push_back(time_s_ + t_s[i]);
+  std::vector<Eigen::VectorXd> q;
+  std::vector<double> t;
+  period_motion(path, t_s, &q, &t);
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    executed_.q_rad.push_back(q[i]);
+    executed_.t_s.push_back(time_s_ + t[i]);
   }
-  if (i < path.size()) {
-    const double a = (period - t_s[i - 1]) / (t_s[i] - t_s[i - 1]);
-    q_ = (1 - a) * path[i - 1] + a * path[i];
-    executed_.q_rad.push_back(q_);
-    executed_.t_s.push_back(time_s_ + period);
-  } else {
-    q_ = path.back();
-  }
+  if (!q.empty()) q_ = q.back();
   time_s_ = executed_.t_s.back();
 }
 

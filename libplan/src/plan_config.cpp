@@ -62,8 +62,7 @@ void apply_plan_config_json(PlanRequest& req, const std::string& text, const std
     r.chomp.validate();
     r.reactive.validate();
     r.ompl.validate();
-    if (!(r.interactive.update_period_s > 0)) throw InvalidInput("InteractiveConfig.update_period_s is out of range");
-    if (r.interactive.chomp_iterations_per_update < 0) throw InvalidInput("InteractiveConfig.chomp_iterations_per_update is out of range");
+    r.interactive.validate();
     if (r.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps is out of range");
     if (!(r.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad is out of range");
     if (r.reactive_stall_steps < 0) throw InvalidInput("reactive_stall_steps is out of range");

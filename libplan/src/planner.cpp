@@ -158,12 +158,20 @@ void validate_request(const RobotModel& robot, const PlanRequest& req) {
   req.chomp.validate();
   req.reactive.validate();
   req.ompl.validate();
+  req.interactive.validate();
   if (req.reactive_max_steps < 0) throw InvalidInput("reactive_max_steps must be >= 0");
   if (!(req.reactive_subgoal_tolerance_rad > 0)) throw InvalidInput("reactive_subgoal_tolerance_rad must be positive");
   if (req.reactive_stall_steps < 0) throw InvalidInput("reactive_stall_steps must be >= 0");
   if (req.reactive_max_replans < 0) throw InvalidInput("reactive_max_replans must be >= 0");
 }
 }  // namespace detail
+
+void InteractiveConfig::validate() const {
+  if (!(update_period_s > 0) || !std::isfinite(update_period_s)) throw InvalidInput("InteractiveConfig.update_period_s is out of range");
+  if (chomp_iterations_per_update < 0) throw InvalidInput("InteractiveConfig.chomp_iterations_per_update is out of range");
+  if (!(chomp_final_approach_m >= 0) || !std::isfinite(chomp_final_approach_m))
+    throw InvalidInput("InteractiveConfig.chomp_final_approach_m must be >= 0 and finite");
+}
 
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
   // Unobserved space as occupied: the same request with it as a static obstacle (unknown_space.cpp).

@@ -125,7 +125,7 @@ struct MapperConfig {
   /// A fixed camera's pixel that returned before and now returns nothing across its neighbourhood, in
   /// consecutive updates, saw its object leave; a moving camera's far dropouts are mostly static
   /// surfaces seen from a new angle, so they stay within no_return_clear_range_m. The default covers a
-  /// person reaching into a workcell from beyond a depth camera's range (perf/RESULTS.md section 77).
+  /// person reaching into a workcell from beyond a depth camera's range (perf/RESULTS.md section 79).
   /// Off with no_return_clear_range_m = 0.
   double no_return_still_range_m = 4.0;
   int no_return_clear_frames = 2;

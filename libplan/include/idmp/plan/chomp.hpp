@@ -145,6 +145,12 @@ struct ChompResult {
   std::string reason;            ///< empty on success, else one line: what stopped it
 };
 
+/// What replan() verifies before it returns. Whole: the interpolated trajectory at check_step_m, as
+/// plan() does. WaypointsOnly: only the waypoints of the last iteration (success: all clear of the field
+/// and of self-contact); for a caller that checks the part it executes itself, since the whole check can
+/// cost more than the iterations (perf/RESULTS.md section 79).
+enum class ReplanCheck { Whole, WaypointsOnly };
+
 /// CHOMP planner holding its current trajectory for warm-started replanning.
 ///
 /// Thread safety: not thread-safe (one thread per planner; it reuses internal buffers). The snapshots
@@ -159,7 +165,7 @@ class ChompPlanner {
   /// after one check. Throws InvalidInput on bad q.
   ChompResult plan(const FieldSnapshot& field, const Eigen::VectorXd& start_rad, const Eigen::VectorXd& goal_rad);
   /// Continues from the current trajectory on a new map (warm start); max_iterations < 0: the config's.
-  ChompResult replan(const FieldSnapshot& field, int max_iterations = -1);
+  ChompResult replan(const FieldSnapshot& field, int max_iterations = -1, ReplanCheck check = ReplanCheck::Whole);
   /// Moves the start along the current trajectory by `waypoints` (the executed part) and resamples the
   /// rest to N waypoints, so the next replan() optimises only what is still ahead.
   void advance(double waypoints);
@@ -180,7 +186,7 @@ class ChompPlanner {
   void select_self_pairs();                    // sphere pairs of the self-collision term
   double add_self_gradient(Eigen::MatrixXd& G);  // adds the self term's gradient; returns its cost
   ChompResult check(const FieldSnapshot& field);
-  ChompResult optimise(const FieldSnapshot& field, int max_iterations, bool abandon_on_stall);
+  ChompResult optimise(const FieldSnapshot& field, int max_iterations, bool abandon_on_stall, bool check_at_end = true);
   void set_polyline(const std::vector<Eigen::VectorXd>& vertices);  // xi_ along it, uniform in joint length
 
   RobotModel robot_;

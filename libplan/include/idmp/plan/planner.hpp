@@ -61,11 +61,20 @@ struct InteractiveConfig {
   /// executed configuration to Mapper::update, so the arm the cameras see is not mapped as an obstacle
   /// that the plan then avoids. Off: the frames are mapped as they are (a robot out of view).
   bool self_filter = true;
+  /// CHOMP's final approach: once the straight joint-space line to the goal moves no sphere farther than
+  /// this and passes CHOMP's own success check on the map (field clearance above the bar, no self or
+  /// static contact), the line is executed instead of CHOMP's trajectory. Near a goal close to an
+  /// obstacle, CHOMP's repulsion kept the arm dithering 0.02-0.08 rad from it until the updates ended
+  /// (3 of 4 person-scene runs, perf/RESULTS.md section 79). 0 = off.
+  double chomp_final_approach_m = 0.1;
+  /// Throws InvalidInput naming the first key out of range.
+  void validate() const;
   template <class F>
   void for_each_field(F&& f) {
     f("update_period_s", update_period_s);
     f("chomp_iterations_per_update", chomp_iterations_per_update);
     f("self_filter", self_filter);
+    f("chomp_final_approach_m", chomp_final_approach_m);
   }
 };
 
@@ -207,6 +216,15 @@ class InteractivePlanner {
   void step_reactive(const std::shared_ptr<const CollisionChecker>& checker);  // interactive_reactive.cpp
   bool follow_reactive_guide(const CollisionChecker& checker);
   void hold();
+  /// CHOMP's final approach (InteractiveConfig::chomp_final_approach_m): true when it executed the line.
+  bool final_approach(const std::shared_ptr<const CollisionChecker>& checker);
+  /// Whether the motion of the next update period along the timed path is clear on field_ (or the
+  /// robot already stands in contact).
+  bool period_clear(const std::vector<Eigen::VectorXd>& path, const std::vector<double>& t_s,
+                    const std::shared_ptr<const CollisionChecker>& checker) const;
+  /// The states (and times from now) one update period along the timed path passes, its end included.
+  void period_motion(const std::vector<Eigen::VectorXd>& path, const std::vector<double>& t_s,
+                     std::vector<Eigen::VectorXd>* q_rad, std::vector<double>* t_rel_s) const;
 
   std::shared_ptr<const FieldSnapshot> field_;
   std::shared_ptr<const ObservedSnapshot> observed_;
