@@ -83,14 +83,18 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
       if (masked && on_robot(bp, p_W)) continue;
       const std::uint64_t key = rs.key[i];
       if (run.w > 0.0 && key != run_key) {
+        run.v = run.w * t - run.p;  // the rays to the camera, summed
         acc.add(run_key, run);
         run = VoxelSum{};
       }
       run_key = key;
-      run.add(p_W, Eigen::Vector3d(rs.nx[i], rs.ny[i], rs.nz[i]));
+      run.add(p_W, Eigen::Vector3d(rs.nx[i], rs.ny[i], rs.nz[i]), p_W - kf.origin_W);
     }
   }
-  if (run.w > 0.0) acc.add(run_key, run);
+  if (run.w > 0.0) {
+    run.v = run.w * t - run.p;
+    acc.add(run_key, run);
+  }
 }
 }  // namespace
 
@@ -159,7 +163,7 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // opposite ways.
   FramePoints out;
   merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.merge, out.points_W,
-               out.normals_W);
+               out.normals_W, VoxelKeyFrame::kAxisBits);
   return out;
 }
 

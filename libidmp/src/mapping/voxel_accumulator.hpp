@@ -2,6 +2,7 @@
 // Open-addressing table voxel key -> running sums of positions and normals; far cheaper than
 // std::unordered_map for ~1e5 inserts per frame, which is the hot spot of back-projection.
 #include <Eigen/Core>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -12,20 +13,9 @@
 #include <utility>
 #include <vector>
 
-namespace idmp::detail {
+#include "voxel_normal.hpp"
 
-struct VoxelSum {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
-  double w = 0.0;
-  void add(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) { p += p_W, n += n_W, w += 1.0; }
-  void add(const VoxelSum& o) { p += o.p, n += o.n, w += o.w; }
-  Eigen::Vector3d centroid() const { return p / w; }
-  Eigen::Vector3d normal() const {
-    const double len = n.norm();
-    // Normals that cancel out (a noisy corner) give no orientation rather than a random one.
-    return len > 0.3 * w ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
-  }
-};
+namespace idmp::detail {
 
 /// The sums live densely in first-add order; the hash slots hold only the dense index (4 bytes per slot;
 /// the key is read from the dense keys), so the tables, kept from frame to frame, take little memory
@@ -95,6 +85,9 @@ struct MergeScratch {
   std::vector<std::uint64_t> sample;   // every kSampleStep-th sorted key of each table: the chunk splits
   std::vector<std::size_t> bounds;     // (chunks + 1) x tables: where each chunk starts in each table's perm
   std::vector<std::size_t> chunk_count;
+  std::vector<VoxelShape> shapes;    // per output column: what the neighbourhood fit needs (voxel_normal.hpp)
+  std::vector<std::uint64_t> codes;  // per output column: its voxel (the key above the tag bits)
+  std::vector<std::uint32_t> slots;  // refine_normals' hash of the voxels
 };
 
 /// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
@@ -107,8 +100,10 @@ struct MergeScratch {
 /// writes its voxels straight into the output, from the column of its first entry (a chunk has at most
 /// one voxel per entry); the chunks then close up in order. (The merged (key, table, index) array and
 /// its merge buffer held 32 bytes per entry from frame to frame, 2.6 MB at 2 cm: RESULTS 44.)
+/// axis_bits > 0: the keys above the tag bits are voxel coordinates of axis_bits each (VoxelKeyFrame), and
+/// the normals are refined by the fit of each voxel's neighbourhood (voxel_normal.hpp refine_normals).
 inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m,
-                         Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W) {
+                         Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W, int axis_bits = 0) {
   const std::size_t T = tables.size();
   std::vector<std::size_t> off(T + 1, 0);
   for (std::size_t t = 0; t < T; ++t) off[t + 1] = off[t] + tables[t].size();
@@ -142,6 +137,8 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
   m.chunk_count.assign(kChunks, 0);
   points_W.resize(3, static_cast<Eigen::Index>(off.back()));
   normals_W.resize(3, static_cast<Eigen::Index>(off.back()));
+  m.shapes.resize(off.back());
+  m.codes.resize(off.back());
   auto chunk_first = [&](std::size_t c) {
     std::size_t at = 0;
     for (std::size_t t = 0; t < T; ++t) at += m.bounds[c * T + t];
@@ -153,11 +150,14 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
     VoxelSum group[8];
     std::vector<VoxelSum> more;  // beyond 8 orientations in one voxel (not seen in practice)
     std::size_t ng = 0;
+    std::uint64_t prev = 0;  // the key of the voxel in group
     auto flush = [&] {
       for (std::size_t j = 0; j < ng; ++j, ++at) {
         const VoxelSum& g = j < 8 ? group[j] : more[j - 8];
         points_W.col(at) = g.centroid();
         normals_W.col(at) = g.normal();
+        m.shapes[static_cast<std::size_t>(at)] = VoxelShape::of(g);
+        m.codes[static_cast<std::size_t>(at)] = prev >> tag_bits;
       }
       ng = 0, more.clear();
     };
@@ -173,7 +173,6 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
       end_t[t] = m.perm.data() + off[t] + m.bounds[(c + 1) * T + t];
       head[t] = at_t[t] < end_t[t] ? tables[t].keys()[*at_t[t]] : kDone;
     }
-    std::uint64_t prev = 0;
     bool first = true;
     for (;;) {
       std::uint64_t key = head[0];
@@ -207,11 +206,19 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
     if (from != n && len > 0) {
       std::memmove(points_W.col(n).data(), points_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
       std::memmove(normals_W.col(n).data(), normals_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
+      std::copy_n(m.shapes.begin() + from, len, m.shapes.begin() + n);
+      std::copy_n(m.codes.begin() + from, len, m.codes.begin() + n);
     }
     n += len;
   }
   points_W.conservativeResize(3, n);
   normals_W.conservativeResize(3, n);
+  m.shapes.resize(static_cast<std::size_t>(n));
+  m.codes.resize(static_cast<std::size_t>(n));
+  if (axis_bits > 0 && n > 0 && normals_W.cwiseAbs().maxCoeff() > 0.0)  // (the coverage fill's voxels have none)
+    refine_normals(points_W, normals_W, m.shapes, m.codes, axis_bits, m.slots, [](std::size_t N, auto&& body) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, 1024), [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+    });
 }
 
 }  // namespace idmp::detail

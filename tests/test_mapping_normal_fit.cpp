@@ -1,0 +1,103 @@
+// Map normals under a Kinect's depth noise (perf/RESULTS.md section 78). At 1.5-2.5 m the noise (1.4 mm/m^2
+// z^2) and the disparity steps (~1 cm at 2 m) are as large as the one-pixel tangent baseline of the pixel
+// normals, so each pixel's normal is noise; the voxel's normal is now its samples' plane fit. Old code:
+// on the table below a quarter of the 2 cm map normals were tilted beyond 45 deg and some pointed into the
+// table, the signed distance then read "inside" above it (section 73).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "idmp/mapper.hpp"
+#include "idmp/sim/simulator.hpp"
+#include "support/sim_scenes.hpp"
+
+using namespace idmp;
+
+namespace {
+
+constexpr double kTop = 0.75;
+const Eigen::Vector3d kEye(0.0, -1.55, kTop + 1.3);  // 2 m from the table's centre, 40 deg above it
+
+// Kinect v1 disparity steps of 1/8 pixel (focal 525 px, baseline 7.5 cm): depth steps of z^2 / 315 m.
+void quantise(DepthFrame& f) {
+  constexpr double kFb = 525.0 * 0.075 * 8.0;
+  for (float& z : f.depth.depth_m)
+    if (z > 0.0f) z = static_cast<float>(kFb / std::round(kFb / z));
+}
+
+struct Built {
+  Eigen::Matrix3Xd p, n;
+};
+
+Built map_scene(double res, bool pole, int frames) {
+  sim::Scenario sc;
+  sc.objects = {{"table", sim::BoxShape{{0.8, 0.6, 0.02}}, sim::Motion::fixed(test::at({0, 0, kTop - 0.02}))}};
+  if (pole) sc.objects.push_back({"pole", sim::BoxShape{{0.008, 0.008, 0.2}}, sim::Motion::fixed(test::at({0, -0.2, kTop + 0.2}))});
+  sim::SimCamera cam = test::camera(kEye, {0.0, 0.0, kTop}, 0.0, 17, 640, 480);
+  cam.intrinsics.fx = cam.intrinsics.fy = 525.0;
+  cam.noise_sigma_per_m2 = 0.0014;
+  sc.cameras = {cam};
+  sc.frames = frames;
+  sim::Simulator sim(sc);
+  Mapper mapper(MapperConfig{}.at_resolution(res));
+  for (int f = 0; f < frames; ++f) {
+    std::vector<DepthFrame> fr = sim.render_all(f);
+    for (DepthFrame& d : fr) quantise(d);
+    mapper.update(fr);
+  }
+  return {mapper.training_points(), mapper.training_normals()};
+}
+
+}  // namespace
+
+class NormalFit : public ::testing::TestWithParam<double> {};
+
+TEST_P(NormalFit, NoisyTableTopNormalsPointUp) {
+  const double res = GetParam();
+  const Built m = map_scene(res, false, 3);
+  int top = 0, unknown = 0, into = 0, within = 0;
+  std::vector<double> err_deg;
+  for (Eigen::Index i = 0; i < m.p.cols(); ++i) {
+    const Eigen::Vector3d p = m.p.col(i), n = m.n.col(i);
+    if (std::abs(p.z() - kTop) > 0.03 || std::abs(p.x()) > 0.75 || std::abs(p.y()) > 0.55) continue;  // the top, off its edges
+    ++top;
+    if (n.squaredNorm() == 0.0) {
+      ++unknown;
+      continue;
+    }
+    into += n.z() <= 0.0;
+    const double e = std::acos(std::clamp(n.z(), -1.0, 1.0)) * 180.0 / M_PI;
+    err_deg.push_back(e);
+    within += e <= 15.0;
+  }
+  std::sort(err_deg.begin(), err_deg.end());
+  auto pct = [&](double q) { return err_deg.empty() ? 0.0 : err_deg[static_cast<std::size_t>(q * (err_deg.size() - 1))]; };
+  std::printf("res %.2f: %d top points, %d without normal, %d into the table; angle error median %.1f p90 %.1f p99 %.1f max %.1f deg; within 15 deg %d\n",
+              res, top, unknown, into, pct(0.5), pct(0.9), pct(0.99), pct(1.0), within);
+  ASSERT_GT(top, 500);
+  EXPECT_EQ(into, 0);
+  EXPECT_LE(unknown, top / 100);
+  EXPECT_GE(within, top * 99 / 100);
+}
+
+TEST_P(NormalFit, ThinPoleNormalsFaceTheCamera) {
+  const double res = GetParam();
+  const Built m = map_scene(res, true, 3);
+  int pole = 0, good = 0;
+  for (Eigen::Index i = 0; i < m.p.cols(); ++i) {
+    const Eigen::Vector3d p = m.p.col(i), n = m.n.col(i);
+    if (std::hypot(p.x(), p.y() + 0.2) > 0.02 || p.z() < kTop + 0.06 || p.z() > kTop + 0.36) continue;
+    ++pole;
+    // Across the pole (horizontal within 30 deg) and towards the camera's side.
+    const Eigen::Vector3d to_cam = (kEye - p).normalized();
+    good += std::abs(n.z()) < 0.5 && n.dot(to_cam) > 0.0;
+  }
+  std::printf("res %.2f: %d pole points, %d with a normal across the pole towards the camera\n", res, pole, good);
+  ASSERT_GT(pole, 3);
+  EXPECT_GE(good, pole * 9 / 10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Resolutions, NormalFit, ::testing::Values(0.02, 0.05));
