@@ -8,10 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <vector>
 
 #include "idmp/mapper.hpp"
 #include "idmp/sim/simulator.hpp"
+#include "support/backproject_reference.hpp"
+#include "voxel_normal.hpp"
 #include "support/sim_scenes.hpp"
 
 using namespace idmp;
@@ -101,3 +104,31 @@ TEST_P(NormalFit, ThinPoleNormalsFaceTheCamera) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Resolutions, NormalFit, ::testing::Values(0.02, 0.05));
+
+// The fit on its own, 10 km from the world origin (the far-cell scene): samples of a plane give its
+// normal to 1e-7 towards the camera, samples of a line the direction across it towards the camera.
+TEST(NormalFit, PlaneAndLineFitsFarFromTheOrigin) {
+  const Eigen::Vector3d origin(6000.0, -8000.0, 35.0), c = origin + Eigen::Vector3d(1.2, -0.4, 0.8);
+  const Eigen::Vector3d nrm = Eigen::Vector3d(0.3, -0.4, 0.8).normalized(), cam = c + 1.5 * Eigen::Vector3d(0.1, -0.5, 0.9).normalized();
+  const Eigen::Vector3d t1 = nrm.unitOrthogonal(), t2 = nrm.cross(t1);
+  std::mt19937 g(3);
+  std::uniform_real_distribution<double> U(-0.01, 0.01);
+  detail::VoxelSum plane, line;
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Vector3d p = c + U(g) * t1 + U(g) * t2, q = c + U(g) * t1;
+    // Pixel normals of pure noise, all towards the camera.
+    Eigen::Vector3d m(U(g), U(g), U(g));
+    if (m.dot(cam - p) < 0) m = -m;
+    plane.add(p, m.normalized(), p - origin), line.add(q, m.normalized(), q - origin);
+  }
+  plane.v = plane.w * cam - plane.p, line.v = line.w * cam - line.p;
+  if (plane.n.norm() > 0.3 * plane.w) {
+    EXPECT_LT((plane.normal() - nrm).norm(), 1e-7);
+  }
+  const Eigen::Vector3d across = (cam - c - (cam - c).dot(t1) * t1).normalized();
+  if (line.n.norm() > 0.3 * line.w) {
+    EXPECT_LT((line.normal() - across).norm(), 1e-3);
+  }
+  EXPECT_GT(plane.n.norm(), 0.3 * plane.w);  // (else the checks above did not run)
+  EXPECT_GT(line.n.norm(), 0.3 * line.w);
+}

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -14,14 +15,51 @@
 #include <vector>
 
 #include "backproject.hpp"
+#include "voxel_normal.hpp"
 
 namespace idmp::test {
 
-struct RefSum {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
-  double w = 0.0;
-  void add(const RefSum& o) { p += o.p, n += o.n, w += o.w; }
-};
+// The voxel sums and the plane fit are the library's (voxel_normal.hpp; tested on their own in
+// test_mapping_normal_fit); the sample order, the merge and the neighbourhood search are written here.
+using RefSum = detail::VoxelSum;
+
+/// The neighbourhood refinement of voxel_normal.hpp, the plain way: an ordered map of the voxels, the 27
+/// neighbours in coordinate order (= key order, as the library visits them).
+inline void reference_refine(const std::vector<RefSum>& out, const std::vector<std::uint64_t>& voxel, int axis_bits,
+                             detail::FramePoints& fp) {
+  const std::uint64_t mask = (std::uint64_t{1} << axis_bits) - 1;
+  auto coord = [&](std::uint64_t k, int a) { return static_cast<std::int64_t>(k >> (axis_bits * (2 - a)) & mask); };
+  std::vector<detail::VoxelShape> shape;
+  for (const RefSum& s : out) shape.push_back(detail::VoxelShape::of(s));
+  const Eigen::Matrix3Xd own = fp.normals_W;
+  std::map<std::array<std::int64_t, 3>, std::vector<std::size_t>> at;
+  for (std::size_t j = 0; j < out.size(); ++j) at[{coord(voxel[j], 0), coord(voxel[j], 1), coord(voxel[j], 2)}].push_back(j);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto ci = static_cast<Eigen::Index>(i);
+    if (own.col(ci).squaredNorm() == 0.0) continue;
+    const Eigen::Vector3d fi(shape[i].f[0], shape[i].f[1], shape[i].f[2]);
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d D = Eigen::Vector3d::Zero();
+    double W = 0.0;
+    std::vector<std::size_t> near;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if (auto it = at.find({coord(voxel[i], 0) + dx, coord(voxel[i], 1) + dy, coord(voxel[i], 2) + dz}); it != at.end())
+            near.insert(near.end(), it->second.begin(), it->second.end());
+    for (std::size_t j : near) {
+      const detail::VoxelShape& sj = shape[j];
+      if (fi.dot(Eigen::Vector3d(sj.f[0], sj.f[1], sj.f[2])) <= 0.0) continue;
+      const Eigen::Vector3d d = fp.points_W.col(static_cast<Eigen::Index>(j)) - fp.points_W.col(ci);
+      Eigen::Matrix3d Cj;
+      Cj << sj.c[0], sj.c[1], sj.c[2], sj.c[1], sj.c[3], sj.c[4], sj.c[2], sj.c[4], sj.c[5];
+      M += sj.w * (Cj + d * d.transpose());
+      D += sj.w * d, W += sj.w;
+    }
+    const Eigen::Vector3d mu = D / W;
+    fp.normals_W.col(ci) = detail::fit_normal(M / W - mu * mu.transpose(), W, fi, own.col(ci), detail::kHoodPlanarRatio);
+  }
+}
 
 inline detail::FramePoints reference_backproject(std::span<const DepthFrame> frames, const detail::BackprojectParams& bp) {
   if (frames.empty()) return {};
@@ -52,6 +90,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
       std::uint64_t run_key = 0;
       RefSum run;
       auto flush = [&] {
+        run.v = run.w * t - run.p;
         if (run.w > 0.0) table[run_key].add(run);  // a new entry starts at zero, as in the library
         run = RefSum{};
       };
@@ -122,7 +161,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
           const std::uint64_t key = key_of(p_W, static_cast<unsigned>(c));
           if (key != run_key) flush();
           run_key = key;
-          run.p += p_W, run.n += R * n_C, run.w += 1.0;
+          run.add(p_W, R * n_C, p_W - origin);
         }
       flush();
     }
@@ -132,6 +171,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
   for (const auto& table : bands)
     for (const auto& [k, s] : table) all[k].add(s);
   std::vector<RefSum> out;
+  std::vector<std::uint64_t> voxel;  // per output: its key above the camera bits
   std::size_t group = 0;
   std::uint64_t prev = 0;
   bool first = true;
@@ -141,16 +181,16 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
     std::size_t j = group;
     while (j < out.size() && out[j].n.dot(s.n) < 0.0) ++j;
     if (j < out.size()) out[j].add(s);
-    else out.push_back(s);
+    else out.push_back(s), voxel.push_back(key >> kCameraBits);
   }
   detail::FramePoints fp;
   fp.points_W.resize(3, static_cast<Eigen::Index>(out.size()));
   fp.normals_W.resize(3, static_cast<Eigen::Index>(out.size()));
   for (std::size_t k = 0; k < out.size(); ++k) {
     fp.points_W.col(static_cast<Eigen::Index>(k)) = out[k].p / out[k].w;
-    const double len = out[k].n.norm();
-    fp.normals_W.col(static_cast<Eigen::Index>(k)) = len > 0.3 * out[k].w ? Eigen::Vector3d(out[k].n / len) : Eigen::Vector3d::Zero();
+    fp.normals_W.col(static_cast<Eigen::Index>(k)) = out[k].normal();
   }
+  reference_refine(out, voxel, kAxisBits, fp);
   return fp;
 }
 

@@ -31,7 +31,8 @@ inline Eigen::Vector3d fit_normal(const Eigen::Matrix3d& C, double w, const Eige
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
   es.computeDirect(C);
   const Eigen::Vector3d lam = es.eigenvalues();  // ascending
-  if (lam(1) > planar_ratio * std::max(lam(0), 0.0)) {
+  // (A middle spread below 1e-8 of the largest is the moments' rounding: collinear samples, no plane.)
+  if (lam(1) > planar_ratio * std::max(lam(0), 0.0) && lam(1) > 1e-8 * lam(2)) {
     const Eigen::Vector3d e = es.eigenvectors().col(0);
     const double s = e.dot(facing);
     return s > 0.0 ? e : s < 0.0 ? Eigen::Vector3d(-e) : fallback;
