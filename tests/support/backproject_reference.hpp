@@ -37,27 +37,18 @@ inline void reference_refine(const std::vector<RefSum>& out, const std::vector<s
   for (std::size_t i = 0; i < out.size(); ++i) {
     const auto ci = static_cast<Eigen::Index>(i);
     if (own.col(ci).squaredNorm() == 0.0) continue;
-    const Eigen::Vector3d fi(shape[i].f[0], shape[i].f[1], shape[i].f[2]);
-    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d D = Eigen::Vector3d::Zero();
-    double W = 0.0;
-    std::vector<std::size_t> near;
+    const Eigen::Vector3d fi = shape[i].facing();
+    detail::VoxelShape hood{0.0, {0, 0, 0}, {0, 0, 0, 0, 0, 0}, {0, 0, 0}};
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz)
           if (auto it = at.find({coord(voxel[i], 0) + dx, coord(voxel[i], 1) + dy, coord(voxel[i], 2) + dz}); it != at.end())
-            near.insert(near.end(), it->second.begin(), it->second.end());
-    for (std::size_t j : near) {
-      const detail::VoxelShape& sj = shape[j];
-      if (fi.dot(Eigen::Vector3d(sj.f[0], sj.f[1], sj.f[2])) <= 0.0) continue;
-      const Eigen::Vector3d d = fp.points_W.col(static_cast<Eigen::Index>(j)) - fp.points_W.col(ci);
-      Eigen::Matrix3d Cj;
-      Cj << sj.c[0], sj.c[1], sj.c[2], sj.c[1], sj.c[3], sj.c[4], sj.c[2], sj.c[4], sj.c[5];
-      M += sj.w * (Cj + d * d.transpose());
-      D += sj.w * d, W += sj.w;
-    }
-    const Eigen::Vector3d mu = D / W;
-    fp.normals_W.col(ci) = detail::fit_normal(M / W - mu * mu.transpose(), W, fi, own.col(ci), detail::kHoodPlanarRatio);
+            for (std::size_t j : it->second)
+              if (fi.dot(shape[j].facing()) > 0.0) hood.add(shape[j]);
+    Eigen::Vector3d n = own.col(ci);
+    if (!detail::fit_normal(hood.cov(), hood.w, fi, detail::kHoodPlanarRatio, n))
+      detail::fit_normal(shape[i].cov(), shape[i].w, fi, detail::kOwnPlanarRatio, n);
+    fp.normals_W.col(ci) = n;
   }
 }
 
@@ -188,7 +179,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
   fp.normals_W.resize(3, static_cast<Eigen::Index>(out.size()));
   for (std::size_t k = 0; k < out.size(); ++k) {
     fp.points_W.col(static_cast<Eigen::Index>(k)) = out[k].p / out[k].w;
-    fp.normals_W.col(static_cast<Eigen::Index>(k)) = out[k].normal();
+    fp.normals_W.col(static_cast<Eigen::Index>(k)) = out[k].mean_normal();  // refined below
   }
   reference_refine(out, voxel, kAxisBits, fp);
   return fp;

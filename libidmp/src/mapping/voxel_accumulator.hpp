@@ -87,7 +87,6 @@ struct MergeScratch {
   std::vector<std::size_t> chunk_count;
   std::vector<VoxelShape> shapes;    // per output column: what the neighbourhood fit needs (voxel_normal.hpp)
   std::vector<std::uint64_t> codes;  // per output column: its voxel (the key above the tag bits)
-  std::vector<std::uint32_t> slots;  // refine_normals' hash of the voxels
 };
 
 /// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
@@ -155,8 +154,8 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
       for (std::size_t j = 0; j < ng; ++j, ++at) {
         const VoxelSum& g = j < 8 ? group[j] : more[j - 8];
         points_W.col(at) = g.centroid();
-        normals_W.col(at) = g.normal();
-        m.shapes[static_cast<std::size_t>(at)] = VoxelShape::of(g);
+        normals_W.col(at) = axis_bits > 0 ? g.mean_normal() : g.normal();  // (refined below)
+        if (axis_bits > 0) m.shapes[static_cast<std::size_t>(at)] = VoxelShape::of(g);
         m.codes[static_cast<std::size_t>(at)] = prev >> tag_bits;
       }
       ng = 0, more.clear();
@@ -216,7 +215,7 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
   m.shapes.resize(static_cast<std::size_t>(n));
   m.codes.resize(static_cast<std::size_t>(n));
   if (axis_bits > 0 && n > 0 && normals_W.cwiseAbs().maxCoeff() > 0.0)  // (the coverage fill's voxels have none)
-    refine_normals(points_W, normals_W, m.shapes, m.codes, axis_bits, m.slots, [](std::size_t N, auto&& body) {
+    refine_normals(points_W, normals_W, m.shapes, m.codes, axis_bits, [](std::size_t N, auto&& body) {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, 1024), [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
     });
 }

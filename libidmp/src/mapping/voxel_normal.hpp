@@ -8,10 +8,9 @@
 // voxel holds about one disparity step of a table seen at 40 deg: its own fit finds the step, not the
 // table). Oriented towards the camera(s) by the sum of the rays to them, which is exact for a visible surface.
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include <algorithm>
-#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -21,29 +20,61 @@ namespace idmp::detail {
 /// samples; its neighbourhood, which at a crease of two faces may be flat only by a little), and this many
 /// samples; the summed pixel normals decide otherwise.
 inline constexpr double kOwnPlanarRatio = 2.0, kHoodPlanarRatio = 4.0, kMinFitSamples = 4.0;
+inline constexpr int kFitSquarings = 4;
 
-/// The normal of samples with covariance C (w of them): the plane fit's smallest eigenvector, oriented
-/// towards `facing`; along a line (a thin pole or cable), the component of `facing` across the line; else,
-/// or with fewer than kMinFitSamples, `fallback`.
-inline Eigen::Vector3d fit_normal(const Eigen::Matrix3d& C, double w, const Eigen::Vector3d& facing,
-                                  const Eigen::Vector3d& fallback, double planar_ratio) {
-  if (!(w >= kMinFitSamples)) return fallback;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-  es.computeDirect(C);
-  const Eigen::Vector3d lam = es.eigenvalues();  // ascending
+/// The normal of samples with covariance C (w of them) into out: the plane fit's smallest eigenvector,
+/// oriented towards `facing`; along a line (a thin pole or cable), the component of `facing` across the
+/// line. False (out untouched) for a blob, or with fewer than kMinFitSamples.
+inline bool fit_normal(const Eigen::Matrix3d& C, double w, const Eigen::Vector3d& facing, double planar_ratio,
+                       Eigen::Vector3d& out) {
+  if (!(w >= kMinFitSamples)) return false;
+  // The smallest eigenvector is the largest of the adjugate (eigenvalues l1 l2, l0 l2, l0 l1): A^16 (four
+  // squarings, rescaled) maps the facing direction, which has a share of it on a visible surface, onto it
+  // with the rest shrunk by (l0 / l1)^16 (a closed-form solver's trigonometry cost 3x as much per voxel).
+  const double a = C(0, 0), b = C(0, 1), c = C(0, 2), d = C(1, 1), e = C(1, 2), f = C(2, 2);
+  Eigen::Matrix3d A;
+  A(0, 0) = d * f - e * e, A(0, 1) = c * e - b * f, A(0, 2) = b * e - c * d;
+  A(1, 1) = a * f - c * c, A(1, 2) = b * c - a * e, A(2, 2) = a * d - b * b;
+  A(1, 0) = A(0, 1), A(2, 0) = A(0, 2), A(2, 1) = A(1, 2);
+  Eigen::Matrix3d B = A;
+  for (int k = 0; k < kFitSquarings; ++k) {
+    const double s = B.cwiseAbs().maxCoeff();
+    if (!(s > 0.0)) return false;  // C of rank <= 1: a point or a line of exact samples
+    B *= 1.0 / s;
+    B = (B * B).eval();
+  }
+  Eigen::Vector3d v = B * facing;
+  if (!(v.squaredNorm() > 0.0)) return false;
+  v.normalize();
+  // l0 from the Rayleigh quotient, l1 and l2 from the trace and the principal minors (l0 l1 + l0 l2 + l1 l2).
+  const double l0 = v.dot(C * v), s1 = a + d + f - l0, p = A(0, 0) + A(1, 1) + A(2, 2) - l0 * s1;
+  const double l1 = 0.5 * (s1 - std::sqrt(std::max(s1 * s1 - 4.0 * p, 0.0))), l2 = s1 - l1;
   // (A middle spread below 1e-8 of the largest is the moments' rounding: collinear samples, no plane.)
-  if (lam(1) > planar_ratio * std::max(lam(0), 0.0) && lam(1) > 1e-8 * lam(2)) {
-    const Eigen::Vector3d e = es.eigenvectors().col(0);
-    const double s = e.dot(facing);
-    return s > 0.0 ? e : s < 0.0 ? Eigen::Vector3d(-e) : fallback;
+  if (l1 > planar_ratio * std::max(l0, 0.0) && l1 > 1e-8 * l2) {
+    const double sg = v.dot(facing);
+    if (sg == 0.0) return false;
+    out = sg > 0.0 ? v : Eigen::Vector3d(-v);
+    return true;
   }
-  if (lam(2) > planar_ratio * std::max(lam(1), 0.0)) {
-    const Eigen::Vector3d a = es.eigenvectors().col(2);
-    const Eigen::Vector3d across = facing - facing.dot(a) * a;
-    const double l = across.norm();
-    return l > 0.3 ? Eigen::Vector3d(across / l) : fallback;
+  if (!(l2 > planar_ratio * std::max(l1, 0.0))) return false;  // a blob (l1 and l2 hold also when l0 ~ l1)
+  // Along a line: its direction is the largest eigenvector, C^16 applied to C's longest column.
+  Eigen::Index j = 0;
+  C.colwise().squaredNorm().maxCoeff(&j);
+  Eigen::Matrix3d P = C;
+  for (int k = 0; k < kFitSquarings; ++k) {
+    const double s = P.cwiseAbs().maxCoeff();
+    if (!(s > 0.0)) return false;
+    P *= 1.0 / s;
+    P = (P * P).eval();
   }
-  return fallback;
+  Eigen::Vector3d ax = P * C.col(j);
+  if (!(ax.squaredNorm() > 0.0)) return false;
+  ax.normalize();
+  const Eigen::Vector3d across = facing - facing.dot(ax) * ax;
+  const double l = across.norm();
+  if (!(l > 0.3)) return false;
+  out = across / l;
+  return true;
 }
 
 /// A voxel's samples: sums of positions, of their camera-facing pixel normals, of the rays to the camera,
@@ -81,87 +112,91 @@ struct VoxelSum {
     const double l = v.norm();
     return l > 0.0 ? Eigen::Vector3d(v / l) : n.normalized();
   }
-  /// Unit normal towards the camera(s) from the voxel's own samples, zero when the pixel normals cancel
-  /// out (a noisy corner gives no orientation rather than a random one).
-  Eigen::Vector3d normal() const {
+  /// The unit mean pixel normal, zero when the pixel normals cancel out (a noisy corner gives no
+  /// orientation rather than a random one).
+  Eigen::Vector3d mean_normal() const {
     const double len = n.norm();
-    if (!(len > 0.3 * w)) return Eigen::Vector3d::Zero();
-    return fit_normal(covariance(), w, facing(), n / len, kOwnPlanarRatio);
+    return len > 0.3 * w ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+  /// Unit normal towards the camera(s) from the voxel's own samples (their fit, else the mean pixel
+  /// normal), zero without a mean pixel normal.
+  Eigen::Vector3d normal() const {
+    Eigen::Vector3d m = mean_normal();
+    if (m.squaredNorm() > 0.0) fit_normal(covariance(), w, facing(), kOwnPlanarRatio, m);
+    return m;
   }
 };
 
-/// What the neighbourhood fit needs of a merged voxel (one per output column): its covariance about its
-/// centroid (float: about the centroid the values are small), its sample count and facing direction.
+/// What the neighbourhood fit needs of a merged voxel (one per output column): its sample count and
+/// moments relative to the update's origin (VoxelSum q and s: a neighbourhood's are their plain sums) and
+/// the direction it faces.
 struct VoxelShape {
-  float c[6];  ///< xx, xy, xz, yy, yz, zz
-  float w;
+  double w, q[3], s[6];  ///< s: xx, xy, xz, yy, yz, zz
   float f[3];
-  static VoxelShape of(const VoxelSum& s) {
-    const Eigen::Matrix3d C = s.covariance();
-    const Eigen::Vector3d f = s.facing();
-    return {{float(C(0, 0)), float(C(0, 1)), float(C(0, 2)), float(C(1, 1)), float(C(1, 2)), float(C(2, 2))},
-            float(s.w),
-            {float(f.x()), float(f.y()), float(f.z())}};
+  void add(const VoxelShape& o) {
+    w += o.w;
+    for (int k = 0; k < 3; ++k) q[k] += o.q[k];
+    for (int k = 0; k < 6; ++k) s[k] += o.s[k];
+  }
+  Eigen::Matrix3d cov() const {
+    const Eigen::Vector3d m(q[0] / w, q[1] / w, q[2] / w);
+    Eigen::Matrix3d C;
+    C(0, 0) = s[0] / w - m.x() * m.x(), C(0, 1) = s[1] / w - m.x() * m.y(), C(0, 2) = s[2] / w - m.x() * m.z();
+    C(1, 1) = s[3] / w - m.y() * m.y(), C(1, 2) = s[4] / w - m.y() * m.z(), C(2, 2) = s[5] / w - m.z() * m.z();
+    C(1, 0) = C(0, 1), C(2, 0) = C(0, 2), C(2, 1) = C(1, 2);
+    return C;
+  }
+  Eigen::Vector3d facing() const { return {f[0], f[1], f[2]}; }
+  static VoxelShape of(const VoxelSum& v) {
+    const Eigen::Vector3d f = v.facing();
+    return {v.w, {v.q.x(), v.q.y(), v.q.z()}, {v.sxx, v.sxy, v.sxz, v.syy, v.syz, v.szz}, {float(f.x()), float(f.y()), float(f.z())}};
   }
 };
 
-/// Refines normals_W (own fits, in key order, columns of one voxel consecutive; codes[i] = column i's voxel,
-/// kAxisBits per axis) with the fit of each voxel's 3 x 3 x 3 neighbourhood, same-facing groups only (the
-/// two faces of a thin part stay apart); columns without a normal keep none. Each column reads only the
-/// inputs, so the result does not depend on the order or the threads. slots: scratch, kept by the caller.
+/// Refines normals_W (in key order, columns of one voxel consecutive, zero or the unit mean pixel normal;
+/// codes[i] = column i's voxel, axis_bits per axis, the key above the tag bits) with the fit of each
+/// voxel's 3 x 3 x 3 neighbourhood, same-facing groups only (the two faces of a thin part stay apart),
+/// else the voxel's own fit, else its mean pixel normal; columns without a normal keep none. A column
+/// reads only the inputs, so the result does not depend on the threads. The neighbours are found by nine
+/// cursors into the sorted codes, one per (dx, dy), each advancing monotonically: the voxels at
+/// (x + dx, y + dy, z - 1 .. z + 1) are consecutive there (a hash probe per neighbour was 3/4 of the cost).
 template <class ParallelFor>
 void refine_normals(const Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W, const std::vector<VoxelShape>& shapes,
-                    const std::vector<std::uint64_t>& codes, int axis_bits, std::vector<std::uint32_t>& slots,
-                    ParallelFor&& parallel_for) {
+                    const std::vector<std::uint64_t>& codes, int axis_bits, ParallelFor&& parallel_for) {
   const std::size_t N = static_cast<std::size_t>(points_W.cols());
-  constexpr std::uint32_t kEmpty = ~0u;
-  std::size_t cap = 64;
-  while (cap < 2 * N) cap <<= 1;
-  slots.assign(cap, kEmpty);
-  const int shift = 64 - std::countr_zero(cap);
-  auto slot = [shift](std::uint64_t k) { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift); };
-  for (std::size_t j = 0; j < N; ++j)  // each voxel's first column
-    if (j == 0 || codes[j] != codes[j - 1]) {
-      std::size_t i = slot(codes[j]);
-      while (slots[i] != kEmpty) i = (i + 1) & (cap - 1);
-      slots[i] = static_cast<std::uint32_t>(j);
-    }
-  const std::uint64_t axis_mask = (std::uint64_t{1} << axis_bits) - 1;
+  const std::int64_t hi = (std::int64_t{1} << axis_bits) - 1;
+  auto axis = [&](std::uint64_t k, int a) { return static_cast<std::int64_t>(k >> (axis_bits * (2 - a))) & hi; };
   parallel_for(N, [&](std::size_t i0, std::size_t i1) {
+    std::size_t cur[9];
+    for (int d = 0; d < 9; ++d) cur[d] = 0;
+    bool started[9] = {};
     for (std::size_t i = i0; i < i1; ++i) {
       const auto col = static_cast<Eigen::Index>(i);
       if (normals_W.col(col).squaredNorm() == 0.0) continue;
       const VoxelShape& si = shapes[i];
-      const Eigen::Vector3d fi(si.f[0], si.f[1], si.f[2]), ci = points_W.col(col);
-      Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d D = Eigen::Vector3d::Zero();
-      double W = 0.0;
-      const std::uint64_t code = codes[i];
-      const std::int64_t x = static_cast<std::int64_t>(code >> (2 * axis_bits) & axis_mask),
-                         y = static_cast<std::int64_t>(code >> axis_bits & axis_mask), z = static_cast<std::int64_t>(code & axis_mask);
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            const std::int64_t a = x + dx, b = y + dy, c = z + dz, hi = static_cast<std::int64_t>(axis_mask);
-            if (a < 0 || b < 0 || c < 0 || a > hi || b > hi || c > hi) continue;
-            const std::uint64_t k = (static_cast<std::uint64_t>(a) << axis_bits | static_cast<std::uint64_t>(b)) << axis_bits |
-                                    static_cast<std::uint64_t>(c);
-            std::size_t s = slot(k);
-            while (slots[s] != kEmpty && codes[slots[s]] != k) s = (s + 1) & (cap - 1);
-            if (slots[s] == kEmpty) continue;
-            for (std::size_t j = slots[s]; j < N && codes[j] == k; ++j) {
-              const VoxelShape& sj = shapes[j];
-              if (fi.dot(Eigen::Vector3d(sj.f[0], sj.f[1], sj.f[2])) <= 0.0) continue;
-              const Eigen::Vector3d d = points_W.col(static_cast<Eigen::Index>(j)) - ci;
-              Eigen::Matrix3d Cj;
-              Cj << sj.c[0], sj.c[1], sj.c[2], sj.c[1], sj.c[3], sj.c[4], sj.c[2], sj.c[4], sj.c[5];
-              M += sj.w * (Cj + d * d.transpose());  // the parallel-axis theorem: moments about ci
-              D += sj.w * d, W += sj.w;
-            }
-          }
-      const Eigen::Vector3d own = normals_W.col(col);
-      const Eigen::Vector3d mu = D / W;
-      normals_W.col(col) = fit_normal(M / W - mu * mu.transpose(), W, fi, own, kHoodPlanarRatio);
+      const Eigen::Vector3d fi = si.facing();
+      VoxelShape hood{0.0, {0, 0, 0}, {0, 0, 0, 0, 0, 0}, {0, 0, 0}};
+      const std::int64_t x = axis(codes[i], 0), y = axis(codes[i], 1), z = axis(codes[i], 2);
+      for (int d = 0; d < 9; ++d) {
+        const std::int64_t tx = x + d / 3 - 1, ty = y + d % 3 - 1;
+        if (tx < 0 || ty < 0 || tx > hi || ty > hi) continue;
+        const std::int64_t first = ((tx << axis_bits | ty) << axis_bits) + z - 1;  // -1 at the very corner: fine
+        std::size_t& c = cur[d];
+        if (!started[d]) {
+          c = static_cast<std::size_t>(std::lower_bound(codes.begin(), codes.end(), first,
+                                                        [](std::uint64_t k, std::int64_t t) { return static_cast<std::int64_t>(k) < t; }) -
+                                       codes.begin());
+          started[d] = true;
+        }
+        while (c < N && static_cast<std::int64_t>(codes[c]) < first) ++c;
+        for (std::size_t j = c; j < N && static_cast<std::int64_t>(codes[j]) <= first + 2; ++j)
+          if (axis(codes[j], 0) == tx && axis(codes[j], 1) == ty && std::abs(axis(codes[j], 2) - z) <= 1 &&
+              fi.dot(shapes[j].facing()) > 0.0)
+            hood.add(shapes[j]);
+      }
+      Eigen::Vector3d out = normals_W.col(col);
+      if (!fit_normal(hood.cov(), hood.w, fi, kHoodPlanarRatio, out)) fit_normal(si.cov(), si.w, fi, kOwnPlanarRatio, out);
+      normals_W.col(col) = out;
     }
   });
 }
