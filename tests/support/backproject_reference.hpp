@@ -46,8 +46,7 @@ inline void reference_refine(const std::vector<RefSum>& out, const std::vector<s
             for (std::size_t j : it->second)
               if (fi.dot(shape[j].facing()) > 0.0) hood.add(shape[j]);
     Eigen::Vector3d n = own.col(ci);
-    if (!detail::fit_normal(hood.cov(), hood.w, fi, detail::kHoodPlanarRatio, n))
-      detail::fit_normal(shape[i].cov(), shape[i].w, fi, detail::kOwnPlanarRatio, n);
+    if (!detail::fit_normal(hood.cov(), hood.w, fi, detail::kHoodPlanarRatio, n)) n = fi;
     fp.normals_W.col(ci) = n;
   }
 }

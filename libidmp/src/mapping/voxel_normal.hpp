@@ -156,7 +156,7 @@ struct VoxelShape {
 /// Refines normals_W (in key order, columns of one voxel consecutive, zero or the unit mean pixel normal;
 /// codes[i] = column i's voxel, axis_bits per axis, the key above the tag bits) with the fit of each
 /// voxel's 3 x 3 x 3 neighbourhood, same-facing groups only (the two faces of a thin part stay apart),
-/// else the voxel's own fit, else its mean pixel normal; columns without a normal keep none. A column
+/// else the direction to the camera(s); columns without a normal (pixel normals that cancel) keep none. A column
 /// reads only the inputs, so the result does not depend on the threads. The neighbours are found by nine
 /// cursors into the sorted codes, one per (dx, dy), each advancing monotonically: the voxels at
 /// (x + dx, y + dy, z - 1 .. z + 1) are consecutive there (a hash probe per neighbour was 3/4 of the cost).
@@ -195,7 +195,10 @@ void refine_normals(const Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_
             hood.add(shapes[j]);
       }
       Eigen::Vector3d out = normals_W.col(col);
-      if (!fit_normal(hood.cov(), hood.w, fi, kHoodPlanarRatio, out)) fit_normal(si.cov(), si.w, fi, kOwnPlanarRatio, out);
+      // No plane or line in the neighbourhood: noise (a far floor, sigma(z) beyond the voxel) or a corner. The
+      // voxel's own fit and its mean pixel normal are then noise too (a simulated floor 3-5 m away: 30% of them
+      // pointed into it, perf/RESULTS.md section 78); the direction to the camera is on the free side.
+      if (!fit_normal(hood.cov(), hood.w, fi, kHoodPlanarRatio, out)) out = fi;
       normals_W.col(col) = out;
     }
   });
