@@ -3,10 +3,11 @@
 // adjacent pixels, backproject_row.hpp) see the depth noise against a one-pixel baseline: at 2 m a Kinect's
 // noise (1.4 mm/m^2 z^2) and disparity steps (~1 cm) exceed the pixel spacing (3.8 mm), so they are noise,
 // and their mean pointed into a table top for 1 in 9 map points (perf/RESULTS.md sections 73, 78). The
-// normal is now a plane fit of the positions (the covariance's smallest eigenvector): the voxel's own, and
-// where its neighbourhood of 3 x 3 x 3 voxels of the same update is planar, the neighbourhood's (a 2 cm
-// voxel holds about one disparity step of a table seen at 40 deg: its own fit finds the step, not the
-// table). Oriented towards the camera(s) by the sum of the rays to them, which is exact for a visible surface.
+// normal is now a plane fit of the positions (the covariance's smallest eigenvector) over the voxel's
+// 3 x 3 x 3 neighbourhood of the same update where that is planar (a 2 cm voxel holds about one disparity
+// step of a table seen at 40 deg: its own fit finds the step, not the table), across the line for a pole,
+// else the direction to the camera(s). Oriented by the sum of the rays to the camera, which is exact for a
+// visible surface. merge_sorted without the neighbourhood (axis_bits 0) keeps the voxel's own fit.
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -16,9 +17,9 @@
 
 namespace idmp::detail {
 
-/// The fit's thresholds: a plane needs its middle spread this many times the smallest (the voxel's own
-/// samples; its neighbourhood, which at a crease of two faces may be flat only by a little), and this many
-/// samples; the summed pixel normals decide otherwise.
+/// The fit's thresholds: a plane (a line) needs its middle (largest) spread this many times the smallest
+/// (middle): the voxel's own samples, its neighbourhood (which at a crease of two faces may be flat only by
+/// a little); and this many samples.
 inline constexpr double kOwnPlanarRatio = 2.0, kHoodPlanarRatio = 4.0, kMinFitSamples = 4.0;
 inline constexpr int kFitSquarings = 4;
 
