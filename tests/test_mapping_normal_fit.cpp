@@ -137,7 +137,7 @@ TEST(NormalFit, PlaneAndLineFitsFarFromTheOrigin) {
 
 // A floor seen at grazing angles out to 5 m with 1.5 mm + 2 mm/m^2 noise (the far cell's sensors): beyond
 // 3 m the noise exceeds a 2 cm voxel, no fit is a plane, and a voxel's own fit or mean pixel normal pointed
-// into the floor for ~30% of the points there (a variant that fell back to them); the direction to the camera
+// into the floor for ~30% of the points there (old code: 13940 of 43421 points); the direction to the camera
 // never does.
 TEST(NormalFit, FarNoisyFloorNormalsDoNotPointIntoIt) {
   sim::Scenario sc;
