@@ -45,3 +45,9 @@ if(IDMP_BUILD_PLAN)
   target_link_libraries(workcell_fidelity PRIVATE idmp idmp::plan nanoflann::nanoflann)
   idmp_target_flags(workcell_fidelity)
 endif()
+
+# Probe of the public field's gradient against its kernel sums (RESULTS section 77).
+add_executable(grad_probe ${CMAKE_CURRENT_SOURCE_DIR}/tools/grad17/grad_probe.cpp)
+target_link_libraries(grad_probe PRIVATE idmp nanoflann::nanoflann)
+target_include_directories(grad_probe PRIVATE ${PROJECT_SOURCE_DIR}/libidmp/src ${PROJECT_SOURCE_DIR}/perf)
+idmp_target_flags(grad_probe)

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "field/snapshot_state.hpp"
 #include "idmp/distance_field.hpp"
 #include "support/eval.hpp"
 
@@ -21,7 +22,7 @@ TEST(FieldProperties, GradientMatchesCentralDifferences) {
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(-0.8, 0.8);
     int checked = 0;
-    double worst = 0;
+    double worst = 0, worst_dir = 0;
     for (int i = 0; i < 400; ++i) {
       const Eigen::Vector3d x(u(rng), u(rng), u(rng) + 0.2);
       Eigen::Vector3d g;
@@ -34,12 +35,20 @@ TEST(FieldProperties, GradientMatchesCentralDifferences) {
         e[a] = h;
         fd[a] = (snap->query_one(x + e) - snap->query_one(x - e)) / (2 * h);
       }
-      const double rel = (g - fd).norm() / fd.norm();
-      worst = std::max(worst, rel);
-      ++checked;
+      // The exact derivative where its length is within kUnitTol of 1 (the margin keeps clear of the
+      // switch); elsewhere its direction, at the clamped length (SnapshotState::kUnitTol).
+      const double tol = detail::SnapshotState::kUnitTol;
+      if (std::abs(fd.norm() - 1.0) < tol - 0.01) {
+        worst = std::max(worst, (g - fd).norm() / fd.norm());
+        ++checked;
+      } else if (std::abs(fd.norm() - 1.0) > tol + 0.01) {
+        worst_dir = std::max(worst_dir, (g.normalized() - fd.normalized()).norm());
+        EXPECT_NEAR(g.norm(), fd.norm() > 1.0 ? 1.0 + tol : 1.0 - tol, 1e-3);
+      }
     }
     EXPECT_GT(checked, 200);
     EXPECT_LE(worst, 1e-3) << "kernel " << to_string(kt);
+    EXPECT_LE(worst_dir, 1e-3) << "kernel " << to_string(kt);
   }
 }
 

@@ -155,7 +155,7 @@ TEST(FieldReference, ReferenceGradientIsItsFiniteDifference) {
       Eigen::Vector3d e = Eigen::Vector3d::Zero();
       e[a] = h;
       const double fd = (reference_query(pts, cfg, x + e).d - reference_query(pts, cfg, x - e).d) / (2.0 * h);
-      EXPECT_NEAR(r.grad[a], fd, 1e-5) << "at " << x.transpose();
+      EXPECT_NEAR(r.raw_grad[a], fd, 1e-5) << "at " << x.transpose();
     }
     ++n;
   }

@@ -39,6 +39,8 @@ struct RefResult {
   double r1_other_leaf = std::numeric_limits<double>::infinity();  ///< nearest point of another leaf
   std::size_t nearest_leaf = 0;
   double cap_gap = std::numeric_limits<double>::infinity();  ///< |log-GP d - the cap|: the branch is decided when large
+  Eigen::Vector3d raw_grad = Eigen::Vector3d::Zero();  ///< the derivative of d, before the public length rule
+  double raw_grad_norm = 0.0;
 };
 
 /// Float unit round-off, and the relative error of the float exp and the products of one term.
@@ -122,13 +124,19 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
     r.d = u * l / std::sqrt(3.0);
     if (u > 0.0) r.grad = -(std::sqrt(3.0) / l) * (1.0 + u) / u * G / r.S;  // dU/dc = (1 + U) / U
   }
-  // The cap at the nearest training point: max(r0, 2 T - r0), reached fully from T on.
-  const double T = detail::SnapshotState::kCapFromLengthScales * l, cap = std::max(r.r0, 2.0 * T - r.r0);
+  // The cap at the nearest training point: r0 from T on, (T + r0) / 2 nearer.
+  const double T = detail::SnapshotState::kCapFromLengthScales * l, cap = r.r0 >= T ? r.r0 : 0.5 * (T + r.r0);
   r.cap_gap = std::abs(r.d - cap);
   if (r.r0 > 0.0 && r.d > cap) {
     r.d = cap;
-    r.grad = (r.r0 >= T ? 1.0 : -1.0) * (x - p0) / r.r0;
+    r.grad = (r.r0 >= T ? 1.0 : 0.5) * (x - p0) / r.r0;
   }
+  // The public length rule (SnapshotState::kUnitTol), restated: the exact derivative while its length is
+  // within tol of 1, else that length clamped to 1 -+ tol, and scaled linearly towards 0 below ramp.
+  const double m = r.grad.norm(), tol = detail::SnapshotState::kUnitTol, ramp = detail::SnapshotState::kUnitRamp;
+  const double len = m > 1.0 + tol ? 1.0 + tol : m >= 1.0 - tol ? m : (1.0 - tol) * std::min(m / ramp, 1.0);
+  r.raw_grad = r.grad, r.raw_grad_norm = m;
+  if (m > 0.0) r.grad *= len / m;
   return r;
 }
 
@@ -182,8 +190,11 @@ inline RefTolerance reference_tolerance(const RefResult& r, const FieldConfig& c
   // grad d = -factor * G / S with factor 1 / d (SE) or (sqrt3 / l) (1 + U) / U (Matern).
   const double U = std::sqrt(3.0) * r.d / l;
   const double factor = cfg.kernel == KernelType::SquaredExponential ? 1.0 / r.d : std::sqrt(3.0) / l * (1.0 + U) / U;
-  const double tg =
-      grad_checked ? kSafety * (r.err_G + r.truncated_G) / r.S * factor + r.grad.norm() * (dlog + td / r.d) : 0.0;
+  double tg =
+      grad_checked ? kSafety * (r.err_G + r.truncated_G) / r.S * factor + r.raw_grad_norm * (dlog + td / r.d) : 0.0;
+  // The length rule stretches errors by up to (1 - tol) / |g| (lengths lifted to 1 - tol), at most 1 / ramp.
+  const double tol = detail::SnapshotState::kUnitTol, ramp = detail::SnapshotState::kUnitRamp;
+  tg *= std::max(1.0, (1.0 - tol) / std::max(r.raw_grad_norm - tg, ramp));
   return {td, tg, grad_checked};
 }
 

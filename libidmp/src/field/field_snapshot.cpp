@@ -19,6 +19,15 @@ namespace idmp {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// SnapshotState::kUnitTol: the length of a public gradient (exact derivative while within kUnitTol of 1).
+Eigen::Vector3d near_unit(const Eigen::Vector3d& g) {
+  constexpr double kUnitTol = detail::SnapshotState::kUnitTol, kUnitRamp = detail::SnapshotState::kUnitRamp;
+  const double m = g.norm();
+  if (m >= 1.0 - kUnitTol && m <= 1.0 + kUnitTol) return g;
+  if (m > 1.0 + kUnitTol) return g * ((1.0 + kUnitTol) / m);
+  return g * ((1.0 - kUnitTol) / std::max(m, kUnitRamp));
+}
+
 // Spreads the low 10 bits of v to every third bit.
 std::uint64_t spread3(std::uint64_t v) {
   v &= 0x3ff;
@@ -174,13 +183,19 @@ double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eige
       g = gn > 0.0 ? Eigen::Vector3d(-G / gn) : Eigen::Vector3d::Zero();
     }
   }
-  // The cap max(r0, 2 T - r0) is continuous in x and equals r0 from T = kCapFromLengthScales l on.
+  // The cap: r0 from T = kCapFromLengthScales l on; nearer, (T + r0) / 2. Continuous, never below r0 and
+  // increasing in r0, so its gradient points away from the surface (the former 2 T - r0 fell with r0:
+  // just inside T the answer then fell away from the surface, its gradient pointing at it; RESULTS 77).
   const double from_m = kCapFromLengthScales * l;
-  if (cap_at_nearest && r0 > 0.0 && d > std::max(r0, 2.0 * from_m - r0)) {
-    const Eigen::Vector3d toward = -Eigen::Vector3d(acc.nearest_off[0], acc.nearest_off[1], acc.nearest_off[2]) / r0;
-    d = std::max(r0, 2.0 * from_m - r0);
-    g = r0 >= from_m ? toward : Eigen::Vector3d(-toward);
+  if (cap_at_nearest && r0 > 0.0) {
+    const double cap = r0 >= from_m ? r0 : 0.5 * (from_m + r0);
+    if (d > cap) {
+      const Eigen::Vector3d toward = -Eigen::Vector3d(acc.nearest_off[0], acc.nearest_off[1], acc.nearest_off[2]) / r0;
+      d = cap;
+      g = r0 >= from_m ? toward : Eigen::Vector3d(0.5 * toward);
+    }
   }
+  if (cap_at_nearest) g = near_unit(g);
   if (grad) *grad = g;
   if (signed_d) *signed_d = acc.side < 0.0 ? -d : d;
   if (var) {

@@ -42,10 +42,20 @@ struct SnapshotState {
   /// and near thin or sparse structures, where alphas partly cancel, by up to cm with |grad| >> 1
   /// (perf/RESULTS.md section 59). The cap is on the safe side and lowers every band's error.
   bool cap_at_nearest = true;
-  /// Fully from this many length scales T from the nearest point on; nearer, the cap is 2 T - r0
-  /// (continuous, and far above the log-GP near the surface, whose smooth gradient CHOMP and the
-  /// reactive field descend).
+  /// Fully from this many length scales T from the nearest point on; nearer, the cap is (T + r0) / 2
+  /// (continuous, increasing in r0, and above the log-GP near the surface unless that exceeds the
+  /// nearest point's distance by (T - r0) / 2, whose smooth gradient CHOMP and the reactive field descend).
   static constexpr double kCapFromLengthScales = 3.0;
+  /// A Euclidean distance's gradient has unit length almost everywhere. The log-GP revert's direction is
+  /// sound, its length is not: within a length scale of the surface the occupancy there is not exactly 1
+  /// (d = sqrt(h^2 + c), so |grad d| = h / d, from ~0 to >> 1), worst where alphas of both signs partly
+  /// cancel (perf/RESULTS.md section 77). Public answers (cap_at_nearest) keep the exact derivative while
+  /// its length is within kUnitTol of 1, else clamp the length to 1 -+ kUnitTol; below kUnitRamp the
+  /// length is (1 - kUnitTol) |g| / kUnitRamp, so that the gradient stays continuous where it passes
+  /// through 0 (ridges between surfaces, and a surface whose occupancy stays below 1, where the unsigned
+  /// field has its minimum). The mapper's uncapped Frustum Fields keep the raw gradient (their snaps
+  /// guard its length themselves).
+  static constexpr double kUnitTol = 0.2, kUnitRamp = 0.25;
   Eigen::Vector3d box_min_W = Eigen::Vector3d::Zero(), box_max_W = Eigen::Vector3d::Zero();
 };
 
