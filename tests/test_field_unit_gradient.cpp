@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <random>
 
+#include "field/field_access.hpp"
 #include "field/snapshot_state.hpp"
 #include "idmp/distance_field.hpp"
 #include "support/scenes.hpp"
@@ -125,4 +126,37 @@ TEST(FieldUnitGradient, TenKilometresFromTheOrigin) {
   const auto f = fit(P);
   const Stats s = check(*f, kWalls, o_W, kLo, kHi, 0.0, 0.15, 0.03, 4);
   expect_near_unit(s);
+}
+
+// The length rule is a continuous function of the raw log-GP gradient, with Lipschitz constant
+// (1 - kUnitTol) / kUnitRamp: near points' public gradients differ by at most that times their raw
+// ones' (from the same points fitted uncapped), wherever the cap does not bite. A hard switch (say to
+// the nearest point's direction, or normalising near 0) would break it at the ridges and the surface.
+TEST(FieldUnitGradient, LengthRuleIsContinuous) {
+  const Eigen::Matrix3Xd P = box_points(kWalls, 0.02, 0.0015, 3);
+  DistanceField pub, raw;
+  detail::FieldAccess::uncap(raw);
+  for (DistanceField* f : {&pub, &raw}) f->insert(P), f->refit();
+  const auto sp = pub.snapshot(), sr = raw.snapshot();
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double L = (1.0 - detail::SnapshotState::kUnitTol) / detail::SnapshotState::kUnitRamp;
+  int checked = 0, changed = 0;
+  double worst = 0.0;
+  for (int i = 0; i < 30000; ++i) {
+    const Eigen::Vector3d x = kLo + Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(kHi - kLo);
+    const Eigen::Vector3d y = x + 1e-4 * Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+    Eigen::Vector3d gpx, gpy, grx, gry;
+    const double dpx = sp->query_one(x, &gpx), dpy = sp->query_one(y, &gpy);
+    const double drx = sr->query_one(x, &grx), dry = sr->query_one(y, &gry);
+    if (dpx != drx || dpy != dry || drx < 1e-3 || dry < 1e-3) continue;  // the cap, or the d = 0 plateau
+    ++checked;
+    if ((gpx - grx).norm() > 1e-12) ++changed;
+    worst = std::max(worst, (gpx - gpy).norm() / std::max((grx - gry).norm(), 1e-15));
+    EXPECT_LE((gpx - gpy).norm(), L * (grx - gry).norm() + 1e-12) << "at " << x.transpose();
+  }
+  std::printf("  %d pairs, %d with the length rule applied; worst ratio %.3f (bound %.2f)\n", checked, changed, worst, L);
+  EXPECT_GT(checked, 10000);
+  EXPECT_GT(changed, 100);
 }
