@@ -9,6 +9,7 @@
 // training points and their alphas.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -30,6 +31,7 @@ struct RefResult {
   double d = 0.0;
   Eigen::Vector3d grad = Eigen::Vector3d::Zero();
   double S = 0.0;          ///< kernel sum relative to the nearest point's kernel value
+  double P = 0.0;          ///< its positive terms alone
   double truncated = 0.0;  ///< sum of |terms| beyond the snapshot's truncation radius (it may drop them)
   double truncated_G = 0.0;  ///< the same for the gradient sum
   // First-order bounds of the fast path's float rounding on S and G: each term's relative error is
@@ -98,7 +100,7 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
       dterm = p.alpha * e;  // grad [(1 + u) e^-u] = e^-u (3 / l^2) (p - x)
       beyond = rj > r.r0 + c * l / std::sqrt(3.0);
     }
-    r.S += term;
+    r.S += term, r.P += std::max(term, 0.0);
     G += dterm * (p.p_W - x);
     if (beyond) r.truncated += std::abs(term), r.truncated_G += std::abs(dterm) * rj;
     // Float (p_L - x_L): each coordinate is off by ~ulp of the leaf-frame magnitudes, so r^2 by
@@ -124,12 +126,16 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
     r.d = u * l / std::sqrt(3.0);
     if (u > 0.0) r.grad = -(std::sqrt(3.0) / l) * (1.0 + u) / u * G / r.S;  // dU/dc = (1 + U) / U
   }
-  // The cap at the nearest training point: r0 from T on, (T + r0) / 2 nearer.
-  const double T = detail::SnapshotState::kCapFromLengthScales * l, cap = r.r0 >= T ? r.r0 : 0.5 * (T + r.r0);
+  // The cap at the nearest training point: r0 from T on, (T + r0) / 2 nearer, its margin above r0 shrunk
+  // to 0 as S / P falls from kCancelSum[1] to kCancelSum[0].
+  const double* cs = detail::SnapshotState::kCancelSum;
+  const double s = std::clamp((r.S / r.P - cs[0]) / (cs[1] - cs[0]), 0.0, 1.0);
+  const double T = detail::SnapshotState::kCapFromLengthScales * l;
+  const double cap = r.r0 + s * (r.r0 >= T ? 0.0 : 0.5 * (T - r.r0));
   r.cap_gap = std::abs(r.d - cap);
   if (r.r0 > 0.0 && r.d > cap) {
     r.d = cap;
-    r.grad = (r.r0 >= T ? 1.0 : 0.5) * (x - p0) / r.r0;
+    r.grad = (r.r0 >= T ? 1.0 : 1.0 - 0.5 * s) * (x - p0) / r.r0;
   }
   // The public length rule (SnapshotState::kUnitTol), restated: the exact derivative while its length is
   // within tol of 1, else that length clamped to 1 -+ tol, and scaled linearly towards 0 below ramp.

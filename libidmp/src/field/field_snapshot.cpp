@@ -114,7 +114,7 @@ void SnapshotState::evaluate_packet(const double* x, int n, double* dist, double
     double d;
     const Eigen::Vector3d out_of_box = (box_min_W - xi).cwiseMax(xi - box_max_W).cwiseMax(0.0);
     if (index->empty() || out_of_box.norm() > kFarQuery_m) {
-      d = index->empty() ? finish(FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1}, xi, &g, &v, &sd)
+      d = index->empty() ? finish(FieldSum{kInf, kInf, 0.0, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1}, xi, &g, &v, &sd)
                          : evaluate_far(xi, &g, &v, &sd);
     } else {
       for (int a = 0; a < 3; ++a) xs[3 * m + a] = x[3 * i + a];
@@ -186,13 +186,17 @@ double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eige
   // The cap: r0 from T = kCapFromLengthScales l on; nearer, (T + r0) / 2. Continuous, never below r0 and
   // increasing in r0, so its gradient points away from the surface (the former 2 T - r0 fell with r0:
   // just inside T the answer then fell away from the surface, its gradient pointing at it; RESULTS 77).
+  // Where alphas of both signs cancel, S is an unreliable small difference and the log-GP distance may
+  // exceed r0 by cm: the cap then tightens to r0, continuously as S / P falls through kCancelSum.
   const double from_m = kCapFromLengthScales * l;
   if (cap_at_nearest && r0 > 0.0) {
-    const double cap = r0 >= from_m ? r0 : 0.5 * (from_m + r0);
-    if (d > cap) {
+    const double rho = acc.P > 0.0 ? acc.S / acc.P : 0.0;  // in (-inf, 1]
+    const double s = std::clamp((rho - kCancelSum[0]) / (kCancelSum[1] - kCancelSum[0]), 0.0, 1.0);
+    const double near = r0 >= from_m ? 0.0 : 0.5 * (from_m - r0);  // (T + r0) / 2 - r0
+    if (d > r0 + s * near) {
       const Eigen::Vector3d toward = -Eigen::Vector3d(acc.nearest_off[0], acc.nearest_off[1], acc.nearest_off[2]) / r0;
-      d = cap;
-      g = r0 >= from_m ? toward : Eigen::Vector3d(0.5 * toward);
+      d = r0 + s * near;
+      g = (r0 >= from_m ? 1.0 : 1.0 - 0.5 * s) * toward;  // its derivative along r0 (S / P held)
     }
   }
   if (cap_at_nearest) g = near_unit(g);

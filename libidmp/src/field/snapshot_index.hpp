@@ -92,7 +92,9 @@ struct KernelSetup {
 /// The log-space sum over every block within the truncation radius of x (world frame); see
 /// FieldSnapshot. anchor is r0^2 (SE) or u0 (Matern); S and G are relative to it.
 struct FieldSum {
-  double r0sq, anchor, S, G[3];
+  double r0sq, anchor, S;
+  double P;  // the positive terms of S alone: S / P is near 1 unless alphas of both signs cancel
+  double G[3];
   double side;                // sum of kernel weight x (x - x_j) . n_j, relative to the anchor (signed only)
   float nearest_off[3];       // p_nearest - x, in its leaf's frame
   std::int32_t nearest_leaf;  // -1 if none

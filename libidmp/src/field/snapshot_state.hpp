@@ -56,6 +56,11 @@ struct SnapshotState {
   /// field has its minimum). The mapper's uncapped Frustum Fields keep the raw gradient (their snaps
   /// guard its length themselves).
   static constexpr double kUnitTol = 0.2, kUnitRamp = 0.25;
+  /// Where S / P (the kernel sum over its positive terms) is below kCancelSum[1], alphas of both signs
+  /// cancel and the log-GP distance may exceed r0 by cm (7-Scenes 0:250: 45 of 121,819 near-surface
+  /// queries by more than 1 cm, all at S / P < 0.7; RESULTS 77). The cap's margin above r0 then shrinks
+  /// linearly, to 0 at kCancelSum[0] (public answers only).
+  static constexpr double kCancelSum[2] = {0.4, 0.8};
   Eigen::Vector3d box_min_W = Eigen::Vector3d::Zero(), box_max_W = Eigen::Vector3d::Zero();
 };
 
