@@ -160,3 +160,31 @@ TEST(FieldUnitGradient, LengthRuleIsContinuous) {
   EXPECT_GT(checked, 10000);
   EXPECT_GT(changed, 100);
 }
+
+// Where alphas cancel, the answer stays near the nearest map point's distance (an upper bound of the
+// surface's, up to the noise): the cap tightens to it as S / P falls (SnapshotState::kCancelSum).
+TEST(FieldUnitGradient, CancellingSumsDoNotOverestimate) {
+  const Eigen::Matrix3Xd P = box_points(kWalls, 0.02, 0.0015, 3);
+  const auto f = fit(P);
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Eigen::Matrix3Xd Q(3, 20000);
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) Q.col(i) = kLo + Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(kHi - kLo);
+  std::vector<double> d(static_cast<std::size_t>(Q.cols()));
+  f->query(Q, {d, {}, {}, {}});
+  double worst = 0.0;
+  int over_5mm = 0, near = 0;
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) {
+    const double dnn = (P.colwise() - Q.col(i)).colwise().norm().minCoeff();
+    if (dnn > 0.06) continue;
+    ++near;
+    const double e = d[static_cast<std::size_t>(i)] - dnn;
+    worst = std::max(worst, e);
+    if (e > 0.005) ++over_5mm;
+  }
+  std::printf("  %d queries within 6 cm of a point: worst d - nearest point %.2f mm, %d over 5 mm\n", near, 1e3 * worst, over_5mm);
+  EXPECT_GT(near, 3000);
+  // Base (2d52371, cap max(r0, 2 T - r0) alone): worst 9.0 mm, 47 over 5 mm; now 6.6 mm, 24.
+  EXPECT_LE(worst, 0.0075);
+  EXPECT_LE(over_5mm, 30);
+}
