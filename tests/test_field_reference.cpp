@@ -149,7 +149,7 @@ TEST(FieldReference, ReferenceGradientIsItsFiniteDifference) {
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector3d x(u(rng), u(rng), u(rng));
     const RefResult r = reference_query(pts, cfg, x);
-    if (r.d < 0.5 * cfg.length_scale_m || !(r.S > 0.0)) continue;
+    if (r.d < 0.5 * cfg.length_scale_m || !(r.S > 0.0) || r.cancel_capped) continue;
     const double h = 1e-6;
     for (int a = 0; a < 3; ++a) {
       Eigen::Vector3d e = Eigen::Vector3d::Zero();

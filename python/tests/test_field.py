@@ -68,7 +68,16 @@ def test_gradient_matches_finite_differences(rng):
         # gradient turns at the points' Voronoi faces: a difference straddling one is no derivative.
         smooth &= np.abs((dp - d0) - (d0 - dm)) / h < 1e-3
     assert smooth.sum() >= 0.8 * len(q)
-    np.testing.assert_allclose(g[smooth], fd[smooth], atol=1e-3)
+    # The exact derivative where its length is within 0.2 of 1; elsewhere its direction at the clamped
+    # length (docs/method.md; the cap just inside 3 l rises at half the rate of the nearest point's distance).
+    n = np.linalg.norm(fd, axis=1)
+    exact = smooth & (np.abs(n - 1.0) < 0.19)
+    clamped = smooth & (np.abs(n - 1.0) > 0.21)
+    assert exact.sum() >= 0.75 * len(q)
+    np.testing.assert_allclose(g[exact], fd[exact], atol=1e-3)
+    gn = np.linalg.norm(g[clamped], axis=1)
+    np.testing.assert_allclose(gn, np.where(n[clamped] > 1.0, 1.2, 0.8), atol=1e-3)
+    np.testing.assert_allclose(g[clamped] / gn[:, None], fd[clamped] / n[clamped][:, None], atol=1e-3)
 
 
 def test_optional_outputs_are_none():

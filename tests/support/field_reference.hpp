@@ -43,6 +43,7 @@ struct RefResult {
   double cap_gap = std::numeric_limits<double>::infinity();  ///< |log-GP d - the cap|: the branch is decided when large
   Eigen::Vector3d raw_grad = Eigen::Vector3d::Zero();  ///< the derivative of d, before the public length rule
   double raw_grad_norm = 0.0;
+  bool cancel_capped = false;  ///< capped where S / P tightened the cap near the surface
 };
 
 /// Float unit round-off, and the relative error of the float exp and the products of one term.
@@ -135,7 +136,8 @@ inline RefResult reference_query(const std::vector<RefPoint>& pts, const FieldCo
   r.cap_gap = std::abs(r.d - cap);
   if (r.r0 > 0.0 && r.d > cap) {
     r.d = cap;
-    r.grad = (r.r0 >= T ? 1.0 : 1.0 - 0.5 * s) * (x - p0) / r.r0;
+    if (r.r0 >= T || s >= 1.0) r.grad = (r.r0 >= T ? 1.0 : 0.5) * (x - p0) / r.r0;
+    else r.cancel_capped = true;  // the log-GP's gradient, not d's derivative
   }
   // The public length rule (SnapshotState::kUnitTol), restated: the exact derivative while its length is
   // within tol of 1, else that length clamped to 1 -+ tol, and scaled linearly towards 0 below ramp.

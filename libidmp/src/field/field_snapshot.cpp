@@ -196,7 +196,10 @@ double SnapshotState::finish(const FieldSum& acc, const Eigen::Vector3d& x, Eige
     if (d > r0 + s * near) {
       const Eigen::Vector3d toward = -Eigen::Vector3d(acc.nearest_off[0], acc.nearest_off[1], acc.nearest_off[2]) / r0;
       d = r0 + s * near;
-      g = (r0 >= from_m ? 1.0 : 1.0 - 0.5 * s) * toward;  // its derivative along r0 (S / P held)
+      // Its derivative along r0 (S / P held), except where S / P tightened it near the surface: there the
+      // log-GP's direction is kept (the nearest point's turns at its Voronoi faces; inside a thin pole
+      // it runs along the surface, tests/test_plan_signed.cpp).
+      if (r0 >= from_m || s >= 1.0) g = (r0 >= from_m ? 1.0 : 0.5) * toward;
     }
   }
   if (cap_at_nearest) g = near_unit(g);

@@ -218,11 +218,12 @@ struct Packet {
     // Terms are summed per lane in float over runs of kRun blocks, the runs in double: the error of a
     // run is that of its float terms, and the double conversions per block were a fifth of the cost.
     constexpr int kRun = 8;
-    v4d acc[6][2] = {};
-    v8f part[6] = {};
+    v4d acc[5][2] = {};
+    v8f part[5] = {};
+    v8f pos = {};  // S's positive terms, in float throughout: only their ratio to S is used
     int run = 0;
     auto flush = [&] {
-      for (int q = 0; q < 6; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
+      for (int q = 0; q < 5; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
       run = 0;
     };
     // The point's blocks listed first (mark_candidates): the sum loop then has no unpredictable branch
@@ -248,7 +249,8 @@ struct Packet {
         w = al * e;
         ws = w * (1.f + u);
       }
-      part[0] += ws, part[1] += w * dx, part[2] += w * dy, part[3] += w * dz, part[5] += max8(ws, splat8(0.f));
+      part[0] += ws, part[1] += w * dx, part[2] += w * dy, part[3] += w * dz;
+      pos += max8(ws, splat8(0.f));
       if (with_side) {
         const SnapshotIndex::BlockNormals& nb = ix.normals[static_cast<std::size_t>(b)];
         part[4] += e * -(dx * load8(nb.nx) + dy * load8(nb.ny) + dz * load8(nb.nz));
@@ -257,7 +259,8 @@ struct Packet {
     }
     flush();
     s->r0sq = r0sq, s->anchor = anchor;
-    s->S = hsum4(acc[0][0] + acc[0][1]), s->P = hsum4(acc[5][0] + acc[5][1]);
+    s->S = hsum4(acc[0][0] + acc[0][1]), s->P = 0.0;
+    for (int j = 0; j < 8; ++j) s->P += double(pos[j]);
     for (int a = 0; a < 3; ++a) s->G[a] = hsum4(acc[a + 1][0] + acc[a + 1][1]), s->nearest_off[a] = off[i][a];
     s->side = hsum4(acc[4][0] + acc[4][1]);
     s->nearest_leaf = ix.blocks[static_cast<std::size_t>(best_block[i])].leaf;
