@@ -149,13 +149,13 @@ TEST(FieldReference, ReferenceGradientIsItsFiniteDifference) {
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector3d x(u(rng), u(rng), u(rng));
     const RefResult r = reference_query(pts, cfg, x);
-    if (r.d < 0.5 * cfg.length_scale_m || !(r.S > 0.0)) continue;
+    if (r.d < 0.5 * cfg.length_scale_m || !(r.S > 0.0) || r.cancel_capped) continue;
     const double h = 1e-6;
     for (int a = 0; a < 3; ++a) {
       Eigen::Vector3d e = Eigen::Vector3d::Zero();
       e[a] = h;
       const double fd = (reference_query(pts, cfg, x + e).d - reference_query(pts, cfg, x - e).d) / (2.0 * h);
-      EXPECT_NEAR(r.grad[a], fd, 1e-5) << "at " << x.transpose();
+      EXPECT_NEAR(r.raw_grad[a], fd, 1e-5) << "at " << x.transpose();
     }
     ++n;
   }

@@ -220,6 +220,7 @@ struct Packet {
     constexpr int kRun = 8;
     v4d acc[5][2] = {};
     v8f part[5] = {};
+    v8f pos = {};  // S's positive terms, in float throughout: only their ratio to S is used
     int run = 0;
     auto flush = [&] {
       for (int q = 0; q < 5; ++q) add8(acc[q], part[q]), part[q] = splat8(0.f);
@@ -249,6 +250,7 @@ struct Packet {
         ws = w * (1.f + u);
       }
       part[0] += ws, part[1] += w * dx, part[2] += w * dy, part[3] += w * dz;
+      pos += max8(ws, splat8(0.f));
       if (with_side) {
         const SnapshotIndex::BlockNormals& nb = ix.normals[static_cast<std::size_t>(b)];
         part[4] += e * -(dx * load8(nb.nx) + dy * load8(nb.ny) + dz * load8(nb.nz));
@@ -257,7 +259,8 @@ struct Packet {
     }
     flush();
     s->r0sq = r0sq, s->anchor = anchor;
-    s->S = hsum4(acc[0][0] + acc[0][1]);
+    s->S = hsum4(acc[0][0] + acc[0][1]), s->P = 0.0;
+    for (int j = 0; j < 8; ++j) s->P += double(pos[j]);
     for (int a = 0; a < 3; ++a) s->G[a] = hsum4(acc[a + 1][0] + acc[a + 1][1]), s->nearest_off[a] = off[i][a];
     s->side = hsum4(acc[4][0] + acc[4][1]);
     s->nearest_leaf = ix.blocks[static_cast<std::size_t>(best_block[i])].leaf;
@@ -268,7 +271,7 @@ struct Packet {
 
 void accumulate_packet(const SnapshotIndex& index, const KernelSetup& k, const double* x, int n, bool with_side,
                        FieldSum* out) {
-  for (int i = 0; i < n; ++i) out[i] = FieldSum{kInf, kInf, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1};
+  for (int i = 0; i < n; ++i) out[i] = FieldSum{kInf, kInf, 0.0, 0.0, {0.0, 0.0, 0.0}, 0.0, {0.f, 0.f, 0.f}, -1};
   if (index.empty() || n <= 0) return;
   thread_local std::vector<Cand> cand;  // reused: no allocation per packet
   cand.clear();
