@@ -169,8 +169,12 @@ void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& che
       if (!period_clear(wps, t, checker)) {
         reason_ = "chomp: the next period's motion is not clear on this map; holding";
         hold();
+        // CHOMP may not get the period clear from this trajectory (a local minimum at the start): after a
+        // few held periods it plans afresh from where the arm stands, with its guesses and fall-backs.
+        if (++held_periods_ >= kHeldPeriodsBeforeReplan) chomp_.reset(), held_periods_ = 0;
         break;
       }
+      held_periods_ = 0;
       execute(wps, t);
       // The executed part is behind us: move CHOMP's start to the new current state.
       const double dt = t.size() > 1 ? t[1] : 1.0;
