@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <utility>
 
 #include "idmp/mapper.hpp"
 #include "idmp/sim/simulator.hpp"
@@ -78,16 +79,19 @@ TEST(MapperNoReturnFar, MovingCameraKeepsWhatDropsOutBeyondTheShortRange) {
   EXPECT_LT(cleared, kept / 10);
 }
 
-TEST(MapperNoReturnFar, FixedCameraKeepsAFarStaticWallUnderDropout) {
-  // A wall 3.5 m out and a table at 1.5 m, 5% random dropout and Kinect-like noise (9 mm at 3.5 m).
+namespace {
+// A static wall `wall_y_m` out (half extents 'half_m') and a table at 1.5 m, seen by a fixed camera with
+// Kinect-like noise and the given dropout: {removed, inserted} over the run.
+std::pair<std::size_t, std::size_t> static_wall_run(double wall_y_m, const Eigen::Vector3d& half_m, double eye_z_m,
+                                                    double dropout, std::uint64_t seed) {
   sim::Scenario sc;
   sc.frames = kFrames;
-  sc.objects = {{"wall", sim::BoxShape{{1.5, 0.02, 1.0}}, sim::Motion::fixed(at({0.0, 3.5, 1.0}))},
+  sc.objects = {{"wall", sim::BoxShape{half_m}, sim::Motion::fixed(at({0.0, wall_y_m, half_m.z()}))},
                 {"table", sim::BoxShape{{0.5, 0.35, 0.02}}, sim::Motion::fixed(at({0.0, 1.5, 0.75}))}};
-  auto cam = camera({0.0, 0.0, 1.3}, {0.0, 3.0, 0.9}, 0.0, 7);
+  auto cam = camera({0.0, 0.0, eye_z_m}, {0.0, 3.0, eye_z_m - 0.2}, 0.0, seed);
   cam.noise_sigma_m = 0.001;
   cam.noise_sigma_per_m2 = 0.0015;
-  cam.dropout_prob = 0.05;
+  cam.dropout_prob = dropout;
   sc.cameras.push_back(cam);
   sim::Simulator s(sc);
   Mapper m;
@@ -96,29 +100,22 @@ TEST(MapperNoReturnFar, FixedCameraKeepsAFarStaticWallUnderDropout) {
     const UpdateStats st = m.update(s.render_all(f));
     removed += st.removed, inserted += st.inserted;
   }
+  return {removed, inserted};
+}
+}  // namespace
+
+TEST(MapperNoReturnFar, FixedCameraKeepsAFarStaticWallUnderDropout) {
+  // A wall 3.5 m out, 5% random dropout and Kinect-like noise (9 mm at 3.5 m).
+  const auto [removed, inserted] = static_wall_run(3.5, {1.5, 0.02, 1.0}, 1.3, 0.05, 7);
   std::printf("far wall, 5%% dropout: %zu removed of %zu inserted\n", removed, inserted);
   EXPECT_GT(inserted, 2000u);
   EXPECT_LE(static_cast<double>(removed), 0.005 * static_cast<double>(inserted));
 }
 
 TEST(MapperNoReturnFar, FixedCameraKeepsAWallAtTheEdgeOfRange) {
-  // A wall 3.96 m out against a 4 m range: depth noise (2.5 cm there) pushes about half of its readings
+  // A wall 3.98 m out against a 4 m range: depth noise (2.5 cm there) pushes about half of its readings
   // past the range, which read as no return; that is the sensor's range, not open space.
-  sim::Scenario sc;
-  sc.frames = kFrames;
-  sc.objects = {{"wall", sim::BoxShape{{2.0, 0.02, 1.5}}, sim::Motion::fixed(at({0.0, 3.98, 1.2}))},
-                {"table", sim::BoxShape{{0.5, 0.35, 0.02}}, sim::Motion::fixed(at({0.0, 1.5, 0.75}))}};
-  auto cam = camera({0.0, 0.0, 1.2}, {0.0, 3.0, 1.1}, 0.0, 9);
-  cam.noise_sigma_m = 0.001;
-  cam.noise_sigma_per_m2 = 0.0015;
-  sc.cameras.push_back(cam);
-  sim::Simulator s(sc);
-  Mapper m;
-  std::size_t removed = 0, inserted = 0;
-  for (int f = 0; f < kFrames; ++f) {
-    const UpdateStats st = m.update(s.render_all(f));
-    removed += st.removed, inserted += st.inserted;
-  }
+  const auto [removed, inserted] = static_wall_run(3.98, {2.0, 0.02, 1.2}, 1.2, 0.0, 9);
   std::printf("wall at the range's edge: %zu removed of %zu inserted\n", removed, inserted);
   EXPECT_GT(inserted, 1000u);
   EXPECT_LE(static_cast<double>(removed), 0.005 * static_cast<double>(inserted));
