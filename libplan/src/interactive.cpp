@@ -159,8 +159,8 @@ void InteractivePlanner::step(const std::shared_ptr<const CollisionChecker>& che
         chomp_->set_fallback_ompl(req_.ompl);
         executed_.iterations += chomp_->plan(*field_, q_, req_.goal_rad).iterations;
       } else {
-        // Only this period's motion is executed, so only it is checked (below): the whole interpolated
-        // trajectory's check took 77% of an update near the person's arm (perf/RESULTS.md section 79).
+        // Only this period's motion is executed, so only it is checked (below), not the whole interpolated
+        // trajectory on every update (whose result the loop never used).
         executed_.iterations += chomp_->replan(*field_, req_.interactive.chomp_iterations_per_update, ReplanCheck::WaypointsOnly).iterations;
         ++executed_.replans;
       }
