@@ -23,11 +23,7 @@ def signed_object_sdf(o, P, t=0.0):
 
 
 def sdf(sc, P, t=0.0, only=None):
-    P = np.asarray(P, float).reshape(-1, 3)
-    D = np.full(len(P), np.inf)
-    for o in sc["objects"]:
-        if only is None or only(o): D = np.minimum(D, signed_object_sdf(o, P, t))
-    return D
+    return scene.sdf(sc, P, t, only, object_fn=signed_object_sdf)
 
 
 def load_map(f):

@@ -88,12 +88,14 @@ def object_sdf(o, P, t=0.0):
     raise ValueError("unsupported object type " + ty)
 
 
-def sdf(sc, P, t=0.0, only=None):
-    """Signed distance to the union; `only` = predicate on the object dict (e.g. static objects only)."""
+def sdf(sc, P, t=0.0, only=None, object_fn=None):
+    """Signed distance to the union; `only` = predicate on the object dict (e.g. static objects only);
+    `object_fn` replaces object_sdf (normal17's normals_check signs the planes)."""
     P = np.asarray(P, float).reshape(-1, 3)
     D = np.full(len(P), np.inf)
+    f = object_fn or object_sdf
     for o in sc["objects"]:
-        if only is None or only(o): D = np.minimum(D, object_sdf(o, P, t))
+        if only is None or only(o): D = np.minimum(D, f(o, P, t))
     return D
 
 
