@@ -280,6 +280,7 @@ class Mapper {
   std::vector<std::uint8_t> observations_;  // per PointId: fusions so far (capped)
   std::vector<std::uint8_t> clear_votes_;   // per PointId: consecutive updates with removal evidence
   std::vector<std::uint8_t> since_surface_;  // per PointId: updates since it was last on or near a surface
+  std::vector<std::uint8_t> since_sample_;   // per PointId: updates since a sample last matched it
   std::vector<detail::FrameHealth> health_;  // per camera index
   std::unique_ptr<detail::EmbreeLeafCuller> embree_;
   std::unique_ptr<detail::SurfaceIndex> index_;  // the point of each observed surface voxel

@@ -66,6 +66,22 @@ constexpr int kFixedUpdates = 8;
 //   no_return_clear_frames updates in a row.
 constexpr double kAlongNormalCos = 0.5;
 
+// A fixed camera's depth noise reaches the voxels beside a surface along its normal now and then (at
+// 2 cm and 1.5-2.5 m, a 2.5-3 sigma reading every few dozen updates per voxel), and each such voxel got
+// a point that nothing removed: the camera's readings lie within its noise of the point (supported) or
+// just in front of it (occluded). Over a static scene the map grew with the frame count and filled with
+// points off the surface (RESULTS sections 16, 34, 81). A point off a current surface by more than
+// eta_fuse_m and at most the camera's noise band plus a voxel, with a reading of that surface around
+// its own pixel, that no sample has matched (in its voxel, or as the stand-in along a far sample's ray)
+// for more than kTailUpdates updates is such a tail and is deleted: the surface beside it keeps its
+// own, sampled points, so the field moves by less than the band plus a voxel. Where 3 sigma of noise
+// stays within a voxel a real surface voxel in view is sampled every update or two (the pixel lattice's
+// phase). Farther, noise scatters one surface over several voxels along the ray, each sampled only now
+// and then: kFarTailUpdates there (with 8, a floor at 3 m lost 3% of its points to churn in 30
+// updates). The price: a fixed camera also forgets a surface hidden that close behind a parallel one (a
+// wall 3 cm behind a board placed in front of it, at 2 cm), which the board's points then stand for.
+constexpr int kTailUpdates = 8, kFarTailUpdates = 32;
+
 
 // A moving camera that sees a point's space through, with a current surface within this many pose
 // reaches (removal_pose_tolerance_m + z * removal_pose_tolerance_rad) of the point, may be seeing a static
@@ -160,6 +176,7 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
     // saw its space empty (readings behind it, or no return at all) with no camera seeing it there.
     const bool through_before = ClearVotes::through_before(votes);
     bool moved_off = false, near_empty = false, near_seen = false;  // the two fixed-camera rules above
+    bool tail = false;  // a fixed camera's noise tail of the surface in front of or behind it (above)
     bool through = false, held = false, immediate = false, no_return = false;
     int extra = cfg.no_return_moving_frames;  // the fewest more no-return updates a camera with evidence needs
     for (std::size_t c = 0; c < frames.size(); ++c) {
@@ -167,7 +184,15 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       const double z = (p - f.T_W_C.translation()).norm();
       const double sigma3 = 3.0 * cfg.depth_noise_m_per_m2 * z * z;
       const bool fixed = fixed_since[c][std::max<int>(since_before, kFixedUpdates)] != 0;
-      if (!(d[i] > std::max(cfg.eta_dyn_m, sigma3))) {  // within this camera's noise of a surface
+      const double band = std::max(cfg.eta_dyn_m, sigma3);
+      const int unsampled = sigma3 <= cfg.field.resolution_m ? kTailUpdates : kFarTailUpdates;
+      if (fixed && !tail && pc.since_sample[ids[i]] > unsampled &&
+          d[i] > cfg.eta_fuse_m && d[i] <= band + cfg.field.resolution_m) {
+        detail::RemovalParams rp_tail = rp_fixed;  // a reading of the surface beside it supports it
+        rp_tail.visibility_margin_m = band + cfg.field.resolution_m;
+        tail = removal_evidence(f, p, rp_tail, false).kind == Evidence::Supported;
+      }
+      if (!(d[i] > band)) {  // within this camera's noise of a surface
         since = 0;
         if (fixed && d[i] > cfg.eta_fuse_m) {
           const Evidence k = removal_evidence(f, p, rp_fixed, no_return_ok[c] != 0).kind;
@@ -254,6 +279,8 @@ std::vector<Action> decide_actions(const MapperConfig& cfg, std::span<const Dept
       act[i] = d[i] <= cfg.removal_immediate_gap_m ? Action::Snap : (through ? Action::Remove : Action::Keep);
     else if (near_empty && !near_seen)
       act[i] = Action::Snap;  // a fixed camera sees it trail a surface within the noise band (above)
+    else if (tail && !no_return)
+      act[i] = Action::Remove;  // a fixed camera's noise tail (above)
   });
   return act;
 }
@@ -318,6 +345,7 @@ std::size_t fuse_samples(const MapperConfig& cfg, const FramePoints& samples,
   pulls.reserve(matches.size());
   for (std::size_t j = 0; j < matches.size(); ++j) {
     const SampleMatch& m = matches[j];
+    if (m.id != SurfaceIndex::kNone) map.pc.since_sample[m.id] = 0;  // it stands for a sample: no noise tail
     // A far-range sample represented by a point of another voxel (the noise match along the ray) does
     // not pull it: pulls across voxels moved 1.6% of the observed surface voxels' points out of them on
     // 7-Scenes (perf/RESULTS.md section 30). That voxel's own samples average the noise.
@@ -379,6 +407,7 @@ std::size_t insert_novel(const FramePoints& samples, const std::vector<char>& fr
     map.pc.observations[id] = 0;
     map.pc.clear_votes[id] = 0;
     map.pc.since_surface[id] = 0;
+    map.pc.since_sample[id] = 0;
     map.index.claim(id, I.col(static_cast<Eigen::Index>(i)), N.col(static_cast<Eigen::Index>(i)), normal_of);
   }
   return new_ids.size();
@@ -391,6 +420,7 @@ void grow_per_point(PointCounters pc, PointId id) {
   if (pc.clear_votes.size() < pc.observations.size()) pc.clear_votes.resize(pc.observations.size(), 0);
   if (pc.since_surface.size() < pc.observations.size())
     pc.since_surface.resize(pc.observations.size(), kSinceSurfaceUnknown);
+  if (pc.since_sample.size() < pc.observations.size()) pc.since_sample.resize(pc.observations.size(), 0);
 }
 
 RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> frames,
@@ -400,6 +430,7 @@ RuleCounts apply_map_rules(const MapperConfig& cfg, std::span<const DepthFrame> 
   for (PointId id : view.ids) grow_per_point(map.pc, id);
   // Every point ages by one update; decide_actions resets the ones on or near a current surface.
   for (std::uint8_t& s : map.pc.since_surface) s = static_cast<std::uint8_t>(s + (s < kSinceSurfaceUnknown));
+  for (std::uint8_t& s : map.pc.since_sample) s = static_cast<std::uint8_t>(s + (s < 255));
   map.poses.record(frames);
   const std::vector<Action> act = decide_actions(cfg, frames, robot_W, no_return_ok, view, map.pc, map.poses, FieldAccess::store(map.field));
   RuleCounts counts = fuse_and_remove(cfg, view, act, map);

@@ -24,6 +24,7 @@ struct PointCounters {
   std::vector<std::uint8_t>& observations;  ///< fusions so far (capped)
   std::vector<std::uint8_t>& clear_votes;   ///< consecutive updates with no-return evidence
   std::vector<std::uint8_t>& since_surface; ///< updates since the point was last on or near a current surface
+  std::vector<std::uint8_t>& since_sample;  ///< updates since a sample last matched the point (saturating)
 };
 
 /// since_surface of a point whose history is unknown (restored from a map file), and the saturation.

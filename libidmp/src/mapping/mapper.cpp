@@ -170,7 +170,7 @@ Mapper::Mapper(const MapperConfig& cfg)
       scratch_(std::make_unique<detail::UpdateScratch>()),
       poses_(std::make_unique<detail::PoseLog>()) {}
 
-void Mapper::grow_per_point(PointId id) { detail::grow_per_point({observations_, clear_votes_, since_surface_}, id); }
+void Mapper::grow_per_point(PointId id) { detail::grow_per_point({observations_, clear_votes_, since_surface_, since_sample_}, id); }
 Mapper::~Mapper() = default;
 
 Eigen::Matrix3Xd Mapper::training_points() const {
@@ -208,6 +208,7 @@ void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W)
     observations_[ids[i]] = 0;
     clear_votes_[ids[i]] = 0;
     since_surface_[ids[i]] = detail::kSinceSurfaceUnknown;
+    since_sample_[ids[i]] = 0;
     index_->claim(ids[i], points_W.col(static_cast<Eigen::Index>(i)), normals_W.col(static_cast<Eigen::Index>(i)),
                   normal_of);
   }
@@ -248,7 +249,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
-                                                {field_, *index_, {observations_, clear_votes_, since_surface_}, *poses_}, ff);
+                                                {field_, *index_, {observations_, clear_votes_, since_surface_, since_sample_}, *poses_}, ff);
   st.fused = counts.fused, st.removed = counts.removed, st.inserted = counts.inserted;
   // The rules were the last readers of the samples and the view's positions: their blocks go before the
   // refit allocates its own (~3 MB at 2 cm off the update's peak, RESULTS section 44). Both are allocated
