@@ -87,24 +87,62 @@ bool ClearanceMotionValidator::checkMotion(const ob::State* s1, const ob::State*
 bool ClearanceMotionValidator::checkMotion(const ob::State* s1, const ob::State* s2,
                                            std::pair<ob::State*, double>& last_valid) const {
   const RobotModel& robot = checker_->robot();
+  const std::shared_ptr<const FieldSnapshot> field = checker_->field();  // one snapshot for the whole motion
+  const CollisionChecker* exact = checker_->collision_checker();
   const Eigen::VectorXd q1 = to_eigen(s1, robot.dof()), dq = to_eigen(s2, robot.dof()) - q1;
   const double rate_m = robot.sphere_speed_bound_m_per_rad().dot(dq.cwiseAbs());  // max centre travel, t: 0 -> 1
-  // A valid state has clearance c > margin. Stepping by max(c - margin, floor) keeps every sphere at
-  // least min(margin, c - floor) > margin - floor > 0 clear in between, and the floor stops the steps
-  // from shrinking to nothing next to a surface the state is only just clear of.
+  // Sphere s was queried at t_s with clearance c > margin: it stays >= margin clear for c - margin of
+  // travel while its clearance is 1-Lipschitz, i.e. while its centre stays outside the sign band
+  // (SphereBatch::certified_m). Stepping every sphere by the smallest c - margin alone jumped over 13 mm
+  // where a sphere's sign had flipped inside the band (workcell cell 36: accepted, then refused by the
+  // final path check at -0.134 m; perf/RESULTS.md section 82). The floor samples spheres in the band and
+  // stops the steps from shrinking to nothing next to a surface a state is only just clear of.
   const double margin = checker_->safety_margin_m();
   const double floor_m = std::min(min_step_m_, 0.5 * margin);
+  const std::vector<int>& checked = robot.checked_spheres();
+  const std::size_t C = checked.size();
+  std::vector<double> reach_m(C, -std::numeric_limits<double>::infinity()), at_t(C, 0.0);
+  std::vector<std::size_t> due;
+  std::vector<double> radius_m, distance_m;
+  Eigen::Matrix3Xd centers(3, robot.num_spheres()), pts;
   double t = 0, t_valid = 0;
   bool ok = true;
-  while (true) {
-    double c = 0;
-    if (!checker_->valid(q1 + t * dq, c)) {
-      ok = false;
-      break;
+  while (ok) {
+    const Eigen::VectorXd q = q1 + t * dq;
+    const Kinematics k = robot.forward(q);
+    robot.sphere_centers(k, centers);
+    due.clear();
+    for (std::size_t c = 0; c < C; ++c)
+      if (rate_m * (t - at_t[c]) >= reach_m[c] - 1e-12) due.push_back(c);
+    pts.resize(3, static_cast<Eigen::Index>(due.size()));
+    radius_m.resize(due.size());
+    distance_m.resize(due.size());
+    for (std::size_t i = 0; i < due.size(); ++i) {
+      const int s = checked[due[i]];
+      pts.col(static_cast<Eigen::Index>(i)) = centers.col(s);
+      radius_m[i] = robot.spheres()[static_cast<std::size_t>(s)].radius_m;
     }
+    if (!due.empty()) query_clearance_field(*field, pts, radius_m, distance_m, {});
+    for (std::size_t i = 0; i < due.size() && ok; ++i) {
+      const double c = distance_m[i] - radius_m[i];
+      ok = c > margin;
+      reach_m[due[i]] = std::min(c - margin, distance_m[i] - sign_band_m(radius_m[i]));
+      at_t[due[i]] = t;
+    }
+    double step_m = std::numeric_limits<double>::infinity();
+    if (ok && !robot.within_limits(q)) ok = false;
+    if (ok && exact) {
+      if (exact->self_collision(k)) ok = false;
+      else if (!exact->obstacles().empty()) {
+        step_m = exact->static_clearance(centers);  // exact: 1-Lipschitz
+        ok = step_m > 0;
+      }
+    }
+    if (!ok) break;
     t_valid = t;
     if (t >= 1.0) break;
-    t = rate_m > 0 ? std::min(1.0, t + std::max(c - margin, floor_m) / rate_m) : 1.0;
+    for (std::size_t c = 0; c < C; ++c) step_m = std::min(step_m, reach_m[c] - rate_m * (t - at_t[c]));
+    t = rate_m > 0 ? std::min(1.0, t + std::max(step_m, floor_m) / rate_m) : 1.0;
   }
   if (ok) {
     ++valid_;

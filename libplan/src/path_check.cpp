@@ -12,6 +12,8 @@ PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const 
   // Between two states at most `coarse` of sphere travel apart (RobotModel::sphere_speed_bound), every
   // point is within coarse/2 of travel from one of them. A 1-Lipschitz clearance above coarse/2 at both
   // ends therefore certifies the segment; capsule gaps change at most twice as fast (both links move).
+  // The field clearance is 1-Lipschitz only outside the sign band (SphereBatch::certified_m): the
+  // certificates below use certified_m, so the band is always checked at step_m.
   const double coarse = 5 * step_m;
   const std::vector<Eigen::VectorXd> cs = densify(robot, waypoints, coarse);
   const int S = robot.num_spheres();
@@ -30,7 +32,7 @@ PathCheck check_path(const RobotModel& robot, const FieldSnapshot& field, const 
                               : std::numeric_limits<double>::infinity();
       out.self_collision = out.self_collision || !(self > 0);
       if (!(stat > 0) && !out.static_collision) out.static_collision = true, out.static_obstacle = which;
-      if (field_c) field_c->push_back(c), self_c->push_back(self), static_c->push_back(stat);
+      if (field_c) field_c->push_back(b.min_certified(k)), self_c->push_back(self), static_c->push_back(stat);
     }
   };
   SphereBatch b;

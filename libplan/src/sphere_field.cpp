@@ -27,6 +27,18 @@ double SphereBatch::min_clearance(int k, int* sphere) const {
   return m;
 }
 
+double SphereBatch::min_certified(int k) const {
+  double m = std::numeric_limits<double>::infinity();
+  for (int s = 0; s < num_spheres; ++s) m = std::min(m, certified_m[static_cast<std::size_t>(k * num_spheres + s)]);
+  return m;
+}
+
+namespace {
+constexpr double kSignBand_m = 0.06, kHiddenSide_m = 0.045, kConfirmFromSurface_m = 0.02;
+}  // namespace
+
+double sign_band_m(double radius_m) { return std::max(kSignBand_m, radius_m + kHiddenSide_m); }
+
 void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_W, std::span<double> distance_m,
                            std::span<double> gradient_W) {
   query_clearance_field(field, centers_W, {}, distance_m, gradient_W);
@@ -54,7 +66,6 @@ void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_
   // only the nearest one or two points carry the sign, and per-pixel depth noise of the order of the pixel
   // spacing tilts single normals until some point into the surface: spheres 2-6 cm above a noisy table read
   // -0.1 m, and `idmp plan` refused starts 3-5 cm clear as "in collision" (perf/RESULTS.md section 73).
-  constexpr double kSignBand_m = 0.06, kHiddenSide_m = 0.045, kConfirmFromSurface_m = 0.02;
   if (!radius_m.empty() && radius_m.size() != distance_m.size())
     throw InvalidInput("query_clearance_field: radius_m must be empty or hold one radius per centre");
   const std::size_t n = distance_m.size();
@@ -64,7 +75,7 @@ void query_clearance_field(const FieldSnapshot& field, const PointsRef& centers_
   std::vector<std::size_t> inside, confirm;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = radius_m.empty() ? 0.0 : radius_m[i];
-    if (!(sd[i] < 0) || distance_m[i] > std::max(kSignBand_m, r + kHiddenSide_m)) continue;
+    if (!(sd[i] < 0) || distance_m[i] > sign_band_m(r)) continue;
     const double gn = std::sqrt(g[3 * i] * g[3 * i] + g[3 * i + 1] * g[3 * i + 1] + g[3 * i + 2] * g[3 * i + 2]);
     // Near the surface (or without a direction to it) the sign is the local one already.
     (distance_m[i] > kConfirmFromSurface_m && gn > 0.5 ? confirm : inside).push_back(i);
@@ -114,11 +125,13 @@ void evaluate_spheres(const RobotModel& robot, const FieldSnapshot& field, const
   out.distance_m.assign(n, kInf);
   out.gradient_W.assign(with_gradient ? 3 * n : 0, 0.0);
   out.clearance_m.assign(n, kInf);
+  out.certified_m.assign(n, kInf);
   for (int k = 0; k < K; ++k)
     for (std::size_t c = 0; c < C; ++c) {
       const std::size_t i = static_cast<std::size_t>(k * S + checked[c]), j = k * C + c;
       out.distance_m[i] = d[j];
-      out.clearance_m[i] = d[j] - robot.spheres()[static_cast<std::size_t>(checked[c])].radius_m;
+      out.clearance_m[i] = d[j] - r[j];
+      out.certified_m[i] = d[j] < 0 ? out.clearance_m[i] : std::min(out.clearance_m[i], d[j] - sign_band_m(r[j]));
       if (with_gradient)
         for (int a = 0; a < 3; ++a) out.gradient_W[3 * i + static_cast<std::size_t>(a)] = g[3 * j + static_cast<std::size_t>(a)];
     }

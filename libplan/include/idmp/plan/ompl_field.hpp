@@ -44,6 +44,8 @@ class FieldValidityChecker : public ompl::base::StateValidityChecker {
   std::shared_ptr<const FieldSnapshot> field() const { return field_.load(); }
   double safety_margin_m() const { return margin_m_; }
   const RobotModel& robot() const { return robot_; }
+  /// The exact checker for self-collision and static obstacles (may be null).
+  const CollisionChecker* collision_checker() const { return checker_.get(); }
 
  private:
   RobotModel robot_;
@@ -55,10 +57,14 @@ class FieldValidityChecker : public ompl::base::StateValidityChecker {
 /// Checks a straight joint-space motion by stepping with the clearance: at a state with clearance c,
 /// no sphere can touch an obstacle before its centre moved c, and a joint step dq moves any centre by at
 /// most sum_j R_j |dq_j| (R = RobotModel::sphere_speed_bound_m_per_rad, the chain length from joint j's
-/// axis to the farthest sphere). The next state is max(c - margin, floor) of sphere travel further,
-/// floor = min(min_step_m, margin / 2): in between every sphere keeps > margin - floor >= margin / 2 of
-/// field clearance, and the step never shrinks to nothing near a state that is only just valid. Every
-/// visited state must be valid (field clearance > margin, self-collision, static obstacles).
+/// axis to the farthest sphere). The signed field clearance is 1-Lipschitz only outside the sign band
+/// (sign_band_m; inside it the sign can flip and the value jump by twice the distance), so each sphere
+/// is certified for min(c - margin, SphereBatch::certified_m) of travel from the state where it was last
+/// queried, and a state queries only the spheres whose certificate has run out. The next state is the
+/// earliest expiry (and the static obstacles' clearance), at least floor = min(min_step_m, margin / 2)
+/// further: spheres in the band are sampled every floor of travel, as densely as the final path check.
+/// Every visited state must be valid (queried spheres' field clearance > margin, joint limits,
+/// self-collision, static obstacles).
 ///
 /// Thread safety: as the validity checker it uses (concurrent calls are safe).
 class ClearanceMotionValidator : public ompl::base::MotionValidator {

@@ -21,12 +21,24 @@ struct SphereBatch {
   std::vector<double> distance_m;      ///< field distance at each centre
   std::vector<double> gradient_W;      ///< 3 K S, empty unless asked for
   std::vector<double> clearance_m;     ///< distance - radius
+  /// A clearance that a motion may step by: min(clearance, distance - sign_band_m(radius)) for a centre
+  /// outside an obstacle, the clearance itself inside one. The signed clearance is not 1-Lipschitz: inside
+  /// the sign band its sign can flip (noisy normals, the edges of one-sided parts, the band's own edge) and
+  /// the value jumps from +distance to -distance. A centre that moves by less than certified_m stays
+  /// outside the band, where the clearance is distance - radius and changes by at most the travel.
+  std::vector<double> certified_m;
   int num_configs = 0, num_spheres = 0;
 
   double min_clearance() const;
   /// Minimum clearance of configuration k; `sphere` (optional) receives the sphere attaining it.
   double min_clearance(int k, int* sphere = nullptr) const;
+  /// Minimum certified_m of configuration k.
+  double min_certified(int k) const;
 };
+
+/// The distance from the map within which query_clearance_field trusts the field's sign for a sphere of
+/// this radius (0: a point): max(6 cm, radius + 4.5 cm).
+double sign_band_m(double radius_m);
 
 /// The one place where planners query the field: SIGNED distance (QueryOutputs::signed_distance;
 /// negative inside an obstacle) and its gradient (pointing out of the obstacle where negative) at the
