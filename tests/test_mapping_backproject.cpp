@@ -19,6 +19,26 @@ bool bit_equal(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
   return a.cols() == b.cols() && std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
 }
 
+// The fits made on demand (the mapper's way, FramePoints::normal) against the reference, which fits every
+// voxel's neighbourhood: every column's normal equal bit for bit. Returns how many columns the fit changed
+// from the mean pixel normal (the lazy samples hold until asked).
+std::size_t expect_lazy_same(std::span<const DepthFrame> frames, const detail::BackprojectParams& bp,
+                             const detail::FramePoints& want) {
+  detail::NormalHood hood;
+  const detail::FramePoints lazy = detail::backproject_downsample(frames, bp, &hood);
+  EXPECT_EQ(lazy.hood, &hood);
+  EXPECT_TRUE(bit_equal(lazy.points_W, want.points_W));
+  EXPECT_EQ(hood.size(), static_cast<std::size_t>(want.points_W.cols()));
+  std::size_t changed = 0, wrong = 0;
+  for (Eigen::Index j = 0; j < lazy.points_W.cols(); ++j) {
+    const Eigen::Vector3d n = lazy.normal(j);
+    wrong += std::memcmp(n.data(), want.normals_W.col(j).data(), sizeof(double) * 3) != 0;
+    changed += n != lazy.normals_W.col(j);
+  }
+  EXPECT_EQ(wrong, 0u);
+  return changed;
+}
+
 void expect_same(std::span<const DepthFrame> frames, const detail::BackprojectParams& bp) {
   const detail::FramePoints want = test::reference_backproject(frames, bp);
   const detail::FramePoints got = detail::backproject_downsample(frames, bp);
@@ -26,6 +46,7 @@ void expect_same(std::span<const DepthFrame> frames, const detail::BackprojectPa
   ASSERT_EQ(got.points_W.cols(), want.points_W.cols());
   EXPECT_TRUE(bit_equal(got.points_W, want.points_W));
   EXPECT_TRUE(bit_equal(got.normals_W, want.normals_W));
+  expect_lazy_same(frames, bp, want);
 }
 
 std::vector<DepthFrame> two_cameras() {
@@ -89,4 +110,15 @@ TEST(MappingBackproject, ResultDoesNotDependOnTheThreadCount) {
   }
   EXPECT_TRUE(bit_equal(one.points_W, two.points_W));
   EXPECT_TRUE(bit_equal(one.normals_W, two.normals_W));
+}
+
+TEST(MappingBackproject, LazyNeighbourhoodFitsEqualFittingEveryVoxel) {
+  // The mapper fits a sample's neighbourhood only when it needs the normal; the fit must be the one the
+  // reference makes for every voxel (and not the mean pixel normal the sample holds until then).
+  for (double voxel : {0.02, 0.05}) {
+    const std::vector<DepthFrame> f = two_cameras();
+    const detail::BackprojectParams bp{voxel, 1, 0.02, 0.0015};
+    const detail::FramePoints want = test::reference_backproject(f, bp);
+    EXPECT_GT(expect_lazy_same(f, bp, want), static_cast<std::size_t>(want.points_W.cols() / 10));
+  }
 }

@@ -98,8 +98,11 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
 }
 }  // namespace
 
-FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& bp) {
-  if (frames.empty()) return {};
+FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& bp, NormalHood* lazy) {
+  if (frames.empty()) {
+    if (lazy) lazy->shapes.clear(), lazy->codes.clear();
+    return {};
+  }
   VoxelKeyFrame kf{(frames[0].T_W_C.translation() / bp.voxel_m).array().floor().matrix() * bp.voxel_m, 1.0 / bp.voxel_m};
   // Every point lies within depth_max of its camera: the key range must cover that around camera 0.
   const double reach_m = (kAxisHalf - 1) * bp.voxel_m;
@@ -163,7 +166,8 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // opposite ways.
   FramePoints out;
   merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.merge, out.points_W,
-               out.normals_W, VoxelKeyFrame::kAxisBits);
+               out.normals_W, VoxelKeyFrame::kAxisBits, lazy);
+  out.hood = lazy;
   return out;
 }
 

@@ -6,6 +6,7 @@
 
 #include "idmp/camera.hpp"
 #include "idmp/mapper.hpp"
+#include "voxel_normal.hpp"
 
 namespace idmp::detail {
 
@@ -43,6 +44,17 @@ inline bool on_robot(const BackprojectParams& bp, const Eigen::Vector3d& p_W) {
 struct FramePoints {
   Eigen::Matrix3Xd points_W;   ///< one centroid per voxel and surface orientation
   Eigen::Matrix3Xd normals_W;  ///< unit, towards the camera(s) that saw it; zero where unknown
+  /// Set when the neighbourhood fits were left to be made on demand (backproject_downsample's `lazy`):
+  /// then normals_W holds the mean pixel normals of the first hood->size() columns, and normal(j) the fit.
+  const NormalHood* hood = nullptr;
+  Eigen::Vector3d normal(Eigen::Index j) const {
+    return hood ? hood_normal(*hood, normals_W, static_cast<std::size_t>(j)) : Eigen::Vector3d(normals_W.col(j));
+  }
+  /// Whether normal(j) costs a fit (a lattice column with a normal), and the direction that column faces.
+  bool lazy(Eigen::Index j) const {
+    return hood && static_cast<std::size_t>(j) < hood->size() && normals_W.col(j).squaredNorm() > 0.0;
+  }
+  Eigen::Vector3d facing(Eigen::Index j) const { return hood->shapes[static_cast<std::size_t>(j)].facing(); }
 };
 
 /// Back-projects valid readings (depth_min < z < depth_max, finite) of every frame into the world frame.
@@ -54,7 +66,10 @@ struct FramePoints {
 /// cameras) stay apart. Ordered by voxel key for determinism. Keys are relative to camera 0, so
 /// coordinates far from the origin lose nothing; throws InvalidInput when the cameras of one update
 /// lie farther apart than the key range (2^19 voxels).
-FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& params);
+/// lazy: the normals are left the mean pixel normals, with what their neighbourhood fits need in *lazy
+/// (kept by the caller from update to update) and FramePoints::hood pointing to it.
+FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& params,
+                                   NormalHood* lazy = nullptr);
 
 /// Every valid reading, no edge rejection: the plain voxel union (for exact references in perf/).
 Eigen::Matrix3Xd backproject_downsample(std::span<const DepthFrame> frames, double voxel_m, int pixel_stride);

@@ -13,12 +13,27 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
   const Eigen::Index n = samples.points_W.cols();
   std::vector<char> novel(static_cast<std::size_t>(n), 1);
   if (matches) matches->assign(static_cast<std::size_t>(n), SampleMatch{});
-  auto normal_of = [&](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
   const double rt2 = p.tangent_radius_m * p.tangent_radius_m;
   tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index j) {
     const Eigen::Vector3d c = samples.points_W.col(j), nrm = samples.normals_W.col(j);
     const auto u = static_cast<std::size_t>(j);
-    if (const PointId own = index.find(c, nrm, normal_of); own != SurfaceIndex::kNone) {
+    // With the neighbourhood fits made on demand (FramePoints::lazy), a point of the side the sample's
+    // camera sees agrees without one: the fit faces the camera too, so the two are within 90 + 90 deg,
+    // and only two grazing normals on either side of the ray could be the 134 deg apart that stay apart.
+    // A point facing away (the back face of a thin part, or the same face under a noisy normal) gets the
+    // fit, made once per sample.
+    const bool lazy = samples.lazy(j);
+    const Eigen::Vector3d f = lazy ? samples.facing(j) : Eigen::Vector3d::Zero();
+    Eigen::Vector3d fit = Eigen::Vector3d::Zero();
+    bool fitted = false;
+    auto agree = [&](PointId id) {
+      const Eigen::Vector3f& s = store.normal(id);
+      if (!lazy) return SurfaceIndex::agrees(s, nrm);
+      if (s.squaredNorm() < 0.25f || s.cast<double>().dot(f) > 0.0) return true;
+      if (!fitted) fit = samples.normal(j), fitted = true;
+      return SurfaceIndex::agrees(s, fit);
+    };
+    if (const PointId own = index.find_if(c, agree); own != SurfaceIndex::kNone) {
       novel[u] = 0;
       if (matches) (*matches)[u] = {own, true};
       return;
@@ -41,7 +56,7 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
     const double step = 0.5 * p.voxel_m;
     for (double t = step; t <= sigma3 + 1e-12 && q == SurfaceIndex::kNone; t += step)
       for (double s : {-t, t}) {
-        const PointId cand = index.find(c + s * ray, nrm, normal_of);
+        const PointId cand = index.find_if(c + s * ray, agree);
         if (cand == SurfaceIndex::kNone) continue;
         const Eigen::Vector3d r = store.position(cand) - c;
         const double along = r.dot(ray);

@@ -369,8 +369,10 @@ std::size_t insert_novel(const FramePoints& samples, const std::vector<char>& fr
   for (Eigen::Index j = 0; j < P.cols(); ++j)
     if (fresh[static_cast<std::size_t>(j)]) ins.push_back(j);
   Eigen::Matrix3Xd I(3, static_cast<Eigen::Index>(ins.size())), N(3, static_cast<Eigen::Index>(ins.size()));
-  for (std::size_t i = 0; i < ins.size(); ++i)
-    I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]), N.col(static_cast<Eigen::Index>(i)) = samples.normals_W.col(ins[i]);
+  // The new points' normals: the neighbourhood fits, made here for them only when made on demand.
+  tbb::parallel_for(std::size_t(0), ins.size(), [&](std::size_t i) {
+    I.col(static_cast<Eigen::Index>(i)) = P.col(ins[i]), N.col(static_cast<Eigen::Index>(i)) = samples.normal(ins[i]);
+  });
   const std::vector<PointId> new_ids = map.field.insert(I, N);
   auto normal_of = [&store](PointId id) -> const Eigen::Vector3f& { return store.normal(id); };
   for (std::size_t i = 0; i < new_ids.size(); ++i) {

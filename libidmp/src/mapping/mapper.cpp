@@ -27,6 +27,7 @@ struct UpdateScratch {
   std::vector<char> inside;
   ViewPoints view;
   std::vector<std::uint32_t> view_order;  // the query's visiting order of view.points_W (Morton)
+  NormalHood hood;  // the samples' neighbourhood fits, made on demand (backproject.hpp FramePoints::normal)
 };
 }  // namespace detail
 
@@ -59,11 +60,12 @@ void validate_inputs(std::span<const DepthFrame> frames, std::span<const RobotSp
 // samples (edges, thin parts, sparse noise layers) serve insertion and fusion (perf/RESULTS.md section 62:
 // the same 7-Scenes accuracy either way).
 detail::FramePoints current_points(const MapperConfig& cfg, std::span<const DepthFrame> frames,
-                                   std::span<const RobotSphere> robot_W, unsigned phase, Eigen::Index& lattice_samples) {
+                                   std::span<const RobotSphere> robot_W, unsigned phase, Eigen::Index& lattice_samples,
+                                   detail::NormalHood& hood) {
   const detail::BackprojectParams bp{cfg.field.resolution_m, cfg.pixel_stride, cfg.depth_edge_ratio,
                                      cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase,
                                      cfg.depth_mixed_sigmas};
-  detail::FramePoints samples = detail::backproject_downsample(frames, bp);
+  detail::FramePoints samples = detail::backproject_downsample(frames, bp, &hood);
   lattice_samples = samples.points_W.cols();
   if (cfg.fill_stride_gaps) detail::add_unsampled_voxels(frames, bp, samples);
   return samples;
@@ -221,7 +223,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   auto t0 = t_start;
 
   Eigen::Index lattice_samples = 0;
-  detail::FramePoints samples = current_points(cfg_, frames, robot_W, updates_++, lattice_samples);
+  detail::FramePoints samples = current_points(cfg_, frames, robot_W, updates_++, lattice_samples, scratch_->hood);
   st.points_in = static_cast<std::size_t>(samples.points_W.cols());
   st.ms_points = ms_since(t0);
 

@@ -26,14 +26,25 @@ class SurfaceIndex {
   /// normals(id) returns a point's stored normal.
   template <class Normals>
   PointId find(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, const Normals& normals) const {
+    return find_if(p_W, [&](PointId id) { return agrees(normals(id), n_W); });
+  }
+  /// The first owner of p's voxel for which agree(id) holds.
+  template <class Agree>
+  PointId find_if(const Eigen::Vector3d& p_W, const Agree& agree) const {
     CellKey k;
     if (!key(p_W, k)) return kNone;
     const Entry* e = voxels_.find(k);
     if (!e) return kNone;
     for (PointId id : e->ids)
-      if (id != kNone && agrees(normals(id), n_W)) return id;
+      if (id != kNone && agree(id)) return id;
     return kNone;
   }
+  /// Whether orientations a and b agree: only near-opposite faces stay apart (far normals are noisy);
+  /// either unknown (zero) agrees with everything.
+  static bool agrees(const Eigen::Vector3f& a, const Eigen::Vector3d& b) {
+    return a.squaredNorm() < 0.25f || b.squaredNorm() < 0.25 || a.cast<double>().dot(b) > kOppositeCos;
+  }
+  static constexpr double kOppositeCos = -0.7;
 
   /// Makes id an owner of p's voxel if a slot for its orientation is free; returns whether it did.
   template <class Normals>
@@ -108,9 +119,6 @@ class SurfaceIndex {
     std::vector<Entry> slots_;
     std::size_t size_ = 0, mask_ = 0;
   };
-  static bool agrees(const Eigen::Vector3f& a, const Eigen::Vector3d& b) {
-    return a.squaredNorm() < 0.25f || b.squaredNorm() < 0.25 || a.cast<double>().dot(b) > -0.7;  // only near-opposite faces stay apart: far normals are noisy
-  }
   // False beyond the int32 voxel range (1e30 m and the like): such points just own nothing.
   bool key(const Eigen::Vector3d& p, CellKey& k) const {
     const Eigen::Vector3d c = (p * inv_).array().floor();

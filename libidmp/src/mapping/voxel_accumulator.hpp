@@ -85,8 +85,7 @@ struct MergeScratch {
   std::vector<std::uint64_t> sample;   // every kSampleStep-th sorted key of each table: the chunk splits
   std::vector<std::size_t> bounds;     // (chunks + 1) x tables: where each chunk starts in each table's perm
   std::vector<std::size_t> chunk_count;
-  std::vector<VoxelShape> shapes;    // per output column: what the neighbourhood fit needs (voxel_normal.hpp)
-  std::vector<std::uint64_t> codes;  // per output column: its voxel (the key above the tag bits)
+  NormalHood hood;  // per output column: its voxel and what the neighbourhood fit needs (voxel_normal.hpp)
 };
 
 /// Merges the tables (in table order: a voxel's sum is 0 + table 0's + table 1's + ..., so it does not
@@ -100,9 +99,13 @@ struct MergeScratch {
 /// one voxel per entry); the chunks then close up in order. (The merged (key, table, index) array and
 /// its merge buffer held 32 bytes per entry from frame to frame, 2.6 MB at 2 cm: RESULTS 44.)
 /// axis_bits > 0: the keys above the tag bits are voxel coordinates of axis_bits each (VoxelKeyFrame), and
-/// the normals are refined by the fit of each voxel's neighbourhood (voxel_normal.hpp refine_normals).
+/// the normals are refined by the fit of each voxel's neighbourhood (voxel_normal.hpp refine_normals), or,
+/// given `lazy`, left the mean pixel normals, with what the fit needs in *lazy (voxel_normal.hpp hood_normal).
 inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m,
-                         Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W, int axis_bits = 0) {
+                         Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W, int axis_bits = 0,
+                         NormalHood* lazy = nullptr) {
+  NormalHood& h = lazy ? *lazy : m.hood;
+  h.axis_bits = axis_bits;
   const std::size_t T = tables.size();
   std::vector<std::size_t> off(T + 1, 0);
   for (std::size_t t = 0; t < T; ++t) off[t + 1] = off[t] + tables[t].size();
@@ -136,8 +139,8 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
   m.chunk_count.assign(kChunks, 0);
   points_W.resize(3, static_cast<Eigen::Index>(off.back()));
   normals_W.resize(3, static_cast<Eigen::Index>(off.back()));
-  m.shapes.resize(off.back());
-  m.codes.resize(off.back());
+  h.shapes.resize(axis_bits > 0 ? off.back() : 0);
+  h.codes.resize(off.back());
   auto chunk_first = [&](std::size_t c) {
     std::size_t at = 0;
     for (std::size_t t = 0; t < T; ++t) at += m.bounds[c * T + t];
@@ -155,8 +158,8 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
         const VoxelSum& g = j < 8 ? group[j] : more[j - 8];
         points_W.col(at) = g.centroid();
         normals_W.col(at) = axis_bits > 0 ? g.mean_normal() : g.normal();  // (refined below)
-        if (axis_bits > 0) m.shapes[static_cast<std::size_t>(at)] = VoxelShape::of(g);
-        m.codes[static_cast<std::size_t>(at)] = prev >> tag_bits;
+        if (axis_bits > 0) h.shapes[static_cast<std::size_t>(at)] = VoxelShape::of(g);
+        h.codes[static_cast<std::size_t>(at)] = prev >> tag_bits;
       }
       ng = 0, more.clear();
     };
@@ -205,17 +208,17 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
     if (from != n && len > 0) {
       std::memmove(points_W.col(n).data(), points_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
       std::memmove(normals_W.col(n).data(), normals_W.col(from).data(), sizeof(double) * 3 * static_cast<std::size_t>(len));
-      std::copy_n(m.shapes.begin() + from, len, m.shapes.begin() + n);
-      std::copy_n(m.codes.begin() + from, len, m.codes.begin() + n);
+      if (axis_bits > 0) std::copy_n(h.shapes.begin() + from, len, h.shapes.begin() + n);
+      std::copy_n(h.codes.begin() + from, len, h.codes.begin() + n);
     }
     n += len;
   }
   points_W.conservativeResize(3, n);
   normals_W.conservativeResize(3, n);
-  m.shapes.resize(static_cast<std::size_t>(n));
-  m.codes.resize(static_cast<std::size_t>(n));
-  if (axis_bits > 0 && n > 0 && normals_W.cwiseAbs().maxCoeff() > 0.0)  // (the coverage fill's voxels have none)
-    refine_normals(points_W, normals_W, m.shapes, m.codes, axis_bits, [](std::size_t N, auto&& body) {
+  if (axis_bits > 0) h.shapes.resize(static_cast<std::size_t>(n));
+  h.codes.resize(static_cast<std::size_t>(n));
+  if (!lazy && axis_bits > 0 && n > 0 && normals_W.cwiseAbs().maxCoeff() > 0.0)  // (the coverage fill's voxels have none)
+    refine_normals(normals_W, h.shapes, h.codes, axis_bits, [](std::size_t N, auto&& body) {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, 1024), [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
     });
 }

@@ -154,53 +154,100 @@ struct VoxelShape {
   }
 };
 
-/// Refines normals_W (in key order, columns of one voxel consecutive, zero or the unit mean pixel normal;
-/// codes[i] = column i's voxel, axis_bits per axis, the key above the tag bits) with the fit of each
-/// voxel's 3 x 3 x 3 neighbourhood, same-facing groups only (the two faces of a thin part stay apart),
-/// else the direction to the camera(s); columns without a normal (pixel normals that cancel) keep none. A column
-/// reads only the inputs, so the result does not depend on the threads. The neighbours are found by nine
-/// cursors into the sorted codes, one per (dx, dy), each advancing monotonically: the voxels at
-/// (x + dx, y + dy, z - 1 .. z + 1) are consecutive there (a hash probe per neighbour was 3/4 of the cost).
-template <class ParallelFor>
-void refine_normals(const Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W, const std::vector<VoxelShape>& shapes,
-                    const std::vector<std::uint64_t>& codes, int axis_bits, ParallelFor&& parallel_for) {
-  const std::size_t N = static_cast<std::size_t>(points_W.cols());
+/// The merged voxels' shapes and codes (codes[i] = column i's voxel, axis_bits per axis, the key above the
+/// tag bits; in key order), kept so that a column's neighbourhood fit can be made when it is needed
+/// (hood_normal): the mapper uses the fit only for samples that become map points (a few % of them after
+/// the first update; fusion's orientation test needs it only against a point facing away, fusion.cpp).
+struct NormalHood {
+  std::vector<VoxelShape> shapes;
+  std::vector<std::uint64_t> codes;
+  int axis_bits = 0;
+  std::size_t size() const { return shapes.size(); }
+};
+
+/// The first key of the voxels at (x + dx, y + dy, z - 1 .. z + 1) of voxel `code`, d = 3 (dx + 1) + dy + 1;
+/// false off the key range.
+inline bool hood_first(std::uint64_t code, int axis_bits, int d, std::int64_t& first) {
+  const std::int64_t hi = (std::int64_t{1} << axis_bits) - 1;
+  auto axis = [&](int a) { return static_cast<std::int64_t>(code >> (axis_bits * (2 - a))) & hi; };
+  const std::int64_t tx = axis(0) + d / 3 - 1, ty = axis(1) + d % 3 - 1;
+  if (tx < 0 || ty < 0 || tx > hi || ty > hi) return false;
+  first = ((tx << axis_bits | ty) << axis_bits) + axis(2) - 1;  // -1 at the very corner: fine
+  return true;
+}
+
+inline std::size_t lower_bound_code(const std::vector<std::uint64_t>& codes, std::int64_t first) {
+  return static_cast<std::size_t>(std::lower_bound(codes.begin(), codes.end(), first,
+                                                   [](std::uint64_t k, std::int64_t t) { return static_cast<std::int64_t>(k) < t; }) -
+                                  codes.begin());
+}
+
+/// Column i's normal refined by the fit of its voxel's 3 x 3 x 3 neighbourhood, same-facing voxels only
+/// (the two faces of a thin part stay apart), else the direction to the camera(s); n is its unit mean pixel
+/// normal (zero: no normal, returned as it is). The voxels at (x + dx, y + dy, z - 1 .. z + 1) are
+/// consecutive in the sorted codes; cur (nine cursors, one per (dx, dy), each at or before the first of
+/// them, or nullptr for a binary search) advances to it. The sum runs over the neighbours in key order.
+inline Eigen::Vector3d hood_normal(const std::vector<VoxelShape>& shapes, const std::vector<std::uint64_t>& codes, int axis_bits,
+                                   std::size_t i, Eigen::Vector3d n, std::size_t* cur = nullptr) {
+  if (n.squaredNorm() == 0.0) return n;
+  const std::size_t N = codes.size();
   const std::int64_t hi = (std::int64_t{1} << axis_bits) - 1;
   auto axis = [&](std::uint64_t k, int a) { return static_cast<std::int64_t>(k >> (axis_bits * (2 - a))) & hi; };
+  const Eigen::Vector3d fi = shapes[i].facing();
+  VoxelShape hood{0.0, {0, 0, 0}, {0, 0, 0, 0, 0, 0}, {0, 0, 0}};
+  const std::int64_t z = axis(codes[i], 2);
+  for (int d = 0; d < 9; ++d) {
+    std::int64_t first = 0;
+    if (!hood_first(codes[i], axis_bits, d, first)) continue;
+    std::size_t c;
+    if (cur) {
+      std::size_t& k = cur[d];
+      while (k < N && static_cast<std::int64_t>(codes[k]) < first) ++k;
+      c = k;
+    } else {
+      c = lower_bound_code(codes, first);
+    }
+    const std::int64_t tx = axis(codes[i], 0) + d / 3 - 1, ty = axis(codes[i], 1) + d % 3 - 1;
+    for (std::size_t j = c; j < N && static_cast<std::int64_t>(codes[j]) <= first + 2; ++j)
+      if (axis(codes[j], 0) == tx && axis(codes[j], 1) == ty && std::abs(axis(codes[j], 2) - z) <= 1 &&
+          fi.dot(shapes[j].facing()) > 0.0)
+        hood.add(shapes[j]);
+  }
+  // No plane or line in the neighbourhood: noise (a far floor, sigma(z) beyond the voxel) or a corner. The
+  // voxel's own fit and its mean pixel normal are then noise too (a simulated floor 3-5 m away: 30% of them
+  // pointed into it, perf/RESULTS.md section 78); the direction to the camera is on the free side.
+  if (!fit_normal(hood.cov(), hood.w, fi, kHoodPlanarRatio, n)) n = fi;
+  return n;
+}
+
+/// Column i's normal (as refine_normals gives it) from normals_W, which holds the unit mean pixel normals.
+inline Eigen::Vector3d hood_normal(const NormalHood& h, const Eigen::Matrix3Xd& normals_W, std::size_t i) {
+  const Eigen::Vector3d n = normals_W.col(static_cast<Eigen::Index>(i));
+  return i < h.size() ? hood_normal(h.shapes, h.codes, h.axis_bits, i, n) : n;
+}
+
+/// Refines every column of normals_W (in key order, zero or the unit mean pixel normal) with hood_normal.
+/// A column reads only the inputs, so the result does not depend on the threads. Each chunk of columns
+/// keeps nine cursors into the sorted codes, advancing monotonically (a hash probe per neighbour was 3/4
+/// of the cost).
+template <class ParallelFor>
+void refine_normals(Eigen::Matrix3Xd& normals_W, const std::vector<VoxelShape>& shapes, const std::vector<std::uint64_t>& codes,
+                    int axis_bits, ParallelFor&& parallel_for) {
+  const std::size_t N = static_cast<std::size_t>(normals_W.cols());
   parallel_for(N, [&](std::size_t i0, std::size_t i1) {
     std::size_t cur[9];
-    for (int d = 0; d < 9; ++d) cur[d] = 0;
-    bool started[9] = {};
+    bool started = false;
     for (std::size_t i = i0; i < i1; ++i) {
       const auto col = static_cast<Eigen::Index>(i);
       if (normals_W.col(col).squaredNorm() == 0.0) continue;
-      const VoxelShape& si = shapes[i];
-      const Eigen::Vector3d fi = si.facing();
-      VoxelShape hood{0.0, {0, 0, 0}, {0, 0, 0, 0, 0, 0}, {0, 0, 0}};
-      const std::int64_t x = axis(codes[i], 0), y = axis(codes[i], 1), z = axis(codes[i], 2);
-      for (int d = 0; d < 9; ++d) {
-        const std::int64_t tx = x + d / 3 - 1, ty = y + d % 3 - 1;
-        if (tx < 0 || ty < 0 || tx > hi || ty > hi) continue;
-        const std::int64_t first = ((tx << axis_bits | ty) << axis_bits) + z - 1;  // -1 at the very corner: fine
-        std::size_t& c = cur[d];
-        if (!started[d]) {
-          c = static_cast<std::size_t>(std::lower_bound(codes.begin(), codes.end(), first,
-                                                        [](std::uint64_t k, std::int64_t t) { return static_cast<std::int64_t>(k) < t; }) -
-                                       codes.begin());
-          started[d] = true;
+      if (!started) {  // each cursor starts at its neighbours of the chunk's first column
+        for (int d = 0; d < 9; ++d) {
+          std::int64_t first = 0;
+          cur[d] = hood_first(codes[i], axis_bits, d, first) ? lower_bound_code(codes, first) : 0;
         }
-        while (c < N && static_cast<std::int64_t>(codes[c]) < first) ++c;
-        for (std::size_t j = c; j < N && static_cast<std::int64_t>(codes[j]) <= first + 2; ++j)
-          if (axis(codes[j], 0) == tx && axis(codes[j], 1) == ty && std::abs(axis(codes[j], 2) - z) <= 1 &&
-              fi.dot(shapes[j].facing()) > 0.0)
-            hood.add(shapes[j]);
+        started = true;
       }
-      Eigen::Vector3d out = normals_W.col(col);
-      // No plane or line in the neighbourhood: noise (a far floor, sigma(z) beyond the voxel) or a corner. The
-      // voxel's own fit and its mean pixel normal are then noise too (a simulated floor 3-5 m away: 30% of them
-      // pointed into it, perf/RESULTS.md section 78); the direction to the camera is on the free side.
-      if (!fit_normal(hood.cov(), hood.w, fi, kHoodPlanarRatio, out)) out = fi;
-      normals_W.col(col) = out;
+      normals_W.col(col) = hood_normal(shapes, codes, axis_bits, i, normals_W.col(col), cur);
     }
   });
 }
