@@ -121,9 +121,9 @@ TEST(NormalFit, PlaneAndLineFitsFarFromTheOrigin) {
     // Pixel normals of pure noise, all towards the camera.
     Eigen::Vector3d m(U(g), U(g), U(g));
     if (m.dot(cam - p) < 0) m = -m;
-    plane.add(p, m.normalized(), p - origin), line.add(q, m.normalized(), q - origin);
+    plane.add(p, m.normalized(), p - c), line.add(q, m.normalized(), q - c);  // about their voxel's centre c
   }
-  plane.v = plane.w * cam - plane.p, line.v = line.w * cam - line.p;
+  plane.set_rays(cam), line.set_rays(cam);
   if (plane.n.norm() > 0.3 * plane.w) {
     EXPECT_LT((plane.normal() - nrm).norm(), 1e-7);
   }

@@ -26,7 +26,7 @@ using RefSum = detail::VoxelSum;
 /// The neighbourhood refinement of voxel_normal.hpp, the plain way: an ordered map of the voxels, the 27
 /// neighbours in coordinate order (= key order, as the library visits them).
 inline void reference_refine(const std::vector<RefSum>& out, const std::vector<std::uint64_t>& voxel, int axis_bits,
-                             detail::FramePoints& fp) {
+                             double voxel_m, detail::FramePoints& fp) {
   const std::uint64_t mask = (std::uint64_t{1} << axis_bits) - 1;
   auto coord = [&](std::uint64_t k, int a) { return static_cast<std::int64_t>(k >> (axis_bits * (2 - a)) & mask); };
   std::vector<detail::VoxelShape> shape;
@@ -38,13 +38,13 @@ inline void reference_refine(const std::vector<RefSum>& out, const std::vector<s
     const auto ci = static_cast<Eigen::Index>(i);
     if (own.col(ci).squaredNorm() == 0.0) continue;
     const Eigen::Vector3d fi = shape[i].facing();
-    detail::VoxelShape hood{0.0, {0, 0, 0}, {0, 0, 0, 0, 0, 0}, {0, 0, 0}};
+    detail::HoodSum hood;  // the neighbours' moments about the middle voxel's centre
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz)
           if (auto it = at.find({coord(voxel[i], 0) + dx, coord(voxel[i], 1) + dy, coord(voxel[i], 2) + dz}); it != at.end())
             for (std::size_t j : it->second)
-              if (fi.dot(shape[j].facing()) > 0.0) hood.add(shape[j]);
+              if (fi.dot(shape[j].facing()) > 0.0) hood.add(shape[j], voxel_m * Eigen::Vector3d(dx, dy, dz));
     Eigen::Vector3d n = own.col(ci);
     if (!detail::fit_normal(hood.cov(), hood.w, fi, detail::kHoodPlanarRatio, n)) n = fi;
     fp.normals_W.col(ci) = n;
@@ -80,7 +80,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
       std::uint64_t run_key = 0;
       RefSum run;
       auto flush = [&] {
-        run.v = run.w * t - run.p;
+        run.set_rays(t);
         if (run.w > 0.0) table[run_key].add(run);  // a new entry starts at zero, as in the library
         run = RefSum{};
       };
@@ -151,7 +151,14 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
           const std::uint64_t key = key_of(p_W, static_cast<unsigned>(c));
           if (key != run_key) flush();
           run_key = key;
-          run.add(p_W, R * n_C, p_W - origin);
+          // The moments about the voxel's centre: cell c of an axis spans origin + [c, c + 1) voxel.
+          Eigen::Vector3d centre;
+          for (int a = 0; a < 3; ++a)
+            centre[a] = origin[a] + (static_cast<double>(static_cast<std::int64_t>(key >> (kCameraBits + kAxisBits * (2 - a)) &
+                                                                                    ((std::uint64_t{1} << kAxisBits) - 1)) -
+                                                         kHalf) +
+                                     0.5) * bp.voxel_m;
+          run.add(p_W, R * n_C, p_W - centre);
         }
       flush();
     }
@@ -180,7 +187,7 @@ inline detail::FramePoints reference_backproject(std::span<const DepthFrame> fra
     fp.points_W.col(static_cast<Eigen::Index>(k)) = out[k].p / out[k].w;
     fp.normals_W.col(static_cast<Eigen::Index>(k)) = out[k].mean_normal();  // refined below
   }
-  reference_refine(out, voxel, kAxisBits, fp);
+  reference_refine(out, voxel, kAxisBits, bp.voxel_m, fp);
   return fp;
 }
 

@@ -40,6 +40,17 @@ struct RayTable {
   }
 };
 
+// The centre of key's voxel (VoxelKeyFrame::key: cell c spans origin + [c, c + 1) voxel_m per axis).
+Eigen::Vector3d voxel_centre(const VoxelKeyFrame& kf, double voxel_m, std::uint64_t key) {
+  constexpr std::uint64_t kMask = (std::uint64_t{1} << VoxelKeyFrame::kAxisBits) - 1;
+  Eigen::Vector3d c;
+  for (int a = 0; a < 3; ++a) {
+    const auto k = static_cast<std::int64_t>(key >> (kCameraBits + VoxelKeyFrame::kAxisBits * (2 - a)) & kMask);
+    c[a] = kf.origin_W[a] + (static_cast<double>(k - kAxisHalf) + 0.5) * voxel_m;
+  }
+  return c;
+}
+
 // Rows [v0, v1) of one frame into acc, one row in three passes: (1) the pixel tests and tangents
 // (backproject_row.hpp), (2) normals, the world transform and keys (backproject_kernel.hpp), (3) voxel
 // sums. Passes 1 and 2 run two pixels per SSE2 step without a branch per pixel; the mispredicted
@@ -61,6 +72,7 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
   rs.resize(static_cast<std::size_t>(W / stride + 1));
   std::uint64_t run_key = 0;
   VoxelSum run;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // the run's voxel's centre
   const int du0 = static_cast<int>(bp.phase % static_cast<unsigned>(stride));
   const int dv0 = static_cast<int>(bp.phase / static_cast<unsigned>(stride) % static_cast<unsigned>(stride));
   for (int v = v0 + dv0; v < std::min(v1 + dv0, H); v += stride) {
@@ -82,17 +94,20 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
       const Eigen::Vector3d p_W(rs.px[i], rs.py[i], rs.pz[i]);
       if (masked && on_robot(bp, p_W)) continue;
       const std::uint64_t key = rs.key[i];
-      if (run.w > 0.0 && key != run_key) {
-        run.v = run.w * t - run.p;  // the rays to the camera, summed
-        acc.add(run_key, run);
-        run = VoxelSum{};
+      if (key != run_key || run.w == 0.0) {
+        if (run.w > 0.0) {
+          run.set_rays(t);  // the rays to the camera, summed
+          acc.add(run_key, run);
+          run = VoxelSum{};
+        }
+        centre = voxel_centre(kf, bp.voxel_m, key);
       }
       run_key = key;
-      run.add(p_W, Eigen::Vector3d(rs.nx[i], rs.ny[i], rs.nz[i]), p_W - kf.origin_W);
+      run.add(p_W, Eigen::Vector3d(rs.nx[i], rs.ny[i], rs.nz[i]), p_W - centre);
     }
   }
   if (run.w > 0.0) {
-    run.v = run.w * t - run.p;
+    run.set_rays(t);
     acc.add(run_key, run);
   }
 }
@@ -166,7 +181,7 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // opposite ways.
   FramePoints out;
   merge_sorted(std::span<const VoxelAccumulator>(acc.data(), bands.size()), kCameraBits, t.merge, out.points_W,
-               out.normals_W, VoxelKeyFrame::kAxisBits, lazy);
+               out.normals_W, VoxelKeyFrame::kAxisBits, bp.voxel_m, lazy);
   out.hood = lazy;
   return out;
 }

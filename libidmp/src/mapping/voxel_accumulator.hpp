@@ -98,14 +98,15 @@ struct MergeScratch {
 /// writes its voxels straight into the output, from the column of its first entry (a chunk has at most
 /// one voxel per entry); the chunks then close up in order. (The merged (key, table, index) array and
 /// its merge buffer held 32 bytes per entry from frame to frame, 2.6 MB at 2 cm: RESULTS 44.)
-/// axis_bits > 0: the keys above the tag bits are voxel coordinates of axis_bits each (VoxelKeyFrame), and
+/// axis_bits > 0: the keys above the tag bits are voxel coordinates of axis_bits each (VoxelKeyFrame, voxels
+/// of voxel_m; the sums' moments about each voxel's centre), and
 /// the normals are refined by the fit of each voxel's neighbourhood (voxel_normal.hpp refine_normals), or,
 /// given `lazy`, left the mean pixel normals, with what the fit needs in *lazy (voxel_normal.hpp hood_normal).
 inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits, MergeScratch& m,
                          Eigen::Matrix3Xd& points_W, Eigen::Matrix3Xd& normals_W, int axis_bits = 0,
-                         NormalHood* lazy = nullptr) {
+                         double voxel_m = 0.0, NormalHood* lazy = nullptr) {
   NormalHood& h = lazy ? *lazy : m.hood;
-  h.axis_bits = axis_bits;
+  h.axis_bits = axis_bits, h.voxel_m = voxel_m;
   const std::size_t T = tables.size();
   std::vector<std::size_t> off(T + 1, 0);
   for (std::size_t t = 0; t < T; ++t) off[t + 1] = off[t] + tables[t].size();
@@ -218,7 +219,7 @@ inline void merge_sorted(std::span<const VoxelAccumulator> tables, int tag_bits,
   if (axis_bits > 0) h.shapes.resize(static_cast<std::size_t>(n));
   h.codes.resize(static_cast<std::size_t>(n));
   if (!lazy && axis_bits > 0 && n > 0 && normals_W.cwiseAbs().maxCoeff() > 0.0)  // (the coverage fill's voxels have none)
-    refine_normals(normals_W, h.shapes, h.codes, axis_bits, [](std::size_t N, auto&& body) {
+    refine_normals(normals_W, h, [](std::size_t N, auto&& body) {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, N, 1024), [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
     });
 }

@@ -50,8 +50,9 @@ inline bool fit_normal(const Eigen::Matrix3d& C, double w, const Eigen::Vector3d
   // l0 from the Rayleigh quotient, l1 and l2 from the trace and the principal minors (l0 l1 + l0 l2 + l1 l2).
   const double l0 = v.dot(C * v), s1 = a + d + f - l0, p = A(0, 0) + A(1, 1) + A(2, 2) - l0 * s1;
   const double l1 = 0.5 * (s1 - std::sqrt(std::max(s1 * s1 - 4.0 * p, 0.0))), l2 = s1 - l1;
-  // (A middle spread below 1e-8 of the largest is the moments' rounding: collinear samples, no plane.)
-  if (l1 > planar_ratio * std::max(l0, 0.0) && l1 > 1e-8 * l2) {
+  // (A middle spread below 1e-5 of the largest is the moments' rounding, float sums about the voxel's
+  // centre: collinear samples, no plane. A 2 mm wide pole in a 2 cm voxel has ~1e-2.)
+  if (l1 > planar_ratio * std::max(l0, 0.0) && l1 > 1e-5 * l2) {
     const double sg = v.dot(facing);
     if (sg == 0.0) return false;
     out = sg > 0.0 ? v : Eigen::Vector3d(-v);
@@ -79,39 +80,50 @@ inline bool fit_normal(const Eigen::Matrix3d& C, double w, const Eigen::Vector3d
 }
 
 /// A voxel's samples: sums of positions, of their camera-facing pixel normals, of the rays to the camera,
-/// and of the second moments of the positions relative to an origin common to the update (q, s: at 10 km
-/// from the world origin raw second moments would cancel away the millimetres the fit needs).
+/// and of the first and second moments of the positions relative to the voxel's centre (q, s). Centred
+/// there, floats hold the moments to ~1e-7 of a voxel's spread wherever the voxel is (relative to a
+/// common origin 5 m away they would lose ~1.6% of a 1 cm variance, and raw second moments 10 km from
+/// the world origin all of it): 104 bytes per voxel where doubles relative to the update's origin took
+/// 152 (perf/RESULTS.md section 81).
 struct VoxelSum {
   Eigen::Vector3d p = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
   double w = 0.0;
-  Eigen::Vector3d q = Eigen::Vector3d::Zero();  ///< sum of r = p_W - origin
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();  ///< sum of camera - p_W (set per run: w t - p)
-  double sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;  ///< sums of r r^T
+  float q[3] = {0, 0, 0};           ///< sum of r = p_W - the voxel's centre
+  float s[6] = {0, 0, 0, 0, 0, 0};  ///< sums of r r^T: xx, xy, xz, yy, yz, zz
+  float v[3] = {0, 0, 0};           ///< sum of camera - p_W (set per run: set_rays)
   void add(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, const Eigen::Vector3d& r) {
-    p += p_W, n += n_W, w += 1.0, q += r;
-    sxx += r.x() * r.x(), sxy += r.x() * r.y(), sxz += r.x() * r.z();
-    syy += r.y() * r.y(), syz += r.y() * r.z(), szz += r.z() * r.z();
+    p += p_W, n += n_W, w += 1.0;
+    const float x = static_cast<float>(r.x()), y = static_cast<float>(r.y()), z = static_cast<float>(r.z());
+    q[0] += x, q[1] += y, q[2] += z;
+    s[0] += x * x, s[1] += x * y, s[2] += x * z, s[3] += y * y, s[4] += y * z, s[5] += z * z;
   }
   /// A sample without a fit (the coverage fill's: no normal, so normal() is zero whatever the moments).
   void add(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W) { p += p_W, n += n_W, w += 1.0; }
   void add(const VoxelSum& o) {
-    p += o.p, n += o.n, w += o.w, q += o.q, v += o.v;
-    sxx += o.sxx, sxy += o.sxy, sxz += o.sxz, syy += o.syy, syz += o.syz, szz += o.szz;
+    p += o.p, n += o.n, w += o.w;
+    for (int k = 0; k < 3; ++k) q[k] += o.q[k], v[k] += o.v[k];
+    for (int k = 0; k < 6; ++k) s[k] += o.s[k];
+  }
+  /// The rays of these samples to a camera at cam_W (one camera: w cam - p).
+  void set_rays(const Eigen::Vector3d& cam_W) {
+    const Eigen::Vector3d d = w * cam_W - p;
+    v[0] = static_cast<float>(d.x()), v[1] = static_cast<float>(d.y()), v[2] = static_cast<float>(d.z());
   }
   Eigen::Vector3d centroid() const { return p / w; }
   /// The positions' covariance about their mean.
   Eigen::Matrix3d covariance() const {
-    const Eigen::Vector3d m = q / w;
+    const Eigen::Vector3d m(q[0] / w, q[1] / w, q[2] / w);
     Eigen::Matrix3d C;
-    C(0, 0) = sxx / w - m.x() * m.x(), C(0, 1) = sxy / w - m.x() * m.y(), C(0, 2) = sxz / w - m.x() * m.z();
-    C(1, 1) = syy / w - m.y() * m.y(), C(1, 2) = syz / w - m.y() * m.z(), C(2, 2) = szz / w - m.z() * m.z();
+    C(0, 0) = s[0] / w - m.x() * m.x(), C(0, 1) = s[1] / w - m.x() * m.y(), C(0, 2) = s[2] / w - m.x() * m.z();
+    C(1, 1) = s[3] / w - m.y() * m.y(), C(1, 2) = s[4] / w - m.y() * m.z(), C(2, 2) = s[5] / w - m.z() * m.z();
     C(1, 0) = C(0, 1), C(2, 0) = C(0, 2), C(2, 1) = C(1, 2);
     return C;
   }
   /// Unit direction the surface faces: towards the camera(s), else (no rays) the mean pixel normal.
   Eigen::Vector3d facing() const {
-    const double l = v.norm();
-    return l > 0.0 ? Eigen::Vector3d(v / l) : n.normalized();
+    const Eigen::Vector3d r(v[0], v[1], v[2]);
+    const double l = r.norm();
+    return l > 0.0 ? Eigen::Vector3d(r / l) : n.normalized();
   }
   /// The unit mean pixel normal, zero when the pixel normals cancel out (a noisy corner gives no
   /// orientation rather than a random one).
@@ -129,15 +141,33 @@ struct VoxelSum {
 };
 
 /// What the neighbourhood fit needs of a merged voxel (one per output column): its sample count and
-/// moments relative to the update's origin (VoxelSum q and s: a neighbourhood's are their plain sums) and
-/// the direction it faces.
+/// moments about its centre (VoxelSum q and s) and the direction it faces; 52 bytes (96 as doubles).
 struct VoxelShape {
-  double w, q[3], s[6];  ///< s: xx, xy, xz, yy, yz, zz
+  float w, q[3], s[6];  ///< s: xx, xy, xz, yy, yz, zz
   float f[3];
-  void add(const VoxelShape& o) {
-    w += o.w;
-    for (int k = 0; k < 3; ++k) q[k] += o.q[k];
-    for (int k = 0; k < 6; ++k) s[k] += o.s[k];
+  Eigen::Vector3d facing() const { return {f[0], f[1], f[2]}; }
+  static VoxelShape of(const VoxelSum& v) {
+    const Eigen::Vector3d f = v.facing();
+    return {static_cast<float>(v.w), {v.q[0], v.q[1], v.q[2]}, {v.s[0], v.s[1], v.s[2], v.s[3], v.s[4], v.s[5]},
+            {static_cast<float>(f.x()), static_cast<float>(f.y()), static_cast<float>(f.z())}};
+  }
+};
+
+/// A neighbourhood's samples: the voxels' shapes moved to a common centre (the middle voxel's) and summed
+/// in doubles.
+struct HoodSum {
+  double w = 0.0, q[3] = {0, 0, 0}, s[6] = {0, 0, 0, 0, 0, 0};
+  /// Adds a voxel whose centre lies at o from the common one (r' = r + o).
+  void add(const VoxelShape& v, const Eigen::Vector3d& o) {
+    const double qx = v.q[0], qy = v.q[1], qz = v.q[2], vw = v.w;
+    w += vw;
+    q[0] += qx + vw * o.x(), q[1] += qy + vw * o.y(), q[2] += qz + vw * o.z();
+    s[0] += v.s[0] + 2.0 * o.x() * qx + vw * o.x() * o.x();
+    s[1] += v.s[1] + o.x() * qy + o.y() * qx + vw * o.x() * o.y();
+    s[2] += v.s[2] + o.x() * qz + o.z() * qx + vw * o.x() * o.z();
+    s[3] += v.s[3] + 2.0 * o.y() * qy + vw * o.y() * o.y();
+    s[4] += v.s[4] + o.y() * qz + o.z() * qy + vw * o.y() * o.z();
+    s[5] += v.s[5] + 2.0 * o.z() * qz + vw * o.z() * o.z();
   }
   Eigen::Matrix3d cov() const {
     const Eigen::Vector3d m(q[0] / w, q[1] / w, q[2] / w);
@@ -146,11 +176,6 @@ struct VoxelShape {
     C(1, 1) = s[3] / w - m.y() * m.y(), C(1, 2) = s[4] / w - m.y() * m.z(), C(2, 2) = s[5] / w - m.z() * m.z();
     C(1, 0) = C(0, 1), C(2, 0) = C(0, 2), C(2, 1) = C(1, 2);
     return C;
-  }
-  Eigen::Vector3d facing() const { return {f[0], f[1], f[2]}; }
-  static VoxelShape of(const VoxelSum& v) {
-    const Eigen::Vector3d f = v.facing();
-    return {v.w, {v.q.x(), v.q.y(), v.q.z()}, {v.sxx, v.sxy, v.sxz, v.syy, v.syz, v.szz}, {float(f.x()), float(f.y()), float(f.z())}};
   }
 };
 
@@ -162,6 +187,7 @@ struct NormalHood {
   std::vector<VoxelShape> shapes;
   std::vector<std::uint64_t> codes;
   int axis_bits = 0;
+  double voxel_m = 0.0;
   std::size_t size() const { return shapes.size(); }
 };
 
@@ -188,13 +214,13 @@ inline std::size_t lower_bound_code(const std::vector<std::uint64_t>& codes, std
 /// consecutive in the sorted codes; cur (nine cursors, one per (dx, dy), each at or before the first of
 /// them, or nullptr for a binary search) advances to it. The sum runs over the neighbours in key order.
 inline Eigen::Vector3d hood_normal(const std::vector<VoxelShape>& shapes, const std::vector<std::uint64_t>& codes, int axis_bits,
-                                   std::size_t i, Eigen::Vector3d n, std::size_t* cur = nullptr) {
+                                   double voxel_m, std::size_t i, Eigen::Vector3d n, std::size_t* cur = nullptr) {
   if (n.squaredNorm() == 0.0) return n;
   const std::size_t N = codes.size();
   const std::int64_t hi = (std::int64_t{1} << axis_bits) - 1;
   auto axis = [&](std::uint64_t k, int a) { return static_cast<std::int64_t>(k >> (axis_bits * (2 - a))) & hi; };
   const Eigen::Vector3d fi = shapes[i].facing();
-  VoxelShape hood{0.0, {0, 0, 0}, {0, 0, 0, 0, 0, 0}, {0, 0, 0}};
+  HoodSum hood;
   const std::int64_t z = axis(codes[i], 2);
   for (int d = 0; d < 9; ++d) {
     std::int64_t first = 0;
@@ -211,7 +237,8 @@ inline Eigen::Vector3d hood_normal(const std::vector<VoxelShape>& shapes, const 
     for (std::size_t j = c; j < N && static_cast<std::int64_t>(codes[j]) <= first + 2; ++j)
       if (axis(codes[j], 0) == tx && axis(codes[j], 1) == ty && std::abs(axis(codes[j], 2) - z) <= 1 &&
           fi.dot(shapes[j].facing()) > 0.0)
-        hood.add(shapes[j]);
+        hood.add(shapes[j], voxel_m * Eigen::Vector3d(static_cast<double>(d / 3 - 1), static_cast<double>(d % 3 - 1),
+                                                      static_cast<double>(axis(codes[j], 2) - z)));
   }
   // No plane or line in the neighbourhood: noise (a far floor, sigma(z) beyond the voxel) or a corner. The
   // voxel's own fit and its mean pixel normal are then noise too (a simulated floor 3-5 m away: 30% of them
@@ -223,7 +250,7 @@ inline Eigen::Vector3d hood_normal(const std::vector<VoxelShape>& shapes, const 
 /// Column i's normal (as refine_normals gives it) from normals_W, which holds the unit mean pixel normals.
 inline Eigen::Vector3d hood_normal(const NormalHood& h, const Eigen::Matrix3Xd& normals_W, std::size_t i) {
   const Eigen::Vector3d n = normals_W.col(static_cast<Eigen::Index>(i));
-  return i < h.size() ? hood_normal(h.shapes, h.codes, h.axis_bits, i, n) : n;
+  return i < h.size() ? hood_normal(h.shapes, h.codes, h.axis_bits, h.voxel_m, i, n) : n;
 }
 
 /// Refines every column of normals_W (in key order, zero or the unit mean pixel normal) with hood_normal.
@@ -231,8 +258,10 @@ inline Eigen::Vector3d hood_normal(const NormalHood& h, const Eigen::Matrix3Xd& 
 /// keeps nine cursors into the sorted codes, advancing monotonically (a hash probe per neighbour was 3/4
 /// of the cost).
 template <class ParallelFor>
-void refine_normals(Eigen::Matrix3Xd& normals_W, const std::vector<VoxelShape>& shapes, const std::vector<std::uint64_t>& codes,
-                    int axis_bits, ParallelFor&& parallel_for) {
+void refine_normals(Eigen::Matrix3Xd& normals_W, const NormalHood& h, ParallelFor&& parallel_for) {
+  const std::vector<VoxelShape>& shapes = h.shapes;
+  const std::vector<std::uint64_t>& codes = h.codes;
+  const int axis_bits = h.axis_bits;
   const std::size_t N = static_cast<std::size_t>(normals_W.cols());
   parallel_for(N, [&](std::size_t i0, std::size_t i1) {
     std::size_t cur[9];
@@ -247,7 +276,7 @@ void refine_normals(Eigen::Matrix3Xd& normals_W, const std::vector<VoxelShape>& 
         }
         started = true;
       }
-      normals_W.col(col) = hood_normal(shapes, codes, axis_bits, i, normals_W.col(col), cur);
+      normals_W.col(col) = hood_normal(shapes, codes, axis_bits, h.voxel_m, i, normals_W.col(col), cur);
     }
   });
 }
