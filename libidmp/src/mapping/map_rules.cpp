@@ -70,7 +70,7 @@ constexpr double kAlongNormalCos = 0.5;
 // 2 cm and 1.5-2.5 m, a 2.5-3 sigma reading every few dozen updates per voxel), and each such voxel got
 // a point that nothing removed: the camera's readings lie within its noise of the point (supported) or
 // just in front of it (occluded). Over a static scene the map grew with the frame count and filled with
-// points off the surface (RESULTS sections 16, 34, 81). A point off a current surface by more than
+// points off the surface (RESULTS sections 16, 34, 83). A point off a current surface by more than
 // eta_fuse_m and at most the camera's noise band plus a voxel, with a reading of that surface around
 // its own pixel, that no sample has matched (in its voxel, or as the stand-in along a far sample's ray)
 // for more than kTailUpdates updates is such a tail and is deleted: the surface beside it keeps its
