@@ -79,6 +79,18 @@ inline bool fit_normal(const Eigen::Matrix3d& C, double w, const Eigen::Vector3d
   return true;
 }
 
+/// The covariance about their mean of w samples with first moments q (x, y, z) and second moments s
+/// (xx, xy, xz, yy, yz, zz), all about one origin (float or double sums).
+template <class Q, class S>
+Eigen::Matrix3d moment_covariance(const Q& q, const S& s, double w) {
+  const Eigen::Vector3d m(q[0] / w, q[1] / w, q[2] / w);
+  Eigen::Matrix3d C;
+  C(0, 0) = s[0] / w - m.x() * m.x(), C(0, 1) = s[1] / w - m.x() * m.y(), C(0, 2) = s[2] / w - m.x() * m.z();
+  C(1, 1) = s[3] / w - m.y() * m.y(), C(1, 2) = s[4] / w - m.y() * m.z(), C(2, 2) = s[5] / w - m.z() * m.z();
+  C(1, 0) = C(0, 1), C(2, 0) = C(0, 2), C(2, 1) = C(1, 2);
+  return C;
+}
+
 /// A voxel's samples: sums of positions, of their camera-facing pixel normals, of the rays to the camera,
 /// and of the first and second moments of the positions relative to the voxel's centre (q, s). Centred
 /// there, floats hold the moments to ~1e-7 of a voxel's spread wherever the voxel is (relative to a
@@ -111,14 +123,7 @@ struct VoxelSum {
   }
   Eigen::Vector3d centroid() const { return p / w; }
   /// The positions' covariance about their mean.
-  Eigen::Matrix3d covariance() const {
-    const Eigen::Vector3d m(q[0] / w, q[1] / w, q[2] / w);
-    Eigen::Matrix3d C;
-    C(0, 0) = s[0] / w - m.x() * m.x(), C(0, 1) = s[1] / w - m.x() * m.y(), C(0, 2) = s[2] / w - m.x() * m.z();
-    C(1, 1) = s[3] / w - m.y() * m.y(), C(1, 2) = s[4] / w - m.y() * m.z(), C(2, 2) = s[5] / w - m.z() * m.z();
-    C(1, 0) = C(0, 1), C(2, 0) = C(0, 2), C(2, 1) = C(1, 2);
-    return C;
-  }
+  Eigen::Matrix3d covariance() const { return moment_covariance(q, s, w); }
   /// Unit direction the surface faces: towards the camera(s), else (no rays) the mean pixel normal.
   Eigen::Vector3d facing() const {
     const Eigen::Vector3d r(v[0], v[1], v[2]);
@@ -169,14 +174,7 @@ struct HoodSum {
     s[4] += v.s[4] + o.y() * qz + o.z() * qy + vw * o.y() * o.z();
     s[5] += v.s[5] + 2.0 * o.z() * qz + vw * o.z() * o.z();
   }
-  Eigen::Matrix3d cov() const {
-    const Eigen::Vector3d m(q[0] / w, q[1] / w, q[2] / w);
-    Eigen::Matrix3d C;
-    C(0, 0) = s[0] / w - m.x() * m.x(), C(0, 1) = s[1] / w - m.x() * m.y(), C(0, 2) = s[2] / w - m.x() * m.z();
-    C(1, 1) = s[3] / w - m.y() * m.y(), C(1, 2) = s[4] / w - m.y() * m.z(), C(2, 2) = s[5] / w - m.z() * m.z();
-    C(1, 0) = C(0, 1), C(2, 0) = C(0, 2), C(2, 1) = C(1, 2);
-    return C;
-  }
+  Eigen::Matrix3d cov() const { return moment_covariance(q, s, w); }
 };
 
 /// The merged voxels' shapes and codes (codes[i] = column i's voxel, axis_bits per axis, the key above the
