@@ -56,7 +56,10 @@ TEST(MapperNoiseTails, FixedCameraMapStopsGrowingAndStaysOnTheSurface) {
   // Without the tail rule: +3.0% points over the second half and 1.5% of them off the surface.
   EXPECT_LT(static_cast<double>(r.points_end - r.points_mid), 0.025 * static_cast<double>(r.points_mid));
   EXPECT_LT(static_cast<double>(r.off_surface), 0.01 * static_cast<double>(r.points_end));
-  EXPECT_LT(static_cast<double>(r.removed), 0.05 * static_cast<double>(r.inserted));  // tails, not the surface
+  // The tails a fixed camera deletes are deferred at insertion first (fusion.hpp TailDeferrals): without
+  // that, 2.6% of the insertions were tails deleted again (and 0.6% of the points more than 2 cm off).
+  EXPECT_LT(static_cast<double>(r.removed), 0.015 * static_cast<double>(r.inserted));
+  EXPECT_LT(static_cast<double>(r.off_surface), 0.004 * static_cast<double>(r.points_end));
 }
 
 }  // namespace

@@ -6,12 +6,58 @@
 #include <cmath>
 
 namespace idmp::detail {
+namespace {
+
+// A noise tail holds one or a few of the pixels of the surface beside it along the ray, whose voxel holds
+// several times that (at 2 cm and 1-2 m: 25-50 pixels at 640 x 480, 5-10 at 320 x 240; TailDeferrals).
+// 4 left most of the low-resolution tails in (MapperNoiseTails: 534 removals against 212).
+constexpr double kTailWeightRatio = 2.0;
+
+// Whether lattice column j is lighter by kTailWeightRatio than a same-facing sampled voxel within
+// reach_m of it along the ray (at most kTailReachVoxels voxels per axis away) whose centroid lies mostly
+// along the ray (|along| >= across). The codes are (x, y, z) with z fastest: one binary search per (x, y)
+// column of the block.
+constexpr std::int64_t kTailReachVoxels = 3;
+bool lighter_than_along_ray(const FramePoints& s, std::size_t j, const Eigen::Vector3d& ray, double reach_m) {
+  const NormalHood& h = *s.hood;
+  const std::vector<std::uint64_t>& codes = h.codes;
+  const int ab = h.axis_bits;
+  const std::int64_t hi = (std::int64_t{1} << ab) - 1;
+  auto axis = [&](std::uint64_t k, int a) { return static_cast<std::int64_t>(k >> (ab * (2 - a))) & hi; };
+  const double heavy = kTailWeightRatio * h.shapes[j].w;
+  const Eigen::Vector3d fj = h.shapes[j].facing(), c = s.points_W.col(static_cast<Eigen::Index>(j));
+  const std::int64_t x = axis(codes[j], 0), y = axis(codes[j], 1), z = axis(codes[j], 2);
+  const std::int64_t R = std::min<std::int64_t>(kTailReachVoxels, static_cast<std::int64_t>(std::ceil(reach_m / h.voxel_m)));
+  for (std::int64_t tx = std::max<std::int64_t>(0, x - R); tx <= std::min(hi, x + R); ++tx)
+    for (std::int64_t ty = std::max<std::int64_t>(0, y - R); ty <= std::min(hi, y + R); ++ty) {
+      const std::int64_t col = (tx << ab | ty) << ab, first = col + std::max<std::int64_t>(0, z - R);
+      const std::int64_t last = col + std::min(hi, z + R);
+      for (std::size_t k = lower_bound_code(codes, first); k < codes.size() && static_cast<std::int64_t>(codes[k]) <= last; ++k) {
+        if (k == j || h.shapes[k].w < heavy || !(fj.dot(h.shapes[k].facing()) > 0.0)) continue;
+        const Eigen::Vector3d r = s.points_W.col(static_cast<Eigen::Index>(k)) - c;
+        const double along = r.dot(ray);
+        if (std::abs(along) <= reach_m && r.squaredNorm() - along * along <= along * along) return true;
+      }
+    }
+  return false;
+}
+
+std::uint64_t voxel_hash(const CellKey& k) {
+  const std::uint64_t h = (std::uint64_t(std::uint32_t(k.x)) * 0x9E3779B97F4A7C15ull) ^
+                          (std::uint64_t(std::uint32_t(k.y)) * 0xC2B2AE3D27D4EB4Full) ^
+                          (std::uint64_t(std::uint32_t(k.z)) * 0x165667B19E3779F9ull);
+  return h | 1;  // never 0: 0 marks "not deferred"
+}
+
+}  // namespace
 
 std::vector<char> novel_samples(const FramePoints& samples, const PointStore& store, const SurfaceIndex& index,
                                 std::span<const Eigen::Vector3d> cameras_W, const NoveltyParams& p,
-                                std::vector<SampleMatch>* matches) {
+                                std::vector<SampleMatch>* matches, TailDeferrals* tails) {
   const Eigen::Index n = samples.points_W.cols();
   std::vector<char> novel(static_cast<std::size_t>(n), 1);
+  const bool defer = tails && samples.hood && !p.fixed_cameras.empty();
+  std::vector<std::uint64_t> deferred(defer ? static_cast<std::size_t>(n) : 0, 0);
   if (matches) matches->assign(static_cast<std::size_t>(n), SampleMatch{});
   const double rt2 = p.tangent_radius_m * p.tangent_radius_m;
   tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index j) {
@@ -40,14 +86,28 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
     }
     Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();
     double r2 = std::numeric_limits<double>::infinity();
-    for (const auto& k : cameras_W)
-      if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), ray = (c - k).normalized();
+    std::size_t cam = 0;
+    for (std::size_t k = 0; k < cameras_W.size(); ++k)
+      if ((c - cameras_W[k]).squaredNorm() < r2)
+        r2 = (c - cameras_W[k]).squaredNorm(), ray = (c - cameras_W[k]).normalized(), cam = k;
     const double sigma3 = cameras_W.empty() ? 0.0 : 3.0 * p.noise_m_per_m2 * r2;
     const double tol = std::max(p.normal_tol_m, sigma3);
     // Within a voxel of noise every observed voxel keeps its own point, like the pixel union: matching a
     // neighbouring voxel's point along the normal (as sessions 4-6 did) left 6% of the observed surface
     // voxels of 7-Scenes without a point and cost 0.1 cm of median error (perf/RESULTS.md section 30).
-    if (!(sigma3 > p.voxel_m)) return;
+    // A fixed camera's noise tail waits for a second update in a row (TailDeferrals).
+    auto defer_tail = [&](double reach_m) {
+      CellKey key;
+      if (defer && cam < p.fixed_cameras.size() && p.fixed_cameras[cam] && u < samples.hood->size() &&
+          lighter_than_along_ray(samples, u, ray, reach_m) && index.voxel_of(c, key)) {
+        const std::uint64_t h = voxel_hash(key);
+        if (!std::binary_search(tails->last.begin(), tails->last.end(), h)) novel[u] = 0, deferred[u] = h;
+      }
+    };
+    if (!(sigma3 > p.voxel_m)) {
+      defer_tail(std::max(p.tail_band_m, sigma3) + p.voxel_m);
+      return;
+    }
     // Beyond, depth noise alone scatters one surface over several voxels along the ray: a point of the
     // same surface within tol along the ray and within the tangent radius across it (or 3/4 of the noise:
     // the in-plane share of the scatter at oblique views) stands for the sample.
@@ -68,8 +128,16 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
     if (q != SurfaceIndex::kNone) {
       novel[u] = 0;
       if (matches) (*matches)[u] = {q, false};
+    } else {
+      defer_tail(tol + p.voxel_m);  // beyond the ray match's reach, but still lighter than that surface
     }
   });
+  if (tails) {
+    tails->last.clear();
+    for (std::uint64_t h : deferred)
+      if (h) tails->last.push_back(h);
+    std::sort(tails->last.begin(), tails->last.end());
+  }
   return novel;
 }
 

@@ -379,12 +379,18 @@ std::size_t fuse_samples(const MapperConfig& cfg, const FramePoints& samples,
 
 // Which samples are novel, and the map point each other sample stands for (matches).
 std::vector<char> match_samples(const MapperConfig& cfg, std::span<const DepthFrame> frames, const FramePoints& samples,
-                                const MapState& map, std::vector<SampleMatch>& matches) {
+                                MapState& map, std::vector<SampleMatch>& matches) {
   std::vector<Eigen::Vector3d> cams;
-  for (const auto& f : frames) cams.push_back(f.T_W_C.translation());
+  std::vector<char> fixed;  // still for kFixedUpdates updates: its noise tails wait (fusion.hpp TailDeferrals)
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    cams.push_back(frames[c].T_W_C.translation());
+    fixed.push_back(!map.poses.moved(c, kFixedUpdates, kStillShare * cfg.removal_pose_tolerance_m,
+                                     kStillShare * cfg.removal_pose_tolerance_rad));
+  }
   return detail::novel_samples(samples, FieldAccess::store(map.field), map.index, cams,
-                               {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m, cfg.depth_noise_m_per_m2},
-                               &matches);
+                               {cfg.field.resolution_m, cfg.eta_fuse_m, cfg.insert_tangent_radius_m,
+                                cfg.depth_noise_m_per_m2, fixed, cfg.eta_dyn_m},
+                               &matches, &map.tails);
 }
 
 // Insertion: one point per observed surface voxel (and orientation); at far range (3 sigma of noise

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "backproject.hpp"
+#include "fusion.hpp"
 #include "idmp/distance_field.hpp"
 #include "idmp/mapper.hpp"
 #include "surface_index.hpp"
@@ -47,13 +48,14 @@ struct PoseLog {
   double motion_in_pose_reach(std::size_t c, int ago, double z_m, double tol_m, double tol_rad) const;
 };
 
-/// The mapper's state the rules change: the field, the voxel owners, the per-point counters and the
-/// pose log.
+/// The mapper's state the rules change: the field, the voxel owners, the per-point counters, the pose
+/// log and the noise tails deferred by the last update.
 struct MapState {
   DistanceField& field;
   SurfaceIndex& index;
   PointCounters pc;
   PoseLog& poses;
+  TailDeferrals& tails;
 };
 
 /// Grows the per-point counters to cover id (amortised: doubles); new entries are zero (since_surface:

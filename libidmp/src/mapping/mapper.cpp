@@ -28,6 +28,7 @@ struct UpdateScratch {
   ViewPoints view;
   std::vector<std::uint32_t> view_order;  // the query's visiting order of view.points_W (Morton)
   NormalHood hood;  // the samples' neighbourhood fits, made on demand (backproject.hpp FramePoints::normal)
+  TailDeferrals tails;  // the fixed cameras' noise tails the last update deferred (fusion.hpp)
 };
 }  // namespace detail
 
@@ -251,7 +252,7 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   st.ms_query = ms_since(t0);
 
   const detail::RuleCounts counts = apply_rules(cfg_, frames, robot_W, samples, view, health_, observed_,
-                                                {field_, *index_, {observations_, clear_votes_, since_surface_, since_sample_}, *poses_}, ff);
+                                                {field_, *index_, {observations_, clear_votes_, since_surface_, since_sample_}, *poses_, scratch_->tails}, ff);
   st.fused = counts.fused, st.removed = counts.removed, st.inserted = counts.inserted;
   // The rules were the last readers of the samples and the view's positions: their blocks go before the
   // refit allocates its own (~3 MB at 2 cm off the update's peak, RESULTS section 44). Both are allocated

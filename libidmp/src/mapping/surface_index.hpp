@@ -78,6 +78,8 @@ class SurfaceIndex {
 
   /// Gives up id's voxel, if it owns one.
   void release(PointId id);
+  /// p's voxel; false beyond the int32 voxel range.
+  bool voxel_of(const Eigen::Vector3d& p_W, CellKey& k) const { return key(p_W, k); }
   void clear() { voxels_.clear(), owned_.clear(); }
   std::size_t voxels() const { return voxels_.size(); }
 
