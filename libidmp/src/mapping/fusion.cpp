@@ -56,7 +56,7 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
                                 std::vector<SampleMatch>* matches, TailDeferrals* tails) {
   const Eigen::Index n = samples.points_W.cols();
   std::vector<char> novel(static_cast<std::size_t>(n), 1);
-  const bool defer = tails && samples.hood && !p.fixed_cameras.empty();
+  const bool defer = tails && samples.hood && std::find(p.fixed_cameras.begin(), p.fixed_cameras.end(), 1) != p.fixed_cameras.end();
   std::vector<std::uint64_t> deferred(defer ? static_cast<std::size_t>(n) : 0, 0);
   if (matches) matches->assign(static_cast<std::size_t>(n), SampleMatch{});
   const double rt2 = p.tangent_radius_m * p.tangent_radius_m;

@@ -203,6 +203,7 @@ void Mapper::reset_points(const PointsRef& points_W, const PointsRef& normals_W)
   require_finite(normals_W, "reset_points normals_W");
   field_.remove(detail::FieldAccess::store(field_).ids());
   index_->clear();
+  scratch_->tails.last.clear();
   observations_.assign(observations_.size(), 0);
   const std::vector<PointId> ids = field_.insert(points_W, normals_W);
   auto normal_of = [this](PointId id) -> const Eigen::Vector3f& { return detail::FieldAccess::store(field_).normal(id); };
