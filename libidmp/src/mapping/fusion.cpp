@@ -27,12 +27,14 @@ bool lighter_than_along_ray(const FramePoints& s, std::size_t j, const Eigen::Ve
   const double heavy = kTailWeightRatio * h.shapes[j].w;
   const Eigen::Vector3d fj = h.shapes[j].facing(), c = s.points_W.col(static_cast<Eigen::Index>(j));
   const std::int64_t x = axis(codes[j], 0), y = axis(codes[j], 1), z = axis(codes[j], 2);
-  const std::int64_t R = std::min<std::int64_t>(kTailReachVoxels, static_cast<std::int64_t>(std::ceil(reach_m / h.voxel_m)));
+  const std::int64_t R =
+      std::min<std::int64_t>(kTailReachVoxels, static_cast<std::int64_t>(std::ceil(reach_m / h.voxel_m)));
   for (std::int64_t tx = std::max<std::int64_t>(0, x - R); tx <= std::min(hi, x + R); ++tx)
     for (std::int64_t ty = std::max<std::int64_t>(0, y - R); ty <= std::min(hi, y + R); ++ty) {
       const std::int64_t col = (tx << ab | ty) << ab, first = col + std::max<std::int64_t>(0, z - R);
       const std::int64_t last = col + std::min(hi, z + R);
-      for (std::size_t k = lower_bound_code(codes, first); k < codes.size() && static_cast<std::int64_t>(codes[k]) <= last; ++k) {
+      for (std::size_t k = lower_bound_code(codes, first);
+           k < codes.size() && static_cast<std::int64_t>(codes[k]) <= last; ++k) {
         if (k == j || h.shapes[k].w < heavy || !(fj.dot(h.shapes[k].facing()) > 0.0)) continue;
         const Eigen::Vector3d r = s.points_W.col(static_cast<Eigen::Index>(k)) - c;
         const double along = r.dot(ray);
@@ -51,12 +53,14 @@ std::uint64_t voxel_hash(const CellKey& k) {
 
 }  // namespace
 
-std::vector<char> novel_samples(const FramePoints& samples, const PointStore& store, const SurfaceIndex& index,
-                                std::span<const Eigen::Vector3d> cameras_W, const NoveltyParams& p,
-                                std::vector<SampleMatch>* matches, TailDeferrals* tails) {
+std::vector<char> novel_samples(const FramePoints& samples, const PointStore& store,
+                                const SurfaceIndex& index, std::span<const Eigen::Vector3d> cameras_W,
+                                const NoveltyParams& p, std::vector<SampleMatch>* matches,
+                                TailDeferrals* tails) {
   const Eigen::Index n = samples.points_W.cols();
   std::vector<char> novel(static_cast<std::size_t>(n), 1);
-  const bool defer = tails && samples.hood && std::find(p.fixed_cameras.begin(), p.fixed_cameras.end(), 1) != p.fixed_cameras.end();
+  const bool defer = tails && samples.hood &&
+                     std::find(p.fixed_cameras.begin(), p.fixed_cameras.end(), 1) != p.fixed_cameras.end();
   std::vector<std::uint64_t> deferred(defer ? static_cast<std::size_t>(n) : 0, 0);
   if (matches) matches->assign(static_cast<std::size_t>(n), SampleMatch{});
   const double rt2 = p.tangent_radius_m * p.tangent_radius_m;
