@@ -101,9 +101,18 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
     // voxels of 7-Scenes without a point and cost 0.1 cm of median error (perf/RESULTS.md section 30).
     // A fixed camera's noise tail waits for a second update in a row (TailDeferrals).
     auto defer_tail = [&](double reach_m) {
+      if (!defer || u >= samples.hood->size()) return;
+      // The camera that saw it: the one its samples face (with two cameras, not always the nearer).
+      const Eigen::Vector3d faces = samples.facing(u);
+      std::size_t seen_by = cam;
+      double best = -2.0;
+      for (std::size_t k = 0; k < cameras_W.size(); ++k)
+        if (const double dot = faces.dot((cameras_W[k] - c).normalized()); dot > best)
+          best = dot, seen_by = k;
       CellKey key;
-      if (defer && cam < p.fixed_cameras.size() && p.fixed_cameras[cam] && u < samples.hood->size() &&
-          lighter_than_along_ray(samples, u, ray, reach_m) && index.voxel_of(c, key)) {
+      if (seen_by < p.fixed_cameras.size() && p.fixed_cameras[seen_by] &&
+          lighter_than_along_ray(samples, u, (c - cameras_W[seen_by]).normalized(), reach_m) &&
+          index.voxel_of(c, key)) {
         const std::uint64_t h = voxel_hash(key);
         if (!std::binary_search(tails->last.begin(), tails->last.end(), h)) novel[u] = 0, deferred[u] = h;
       }
