@@ -155,3 +155,24 @@ TEST(PlanUnknownSpace, ConfigKeyIsVisitedAndOnByDefault) {
   EXPECT_FALSE(req.unobserved_as_occupied);
   EXPECT_THROW(apply_plan_config_json(req, R"({"unobserved_as_occupied": 3})", "test"), InvalidInput);
 }
+
+TEST(PlanUnknownSpace, AStartOutsideTheJointLimitsIsThatErrorNotAnUnseenGoal) {
+  // Session 19 (perf/RESULTS.md section 86): with the option on, plan() went to the unseen-space check
+  // before validating, so `--start ...,99` failed as "goal in unobserved space" instead of naming the joint.
+  const RobotModel m = make_ur5();
+  Box block;
+  const auto rec = record({Eigen::Vector3d::Constant(1.5), Eigen::Vector3d::Constant(1.9)}, {}, &block);
+  PlanRequest req;
+  req.planner = PlannerKind::Chomp;
+  req.start_rad = ur5_q(-0.9);
+  req.goal_rad = ur5_q(0.9);
+  req.start_rad[5] = 99.0;
+  req.observed = rec;
+  ASSERT_TRUE(req.unobserved_as_occupied);
+  try {
+    (void)idmp::plan::plan(m, *table(), req);
+    FAIL() << "no error";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("start is outside the joint limits: joint 5 = 99 rad"), std::string::npos) << e.what();
+  }
+}

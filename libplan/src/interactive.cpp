@@ -50,7 +50,17 @@ void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field, std:
   if (!field) throw InvalidInput("InteractivePlanner::update: null snapshot");
   field_ = std::move(field);
   observed_ = std::move(observed);
-  if (reached_goal()) return;
+  if (reached_goal()) {
+    // Standing at the goal from the start (start = goal): that state must pass this map too, or a start
+    // inside an obstacle would be a success with the unassessed clearance (perf/RESULTS.md section 86).
+    if (!assessed_) {
+      double c = 0;
+      collided_ = !detail::assess(robot_, *field_, *checker_, {q_}, req_.chomp.check_step_m, c) || collided_;
+      min_clearance_m_ = std::min(min_clearance_m_, c);
+      assessed_ = true;
+    }
+    return;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   auto finish = [&] {
     executed_.planning_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -92,6 +102,7 @@ void InteractivePlanner::update(std::shared_ptr<const FieldSnapshot> field, std:
   double c = 0;
   collided_ = !detail::assess(robot_, *field_, *checker, moved, req_.chomp.check_step_m, c) || collided_;
   min_clearance_m_ = std::min(min_clearance_m_, c);
+  assessed_ = true;
   finish();
 }
 

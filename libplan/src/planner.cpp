@@ -153,8 +153,8 @@ namespace detail {
 void validate_request(const RobotModel& robot, const PlanRequest& req) {
   robot.check_config(req.start_rad, "start");
   robot.check_config(req.goal_rad, "goal");
-  if (!robot.within_limits(req.start_rad)) throw InvalidInput("start is outside the joint limits");
-  if (!robot.within_limits(req.goal_rad)) throw InvalidInput("goal is outside the joint limits");
+  robot.check_limits(req.start_rad, "start");
+  robot.check_limits(req.goal_rad, "goal");
   req.chomp.validate();
   req.reactive.validate();
   req.ompl.validate();
@@ -175,8 +175,9 @@ void InteractiveConfig::validate() const {
 
 PlanResult plan(const RobotModel& robot, const FieldSnapshot& field, const PlanRequest& req) {
   // Unobserved space as occupied: the same request with it as a static obstacle (unknown_space.cpp).
-  if (req.unobserved_as_occupied && req.observed) return plan_unobserved_as_occupied(robot, field, req);
+  // Validated first: a start outside the joint limits is that error, not an unobserved-space failure.
   detail::validate_request(robot, req);
+  if (req.unobserved_as_occupied && req.observed) return plan_unobserved_as_occupied(robot, field, req);
   const auto t0 = std::chrono::steady_clock::now();
   auto checker = std::make_shared<const CollisionChecker>(robot, req.obstacles);
   PlanResult r;

@@ -108,6 +108,17 @@ void RobotModel::check_config(const Eigen::VectorXd& q_rad, const char* what) co
     if (!std::isfinite(q_rad[j])) throw InvalidInput(std::string(what) + "[" + std::to_string(j) + "] is not finite");
 }
 
+void RobotModel::check_limits(const Eigen::VectorXd& q_rad, const char* what) const {
+  check_config(q_rad, what);
+  for (int j = 0; j < dof(); ++j)
+    if (q_rad[j] < joints_[j].lower_rad - 1e-9 || q_rad[j] > joints_[j].upper_rad + 1e-9) {
+      std::ostringstream os;
+      os << what << " is outside the joint limits: joint " << j << " = " << q_rad[j] << " rad, limits ["
+         << joints_[j].lower_rad << ", " << joints_[j].upper_rad << "]";
+      throw InvalidInput(os.str());
+    }
+}
+
 bool RobotModel::within_limits(const Eigen::VectorXd& q_rad, double tol_rad) const {
   for (int j = 0; j < dof(); ++j)
     if (q_rad[j] < joints_[j].lower_rad - tol_rad || q_rad[j] > joints_[j].upper_rad + tol_rad) return false;

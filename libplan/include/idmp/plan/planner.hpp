@@ -235,6 +235,7 @@ class InteractivePlanner {
   double time_s_ = 0;
   double min_clearance_m_ = 1e9;
   bool collided_ = false;
+  bool assessed_ = false;  // some state was judged on a map (a start = goal must be judged too)
   static constexpr int kHeldPeriodsBeforeReplan = 5;
   int held_periods_ = 0;  // CHOMP: consecutive periods held because the motion ahead was not clear
 };

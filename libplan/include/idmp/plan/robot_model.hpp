@@ -91,6 +91,8 @@ class RobotModel {
   /// Throws InvalidInput if q has the wrong size or a non-finite entry ("what" names the argument).
   void check_config(const Eigen::VectorXd& q_rad, const char* what = "q") const;
   bool within_limits(const Eigen::VectorXd& q_rad, double tol_rad = 1e-9) const;
+  /// Throws InvalidInput naming `what`, the first joint outside its limits, its value and the limits.
+  void check_limits(const Eigen::VectorXd& q_rad, const char* what) const;
 
   Kinematics forward(const Eigen::VectorXd& q_rad) const;
   /// Sphere centres in the world frame, one column per sphere (centers_W must have num_spheres() columns).
