@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -51,9 +52,15 @@ std::string pose_line(double t, const Eigen::Isometry3d& T) {
   // + 0.0 turns -0 into 0 so the text never shows "-0".
   const Eigen::Vector3d p = T.translation() + Eigen::Vector3d::Zero();
   q.coeffs() += Eigen::Vector4d::Zero();
+  // Positions in the shortest text that reads back exactly: "%.9g" kept 0.1 mm 50 km out, and a far
+  // sequence lost its poses' last digits (perf/RESULTS.md section 86).
   char buf[256];
-  std::snprintf(buf, sizeof(buf), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", t, p.x(), p.y(), p.z(), q.x(), q.y(),
-                q.z(), q.w());
+  int n = std::snprintf(buf, sizeof(buf), "%.6f", t);
+  for (int i = 0; i < 3; ++i) {
+    buf[n++] = ' ';
+    n = static_cast<int>(std::to_chars(buf + n, buf + sizeof(buf), p[i]).ptr - buf);
+  }
+  std::snprintf(buf + n, sizeof(buf) - static_cast<std::size_t>(n), " %.9g %.9g %.9g %.9g\n", q.x(), q.y(), q.z(), q.w());
   return buf;
 }
 

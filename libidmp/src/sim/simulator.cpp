@@ -27,6 +27,10 @@ struct Simulator::Impl {
   std::vector<std::unique_ptr<detail::MeshIndex>> mesh_index;  // per object, null for primitives
   std::mutex render_mutex;
   int committed_frame = -1;  // frame whose transforms `top` holds
+  // Embree works in float: 50 km from the origin a float is 4 mm coarse, and depth came out 1-3 cm off
+  // (perf/RESULTS.md section 86). Rays and instances are therefore placed relative to this point (camera
+  // 0 at frame 0, subtracted in double), so the scene renders the same wherever it is in the world.
+  Vector3d render_origin_W = Vector3d::Zero();
 
   ~Impl() {
     if (top) rtcReleaseScene(top);
@@ -37,7 +41,9 @@ struct Simulator::Impl {
   void set_frame(int frame) {
     if (frame == committed_frame) return;
     for (std::size_t i = 0; i < instances.size(); ++i) {
-      const Eigen::Matrix<float, 3, 4> M = sc.objects[i].motion.pose_at(frame * sc.dt_s).matrix().topRows<3>().cast<float>();
+      Eigen::Isometry3d T_R_O = sc.objects[i].motion.pose_at(frame * sc.dt_s);
+      T_R_O.translation() -= render_origin_W;
+      const Eigen::Matrix<float, 3, 4> M = T_R_O.matrix().topRows<3>().cast<float>();
       rtcSetGeometryTransform(instances[i], 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, M.data());
       rtcCommitGeometry(instances[i]);
     }
@@ -53,6 +59,7 @@ Simulator::Simulator(Scenario scenario) : impl_(std::make_unique<Impl>()) {
   m.sc = std::move(scenario);
   m.device = rtcNewDevice(nullptr);
   if (!m.device) throw std::runtime_error("cannot create an Embree device");
+  m.render_origin_W = m.sc.cameras.front().motion.pose_at(0.0).translation();
   m.top = rtcNewScene(m.device);
   rtcSetSceneFlags(m.top, RTC_SCENE_FLAG_DYNAMIC);
   rtcSetSceneBuildQuality(m.top, RTC_BUILD_QUALITY_LOW);  // few instances, rebuilt every frame
@@ -98,7 +105,7 @@ DepthFrame Simulator::render(int camera, int frame) {
   std::lock_guard lock(impl_->render_mutex);
   impl_->set_frame(frame);
   const Eigen::Matrix3f R = out.T_W_C.linear().cast<float>();
-  const Eigen::Vector3f o = out.T_W_C.translation().cast<float>();
+  const Eigen::Vector3f o = (out.T_W_C.translation() - impl_->render_origin_W).cast<float>();
   const detail::PixelNoise noise(cam, camera, frame);
   RTCScene top = impl_->top;
   float* depth = out.depth.depth_m.data();
