@@ -305,3 +305,32 @@ TEST(IoSequenceReader, ImageSizesAreCheckedBeforeCasting) {
   EXPECT_NE(error_of([] { idmp::require_image_size(100000, 10, "cam"); }).find("cam: width = 100000 is outside 1..16384"),
             std::string::npos);
 }
+
+TEST(IoSequenceReader, PositionsBeyondAMillionKilometresAreAnError) {
+  // Session 19 (perf/RESULTS.md section 86): a camera at 1e30 m hung `idmp run`, and at 1e15 m the map
+  // silently kept a quarter of its points. 50 km out (and 1e9 m exactly) is accepted.
+  for (const char* ok : {"50000.25", "-1500", "1e9"}) {
+    TempDir t("farok");
+    write_native(t.path.string(), 2);
+    write(t / "poses.txt", std::string("0 ") + ok + " 0 0 0 0 0 1\n0.1 0 0 " + ok + " 0 0 0 1\n");
+    EXPECT_EQ(error_of([&] { SequenceReader::open(t.path.string()); }), "<no error>") << ok;
+  }
+  for (const char* bad : {"1e30", "-1.5e9", "1e300"}) {
+    TempDir t("farbad");
+    write_native(t.path.string(), 2);
+    write(t / "poses.txt", std::string("0 0 0 0 0 0 0 1\n0.1 0 ") + bad + " 0 0 0 0 1\n");
+    const std::string e = error_of([&] { SequenceReader::open(t.path.string()); });
+    EXPECT_NE(e.find("poses.txt:2: field ty: "), std::string::npos) << e;
+    EXPECT_NE(e.find("beyond the supported |coordinate| <= 1e+09 m"), std::string::npos) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  }
+  TempDir t("farbad7");  // 7-Scenes: a 4x4 matrix per frame
+  write(t / "camera-intrinsics.txt", "10 0 3.5\n0 11 2.5\n0 0 1\n");
+  for (int i = 0; i < 2; ++i) {
+    png(t / ("frame-00000" + std::to_string(i) + ".depth.png"), flat(8, 6, 1.0f), 1000.0);
+    write(t / ("frame-00000" + std::to_string(i) + ".pose.txt"),
+          i ? "1 0 0 0\n0 1 0 0\n0 0 1 2e12\n0 0 0 1\n" : "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  }
+  const std::string e = error_of([&] { SequenceReader::open(t.path.string()); });
+  EXPECT_NE(e.find("field T[2][3]: 2e+12 m is beyond"), std::string::npos) << e;
+}

@@ -6,6 +6,7 @@
 #include <Eigen/SVD>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -76,6 +77,19 @@ std::vector<double> parse_row(const TextRow& row, const std::vector<std::string>
   return v;
 }
 
+// Positions beyond 1e9 m (a million km) are refused: at 1e15 m a double is 0.1 m coarse and the map
+// silently lost most points, and at 1e30 m the mapper never finished (perf/RESULTS.md section 86).
+namespace {
+void check_position(const Eigen::Vector3d& t, const std::string& file, int line, const char* const names[3]) {
+  for (int i = 0; i < 3; ++i)
+    if (!(std::abs(t[i]) <= kMaxPoseCoordinate_m)) {
+      char b[96];
+      std::snprintf(b, sizeof b, "%g m is beyond the supported |coordinate| <= %g m", t[i], kMaxPoseCoordinate_m);
+      fail(file, line, names[i], b);
+    }
+}
+}  // namespace
+
 Eigen::Isometry3d pose_from_tum(const double* v, const std::string& file, int line) {
   Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);  // Eigen's constructor order is (w, x, y, z)
   const double n = q.norm();
@@ -85,6 +99,8 @@ Eigen::Isometry3d pose_from_tum(const double* v, const std::string& file, int li
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = q.toRotationMatrix();
   T.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  static const char* const names[3] = {"tx", "ty", "tz"};
+  check_position(T.translation(), file, line, names);
   return T;
 }
 
@@ -103,6 +119,8 @@ Eigen::Isometry3d pose_from_matrix(const Eigen::Matrix4d& M, const std::string& 
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = svd.matrixU() * svd.matrixV().transpose();
   T.translation() = M.topRightCorner<3, 1>();
+  static const char* const names[3] = {"T[0][3]", "T[1][3]", "T[2][3]"};
+  check_position(T.translation(), file, line, names);
   return T;
 }
 
