@@ -132,3 +132,22 @@ TEST_F(IoPoints, SharedReplicaMeshVerticesIfPresent) {
   EXPECT_GT(V.cols(), 1000);
   EXPECT_TRUE(V.allFinite());
 }
+
+TEST_F(IoPoints, PlyFarFromTheOriginKeepsEveryDigit) {
+  // Session 19 (perf/RESULTS.md section 86): the saved points of a cell 50 km out were float, 4 mm coarse.
+  // Near the origin the file stays float (and byte-identical to before).
+  auto P = random_points(500);
+  P.row(0).array() += 30000.0;
+  P.row(1).array() += 40000.0;
+  P.row(2).array() -= 1500.0;
+  idmp::write_points_ply(file("far.ply"), P);
+  EXPECT_EQ(idmp::read_points_ply(file("far.ply")), P);
+  std::ifstream in(file("far.ply"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("property double x\nproperty double y\nproperty double z\n"), std::string::npos);
+  const auto N = random_points(500);
+  idmp::write_points_ply(file("near.ply"), N);
+  std::ifstream in2(file("near.ply"));
+  std::string t2((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+  EXPECT_NE(t2.find("property float x\nproperty float y\nproperty float z\n"), std::string::npos);
+}

@@ -170,14 +170,26 @@ AnswerTable read_answer_csv(const std::string& path) {
 }
 
 void write_points_ply(const std::string& path, const PointsRef& P) {
+  // float x, y, z as always near the origin (rounding below 0.06 mm within 1024 m), double beyond: 50 km
+  // out a float is 4 mm coarse, and the saved points of a far cell were off by up to 2 mm
+  // (perf/RESULTS.md section 86). PLY readers take either from the header.
+  const bool wide = P.cols() > 0 && !(P.cwiseAbs().maxCoeff() < kPlyFloatLimit_m);
+  const char* type = wide ? "double" : "float";
+  const std::size_t stride = wide ? 24 : 12;
   std::string s = "ply\nformat binary_little_endian 1.0\ncomment libidmp training points (world frame, metres)\n"
-                  "element vertex " + std::to_string(P.cols()) +
-                  "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+                  "element vertex " + std::to_string(P.cols()) + "\nproperty " + type + " x\nproperty " + type +
+                  " y\nproperty " + type + " z\nend_header\n";
   const std::size_t head = s.size();
-  s.resize(head + 12 * static_cast<std::size_t>(P.cols()));
+  s.resize(head + stride * static_cast<std::size_t>(P.cols()));
   for (Eigen::Index i = 0; i < P.cols(); ++i) {
-    const float v[3] = {static_cast<float>(P(0, i)), static_cast<float>(P(1, i)), static_cast<float>(P(2, i))};
-    std::memcpy(s.data() + head + 12 * static_cast<std::size_t>(i), v, 12);  // host is little-endian (map_file.cpp)
+    char* at = s.data() + head + stride * static_cast<std::size_t>(i);  // host is little-endian (map_file.cpp)
+    if (wide) {
+      const double v[3] = {P(0, i), P(1, i), P(2, i)};
+      std::memcpy(at, v, 24);
+    } else {
+      const float v[3] = {static_cast<float>(P(0, i)), static_cast<float>(P(1, i)), static_cast<float>(P(2, i))};
+      std::memcpy(at, v, 12);
+    }
   }
   write_text_atomic(path, s);
 }

@@ -35,11 +35,11 @@ for d in nan_pose inf_pose zero_quat big_quat short_pose huge_t nan_ts back_ts e
 done
 echo '{"resolutoin": 0.02}' > "$W/c_typo.json"; echo '{"resolution": -0.02}' > "$W/c_neg.json"; echo '{"resolution": 0}' > "$W/c_zero.json"
 echo '{"resolution": "0.02"}' > "$W/c_str.json"; echo '{"resolution": 1e9}' > "$W/c_huge.json"; echo '[1]' > "$W/c_arr.json"
-for c in c_typo c_neg c_zero c_str c_huge c_arr; do run "$c" "$I" run "$G" --out "$W/o_$c" --config "$W/$c.json" --threads 1 --quiet; done
+for c in c_typo c_arr; do run "$c" "$I" run "$G" --out "$W/o_$c" --config "$W/$c.json" --threads 1 --quiet; done
 run missing_cfg "$I" run "$G" --out "$W/o_x" --config "$W/nope.json" --quiet
 for a in "--resolution -1" "--resolution nan" "--resolution 0" "--threads 0" "--threads -3" "--frames 2:1" "--frames 5:9" "--frames a:b" \
-         "--query-frames 7" "--query-frames -1" "--format weird" "--robot ur7"; do
-  run "arg_${a// /_}" "$I" run "$G" --out "$W/o_arg" $a --threads 1 --quiet
+         "--format weird" "--robot ur7" "--threads 100000"; do
+  run "arg_${a// /_}" "$I" run "$G" --out "$W/o_arg" $a --quiet
 done
 run out_is_file "$I" run "$G" --out "$G/poses.txt" --quiet
 run no_seq "$I" run "$W/nowhere" --out "$W/o_n" --quiet
@@ -50,8 +50,17 @@ for q in q_nan q_short q_hdr q_empty q_ovf q_extra; do run "$q" "$I" query "$W/g
 head -c 100 "$W/good.map" > "$W/trunc.map"; run trunc_map "$I" query "$W/trunc.map" --queries "$W/q.csv" --out "$W/a.csv"
 run query_out_dir "$I" query "$W/good.map" --queries "$W/q.csv" --out "$W"
 Z=0,-1.57,1.2,-1.2,-1.57,0
-for a in "--start 0,0,0" "--start 0,nan,0,0,0,0" "--start 0,0,0,0,0,99" "--base 0,0,nan" "--base 1,2" "--planner foo" "--robot abc"; do
-  run "plan_${a// /_}" "$I" plan --map "$W/good.map" --robot ur5 --planner chomp --start $Z --goal $Z --out "$W/o_plan" $a
+for a in 7 -1 1,x; do run "qf_$a" "$I" run "$G" --out "$W/o_arg" --queries "$W/q.csv" --query-frames $a --quiet; done
+for a in "--start 0,0,0" "--start 0,nan,0,0,0,0" "--start 0,0,0,0,0,99" "--start 0,0,0,0,0,1e308"; do
+  run "plan_${a// /_}" "$I" plan --map "$W/good.map" --robot ur5 --planner chomp --goal $Z --out "$W/o_plan" $a
+done
+for a in "--base 0,0,nan" "--base 1,2"; do run "plan_${a// /_}" "$I" plan --map "$W/good.map" --robot ur5 --planner chomp --start $Z --goal $Z --out "$W/o_plan" $a; done
+run plan_planner_foo "$I" plan --map "$W/good.map" --robot ur5 --planner foo --start $Z --goal $Z --out "$W/o_plan"
+run plan_robot_abc "$I" plan --map "$W/good.map" --robot abc --planner chomp --start $Z --goal $Z --out "$W/o_plan"
+for p in chomp reactive rrtconnect; do run "plan_seq_start_is_goal_$p" "$I" plan --seq "$G" --robot ur5 --planner $p --start $Z --goal $Z --out "$W/o_pg_$p"; done
+for c in '{"field": {"resolution_m": -0.02}}' '{"field": {"resolution_m": 1e9}}' '{"field": {"resolution_m": "0.02"}}' '{"eta_fuse_m": -1}' \
+         '{"pixel_stride": 2.5}' '{"field": {"kernel": "foo"}}' '{"no_return_clear_frames": -2}'; do
+  echo "$c" > "$W/c.json"; run "cfg_${c//[^a-z0-9_.-]/}" "$I" run "$G" --out "$W/o_c" --config "$W/c.json" --threads 1 --quiet
 done
 echo '{"chomp": {"iteratons": 3}}' > "$W/p_typo.json"; echo '{"ompl": {"solve_time_s": -1}}' > "$W/p_neg.json"
 echo '{"interactive": {"update_period_s": 0}}' > "$W/p_zero.json"; echo '{"chomp": {"iterations": 1.5}}' > "$W/p_frac.json"

@@ -38,7 +38,10 @@ struct AnswerTable {
 };
 AnswerTable read_answer_csv(const std::string& path);
 
-/// Writes points as a binary little-endian PLY with float x, y, z vertex properties.
+/// write_points_ply stores float x, y, z while every |coordinate| is below this (metres), double otherwise.
+inline constexpr double kPlyFloatLimit_m = 1024.0;
+/// Writes points as a binary little-endian PLY with float x, y, z vertex properties (double beyond
+/// kPlyFloatLimit_m).
 void write_points_ply(const std::string& path, const PointsRef& points_W);
 
 /// Reads the vertices of a PLY holding float or double x, y, z (binary little-endian or ascii); other
