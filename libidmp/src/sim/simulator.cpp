@@ -28,8 +28,8 @@ struct Simulator::Impl {
   std::mutex render_mutex;
   int committed_frame = -1;  // frame whose transforms `top` holds
   // Embree works in float: 50 km from the origin a float is 4 mm coarse, and depth came out 1-3 cm off
-  // (perf/RESULTS.md section 86). Rays and instances are therefore placed relative to this point (camera
-  // 0 at frame 0, subtracted in double), so the scene renders the same wherever it is in the world.
+  // (perf/RESULTS.md section 86). Rays and instances are therefore placed relative to this point (near
+  // camera 0 at frame 0, subtracted in double), so the scene renders the same wherever it is in the world.
   Vector3d render_origin_W = Vector3d::Zero();
 
   ~Impl() {
@@ -59,7 +59,9 @@ Simulator::Simulator(Scenario scenario) : impl_(std::make_unique<Impl>()) {
   m.sc = std::move(scenario);
   m.device = rtcNewDevice(nullptr);
   if (!m.device) throw std::runtime_error("cannot create an Embree device");
-  m.render_origin_W = m.sc.cameras.front().motion.pose_at(0.0).translation();
+  // Rounded to a 64 m grid: a scene whose camera 0 starts within 32 m of the origin renders exactly as
+  // before (origin 0; every built-in), and one within 32 m of its grid point rounds below 4e-6 m.
+  m.render_origin_W = (m.sc.cameras.front().motion.pose_at(0.0).translation() / 64.0).array().round().matrix() * 64.0;
   m.top = rtcNewScene(m.device);
   rtcSetSceneFlags(m.top, RTC_SCENE_FLAG_DYNAMIC);
   rtcSetSceneBuildQuality(m.top, RTC_BUILD_QUALITY_LOW);  // few instances, rebuilt every frame
