@@ -122,3 +122,26 @@ TEST(MappingBackproject, LazyNeighbourhoodFitsEqualFittingEveryVoxel) {
     EXPECT_GT(expect_lazy_same(f, bp, want), static_cast<std::size_t>(want.points_W.cols() / 10));
   }
 }
+
+TEST(MappingBackproject, ReleasedTablesGiveTheSameSamples) {
+  // The mapper frees the tables kept from call to call after each back-projection (release_backproject_tables):
+  // the next call, with fresh tables, must give what it gives with the kept ones (and the reference), after a
+  // larger scene (tables grown) and after a release with nothing kept.
+  const std::vector<DepthFrame> big = two_cameras();
+  const std::vector<DepthFrame> one = {test::room_frame(test::look_at({0.6, 0.5, 1.5}, {3.5, 2.5, 0.6}), 7)};
+  const detail::BackprojectParams fine{0.02, 1, 0.02, 0.0015}, coarse{0.05, 0, 0.02, 0.0015};
+  const detail::FramePoints want = test::reference_backproject(one, coarse);
+  ASSERT_GT(want.points_W.cols(), 100);
+  detail::backproject_downsample(big, fine);  // grows the kept tables
+  const detail::FramePoints kept = detail::backproject_downsample(one, coarse);
+  detail::backproject_downsample(big, fine);
+  detail::release_backproject_tables();
+  const detail::FramePoints released = detail::backproject_downsample(one, coarse);
+  detail::release_backproject_tables();
+  detail::release_backproject_tables();  // nothing kept: a no-op
+  const detail::FramePoints again = detail::backproject_downsample(one, coarse);
+  for (const detail::FramePoints* got : {&kept, &released, &again}) {
+    EXPECT_TRUE(bit_equal(got->points_W, want.points_W));
+    EXPECT_TRUE(bit_equal(got->normals_W, want.normals_W));
+  }
+}

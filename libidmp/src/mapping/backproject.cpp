@@ -111,7 +111,23 @@ void accumulate_rows(const DepthFrame& f, const BackprojectParams& bp, const Ray
     acc.add(run_key, run);
   }
 }
+// The calling thread's tables, kept from call to call (see VoxelAccumulator::reset) unless released.
+struct Tables {
+  std::vector<VoxelAccumulator> bands;
+  std::vector<RayTable> rays;  // per frame
+  MergeScratch merge;
+  bool busy = false;
+};
+Tables& cached_tables() {
+  thread_local Tables cached;
+  return cached;
+}
 }  // namespace
+
+void release_backproject_tables() {
+  Tables& t = cached_tables();
+  if (!t.busy) t = Tables{};
+}
 
 FramePoints backproject_downsample(std::span<const DepthFrame> frames, const BackprojectParams& bp, NormalHood* lazy) {
   if (frames.empty()) {
@@ -154,13 +170,7 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
   // (A lambda naming a thread_local reaches the worker's own copy: the workers get this thread's via acc.)
   // While this thread waits in parallel_for, TBB may run another caller's task on it (e.g. mappers updated
   // in a parallel loop): such a nested call finds the tables busy and uses fresh ones.
-  struct Tables {
-    std::vector<VoxelAccumulator> bands;
-    std::vector<RayTable> rays;  // per frame
-    MergeScratch merge;
-    bool busy = false;
-  };
-  thread_local Tables cached;
+  Tables& cached = cached_tables();
   Tables fresh;
   Tables& t = cached.busy ? fresh : cached;
   t.busy = true;

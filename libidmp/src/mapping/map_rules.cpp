@@ -418,7 +418,8 @@ std::size_t insert_novel(const FramePoints& samples, const std::vector<char>& fr
 }  // namespace
 
 void grow_per_point(PointCounters pc, PointId id) {
-  if (pc.observations.size() <= id) pc.observations.resize(2 * static_cast<std::size_t>(id) + 16, 0);
+  // 1/8 spare, not 2x: resize writes (touches) every spare byte of the four arrays.
+  if (pc.observations.size() <= id) pc.observations.resize(static_cast<std::size_t>(id) + id / 8 + 16, 0);
   if (pc.clear_votes.size() < pc.observations.size()) pc.clear_votes.resize(pc.observations.size(), 0);
   if (pc.since_surface.size() < pc.observations.size())
     pc.since_surface.resize(pc.observations.size(), kSinceSurfaceUnknown);

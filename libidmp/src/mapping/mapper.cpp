@@ -66,6 +66,7 @@ detail::FramePoints current_points(const MapperConfig& cfg, std::span<const Dept
                                      cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase,
                                      cfg.depth_mixed_sigmas};
   detail::FramePoints samples = detail::backproject_downsample(frames, bp, &hood);
+  detail::release_backproject_tables();  // idle until the next update: the rest of it reuses them (RESULTS 85)
   lattice_samples = samples.points_W.cols();
   if (cfg.fill_stride_gaps) detail::add_unsampled_voxels(frames, bp, samples);
   return samples;
@@ -258,6 +259,9 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   // afresh every frame anyway (an Eigen matrix keeps no spare capacity).
   samples = detail::FramePoints{};
   view.points_W.resize(3, 0);
+  // So was the samples' neighbourhood record (60 bytes per sample, 2.7 MB of capacity at 2 cm); the next
+  // update's back-projection writes it afresh (RESULTS section 85).
+  scratch_->hood = detail::NormalHood{};
   st.ms_rules = ms_since(t0);
 
   // 6. Refit the dirty leaves and publish: DistanceField::refit swaps in the new snapshot atomically.
