@@ -259,9 +259,6 @@ UpdateStats Mapper::update(std::span<const DepthFrame> frames, std::span<const R
   // afresh every frame anyway (an Eigen matrix keeps no spare capacity).
   samples = detail::FramePoints{};
   view.points_W.resize(3, 0);
-  // So was the samples' neighbourhood record (60 bytes per sample, 2.7 MB of capacity at 2 cm); the next
-  // update's back-projection writes it afresh (RESULTS section 85).
-  scratch_->hood = detail::NormalHood{};
   st.ms_rules = ms_since(t0);
 
   // 6. Refit the dirty leaves and publish: DistanceField::refit swaps in the new snapshot atomically.
