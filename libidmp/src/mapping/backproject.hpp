@@ -74,9 +74,10 @@ FramePoints backproject_downsample(std::span<const DepthFrame> frames, const Bac
 /// Frees the tables that backproject_downsample keeps with the calling thread from call to call (~5 MB
 /// at 2 cm on 7-Scenes). A caller whose update goes on to allocate more (the mapper: its rules, refit and
 /// snapshot build) releases them, so that their memory serves those allocations instead of lying idle
-/// beside them; the next call's tables then take blocks the update has freed again, not fresh pages (the
-/// mapper's page faults did not change: perf/RESULTS.md section 85). A caller of back-projection alone, in
-/// a loop, keeps them: there fresh tables per call would be fresh pages (bench_backproject: 2x the time).
+/// beside them; the next call's tables then mostly take blocks the update has freed again, not fresh
+/// pages (~50 more page faults per 2 cm update on 7-Scenes: perf/RESULTS.md section 85). A caller of
+/// back-projection alone, in a loop, keeps them: there fresh tables per call would be fresh pages
+/// (bench_backproject: 2x the time). No-op while the thread's tables are in use (a nested call).
 void release_backproject_tables();
 
 /// Every valid reading, no edge rejection: the plain voxel union (for exact references in perf/).
