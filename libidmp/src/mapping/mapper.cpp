@@ -67,6 +67,7 @@ detail::FramePoints current_points(const MapperConfig& cfg, std::span<const Dept
                                      cfg.depth_noise_m_per_m2, robot_W, cfg.self_filter_margin_m, phase,
                                      cfg.depth_mixed_sigmas};
   detail::FramePoints samples = detail::backproject_downsample(frames, bp, &hood);
+  detail::release_backproject_tables();  // idle until the next update: the rest of it reuses them (RESULTS 85)
   lattice_samples = samples.points_W.cols();
   if (cfg.fill_stride_gaps) detail::add_unsampled_voxels(frames, bp, samples);
   return samples;
