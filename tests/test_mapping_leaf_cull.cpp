@@ -81,16 +81,18 @@ struct Case {
   std::vector<Frustum> frustums;
 };
 
-Case random_case(unsigned seed) {
+// offset_W moves the whole case (cameras and points) away from the origin.
+Case random_case(unsigned seed, const Eigen::Vector3d& offset_W = Eigen::Vector3d::Zero()) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Case cs;
   const int ncam = 1 + static_cast<int>(rng() % 3);
   for (int i = 0; i < ncam; ++i) {
     cs.cams.push_back(random_cam(rng));
+    cs.cams.back().frame.T_W_C.pretranslate(offset_W);
     cs.frustums.emplace_back(cs.cams.back().frame, cs.cams.back().far_pad_m);
   }
-  for (int i = 0; i < 1500; ++i) cs.store.insert(Eigen::Vector3d(4.0 * u(rng), 4.0 * u(rng), 4.0 * u(rng)));
+  for (int i = 0; i < 1500; ++i) cs.store.insert(offset_W + Eigen::Vector3d(4.0 * u(rng), 4.0 * u(rng), 4.0 * u(rng)));
   for (int i = 0; i < 1500; ++i)
     cs.store.insert(on_face(cs.cams[rng() % cs.cams.size()], rng) + 0.5 * kLeaf_m * Eigen::Vector3d(u(rng), u(rng), u(rng)));
   return cs;
@@ -135,6 +137,23 @@ TEST(LeafCull, BothCullersMatchBruteForce) {
   // The cases must exercise the faces: leaves holding points both in and out of view.
   EXPECT_GT(straddling, 500);
   EXPECT_GT(kept, 1000);
+}
+
+// 50 km out a float holds a coordinate to 4 mm: the Embree culler's float bounds and query sphere must
+// still drop no leaf that the double-precision test keeps.
+TEST(LeafCull, BothCullersMatchBruteForceFiftyKilometresOut) {
+  EmbreeLeafCuller embree;
+  int straddling = 0;
+  const Eigen::Vector3d offset_W(30000.0, 40000.0, -1500.0);
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    const Case cs = random_case(seed, offset_W);
+    const auto octree = cull_leaves_octree(cs.store, cs.frustums);
+    const auto emb = embree.cull(cs.store, cs.frustums);
+    check(cs, octree, "octree", &straddling);
+    check(cs, emb, "embree", &straddling);
+    EXPECT_EQ(octree, emb) << "seed " << seed;
+  }
+  EXPECT_GT(straddling, 500);
 }
 
 TEST(LeafCull, EmptyStoreAndNoFrustum) {

@@ -3,6 +3,8 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -61,13 +63,24 @@ struct EmbreeCullCtx {
   std::vector<char>* hit;
 };
 
+// Embree works in float, which 50 km out holds a coordinate to 4 mm: the bounds and the query sphere
+// are rounded outwards, so the pre-filter drops no leaf that the double test (intersects_box) keeps.
+float down(double v) {
+  const auto f = static_cast<float>(v);
+  return static_cast<double>(f) > v ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+float up(double v) {
+  const auto f = static_cast<float>(v);
+  return static_cast<double>(f) < v ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+
 void boxes_bounds(const RTCBoundsFunctionArguments* args) {
   const auto* ctx = static_cast<const EmbreeCullCtx*>(args->geometryUserPtr);
   Eigen::Vector3d lo, hi;
   leaf_box(*ctx->store, (*ctx->keys)[args->primID], &lo, &hi);
   RTCBounds* b = args->bounds_o;
-  b->lower_x = static_cast<float>(lo.x()), b->lower_y = static_cast<float>(lo.y()), b->lower_z = static_cast<float>(lo.z());
-  b->upper_x = static_cast<float>(hi.x()), b->upper_y = static_cast<float>(hi.y()), b->upper_z = static_cast<float>(hi.z());
+  b->lower_x = down(lo.x()), b->lower_y = down(lo.y()), b->lower_z = down(lo.z());
+  b->upper_x = up(hi.x()), b->upper_y = up(hi.y()), b->upper_z = up(hi.z());
 }
 
 bool boxes_point_query(RTCPointQueryFunctionArguments* args) {
@@ -105,10 +118,10 @@ std::vector<CellKey> EmbreeLeafCuller::cull(const PointStore& store, const std::
   for (const auto& f : frustums) {
     ctx.frustum = &f;
     RTCPointQuery q;
-    q.x = static_cast<float>(f.bound_center().x());
-    q.y = static_cast<float>(f.bound_center().y());
-    q.z = static_cast<float>(f.bound_center().z());
-    q.radius = static_cast<float>(f.bound_radius());
+    const Eigen::Vector3d c = f.bound_center();
+    q.x = static_cast<float>(c.x()), q.y = static_cast<float>(c.y()), q.z = static_cast<float>(c.z());
+    const double moved = (c - Eigen::Vector3d(q.x, q.y, q.z)).norm();  // the centre's rounding
+    q.radius = up(f.bound_radius() + moved);
     q.time = 0.f;
     RTCPointQueryContext qctx;
     rtcInitPointQueryContext(&qctx);
