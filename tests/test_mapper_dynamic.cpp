@@ -185,7 +185,22 @@ TEST(MapperDynamic, BrokenPoseOrSizeIsRejectedAndChangesNothing) {
   f = s.render_all(0);
   f[0].depth.depth_m.pop_back();
   EXPECT_THROW(m.update(f), InvalidInput);
+  // A camera 1e30 m out hung the update (the voxel searches never ended); beyond 1e9 m it is an error
+  // naming the camera, and 1e9 m itself is still a pose.
+  for (const double x : {1e30, 2e9, -1e300}) {
+    f = s.render_all(0);
+    f[0].T_W_C.translation().x() = x;
+    try {
+      m.update(f);
+      ADD_FAILURE() << "camera at " << x << " m accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("camera 0: pose T_W_C position"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_EQ(m.training_points().cols(), n);
+  f = s.render_all(0);
+  f[0].T_W_C.translation().x() = 1e9;
+  EXPECT_NO_THROW(validate_frame(f[0], "camera 0"));
 }
 
 // Planner threads query while the map updates: every answer is that of one complete snapshot, checked

@@ -1,6 +1,7 @@
 #include "idmp/camera.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "idmp/types.hpp"
@@ -22,6 +23,12 @@ void validate_frame(const DepthFrame& f, const char* what) {
     throw InvalidInput(w + ": depth buffer size does not match width*height");
   const Eigen::Matrix4d M = f.T_W_C.matrix();
   if (!M.allFinite()) throw InvalidInput(w + ": pose T_W_C is not finite");
+  if (const double far_m = M.topRightCorner<3, 1>().cwiseAbs().maxCoeff(); !(far_m <= kMaxPoseCoordinate_m)) {
+    char b[96];
+    std::snprintf(b, sizeof b, ": pose T_W_C position %g m is beyond the supported |coordinate| <= %g m", far_m,
+                  kMaxPoseCoordinate_m);
+    throw InvalidInput(w + b);
+  }
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 || R.determinant() < 0.0)
     throw InvalidInput(w + ": pose T_W_C rotation is not orthonormal (broken pose)");

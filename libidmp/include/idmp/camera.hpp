@@ -27,8 +27,13 @@ struct DepthFrame {
   DepthImage depth;
 };
 
+/// Largest |x|, |y|, |z| of a camera position the mapper accepts (metres): a million kilometres. Far
+/// beyond it the voxel keys and float-based stages lose the scene (a frame at 1e30 m hung the update).
+inline constexpr double kMaxPoseCoordinate_m = 1e9;
+
 /// Throws InvalidInput naming the culprit if the frame is unusable: image size differs from the
-/// intrinsics, non-positive focal lengths, a non-finite or non-rigid pose (rotation not orthonormal).
+/// intrinsics, non-positive focal lengths, a non-finite or non-rigid pose (rotation not orthonormal),
+/// a camera position beyond kMaxPoseCoordinate_m.
 void validate_frame(const DepthFrame& frame, const char* what);
 
 }  // namespace idmp

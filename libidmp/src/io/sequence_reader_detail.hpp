@@ -24,9 +24,10 @@ std::vector<TextRow> read_text_rows(const std::string& path);
 /// Throws InvalidInput "FILE:LINE: field FIELD: WHAT" (LINE omitted when 0, field when empty).
 [[noreturn]] void fail(const std::string& file, int line, const std::string& field, const std::string& what);
 
+/// Largest |x|, |y|, |z| of a camera position read from a pose file (the mapper's own bound).
+using idmp::kMaxPoseCoordinate_m;
+
 /// Parses one finite decimal number or fails naming file, line and field.
-/// Largest |x|, |y|, |z| of a camera position read from a pose file (metres).
-inline constexpr double kMaxPoseCoordinate_m = 1e9;
 double parse_number(const std::string& token, const std::string& file, int line, const std::string& field);
 
 /// Parses exactly names.size() numbers from row (missing and extra values are errors naming the field).
