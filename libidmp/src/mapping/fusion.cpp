@@ -90,10 +90,8 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
     }
     Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();
     double r2 = std::numeric_limits<double>::infinity();
-    std::size_t cam = 0;
-    for (std::size_t k = 0; k < cameras_W.size(); ++k)
-      if ((c - cameras_W[k]).squaredNorm() < r2)
-        r2 = (c - cameras_W[k]).squaredNorm(), ray = (c - cameras_W[k]).normalized(), cam = k;
+    for (const auto& k : cameras_W)
+      if ((c - k).squaredNorm() < r2) r2 = (c - k).squaredNorm(), ray = (c - k).normalized();
     const double sigma3 = cameras_W.empty() ? 0.0 : 3.0 * p.noise_m_per_m2 * r2;
     const double tol = std::max(p.normal_tol_m, sigma3);
     // Within a voxel of noise every observed voxel keeps its own point, like the pixel union: matching a
@@ -104,7 +102,7 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
       if (!defer || u >= samples.hood->size()) return;
       // The camera that saw it: the one its samples face (with two cameras, not always the nearer).
       const Eigen::Vector3d faces = samples.facing(u);
-      std::size_t seen_by = cam;
+      std::size_t seen_by = 0;
       double best = -2.0;
       for (std::size_t k = 0; k < cameras_W.size(); ++k)
         if (const double dot = faces.dot((cameras_W[k] - c).normalized()); dot > best)
