@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace idmp::detail {
 namespace {
@@ -44,12 +45,8 @@ bool lighter_than_along_ray(const FramePoints& s, std::size_t j, const Eigen::Ve
   return false;
 }
 
-std::uint64_t voxel_hash(const CellKey& k) {
-  const std::uint64_t h = (std::uint64_t(std::uint32_t(k.x)) * 0x9E3779B97F4A7C15ull) ^
-                          (std::uint64_t(std::uint32_t(k.y)) * 0xC2B2AE3D27D4EB4Full) ^
-                          (std::uint64_t(std::uint32_t(k.z)) * 0x165667B19E3779F9ull);
-  return h | 1;  // never 0: 0 marks "not deferred"
-}
+// Marks a sample's slot as "not deferred" (no voxel key reaches it: SurfaceIndex keys stop short of 2e9).
+constexpr CellKey kNotDeferred{std::numeric_limits<std::int32_t>::min(), 0, 0};
 
 }  // namespace
 
@@ -61,7 +58,7 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
   std::vector<char> novel(static_cast<std::size_t>(n), 1);
   const bool defer = tails && samples.hood &&
                      std::find(p.fixed_cameras.begin(), p.fixed_cameras.end(), 1) != p.fixed_cameras.end();
-  std::vector<std::uint64_t> deferred(defer ? static_cast<std::size_t>(n) : 0, 0);
+  std::vector<CellKey> deferred(defer ? static_cast<std::size_t>(n) : 0, kNotDeferred);
   if (matches) matches->assign(static_cast<std::size_t>(n), SampleMatch{});
   const double rt2 = p.tangent_radius_m * p.tangent_radius_m;
   tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index j) {
@@ -111,8 +108,7 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
       if (seen_by < p.fixed_cameras.size() && p.fixed_cameras[seen_by] &&
           lighter_than_along_ray(samples, u, (c - cameras_W[seen_by]).normalized(), reach_m) &&
           index.voxel_of(c, key)) {
-        const std::uint64_t h = voxel_hash(key);
-        if (!std::binary_search(tails->last.begin(), tails->last.end(), h)) novel[u] = 0, deferred[u] = h;
+        if (!std::binary_search(tails->last.begin(), tails->last.end(), key)) novel[u] = 0, deferred[u] = key;
       }
     };
     if (!(sigma3 > p.voxel_m)) {
@@ -145,8 +141,8 @@ std::vector<char> novel_samples(const FramePoints& samples, const PointStore& st
   });
   if (tails) {
     tails->last.clear();
-    for (std::uint64_t h : deferred)
-      if (h) tails->last.push_back(h);
+    for (const CellKey& k : deferred)
+      if (k != kNotDeferred) tails->last.push_back(k);
     std::sort(tails->last.begin(), tails->last.end());
   }
   return novel;

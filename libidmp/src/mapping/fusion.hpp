@@ -32,7 +32,7 @@ struct NoveltyParams {
 /// is sampled in every update and is mapped one update late; a noise tail rarely twice in a row.
 /// A new object's surface is as heavy as its neighbours and is not deferred at all.
 struct TailDeferrals {
-  std::vector<std::uint64_t> last;  ///< the voxels deferred by the last update (hashed, sorted)
+  std::vector<CellKey> last;  ///< the voxels deferred by the last update (sorted)
 };
 
 /// The map point a represented sample stands for, and whether it owns the sample's voxel.
